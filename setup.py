@@ -1,0 +1,36 @@
+"""ament_python package definition: the same file serves `pip install` and `colcon build`."""
+from glob import glob
+
+from setuptools import find_packages, setup
+
+PACKAGE = 'pneumatic_suspension'
+
+setup(
+    name=PACKAGE,
+    version='0.1.0',
+    description='Real-time simulation of railway pneumatic secondary suspensions',
+    license='Apache-2.0',
+    packages=find_packages(include=[PACKAGE, PACKAGE + '.*']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + PACKAGE]),
+        ('share/' + PACKAGE, ['package.xml']),
+        ('share/' + PACKAGE + '/config', glob('config/*.yaml')),
+    ],
+    python_requires='>=3.10',
+    # Declared once, here. Ranges are those tested on Python 3.11 and 3.12.
+    install_requires=[
+        'numpy>=1.24,<3',
+        'scipy>=1.10,<2',
+        'PyYAML>=6.0,<7',
+    ],
+    extras_require={
+        'plots': ['matplotlib>=3.7,<4'],
+        'test': ['pytest>=7.4,<10', 'hypothesis>=6.80,<7', 'matplotlib>=3.7,<4'],
+    },
+    zip_safe=True,
+    entry_points={
+        'console_scripts': [
+            'pneumatic-suspension = pneumatic_suspension.cli:main',
+        ],
+    },
+)
