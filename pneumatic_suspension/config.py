@@ -1,0 +1,301 @@
+"""YAML to a validated model: the one factory that the command line, the nodes and the tests use.
+
+A configuration is a mapping (see ``config/paper_table1.yaml``): the model
+name, the state at rest, and the bellow, tank and pipe sections. Every key
+ends with its unit. :data:`SCHEMA` lists every key with its range and
+default; an invalid configuration raises :class:`ConfigError` naming the key
+and the accepted range.
+
+>>> model = load_model(model='incompressible_differential', overrides={'pipe.length_m': 0.5})
+>>> model.name, model.connectors[0].pipe.length_m
+('incompressible_differential', 0.5)
+"""
+from dataclasses import dataclass
+import math
+import os
+import re
+from pathlib import Path
+import sys
+from typing import Any, Mapping, Optional
+
+import yaml
+
+from .physics.chamber import (DEFAULT_HEAT_TRANSFER_COEFFICIENT, Bellow, Chamber,
+                              WallHeatExchange, equivalent_wall_area)
+from .physics.circuit import PneumaticCircuit
+from .physics.friction import colebrook_fully_rough, colebrook_white
+from .physics.gas import GAMMA_AIR, P_ATMOSPHERIC, R_AIR, PerfectGas
+from .physics.model import Model
+from .physics.monolithic import (AirspringGeometry, BergParameters, EquivalentMechanical,
+                                 OscillatingAirMass)
+from .physics.pipe import PipeGeometry
+from .physics.pipe_models import PIPE_MODELS
+
+PACKAGE = 'pneumatic_suspension'
+DEFAULT_CONFIG = 'paper_table1.yaml'
+MONOLITHIC_MODELS = ('oscillating_air_mass', 'equivalent_mechanical')
+#: Every model name a configuration may select: the four pipe models, then the monolithic two.
+MODEL_NAMES = tuple(PIPE_MODELS) + MONOLITHIC_MODELS
+FRICTION_MODELS = ('fully_rough', 'colebrook_white')
+
+
+class ConfigError(ValueError):
+    """A configuration key is missing, unknown, or out of its accepted range."""
+
+
+_REQUIRED = object()
+
+
+@dataclass(frozen=True)
+class Key:
+    """One configuration key: its accepted range, default and meaning (with unit)."""
+
+    path: str
+    description: str
+    default: Any = _REQUIRED
+    minimum: Optional[float] = None
+    maximum: Optional[float] = None
+    exclusive_minimum: bool = False
+    choices: Optional[tuple] = None
+
+    @property
+    def required(self) -> bool:
+        return self.default is _REQUIRED
+
+    def accepted(self) -> str:
+        """The accepted range as a sentence fragment."""
+        if self.choices:
+            return 'one of ' + ', '.join(map(str, self.choices))
+        low = '(' if self.exclusive_minimum else '['
+        high = ']' if self.maximum is not None else ')'
+        lo = '-inf' if self.minimum is None else f'{self.minimum:g}'
+        hi = 'inf' if self.maximum is None else f'{self.maximum:g}'
+        return f'a number in {low}{lo}, {hi}{high}'
+
+    def validate(self, value):
+        if self.choices:
+            if value not in self.choices:
+                raise ConfigError(f'{self.path} = {value!r}: expected {self.accepted()}')
+            return value
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ConfigError(f'{self.path} = {value!r}: expected {self.accepted()}')
+        value = float(value)
+        too_low = self.minimum is not None and (
+            value <= self.minimum if self.exclusive_minimum else value < self.minimum)
+        too_high = self.maximum is not None and value > self.maximum
+        if not math.isfinite(value) or too_low or too_high:
+            raise ConfigError(f'{self.path} = {value!r}: expected {self.accepted()} '
+                              f'({self.description})')
+        return value
+
+
+def _positive(path, description, default=_REQUIRED, maximum=None):
+    return Key(path, description, default, 0.0, maximum, exclusive_minimum=True)
+
+
+def _chamber_keys(section, what):
+    return [
+        Key(f'{section}.heat_transfer_coefficient_W_m2K',
+            f'{what} inner-wall heat transfer coefficient h [W/(m^2 K)]; 0 = adiabatic',
+            DEFAULT_HEAT_TRANSFER_COEFFICIENT, 0.0, 1e4),
+        _positive(f'{section}.wall_area_m2',
+                  f'{what} inner wall area [m^2]; default: a cylinder of length twice '
+                  'its diameter', None),
+        _positive(f'{section}.wall_temperature_K',
+                  f'{what} wall temperature [K]; default: initial_temperature_K', None),
+    ]
+
+
+#: Every configuration key, in file order.
+SCHEMA = [
+    Key('model', 'model to build', 'fanno_differential', choices=MODEL_NAMES),
+    _positive('initial_pressure_Pa', 'absolute pressure at rest in every chamber [Pa]',
+              maximum=1e8),
+    _positive('initial_temperature_K', 'air temperature at rest [K]', maximum=2000.0),
+    _positive('atmospheric_pressure_Pa', 'ambient pressure p_a of Eq. 3 [Pa]', P_ATMOSPHERIC),
+    _positive('gas.gas_constant_J_kgK', 'specific gas constant R [J/(kg K)]', R_AIR),
+    Key('gas.gamma', 'ratio of specific heats gamma [-]', GAMMA_AIR, 1.0, 5.0 / 3.0,
+        exclusive_minimum=True),
+    _positive('bellow.volume_m3', 'nominal bellow volume V_b0 [m^3]'),
+    _positive('bellow.volume_gradient_m2', 'bellow volume gradient dV_b/dz [m^2]'),
+    _positive('bellow.effective_area_m2', 'bellow effective area A_e of Eq. 3 [m^2]'),
+    *_chamber_keys('bellow', 'bellow'),
+    _positive('tank.volume_m3', 'auxiliary tank volume V_r [m^3]'),
+    *_chamber_keys('tank', 'tank'),
+    _positive('pipe.length_m', 'pipe length L_p [m]', maximum=1000.0),
+    _positive('pipe.diameter_m', 'pipe diameter d_p [m]', maximum=1.0),
+    _positive('pipe.roughness_m', 'pipe wall roughness epsilon [m]', 0.15e-3, maximum=0.01),
+    Key('pipe.friction', 'friction law for lambda: Eq. 18, or Colebrook-White at '
+        'design_reynolds_number', 'fully_rough', choices=FRICTION_MODELS),
+    _positive('pipe.design_reynolds_number', 'Reynolds number [-] at which '
+              'colebrook_white evaluates lambda', 1e5),
+    Key('pipe.friction_factor', 'Darcy lambda [-]; overrides the friction law when given',
+        None, 0.0, 1.0),
+    Key('pipe.lumped_loss', 'lumped loss coefficient zeta of the incompressible models [-]',
+        1.0, 0.0, 1e4),
+    _positive('pipe.fanno_delay_per_kg', 'delay parameter alpha of Eq. 17 [1/kg]', 1250.0),
+    _positive('equivalent_mechanical.parallel_stiffness_N_m', 'Berg k1 [N/m]; '
+              'default from the geometry', None),
+    _positive('equivalent_mechanical.series_stiffness_N_m', 'Berg k2 [N/m]; '
+              'default from the geometry', None),
+    _positive('equivalent_mechanical.mass_kg', 'Berg mass M [kg]; default from the geometry',
+              None),
+    Key('equivalent_mechanical.damping_coefficient', 'Berg damper c [N (s/m)^beta]; '
+        'default from the geometry', None, 0.0),
+    Key('equivalent_mechanical.damping_exponent', 'Berg damper exponent beta [-]', 2.0, 1.0, 2.0),
+]
+_KEYS = {key.path: key for key in SCHEMA}
+_SECTIONS = {path.split('.')[0] for path in _KEYS if '.' in path}
+
+
+def _flatten(mapping: Mapping, prefix: str = '') -> dict:
+    flat = {}
+    for name, value in mapping.items():
+        path = f'{prefix}{name}'
+        if isinstance(value, Mapping):
+            if path not in _SECTIONS:
+                raise ConfigError(f'unknown section {path!r}; sections are '
+                                  + ', '.join(sorted(_SECTIONS)))
+            flat.update(_flatten(value, path + '.'))
+        else:
+            flat[path] = value
+    return flat
+
+
+def validate(raw: Mapping, overrides: Optional[Mapping[str, Any]] = None) -> dict:
+    """A flat, complete, validated configuration ``{'pipe.length_m': 1.0, ...}``.
+
+    Parameters
+    ----------
+    raw : mapping
+        The nested configuration as read from YAML.
+    overrides : mapping, optional
+        Flat ``{'pipe.length_m': 0.5}`` values that replace those of ``raw``.
+    """
+    flat = _flatten(raw or {})
+    flat.update(overrides or {})
+    unknown = sorted(set(flat) - set(_KEYS))
+    if unknown:
+        raise ConfigError(f'unknown key {unknown[0]!r}; known keys: ' + ', '.join(_KEYS))
+    config = {}
+    for path, key in _KEYS.items():
+        value = flat.get(path, key.default)
+        if value is _REQUIRED:
+            raise ConfigError(f'missing key {path!r}: {key.description}, {key.accepted()}')
+        config[path] = None if value is None else key.validate(value)
+    return config
+
+
+class _Loader(yaml.SafeLoader):
+    """YAML 1.1 reads ``4.0e5`` (no exponent sign) as a string; engineers write it. Read floats."""
+
+
+_Loader.add_implicit_resolver(
+    'tag:yaml.org,2002:float',
+    re.compile(r'''^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
+                    |[-+]?(?:[0-9][0-9_]*)(?:[eE][-+]?[0-9]+)
+                    |\.[0-9_]+(?:[eE][-+]?[0-9]+)?
+                    |[-+]?\.(?:inf|Inf|INF)
+                    |\.(?:nan|NaN|NAN))$''', re.X),
+    list('-+0123456789.'))
+
+
+def find_config_file(name: str = DEFAULT_CONFIG) -> Path:
+    """Locate a shipped parameter file: the package's share directory or the source tree."""
+    candidates = []
+    try:  # A ROS 2 workspace: the ament index knows the share directory.
+        from ament_index_python.packages import get_package_share_directory
+        candidates.append(Path(get_package_share_directory(PACKAGE)) / 'config' / name)
+    except Exception:  # noqa: BLE001 -- not installed, or the package is not in the index
+        pass
+    candidates += [Path(sys.prefix) / 'share' / PACKAGE / 'config' / name,
+                   Path(__file__).resolve().parent.parent / 'config' / name]
+    for candidate in candidates:
+        if candidate.is_file():
+            return candidate
+    raise FileNotFoundError(f'{name} not found in ' + ', '.join(map(str, candidates)))
+
+
+def read_config(path: Optional[os.PathLike] = None) -> dict:
+    """The nested mapping of a YAML file (Table 1 when ``path`` is None)."""
+    path = Path(path) if path is not None else find_config_file()
+    try:
+        with open(path, encoding='utf-8') as stream:
+            raw = yaml.load(stream, Loader=_Loader) or {}
+    except yaml.YAMLError as error:
+        raise ConfigError(f'{path}: not valid YAML: {error}') from error
+    if not isinstance(raw, Mapping):
+        raise ConfigError(f'{path}: expected a mapping of keys, got {type(raw).__name__}')
+    return raw
+
+
+def _friction_factor(c: dict) -> float:
+    if c['pipe.friction_factor'] is not None:
+        return c['pipe.friction_factor']
+    relative_roughness = c['pipe.roughness_m'] / c['pipe.diameter_m']
+    if relative_roughness > 0.1:
+        raise ConfigError(f'pipe.roughness_m / pipe.diameter_m = {relative_roughness:g}: '
+                          'expected at most 0.1')
+    if c['pipe.friction'] == 'fully_rough':
+        return colebrook_fully_rough(relative_roughness)                   # Eq. 18
+    return colebrook_white(c['pipe.design_reynolds_number'], relative_roughness)
+
+
+def _heat_exchange(c: dict, section: str, volume: float) -> WallHeatExchange:
+    area = c[f'{section}.wall_area_m2'] or equivalent_wall_area(volume)
+    wall_temperature = c[f'{section}.wall_temperature_K'] or c['initial_temperature_K']
+    return WallHeatExchange(c[f'{section}.heat_transfer_coefficient_W_m2K'], area,
+                            wall_temperature)
+
+
+def build_model(c: dict) -> Model:
+    """The model a validated configuration (from :func:`validate`) describes."""
+    gas = PerfectGas(c['gas.gas_constant_J_kgK'], c['gas.gamma'])
+    bellow = Bellow('bellow', c['bellow.volume_m3'],
+                    _heat_exchange(c, 'bellow', c['bellow.volume_m3']),
+                    volume_gradient_m2=c['bellow.volume_gradient_m2'],
+                    effective_area_m2=c['bellow.effective_area_m2'])
+    tank = Chamber('tank', c['tank.volume_m3'], _heat_exchange(c, 'tank', c['tank.volume_m3']))
+    pipe = PipeGeometry(c['pipe.length_m'], c['pipe.diameter_m'], _friction_factor(c),
+                        c['pipe.lumped_loss'])
+    name = c['model']
+    if name in PIPE_MODELS:
+        extra = {'delay_per_kg': c['pipe.fanno_delay_per_kg']} if name == 'fanno_differential' else {}
+        # The paper's orientation: port a is the tank, port b the bellow, q = q_tb.
+        connector = PIPE_MODELS[name]("pipe", pipe, gas, upstream=1, downstream=0, **extra)
+        return PneumaticCircuit([bellow, tank], [connector], gas, c['initial_pressure_Pa'],
+                                c['initial_temperature_K'], c['atmospheric_pressure_Pa'],
+                                name=name)
+    geometry = AirspringGeometry(bellow, tank, pipe, gas, c['initial_pressure_Pa'],
+                                 c['initial_temperature_K'], c['atmospheric_pressure_Pa'])
+    if name == 'oscillating_air_mass':
+        return OscillatingAirMass(geometry)
+    return EquivalentMechanical(geometry, _berg_parameters(c, geometry))
+
+
+def _berg_parameters(c: dict, geometry: AirspringGeometry) -> BergParameters:
+    derived = BergParameters.from_geometry(geometry)
+    given = {name: c[f'equivalent_mechanical.{name}'] for name in (
+        'parallel_stiffness_N_m', 'series_stiffness_N_m', 'mass_kg', 'damping_coefficient',
+        'damping_exponent')}
+    return BergParameters(**{name: getattr(derived, name) if value is None else value
+                             for name, value in given.items()})
+
+
+def load_model(path: Optional[os.PathLike] = None, model: Optional[str] = None,
+               overrides: Optional[Mapping[str, Any]] = None) -> Model:
+    """Read, validate and build: the one way to get a model from a configuration.
+
+    Parameters
+    ----------
+    path : path, optional
+        A YAML file; Table 1 (``config/paper_table1.yaml``) by default.
+    model : str, optional
+        Overrides the file's ``model`` key.
+    overrides : mapping, optional
+        Flat key paths to values, e.g. ``{'pipe.length_m': 0.5}``.
+    """
+    overrides = dict(overrides or {})
+    if model is not None:
+        overrides['model'] = model
+    return build_model(validate(read_config(path), overrides))

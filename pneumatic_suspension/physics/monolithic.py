@@ -1,0 +1,240 @@
+"""The two monolithic bellow-pipe-tank models: oscillating air mass and equivalent mechanical.
+
+Both describe the whole airspring with one mechanical degree of freedom and
+serve as the fast, classical baselines the component models are compared with.
+"""
+from dataclasses import dataclass
+import math
+
+from .chamber import Bellow, Chamber
+from .gas import P_ATMOSPHERIC, PerfectGas, air_viscosity
+from .model import Model
+from .pipe import LossLaw, PipeGeometry
+
+
+@dataclass(frozen=True)
+class AirspringGeometry:
+    """What both monolithic models need of the bellow-pipe-tank system.
+
+    Parameters
+    ----------
+    bellow : Bellow
+    tank : Chamber
+    pipe : PipeGeometry
+    gas : PerfectGas
+    initial_pressure_Pa : float
+        Absolute pressure at rest, [Pa].
+    initial_temperature_K : float
+        [K]
+    atmospheric_pressure_Pa : float
+        [Pa]
+    """
+
+    bellow: Bellow
+    tank: Chamber
+    pipe: PipeGeometry
+    gas: PerfectGas
+    initial_pressure_Pa: float
+    initial_temperature_K: float
+    atmospheric_pressure_Pa: float = P_ATMOSPHERIC
+
+    @property
+    def initial_density(self) -> float:
+        """``rho_p`` of Eq. 1, the air density at rest, [kg/m^3]."""
+        return self.gas.density(self.initial_pressure_Pa, self.initial_temperature_K)
+
+    @property
+    def initial_viscosity(self) -> float:
+        """Air viscosity at rest, [Pa s]."""
+        return air_viscosity(self.initial_temperature_K)
+
+
+class OscillatingAirMass(Model):
+    r"""Eqs. 1-3: the air column of the pipe as a rigid mass between two isentropic chambers.
+
+    State ``(y, y')``: displacement [m] and velocity [m/s] of the air column,
+    positive from the tank towards the bellow (the direction of ``q_tb``).
+
+    .. math::
+        m_p y'' + \Delta p_{loss}(\rho_p A_p y') A_p + (p_b - p_t) A_p = 0 \quad (1)
+
+        p V^\gamma = p_0 V_0^\gamma \quad (2) \qquad F = A_e (p_b - p_a) \quad (3)
+
+    with ``m_p = rho_p A_p L_p``, the bellow's air in ``V_b(z) - A_p y``, the
+    tank's in ``V_t + A_p y``, and ``dp_loss`` the regularised loss law whose
+    turbulent branch is the paper's ``(rho_p/2)(lambda L_p/d_p + zeta) y'^2 sign(y')``.
+    """
+
+    name = 'oscillating_air_mass'
+    state_names = ('column_displacement_m', 'column_velocity_m_s')
+
+    def __init__(self, geometry: AirspringGeometry):
+        self.geometry = geometry
+        pipe = geometry.pipe
+        self._loss = LossLaw(pipe, pipe.lumped_loss)
+        self._density = geometry.initial_density
+        self._viscosity = geometry.initial_viscosity
+        self._area = pipe.area
+        self._column_mass_per_area = geometry.initial_density * pipe.length_m  # m_p / A_p
+        self._flow_per_velocity = geometry.initial_density * pipe.area          # q / y'
+
+    def initial_state(self, inputs=(0.0, 0.0)):
+        return [0.0, 0.0]
+
+    def _chamber_pressures(self, x, inputs):
+        """Eq. 2 for the bellow's and the tank's air: ``(p_b, p_t, V_b, V_t)``."""
+        g = self.geometry
+        gamma = g.gas.gamma
+        v_bellow = g.bellow.volume(inputs)[0] - self._area * x[0]
+        v_tank = g.tank.volume_m3 + self._area * x[0]
+        p_bellow = g.initial_pressure_Pa * (g.bellow.volume_m3 / v_bellow) ** gamma
+        p_tank = g.initial_pressure_Pa * (g.tank.volume_m3 / v_tank) ** gamma
+        return p_bellow, p_tank, v_bellow, v_tank
+
+    def rhs(self, t, x, inputs):
+        p_bellow, p_tank, _, _ = self._chamber_pressures(x, inputs)
+        loss = self._loss.pressure_drop(self._flow_per_velocity * x[1], self._density,
+                                        self._viscosity)
+        return [x[1], ((p_tank - p_bellow) - loss) / self._column_mass_per_area]   # Eq. 1
+
+    def outputs(self, t, x, inputs):
+        g = self.geometry
+        p_bellow, p_tank, v_bellow, v_tank = self._chamber_pressures(x, inputs)
+        exponent = g.gas.gamma - 1.0
+        return {
+            'bellow_pressure_Pa': p_bellow,
+            'tank_pressure_Pa': p_tank,
+            # Isentropic: T V^(gamma - 1) constant.
+            'bellow_temperature_K': g.initial_temperature_K * (g.bellow.volume_m3 / v_bellow) ** exponent,
+            'tank_temperature_K': g.initial_temperature_K * (g.tank.volume_m3 / v_tank) ** exponent,
+            'pipe_mass_flow_kg_s': self._flow_per_velocity * x[1],
+            'pipe_exit_mach': abs(x[1]) / g.gas.speed_of_sound(g.initial_temperature_K),
+            'bellow_force_N': g.bellow.force(p_bellow, g.atmospheric_pressure_Pa),   # Eq. 3
+        }
+
+
+@dataclass(frozen=True)
+class BergParameters:
+    """The elements of the equivalent mechanical model.
+
+    Parameters
+    ----------
+    parallel_stiffness_N_m : float
+        ``k1``, the spring in parallel, [N/m].
+    series_stiffness_N_m : float
+        ``k2``, the spring in series with the mass, [N/m].
+    mass_kg : float
+        ``M``, [kg].
+    damping_coefficient : float
+        ``c`` of the damper force ``c |w'|^beta sign(w')``, [N (s/m)^beta].
+    damping_exponent : float
+        ``beta``, [-], in [1, 2].
+    """
+
+    parallel_stiffness_N_m: float
+    series_stiffness_N_m: float
+    mass_kg: float
+    damping_coefficient: float
+    damping_exponent: float = 2.0
+
+    @classmethod
+    def from_geometry(cls, g: AirspringGeometry) -> 'BergParameters':
+        """Parameters that reproduce the oscillating air mass model at small amplitude.
+
+        Linearising Eqs. 1-2 about rest (isentropic chambers, as the paper's
+        test), with ``S = dV_b/dz``, ``k_b = gamma p0 S^2 / V_b`` and
+        ``k_t = gamma p0 S^2 / V_t`` the stiffnesses of the closed bellow and
+        tank, and ``s = k_b / (k_b + k_t) = V_t / (V_b + V_t)``:
+
+        * ``k1 = k_b k_t / (k_b + k_t)``: bellow and tank in series, the
+          low-frequency stiffness;
+        * ``k2 = s k_b``, so that ``k1 + k2 = k_b``: the high-frequency
+          stiffness of the bellow with the pipe blocked;
+        * ``M = s^2 m_p (S / A_p)^2``: the air column's mass seen through
+          the area ratio;
+        * ``c = s^3 (rho_p/2)(lambda L/d + zeta) S^3 / A_p^2``, ``beta = 2``:
+          the turbulent pipe loss (the paper's ``beta`` between 1 and 2).
+
+        The rubber friction element of Berg's original is not modelled:
+        the paper's comparison concerns the air only.
+        """
+        S = g.bellow.volume_gradient_m2
+        A_p = g.pipe.area
+        stiffness_scale = g.gas.gamma * g.initial_pressure_Pa * S * S
+        k_b = stiffness_scale / g.bellow.volume_m3
+        k_t = stiffness_scale / g.tank.volume_m3
+        share = k_b / (k_b + k_t)
+        rho = g.initial_density
+        column_mass = rho * A_p * g.pipe.length_m
+        loss = g.pipe.friction_parameter + g.pipe.lumped_loss
+        return cls(
+            parallel_stiffness_N_m=k_b * k_t / (k_b + k_t),
+            series_stiffness_N_m=share * k_b,
+            mass_kg=share ** 2 * column_mass * (S / A_p) ** 2,
+            damping_coefficient=share ** 3 * 0.5 * rho * loss * S ** 3 / A_p ** 2,
+            damping_exponent=2.0)
+
+
+class EquivalentMechanical(Model):
+    r"""Berg-type equivalent mechanical model (the paper's Ref. 3).
+
+    A spring ``k1`` in parallel with a spring ``k2`` in series with a mass
+    ``M`` held by a non-linear damper. State ``(w, w')``, the mass displacement
+    [m] and velocity [m/s] in bellow crushing coordinates::
+
+        M w'' = k2 (z - w) - c |w'|^beta sign(w')
+        F = A_e (p0 - p_a) + (A_e / S) (k1 z + k2 (z - w))
+
+    The ``A_e/S`` factor maps the forces of the volume coordinate ``S z`` to
+    the force on the carbody; it is 1 for Table 1. The bellow pressure output
+    is ``p_a + F/A_e``; the model has no tank pressure, flow or Mach number
+    of its own: the tank pressure and flow outputs are those of the linear
+    air-column equivalent (``w`` maps to a displaced air volume ``S w``).
+    """
+
+    name = 'equivalent_mechanical'
+    state_names = ('mass_displacement_m', 'mass_velocity_m_s')
+
+    def __init__(self, geometry: AirspringGeometry, parameters: BergParameters = None):
+        self.geometry = geometry
+        self.parameters = parameters or BergParameters.from_geometry(geometry)
+        p = self.parameters
+        g = geometry
+        self._force_scale = g.bellow.effective_area_m2 / g.bellow.volume_gradient_m2
+        self._static_force = g.bellow.force(g.initial_pressure_Pa, g.atmospheric_pressure_Pa)
+        self._inverse_mass = 1.0 / p.mass_kg
+        # The air-column equivalent: the mass position w in Berg coordinates
+        # is the displaced volume S w / s, s = V_t / (V_b + V_t).
+        share = g.tank.volume_m3 / (g.bellow.volume_m3 + g.tank.volume_m3)
+        self._displaced_volume_per_w = g.bellow.volume_gradient_m2 * share
+
+    def initial_state(self, inputs=(0.0, 0.0)):
+        return [inputs[0], 0.0]
+
+    def rhs(self, t, x, inputs):
+        p = self.parameters
+        w, w_dot = x
+        damper = p.damping_coefficient * abs(w_dot) ** p.damping_exponent
+        acceleration = (p.series_stiffness_N_m * (inputs[0] - w)
+                        - math.copysign(damper, w_dot)) * self._inverse_mass
+        return [w_dot, acceleration]
+
+    def outputs(self, t, x, inputs):
+        g, p = self.geometry, self.parameters
+        z = inputs[0]
+        force = self._static_force + self._force_scale * (
+            p.parallel_stiffness_N_m * z + p.series_stiffness_N_m * (z - x[0]))
+        displaced = self._displaced_volume_per_w * x[0]
+        tank_pressure = g.initial_pressure_Pa * (
+            g.tank.volume_m3 / (g.tank.volume_m3 - displaced)) ** g.gas.gamma
+        rho = g.initial_density
+        return {
+            'bellow_pressure_Pa': g.atmospheric_pressure_Pa + force / g.bellow.effective_area_m2,
+            'tank_pressure_Pa': tank_pressure,
+            'bellow_temperature_K': math.nan,
+            'tank_temperature_K': math.nan,
+            'pipe_mass_flow_kg_s': -rho * self._displaced_volume_per_w * x[1],
+            'pipe_exit_mach': abs(self._displaced_volume_per_w * x[1] / g.pipe.area)
+            / g.gas.speed_of_sound(g.initial_temperature_K),
+            'bellow_force_N': force,
+        }

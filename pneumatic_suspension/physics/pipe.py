@@ -1,0 +1,279 @@
+"""The pipe between two chambers: geometry, loss law and the paper's four pipe models.
+
+Sign convention: a pipe joins an *upstream-port* chamber ``a`` to a
+*downstream-port* chamber ``b``; its mass flow ``q`` is positive from ``a`` to
+``b``. In the paper's bellow-pipe-tank system ``a`` is the tank and ``b`` the
+bellow, so ``q`` is the paper's ``q_tb``.
+
+Regularisation near zero flow
+-----------------------------
+The square-root laws (Eqs. 7 and 16) have an infinite slope ``dq/d(dp)`` at
+zero pressure difference: the equations become infinitely stiff exactly where
+the system comes to rest. Physically, the flow is laminar there. The loss law
+below therefore uses the Hagen-Poiseuille friction ``64/Re`` wherever it
+exceeds the turbulent ``lambda``, i.e. below the transition Reynolds number
+``Re_t = 64/lambda`` (1794 for Table 1, inside the usual 2000 +/- 300
+transition band)::
+
+    dp_loss(q) = sign(q) [ max(R_lam |q|, K_lambda q^2) + K_zeta q^2 ]
+    R_lam    = 128 mu L / (rho pi d^4)       (Hagen-Poiseuille)
+    K_lambda = (lambda L/d) / (2 rho A^2)    (Darcy, Eq. 7)
+    K_zeta   = zeta / (2 rho A^2)            (lumped loss, Eq. 7)
+
+The law is continuous, exact (turbulent) above ``Re_t``, and linear in ``q``
+at rest, which bounds the stiffness; below ``Re_t`` its inverse is the closed
+form of a quadratic. The Fanno models switch to the same laminar law (with
+their own exit loss, ``zeta = 1``) below ``Re_t``, where the Mach number is
+below 1e-3 and the two laws agree to about 1e-6.
+
+Pipe density
+------------
+The incompressible models take ``rho_p`` as the mean of the two chamber
+densities: symmetric in the flow direction and smooth when the flow reverses
+(the upstream density would jump by the pressure ratio at every reversal).
+The Fanno models need no ``rho_p``: the upstream chamber is their stagnation
+reservoir.
+"""
+from dataclasses import dataclass
+import math
+
+from .fanno import fanno_flow_table
+from .friction import reynolds_number
+from .gas import PerfectGas, air_viscosity
+
+
+@dataclass(frozen=True)
+class PipeGeometry:
+    """A straight pipe with a lumped loss.
+
+    Parameters
+    ----------
+    length_m : float
+        ``L_p``, [m], > 0.
+    diameter_m : float
+        ``d_p``, [m], > 0.
+    friction_factor : float
+        Darcy distributed loss coefficient ``lambda``, [-], >= 0 (Eq. 18).
+    lumped_loss : float
+        Lumped loss coefficient ``zeta`` of the incompressible models, [-],
+        >= 0. The default 1 is the loss of the dynamic head of the jet that
+        leaves the pipe into a chamber (Borda-Carnot): with it the
+        incompressible models tend to the Fanno models, whose isentropic
+        inlet and free exit lose exactly that head, as the flow goes to zero.
+    """
+
+    length_m: float
+    diameter_m: float
+    friction_factor: float
+    lumped_loss: float = 1.0
+
+    @property
+    def area(self) -> float:
+        """``A_p = pi d^2/4``, [m^2]."""
+        return 0.25 * math.pi * self.diameter_m ** 2
+
+    @property
+    def friction_parameter(self) -> float:
+        """``K = 4 C_f L/d = lambda L/d`` of Eqs. 12 and 14, [-]."""
+        return self.friction_factor * self.length_m / self.diameter_m
+
+    @property
+    def transition_reynolds(self) -> float:
+        """``Re_t = 64/lambda``, below which the loss law is laminar, [-]."""
+        return math.inf if self.friction_factor == 0.0 else 64.0 / self.friction_factor
+
+
+class LossLaw:
+    """The regularised loss law of one pipe (module docstring), for any density and viscosity.
+
+    The coefficients scale as ``R_lam = laminar mu/rho``, ``K_lambda =
+    distributed/rho`` and ``K_zeta = lumped/rho``: the geometric factors are
+    computed once per pipe, the state-dependent ``rho`` and ``mu`` per call.
+
+    Parameters
+    ----------
+    pipe : PipeGeometry
+    lumped_loss : float
+        ``zeta``, [-].
+
+    Examples
+    --------
+    >>> law = LossLaw(PipeGeometry(1.0, 0.018, 0.03567), lumped_loss=1.0)
+    >>> q = law.mass_flow(1e4, 4.76, 1.81e-5)
+    >>> round(q, 5), round(law.pressure_drop(q, 4.76, 1.81e-5), 6)
+    (0.04561, 10000.0)
+    """
+
+    def __init__(self, pipe: PipeGeometry, lumped_loss: float):
+        area = pipe.area
+        self.laminar = 128.0 * pipe.length_m / (math.pi * pipe.diameter_m ** 4)   # [1/m^3]
+        self.distributed = pipe.friction_parameter / (2.0 * area * area)           # [1/m^4]
+        self.lumped = lumped_loss / (2.0 * area * area)                            # [1/m^4]
+        # Friction turns turbulent at q_t = R_lam/K_lambda = (laminar/distributed) mu.
+        self._transition_flow_per_viscosity = (
+            math.inf if self.distributed == 0.0 else self.laminar / self.distributed)
+
+    def pressure_drop(self, mass_flow: float, density: float, viscosity: float) -> float:
+        """``dp_loss(q)`` [Pa] that drives the steady flow ``q`` [kg/s] at ``rho`` [kg/m^3], ``mu`` [Pa s]."""
+        magnitude = abs(mass_flow)
+        friction = max(self.laminar * viscosity * magnitude,
+                       self.distributed * magnitude * magnitude)
+        return math.copysign(friction + self.lumped * magnitude * magnitude,
+                             mass_flow) / density
+
+    def transition_pressure_drop(self, density: float, viscosity: float) -> float:
+        """The pressure drop [Pa] at which friction turns from laminar to turbulent."""
+        q_t = self._transition_flow_per_viscosity * viscosity
+        return (self.distributed + self.lumped) * q_t * q_t / density
+
+    def laminar_mass_flow(self, pressure_difference: float, density: float,
+                          viscosity: float) -> float:
+        """Inverse of the laminar branch ``R_lam q + K_zeta q^2 = dp`` [kg/s] (stable form)."""
+        magnitude = abs(pressure_difference) * density
+        laminar = self.laminar * viscosity
+        root = math.sqrt(laminar * laminar + 4.0 * self.lumped * magnitude)
+        return math.copysign(2.0 * magnitude / (laminar + root), pressure_difference)
+
+    def mass_flow(self, pressure_difference: float, density: float, viscosity: float) -> float:
+        r"""The steady flow [kg/s] under ``dp = p_a - p_b`` [Pa]: Eq. 7, regularised.
+
+        .. math:: q = \mathrm{sign}(\Delta p)\sqrt{\frac{2\rho_p A_p^2 |\Delta p|}
+                  {\lambda L_p/d_p + \zeta}}
+
+        above the transition; the laminar closed form below it.
+        """
+        if abs(pressure_difference) < self.transition_pressure_drop(density, viscosity):
+            return self.laminar_mass_flow(pressure_difference, density, viscosity)
+        return math.copysign(
+            math.sqrt(abs(pressure_difference) * density / (self.distributed + self.lumped)),
+            pressure_difference)
+
+
+class IncompressiblePipeFlow:
+    """Eqs. 7 and 8 for one pipe, with the mean chamber density as ``rho_p``.
+
+    Examples
+    --------
+    Table 1's pipe under 0.1 bar at 4 bar, 293 K:
+
+    >>> flow = IncompressiblePipeFlow(PipeGeometry(1.0, 0.018, 0.03567), PerfectGas())
+    >>> round(flow.algebraic(4.1e5, 293., 4.0e5, 293.), 4)
+    0.0457
+    """
+
+    def __init__(self, pipe: PipeGeometry, gas: PerfectGas):
+        self.pipe = pipe
+        self.loss = LossLaw(pipe, pipe.lumped_loss)
+        self._inverse_2R = 0.5 / gas.R
+        self._area_over_length = pipe.area / pipe.length_m
+
+    def _density_and_viscosity(self, p_a, T_a, p_b, T_b):
+        return self._inverse_2R * (p_a / T_a + p_b / T_b), air_viscosity(0.5 * (T_a + T_b))
+
+    def algebraic(self, p_a: float, T_a: float, p_b: float, T_b: float) -> float:
+        """Eq. 7 (corrected, regularised): the steady flow [kg/s] from a to b."""
+        rho, mu = self._density_and_viscosity(p_a, T_a, p_b, T_b)
+        return self.loss.mass_flow(p_a - p_b, rho, mu)
+
+    def rate(self, p_a: float, T_a: float, p_b: float, T_b: float, mass_flow: float) -> float:
+        r"""Eq. 8: the air column's momentum balance, ``dq/dt`` [kg/s^2].
+
+        .. math:: \frac{dq}{dt} = \frac{A_p}{L_p}\left((p_a - p_b) - \Delta p_{loss}(q)\right)
+
+        with ``dp_loss`` the regularised loss law, whose turbulent branch is
+        the paper's ``(lambda L/d + zeta) q^2 sign(q) / (2 rho_p A_p^2)``.
+        """
+        rho, mu = self._density_and_viscosity(p_a, T_a, p_b, T_b)
+        return self._area_over_length * ((p_a - p_b) - self.loss.pressure_drop(mass_flow, rho, mu))
+
+
+class FannoPipeFlow:
+    """Eqs. 10-16 for one pipe by the tabulated fast path, flow in both directions.
+
+    The chamber at the higher pressure is the upstream reservoir (its pressure
+    and temperature are the stagnation ``p0``, ``T0``); the flow is choked
+    once the pressure ratio is below the pipe's critical ratio. Below the
+    transition Reynolds number the laminar law takes over, with the Fanno
+    pipe's own exit loss (``zeta = 1``).
+
+    Examples
+    --------
+    >>> flow = FannoPipeFlow(PipeGeometry(1.0, 0.018, 0.03567), PerfectGas())
+    >>> q, mach = flow.algebraic(4.0e5, 293., 1.0e5, 293.)
+    >>> round(q, 4), mach
+    (0.157, 1.0)
+    """
+
+    def __init__(self, pipe: PipeGeometry, gas: PerfectGas):
+        self.pipe = pipe
+        self.gas = gas
+        self.table = fanno_flow_table(pipe.friction_parameter, gas.gamma)
+        self.laminar = LossLaw(pipe, lumped_loss=1.0)
+        self._inverse_R = 1.0 / gas.R
+        self._flow_scale = pipe.area / math.sqrt(gas.R)      # q = phi A p0 / sqrt(R T0)
+
+    def algebraic(self, p_a: float, T_a: float, p_b: float, T_b: float) -> tuple[float, float]:
+        """``(q, M2)``: the flow [kg/s] from a to b and the exit Mach number [-]."""
+        if p_a >= p_b:
+            return self._forward(p_a, T_a, p_a - p_b)
+        q, mach = self._forward(p_b, T_b, p_b - p_a)
+        return -q, mach
+
+    def _forward(self, p_up, T_up, pressure_difference):
+        density = p_up * self._inverse_R / T_up
+        viscosity = air_viscosity(T_up)
+        if pressure_difference < self.laminar.transition_pressure_drop(density, viscosity):
+            q = self.laminar.laminar_mass_flow(pressure_difference, density, viscosity)
+            return q, q / (density * self.pipe.area * self.gas.speed_of_sound(T_up))
+        s = math.sqrt(pressure_difference / p_up)
+        q = self.table.normalized_mass_flow(s) * self._flow_scale * p_up / math.sqrt(T_up)
+        return q, self.table.exit_mach(s)
+
+
+def fanno_differential_rate(delay: float, fanno_flow: float, mass_flow: float) -> float:
+    r"""Eq. 17: ``dq/dt = alpha (q_F^2 sign(dp) - q^2 sign(q))`` [kg/s^2].
+
+    Parameters
+    ----------
+    delay : float
+        ``alpha``, [1/kg], > 0.
+    fanno_flow : float
+        ``q_F`` from Eq. 16, signed like the pressure difference, [kg/s].
+    mass_flow : float
+        The pipe's state ``q``, [kg/s].
+    """
+    return delay * (fanno_flow * abs(fanno_flow) - mass_flow * abs(mass_flow))
+
+
+def fanno_exit_mach_of_flow(gas: PerfectGas, mass_flow: float, area: float,
+                            upstream_temperature: float, exit_pressure: float) -> float:
+    r"""Eq. 16 solved for ``M2``: the exit Mach number [-] of a flow ``q`` [kg/s].
+
+    With the adiabatic exit temperature ``T2 = T0 / (1 + b M2^2)``, ``b =
+    (gamma-1)/2``, Eq. 16 reads ``M2^2 (1 + b M2^2) = m^2`` with ``m = |q|
+    sqrt(R T0) / (A p2 sqrt(gamma))``: a quadratic in ``M2^2``. Capped at 1,
+    the choked exit (whose static pressure exceeds the downstream one).
+
+    Parameters
+    ----------
+    upstream_temperature : float
+        Stagnation temperature ``T0``, [K].
+    exit_pressure : float
+        ``p2``, the downstream chamber's pressure, [Pa].
+    """
+    b = 0.5 * (gas.gamma - 1.0)
+    m2 = mass_flow * mass_flow * gas.R * upstream_temperature / (
+        area * area * exit_pressure * exit_pressure * gas.gamma)
+    mach_squared = 2.0 * m2 / (1.0 + math.sqrt(1.0 + 4.0 * b * m2))
+    return min(math.sqrt(mach_squared), 1.0)
+
+
+def column_mach(gas: PerfectGas, mass_flow: float, area: float,
+                pressure: float, temperature: float) -> float:
+    """Mach number ``|q| / (rho A c)`` of a flow [kg/s] at a state [Pa, K], [-]."""
+    return abs(mass_flow) / (gas.density(pressure, temperature) * area
+                             * gas.speed_of_sound(temperature))
+
+
+__all__ = ['PipeGeometry', 'LossLaw', 'IncompressiblePipeFlow', 'FannoPipeFlow',
+           'fanno_differential_rate', 'fanno_exit_mach_of_flow', 'column_mach', 'reynolds_number']
