@@ -60,7 +60,7 @@ class WallHeatExchange:
         return self.coefficient_W_m2K * self.area_m2 * (self.wall_temperature_K - temperature)
 
 
-def chamber_rates(gas: PerfectGas, mass: float, temperature: float, pressure: float,
+def chamber_rates(cv: float, mass: float, temperature: float, pressure: float,
                   volume_rate: float, mass_inflow: float, enthalpy_inflow: float,
                   heat_inflow: float) -> tuple[float, float]:
     r"""Eqs. 4 and 5: ``(dM/dt, dT/dt)`` of a chamber.
@@ -72,7 +72,8 @@ def chamber_rates(gas: PerfectGas, mass: float, temperature: float, pressure: fl
 
     Parameters
     ----------
-    gas : PerfectGas
+    cv : float
+        Specific heat at constant volume ``R/(gamma - 1)``, [J/(kg K)].
     mass : float
         ``M``, [kg].
     temperature : float
@@ -92,12 +93,10 @@ def chamber_rates(gas: PerfectGas, mass: float, temperature: float, pressure: fl
     --------
     A closed chamber compressed at 1 l/s heats up as ``p dV`` says:
 
-    >>> gas = PerfectGas()
-    >>> dM, dT = chamber_rates(gas, 0.05, 293.0, 4e5, -1e-3, 0.0, 0.0, 0.0)
+    >>> dM, dT = chamber_rates(PerfectGas().cv, 0.05, 293.0, 4e5, -1e-3, 0.0, 0.0, 0.0)
     >>> dM, round(dT, 3)
     (0.0, 11.148)
     """
-    cv = gas.cv
     temperature_rate = (enthalpy_inflow - cv * temperature * mass_inflow + heat_inflow
                         - pressure * volume_rate) / (mass * cv)
     return mass_inflow, temperature_rate

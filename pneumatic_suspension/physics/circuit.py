@@ -20,6 +20,11 @@ from .pipe_models import PipeConnector
 class PneumaticCircuit(Model):
     """Chambers and connectors, integrated together.
 
+    Stiff: the algebraic connectors near rest, and the differential ones for
+    short pipes (little air-column inertia against its damping), have time
+    constants far below a real-time step, so the fixed-step stepper takes
+    the implicit ROS2 with :meth:`jacobian_factors` for every circuit.
+
     Parameters
     ----------
     chambers : sequence of Chamber
@@ -46,7 +51,7 @@ class PneumaticCircuit(Model):
         self.initial_temperature_K = initial_temperature_K
         self.atmospheric_pressure_Pa = atmospheric_pressure_Pa
         self.name = name
-        self.stiff = any(c.stiff for c in self.connectors)
+        self.stiff = True
         offset = 2 * len(self.chambers)
         self._state_offsets = []
         for connector in self.connectors:
@@ -57,6 +62,9 @@ class PneumaticCircuit(Model):
             self._state_offsets.append(offset)
             offset += connector.state_size
         self._state_size = offset
+        self._connector_offsets = tuple(zip(self.connectors, self._state_offsets))
+        self._heat_exchanges = tuple(chamber.heat_exchange for chamber in self.chambers)
+        self._cp, self._cv = gas.cp, gas.cv
 
     @property
     def state_names(self) -> tuple[str, ...]:
@@ -90,14 +98,14 @@ class PneumaticCircuit(Model):
         return volumes, rates, pressures
 
     def rhs(self, t, x, inputs):
-        gas = self.gas
-        cp = gas.cp
+        # The hot loop of every simulation: plain lists and locals, no
+        # temporary objects (a real-time step calls it two to four times).
+        cp, cv = self._cp, self._cv
         _, volume_rates, pressures = self._pressures(x, inputs)
-        n = len(self.chambers)
-        mass_in = [0.0] * n
-        enthalpy_in = [0.0] * n
-        connector_rates = []
-        for connector, offset in zip(self.connectors, self._state_offsets):
+        mass_in = [0.0] * len(self.chambers)
+        enthalpy_in = list(mass_in)
+        derivative = [0.0] * self._state_size
+        for connector, offset in self._connector_offsets:
             a, b = connector.upstream, connector.downstream
             T_a, T_b = x[2 * a + 1], x[2 * b + 1]
             q, rates = connector.flow(pressures[a], T_a, pressures[b], T_b,
@@ -108,50 +116,63 @@ class PneumaticCircuit(Model):
             mass_in[b] += q
             enthalpy_in[a] -= enthalpy
             enthalpy_in[b] += enthalpy
-            connector_rates.extend(rates)
-        derivative = []
-        for i, chamber in enumerate(self.chambers):
+            derivative[offset:offset + connector.state_size] = rates
+        for i, heat_exchange in enumerate(self._heat_exchanges):
             temperature = x[2 * i + 1]
-            heat = chamber.heat_exchange.heat_flow(temperature)
-            derivative.extend(chamber_rates(gas, x[2 * i], temperature, pressures[i],
-                                            volume_rates[i], mass_in[i], enthalpy_in[i], heat))
-        derivative.extend(connector_rates)
+            derivative[2 * i], derivative[2 * i + 1] = chamber_rates(
+                cv, x[2 * i], temperature, pressures[i], volume_rates[i], mass_in[i],
+                enthalpy_in[i], heat_exchange.heat_flow(temperature))
         return derivative
 
     def jacobian_factors(self, t, x, inputs):
-        """The stiff part of the Jacobian as rank-one terms ``u v^T``, one per algebraic connector.
+        """The fast part of the Jacobian as a few rank-one terms ``u v^T``, for the ROS2 stepper.
 
-        ``v = dq/dx`` through the chamber pressures (Eq. 6) and ``u = df/dq``
-        through Eqs. 4 and 5: the pressure-equalisation mode that makes the
-        algebraic pipe models stiff near rest. The slower dependences (of the
-        loss law on density, of the heat flows) are left out, which a
-        W-method such as ROS2 tolerates without losing its order.
+        Per connector, with ``u = df/dq`` the response of the two chambers to
+        the connector's flow (Eqs. 4 and 5) and ``w`` the sensitivity of the
+        connector to the chamber states through their pressures (Eq. 6):
+
+        * an algebraic connector (``q = q(p_a, p_b)``) adds ``u w^T``, the
+          pressure-equalisation mode that makes it stiff near rest;
+        * a differential one (state ``q`` at index ``s``) adds its column
+          ``(u + dr/dq e_s) e_s^T`` and its row ``e_s w^T``: the air column's
+          damping and its coupling to the chambers, stiff for short pipes.
+
+        The slower dependences (of the loss laws on density and temperature,
+        of the wall heat flows) are left out, which a W-method such as ROS2
+        tolerates without losing its order.
         """
         gas = self.gas
         R, cp, cv = gas.R, gas.cp, gas.cv
         volumes, _, pressures = self._pressures(x, inputs)
         n = len(x)
         factors = []
-        for connector in self.connectors:
-            if not connector.stiff:
-                continue
+        for connector, offset in self._connector_offsets:
             a, b = connector.upstream, connector.downstream
             M_a, T_a, M_b, T_b = x[2 * a], x[2 * a + 1], x[2 * b], x[2 * b + 1]
             p_a, p_b = pressures[a], pressures[b]
-            q = connector.flow(p_a, T_a, p_b, T_b, ())[0]
-            g_a, g_b = connector.flow_sensitivity(p_a, T_a, p_b, T_b, q)
+            states = x[offset:offset + connector.state_size]
+            q, rates = connector.flow(p_a, T_a, p_b, T_b, states)
+            response = rates[0] if connector.state_size else q
+            s_a, s_b, s_q = connector.sensitivities(p_a, T_a, p_b, T_b, states, response)
             h_up = cp * (T_a if q >= 0.0 else T_b)
             u = [0.0] * n
-            v = [0.0] * n
             u[2 * a] -= 1.0
             u[2 * b] += 1.0
             u[2 * a + 1] -= (h_up - cv * T_a) / (M_a * cv)
             u[2 * b + 1] += (h_up - cv * T_b) / (M_b * cv)
-            v[2 * a] += g_a * R * T_a / volumes[a]
-            v[2 * a + 1] += g_a * p_a / T_a
-            v[2 * b] += g_b * R * T_b / volumes[b]
-            v[2 * b + 1] += g_b * p_b / T_b
-            factors.append((u, v))
+            w = [0.0] * n
+            w[2 * a] += s_a * R * T_a / volumes[a]
+            w[2 * a + 1] += s_a * p_a / T_a
+            w[2 * b] += s_b * R * T_b / volumes[b]
+            w[2 * b + 1] += s_b * p_b / T_b
+            if not connector.state_size:
+                factors.append((u, w))
+                continue
+            unit = [0.0] * n
+            unit[offset] = 1.0
+            u[offset] = s_q
+            factors.append((u, unit))
+            factors.append((unit, w))
         return factors
 
     def outputs(self, t, x, inputs):

@@ -8,8 +8,10 @@ A model is a pure ODE ``dx/dt = rhs(t, x, inputs)``:
 * ``outputs(t, x, inputs)`` returns named physical quantities, each name
   ending with its unit (``bellow_pressure_Pa``, ``bellow_force_N``, ...).
 
-``stiff`` tells the fixed-step stepper whether an explicit method is stable
-at real-time steps (see :mod:`pneumatic_suspension.physics.steppers`).
+``stiff`` tells the fixed-step stepper whether an explicit method may be
+unstable at real-time steps (see :mod:`pneumatic_suspension.physics.steppers`).
+Every model here is, for some valid configurations (short pipes, small
+volumes, laminar equalisation near rest), so it defaults to true.
 """
 from abc import ABC, abstractmethod
 from typing import Sequence
@@ -26,8 +28,8 @@ class Model(ABC):
 
     #: The model's name as configurations spell it.
     name: str = ''
-    #: Whether the dynamics is too stiff for an explicit real-time step.
-    stiff: bool = False
+    #: Whether the dynamics can be too stiff for an explicit real-time step.
+    stiff: bool = True
 
     @property
     @abstractmethod

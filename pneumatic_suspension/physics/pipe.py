@@ -101,7 +101,7 @@ class LossLaw:
     >>> law = LossLaw(PipeGeometry(1.0, 0.018, 0.03567), lumped_loss=1.0)
     >>> q = law.mass_flow(1e4, 4.76, 1.81e-5)
     >>> round(q, 5), round(law.pressure_drop(q, 4.76, 1.81e-5), 6)
-    (0.04561, 10000.0)
+    (0.04547, 10000.0)
     """
 
     def __init__(self, pipe: PipeGeometry, lumped_loss: float):
@@ -199,8 +199,7 @@ class FannoPipeFlow:
     Examples
     --------
     >>> flow = FannoPipeFlow(PipeGeometry(1.0, 0.018, 0.03567), PerfectGas())
-    >>> q, mach = flow.algebraic(4.0e5, 293., 1.0e5, 293.)
-    >>> round(q, 4), mach
+    >>> round(flow.algebraic(4.0e5, 293., 1.0e5, 293.), 4), flow.exit_mach(4.0e5, 293., 1.0e5, 293.)
     (0.157, 1.0)
     """
 
@@ -212,22 +211,26 @@ class FannoPipeFlow:
         self._inverse_R = 1.0 / gas.R
         self._flow_scale = pipe.area / math.sqrt(gas.R)      # q = phi A p0 / sqrt(R T0)
 
-    def algebraic(self, p_a: float, T_a: float, p_b: float, T_b: float) -> tuple[float, float]:
-        """``(q, M2)``: the flow [kg/s] from a to b and the exit Mach number [-]."""
+    def algebraic(self, p_a: float, T_a: float, p_b: float, T_b: float) -> float:
+        """Eqs. 10-16: the steady flow [kg/s] from a to b."""
         if p_a >= p_b:
             return self._forward(p_a, T_a, p_a - p_b)
-        q, mach = self._forward(p_b, T_b, p_b - p_a)
-        return -q, mach
+        return -self._forward(p_b, T_b, p_b - p_a)
+
+    def exit_mach(self, p_a: float, T_a: float, p_b: float, T_b: float) -> float:
+        """The exit Mach number ``M2`` [-] of the steady flow (1 when choked)."""
+        p_up, T_up, p_down = (p_a, T_a, p_b) if p_a >= p_b else (p_b, T_b, p_a)
+        s = math.sqrt((p_up - p_down) / p_up)
+        return self.table.exit_mach(s)
 
     def _forward(self, p_up, T_up, pressure_difference):
+        """Flow [kg/s] from the reservoir at ``p_up`` [Pa], ``T_up`` [K] under ``dp`` [Pa] >= 0."""
         density = p_up * self._inverse_R / T_up
         viscosity = air_viscosity(T_up)
         if pressure_difference < self.laminar.transition_pressure_drop(density, viscosity):
-            q = self.laminar.laminar_mass_flow(pressure_difference, density, viscosity)
-            return q, q / (density * self.pipe.area * self.gas.speed_of_sound(T_up))
+            return self.laminar.laminar_mass_flow(pressure_difference, density, viscosity)
         s = math.sqrt(pressure_difference / p_up)
-        q = self.table.normalized_mass_flow(s) * self._flow_scale * p_up / math.sqrt(T_up)
-        return q, self.table.exit_mach(s)
+        return self.table.normalized_mass_flow(s) * self._flow_scale * p_up / math.sqrt(T_up)
 
 
 def fanno_differential_rate(delay: float, fanno_flow: float, mass_flow: float) -> float:

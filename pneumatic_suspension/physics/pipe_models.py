@@ -66,13 +66,28 @@ class PipeConnector:
         """``(q, d(states)/dt)``: the flow [kg/s] from a to b and the state rates."""
         raise NotImplementedError
 
-    def flow_sensitivity(self, p_a: float, T_a: float, p_b: float, T_b: float,
-                         q: float) -> tuple[float, float]:
-        """``(dq/dp_a, dq/dp_b)`` [kg/(s Pa)] of an algebraic flow, by forward differences."""
+    def sensitivities(self, p_a: float, T_a: float, p_b: float, T_b: float, states,
+                      response: float) -> tuple[float, float, float]:
+        """Forward differences of the connector's response for the stepper's Jacobian.
+
+        The response is the flow ``q`` of an algebraic connector, or the rate
+        ``dq/dt`` of a differential one (``response`` is its current value).
+        Returns ``(d/dp_a, d/dp_b, d/dq)``, the last 0 for an algebraic
+        connector.
+        """
+        def respond(p_a, p_b, states):
+            q, rates = self.flow(p_a, T_a, p_b, T_b, states)
+            return rates[0] if self.state_size else q
+
         step = max(_SENSITIVITY_STEP * abs(p_a - p_b), _SENSITIVITY_FLOOR_PA)
-        q_a = self.flow(p_a + step, T_a, p_b, T_b, ())[0]
-        q_b = self.flow(p_a, T_a, p_b + step, T_b, ())[0]
-        return (q_a - q) / step, (q_b - q) / step
+        d_pa = (respond(p_a + step, p_b, states) - response) / step
+        d_pb = (respond(p_a, p_b + step, states) - response) / step
+        if not self.state_size:
+            return d_pa, d_pb, 0.0
+        q = states[0]
+        q_step = max(_SENSITIVITY_STEP * abs(q), 1e-12)
+        d_q = (respond(p_a, p_b, (q + q_step,)) - response) / q_step
+        return d_pa, d_pb, d_q
 
     def exit_mach(self, p_a: float, T_a: float, p_b: float, T_b: float, q: float) -> float:
         """Mach number at the pipe exit for flow ``q`` [kg/s], [-]."""
@@ -121,10 +136,10 @@ class FannoAlgebraicPipe(PipeConnector):
         self._law = FannoPipeFlow(self.pipe, self.gas)
 
     def flow(self, p_a, T_a, p_b, T_b, states):
-        return self._law.algebraic(p_a, T_a, p_b, T_b)[0], ()
+        return self._law.algebraic(p_a, T_a, p_b, T_b), ()
 
     def exit_mach(self, p_a, T_a, p_b, T_b, q):
-        return self._law.algebraic(p_a, T_a, p_b, T_b)[1]
+        return self._law.exit_mach(p_a, T_a, p_b, T_b)
 
 
 class FannoDifferentialPipe(PipeConnector):
@@ -146,7 +161,7 @@ class FannoDifferentialPipe(PipeConnector):
 
     def flow(self, p_a, T_a, p_b, T_b, states):
         q = states[0]
-        q_fanno = self._law.algebraic(p_a, T_a, p_b, T_b)[0]
+        q_fanno = self._law.algebraic(p_a, T_a, p_b, T_b)
         return q, (fanno_differential_rate(self.delay_per_kg, q_fanno, q),)
 
     def exit_mach(self, p_a, T_a, p_b, T_b, q):

@@ -1,0 +1,30 @@
+# The two commands of the README, and the rest of the routine.
+#   make demo   set up .venv and run the paper's excitation test, all four pipe models
+#   make test   set up .venv and run the test suite
+PYTHON ?= python3
+VENV ?= .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed
+
+.PHONY: demo test bench clean
+
+$(STAMP): setup.py
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -e '.[test,plots]'
+	touch $(STAMP)
+
+demo: $(STAMP)
+	$(BIN)/pneumatic-suspension simulate --model all --frequency 10 --cycles 5 \
+		--out-dir out/demo --summary-json out/demo/summary.json
+	$(BIN)/pneumatic-suspension steady --pipe-length 1 0.5 --out-dir out/demo \
+		--json out/demo/steady.json
+
+test: $(STAMP)
+	$(BIN)/python -m pytest
+
+bench: $(STAMP)
+	$(BIN)/python bench/bench_physics.py
+
+clean:
+	rm -rf $(VENV) out build install log *.egg-info

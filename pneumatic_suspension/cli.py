@@ -1,0 +1,259 @@
+"""The ``pneumatic-suspension`` command: offline simulations and steady characteristics.
+
+    pneumatic-suspension simulate --model all --frequency 10 --cycles 5
+    pneumatic-suspension steady --pipe-length 1 0.5
+    pneumatic-suspension keys
+
+Every command reads the same YAML configuration (Table 1 by default) through
+:func:`pneumatic_suspension.config.load_model`.
+"""
+import argparse
+import csv
+import json
+import math
+from pathlib import Path
+import sys
+import time
+
+from . import __version__
+from .config import (MODEL_NAMES, SCHEMA, ConfigError, build_model, read_config, validate)
+from .excitation import Sine
+from .physics.model import SUSPENSION_OUTPUTS
+from .physics.pipe_models import PIPE_MODELS
+from .simulation import METHODS, simulate
+from .steady import pressure_ratios, steady_characteristic
+
+
+def _parse_assignment(text: str):
+    key, sep, value = text.partition('=')
+    if not sep:
+        raise argparse.ArgumentTypeError(f'{text!r}: expected KEY=VALUE, e.g. pipe.diameter_m=0.02')
+    try:
+        return key.strip(), float(value)
+    except ValueError:
+        return key.strip(), value.strip()
+
+
+def _model_names(text: str) -> list[str]:
+    if text == 'all':
+        return list(PIPE_MODELS)
+    names = [name.strip() for name in text.split(',') if name.strip()]
+    for name in names:
+        if name not in MODEL_NAMES:
+            raise ConfigError(f'--model {name!r}: expected all or one of ' + ', '.join(MODEL_NAMES))
+    return names
+
+
+def _add_config_options(parser):
+    parser.add_argument('--config', type=Path, metavar='PATH',
+                        help='YAML configuration (default: Table 1 of the paper, '
+                             'config/paper_table1.yaml); `pneumatic-suspension keys` lists its keys')
+    parser.add_argument('--pipe-length', type=float, metavar='M', nargs='+' if parser.prog.endswith('steady') else None,
+                        help='pipe length L_p [m], replacing the configuration\'s')
+    parser.add_argument('--set', type=_parse_assignment, action='append', default=[],
+                        metavar='KEY=VALUE',
+                        help='override any configuration key, e.g. --set pipe.diameter_m=0.02 '
+                             '(repeatable)')
+
+
+def _progress_printer(label: str, quiet: bool):
+    """Progress on stderr, at most once a second: runs shorter than that stay silent."""
+    if quiet:
+        return None
+    started = time.perf_counter()
+    last = [started]
+    interactive = sys.stderr.isatty()
+
+    def report(fraction):
+        now = time.perf_counter()
+        if now - last[0] < 1.0:
+            return
+        last[0] = now
+        elapsed = now - started
+        remaining = elapsed * (1.0 - fraction) / fraction
+        start_of_line = '\r' if interactive else ''
+        print(f'{start_of_line}  {label}: {100 * fraction:5.1f} % '
+              f'({elapsed:.0f} s, about {remaining:.0f} s left)',
+              end='' if interactive and fraction < 1.0 else '\n', file=sys.stderr, flush=True)
+    return report
+
+
+def _write_csv(path: Path, results) -> None:
+    with open(path, 'w', newline='', encoding='utf-8') as stream:
+        writer = csv.writer(stream)
+        writer.writerow(['model', 'time_s', 'crushing_m', 'crushing_rate_m_s', *SUSPENSION_OUTPUTS])
+        for result in results:
+            columns = [result.outputs[name] for name in SUSPENSION_OUTPUTS]
+            for k, t in enumerate(result.time_s):
+                writer.writerow([result.model, f'{t:.6f}', f'{result.crushing_m[k]:.9g}',
+                                 f'{result.crushing_rate_m_s[k]:.9g}',
+                                 *(f'{column[k]:.9g}' for column in columns)])
+
+
+def _print_summary_table(summaries: dict) -> None:
+    header = (f'{"model":28s} {"method":9s} {"p_b min..max [bar]":>19s} {"p_t min..max [bar]":>19s} '
+              f'{"|q| max [kg/s]":>14s} {"M2 max":>7s} {"F ampl. [kN]":>12s} '
+              f'{"k_dyn [kN/m]":>12s} {"loss [deg]":>10s} {"x real time":>11s}')
+    print(header)
+    print('-' * len(header))
+    for name, s in summaries.items():
+        print(f'{name:28s} {s["method"]:9s} '
+              f'{s["p_bellow_min_Pa"] / 1e5:8.4f}..{s["p_bellow_max_Pa"] / 1e5:8.4f} '
+              f'{s["p_tank_min_Pa"] / 1e5:8.4f}..{s["p_tank_max_Pa"] / 1e5:8.4f} '
+              f'{s["mass_flow_abs_max_kg_s"]:14.5f} {s["mach_exit_max"]:7.4f} '
+              f'{s["force_amplitude_N"] / 1e3:12.3f} {s["dynamic_stiffness_N_m"] / 1e3:12.1f} '
+              f'{s["loss_angle_deg"]:10.2f} {s["real_time_factor"]:11.1f}')
+
+
+def command_simulate(args) -> int:
+    raw = read_config(args.config)
+    overrides = dict(args.set)
+    if args.pipe_length is not None:
+        overrides['pipe.length_m'] = args.pipe_length
+    names = _model_names(args.model) if args.model else [validate(raw, overrides)['model']]
+    signal = Sine(args.amplitude, args.frequency)
+    duration = args.cycles * signal.period_s
+    args.out_dir.mkdir(parents=True, exist_ok=True)
+    results, summaries = [], {}
+    for name in names:
+        model = build_model(validate(raw, {**overrides, 'model': name}))
+        result = simulate(model, signal, duration, args.step, args.method,
+                          progress=_progress_printer(name, args.quiet))
+        results.append(result)
+        summaries[name] = result.summary(signal.period_s)
+    csv_path = args.out_dir / 'timeseries.csv'
+    _write_csv(csv_path, results)
+    written = [csv_path]
+    if not args.no_plots:
+        from .plotting import plot_comparison, plot_simulation
+        length = validate(raw, overrides)['pipe.length_m']
+        title = f'{args.amplitude * 1e3:g} mm at {args.frequency:g} Hz, L_p = {length:g} m'
+
+        for result in results:
+            written.append(plot_simulation(result, args.out_dir / f'{result.model}.png',
+                                           f'{result.model}: {title}'))
+        written.append(plot_comparison(results, args.out_dir / 'comparison.png',
+                                       f'Last cycle, {title}', signal.period_s))
+    summary = {'excitation': {'amplitude_m': args.amplitude, 'frequency_Hz': args.frequency,
+                              'cycles': args.cycles, 'step_s': args.step},
+               'models': summaries}
+    if args.summary_json:
+        args.summary_json.parent.mkdir(parents=True, exist_ok=True)
+        args.summary_json.write_text(json.dumps(summary, indent=2) + '\n', encoding='utf-8')
+        written.append(args.summary_json)
+    _print_summary_table(summaries)
+    print('wrote ' + ', '.join(map(str, written)))
+    return 0
+
+
+def command_steady(args) -> int:
+    raw = read_config(args.config)
+    overrides = dict(args.set)
+    lengths = args.pipe_length or [validate(raw, overrides)['pipe.length_m']]
+    pipes = []
+    for length in lengths:
+        model = build_model(validate(raw, {**overrides, 'pipe.length_m': length,
+                                           'model': 'fanno_algebraic'}))
+        pipe = model.connectors[0].pipe
+        pipes.append(steady_characteristic(pipe, model.gas, model.initial_pressure_Pa,
+                                           model.initial_temperature_K,
+                                           pressure_ratios(args.points)))
+    for pipe in pipes:
+        choked = [p for p in pipe['points'] if p['choked']]
+        print(f'L_p = {pipe["pipe_length_m"]:g} m: lambda L/d = {pipe["friction_parameter"]:.4f}, '
+              f'critical p2/p0 = {pipe["critical_pressure_ratio"]:.6f}, choked flow = '
+              f'{choked[0]["mass_flow_fanno_kg_s"] if choked else math.nan:.5f} kg/s')
+    written = []
+    if args.json:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps({'pipes': pipes}, indent=2) + '\n', encoding='utf-8')
+        written.append(args.json)
+    if not args.no_plots:
+        from .plotting import plot_steady
+        args.out_dir.mkdir(parents=True, exist_ok=True)
+        p0 = validate(raw, overrides)['initial_pressure_Pa']
+        written.append(plot_steady(pipes, args.out_dir / 'steady.png',
+                                   f'Steady pipe flow from p0 = {p0 / 1e5:g} bar'))
+    if written:
+        print('wrote ' + ', '.join(map(str, written)))
+    return 0
+
+
+def command_keys(args) -> int:
+    for key in SCHEMA:
+        default = 'required' if key.required else (
+            'derived' if key.default is None else f'default {key.default!r}')
+        print(f'{key.path:48s} {key.accepted():32s} {default}\n    {key.description}')
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog='pneumatic-suspension',
+        description='Railway pneumatic suspension models (bellow, pipe, tank) after Docquier, '
+                    'Fisette and Jeanmart. SI units throughout.')
+    parser.add_argument('--version', action='version', version=f'%(prog)s {__version__}')
+    commands = parser.add_subparsers(dest='command', required=True, metavar='COMMAND')
+
+    sim = commands.add_parser(
+        'simulate', help='the paper\'s excitation test: a sinusoidal crushing of the bellow',
+        description='Drive the bellow with z(t) = A sin(2 pi f t) and integrate the selected '
+                    'models with the real-time fixed-step stepper (or the solve_ivp reference). '
+                    'Writes timeseries.csv, one PNG per model and comparison.png into --out-dir '
+                    'and prints a summary of the last cycle.')
+    _add_config_options(sim)
+    sim.add_argument('--model', metavar='NAME|all',
+                     help='model(s) to run, comma-separated: ' + ', '.join(MODEL_NAMES)
+                          + '; all = the four pipe models (default: the configuration\'s model)')
+    sim.add_argument('--frequency', type=float, default=1.0, metavar='HZ',
+                     help='excitation frequency f [Hz] (default 1; the paper also runs 10)')
+    sim.add_argument('--amplitude', type=float, default=0.02, metavar='M',
+                     help='crushing semi-amplitude A [m] (default 0.02, the paper\'s 20 mm)')
+    sim.add_argument('--cycles', type=int, default=5, metavar='N',
+                     help='number of excitation periods to simulate (default 5); the summary '
+                          'evaluates the last one')
+    sim.add_argument('--step', type=float, default=1e-3, metavar='S',
+                     help='fixed integration step and output interval [s] (default 0.001, 1 kHz)')
+    sim.add_argument('--method', choices=METHODS, default='auto',
+                     help='auto: the L-stable ROS2 for models that can be stiff (all of them '
+                          'today), RK4 otherwise; rk4: explicit 4th order, for non-stiff cases; '
+                          'reference: scipy solve_ivp at rtol 1e-10')
+    sim.add_argument('--out-dir', type=Path, default=Path('out/simulate'), metavar='DIR',
+                     help='directory for the CSV and the figures (default out/simulate)')
+    sim.add_argument('--summary-json', type=Path, metavar='PATH',
+                     help='write the last-cycle summary per model as JSON')
+    sim.add_argument('--no-plots', action='store_true', help='skip the PNG figures')
+    sim.add_argument('--quiet', action='store_true', help='no progress output')
+    sim.set_defaults(run=command_simulate)
+
+    steady = commands.add_parser(
+        'steady', help='steady flow of one pipe against the pressure ratio (the paper\'s Fig. 6)',
+        description='Mass flow of the incompressible (Eq. 7) and exact Fanno (Eqs. 10-16) '
+                    'models and the Fanno exit Mach number against p2/p0, the upstream '
+                    'reservoir at the configuration\'s initial pressure and temperature.')
+    _add_config_options(steady)
+    steady.add_argument('--points', type=int, default=101, metavar='N',
+                        help='number of pressure ratios in (0, 1] (default 101)')
+    steady.add_argument('--json', type=Path, metavar='PATH', help='write the curves as JSON')
+    steady.add_argument('--out-dir', type=Path, default=Path('out/steady'), metavar='DIR',
+                        help='directory for steady.png (default out/steady)')
+    steady.add_argument('--no-plots', action='store_true', help='skip the PNG figure')
+    steady.set_defaults(run=command_steady)
+
+    keys = commands.add_parser('keys', help='list every configuration key with its unit and range')
+    keys.set_defaults(run=command_keys)
+    return parser
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.run(args)
+    except (ConfigError, FileNotFoundError, ValueError) as error:
+        print(f'pneumatic-suspension {args.command}: error: {error}', file=sys.stderr)
+        return 2
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,99 @@
+"""Figures of simulations and steady characteristics (matplotlib, headless).
+
+Matplotlib is imported here only, and only when a figure is asked for, so
+the physics and the nodes do not need it.
+"""
+from pathlib import Path
+from typing import Sequence
+
+from .simulation import SimulationResult
+
+_PANELS = (
+    ('pressure', 'pressure [bar]'),
+    ('pipe_mass_flow_kg_s', 'pipe mass flow q_tb [kg/s]'),
+    ('pipe_exit_mach', 'exit Mach number [-]'),
+    ('bellow_force_N', 'bellow force [kN]'),
+)
+
+
+def _pyplot():
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    return plt
+
+
+def plot_simulation(result: SimulationResult, path: Path, title: str) -> Path:
+    """Bellow and tank pressure, mass flow, exit Mach number and force against time."""
+    plt = _pyplot()
+    fig, axes = plt.subplots(len(_PANELS), 1, sharex=True, figsize=(9, 10))
+    t, out = result.time_s, result.outputs
+    axes[0].plot(t, out['bellow_pressure_Pa'] / 1e5, label='bellow')
+    axes[0].plot(t, out['tank_pressure_Pa'] / 1e5, '--', label='tank')
+    axes[1].plot(t, out['pipe_mass_flow_kg_s'])
+    axes[2].plot(t, out['pipe_exit_mach'])
+    axes[3].plot(t, out['bellow_force_N'] / 1e3)
+    for ax, (_, label) in zip(axes, _PANELS):
+        ax.set_ylabel(label)
+        ax.grid(True, alpha=0.3)
+    axes[0].legend(loc='upper right')
+    axes[-1].set_xlabel('time [s]')
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_comparison(results: Sequence[SimulationResult], path: Path, title: str,
+                    last_period_s: float = None) -> Path:
+    """The selected models on common axes (the paper's comparison figures), last cycle only."""
+    plt = _pyplot()
+    fig, axes = plt.subplots(2, 2, figsize=(12, 8))
+    panels = (('bellow_pressure_Pa', 'bellow pressure [bar]', 1e-5),
+              ('tank_pressure_Pa', 'tank pressure [bar]', 1e-5),
+              ('pipe_mass_flow_kg_s', 'pipe mass flow q_tb [kg/s]', 1.0),
+              ('bellow_force_N', 'bellow force [kN]', 1e-3))
+    for ax, (name, label, scale) in zip(axes.flat, panels):
+        for result in results:
+            mask = result.last_cycle(last_period_s) if last_period_s else slice(None)
+            t = result.time_s[mask]
+            ax.plot(t - t[0], result.outputs[name][mask] * scale, label=result.model)
+        ax.set_ylabel(label)
+        ax.set_xlabel('time in the last cycle [s]' if last_period_s else 'time [s]')
+        ax.grid(True, alpha=0.3)
+    axes[0, 0].legend(fontsize='small')
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_steady(pipes: Sequence[dict], path: Path, title: str) -> Path:
+    """Mass flow of both laws and the Fanno exit Mach number against p2/p0 (the paper's Fig. 6)."""
+    plt = _pyplot()
+    fig, (ax_flow, ax_mach) = plt.subplots(2, 1, sharex=True, figsize=(8, 8))
+    for pipe in pipes:
+        points = pipe['points']
+        r = [p['pressure_ratio'] for p in points]
+        length = pipe['pipe_length_m']
+        line, = ax_flow.plot(r, [p['mass_flow_fanno_kg_s'] for p in points],
+                             label=f'Fanno, L = {length:g} m')
+        ax_flow.plot(r, [p['mass_flow_incompressible_kg_s'] for p in points], '--',
+                     color=line.get_color(), label=f'incompressible, L = {length:g} m')
+        ax_mach.plot(r, [p['mach_exit_fanno'] for p in points], color=line.get_color(),
+                     label=f'L = {length:g} m')
+        for ax in (ax_flow, ax_mach):
+            ax.axvline(pipe['critical_pressure_ratio'], color=line.get_color(), lw=0.8, ls=':')
+    ax_flow.set_ylabel('mass flow [kg/s]')
+    ax_mach.set_ylabel('Fanno exit Mach number M2 [-]')
+    ax_mach.set_xlabel('pressure ratio p2/p0 [-] (dotted: critical ratio)')
+    for ax in (ax_flow, ax_mach):
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize='small')
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

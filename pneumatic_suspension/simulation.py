@@ -1,0 +1,155 @@
+"""Offline runs: a model driven by an excitation, by the fixed-step stepper or the reference path.
+
+The same stepper the ROS node uses advances the model here; each step is
+given the excitation at both of its ends (cubic Hermite inputs), as in
+lockstep co-simulation. ``method='reference'`` integrates with
+``solve_ivp`` at tight tolerance instead, on the same output times.
+"""
+from dataclasses import dataclass, field
+import math
+import time
+from typing import Callable, Optional
+
+import numpy as np
+
+from .physics.model import SUSPENSION_OUTPUTS, Model
+from .physics.steppers import FixedStepStepper, solve_reference
+
+#: Integration choices of :func:`simulate`.
+METHODS = ('auto', 'rk4', 'ros2', 'reference')
+
+
+@dataclass
+class SimulationResult:
+    """Time series of one model under one excitation.
+
+    Attributes
+    ----------
+    model : str
+    method : str
+        The integration method actually used.
+    step_s : float
+        Output interval, and the fixed step of the stepper, [s].
+    time_s, crushing_m, crushing_rate_m_s : numpy.ndarray
+    outputs : dict of numpy.ndarray
+        The model's outputs (:data:`SUSPENSION_OUTPUTS`) at every output time.
+    wall_time_s : float
+        Wall-clock time of the integration alone, [s].
+    """
+
+    model: str
+    method: str
+    step_s: float
+    time_s: np.ndarray
+    crushing_m: np.ndarray
+    crushing_rate_m_s: np.ndarray
+    outputs: dict = field(default_factory=dict)
+    wall_time_s: float = math.nan
+
+    @property
+    def real_time_factor(self) -> float:
+        """Simulated seconds per wall-clock second."""
+        return float(self.time_s[-1] - self.time_s[0]) / self.wall_time_s
+
+    def last_cycle(self, period_s: float) -> np.ndarray:
+        """Boolean mask of the samples in the last excitation period."""
+        return self.time_s >= self.time_s[-1] - period_s * (1.0 - 1e-9)
+
+    def summary(self, period_s: float) -> dict:
+        """The last excitation cycle in numbers (the ``--summary-json`` entries).
+
+        ``pressure_ratio_min`` is the smallest ratio of the lower to the
+        higher chamber pressure; ``dynamic_stiffness_N_m`` and
+        ``loss_angle_deg`` are the modulus and argument of the first
+        harmonic of the force over that of the crushing.
+        """
+        mask = self.last_cycle(period_s)
+        out = {name: values[mask] for name, values in self.outputs.items()}
+        p_b, p_t = out['bellow_pressure_Pa'], out['tank_pressure_Pa']
+        force = out['bellow_force_N']
+        stiffness, loss_angle = first_harmonic_ratio(
+            self.time_s[mask], self.crushing_m[mask], force, period_s)
+        return {
+            'pressure_ratio_min': float(np.min(np.minimum(p_b, p_t) / np.maximum(p_b, p_t))),
+            'mach_exit_max': float(np.max(out['pipe_exit_mach'])),
+            'mass_flow_abs_max_kg_s': float(np.max(np.abs(out['pipe_mass_flow_kg_s']))),
+            'p_bellow_min_Pa': float(np.min(p_b)),
+            'p_bellow_max_Pa': float(np.max(p_b)),
+            'p_tank_min_Pa': float(np.min(p_t)),
+            'p_tank_max_Pa': float(np.max(p_t)),
+            'force_amplitude_N': float(0.5 * (np.max(force) - np.min(force))),
+            'force_mean_N': float(np.mean(force)),
+            'dynamic_stiffness_N_m': stiffness,
+            'loss_angle_deg': loss_angle,
+            'bellow_temperature_max_K': float(np.nanmax(out['bellow_temperature_K']))
+            if np.any(np.isfinite(out['bellow_temperature_K'])) else None,
+            'method': self.method,
+            'step_s': self.step_s,
+            'real_time_factor': self.real_time_factor,
+        }
+
+
+def first_harmonic_ratio(time_s, crushing_m, force_N, period_s) -> tuple[float, float]:
+    """``(|F1/z1|, arg(F1/z1))`` in [N/m] and [deg] over one period sampled uniformly."""
+    # Drop the duplicated end point of a closed period before the projection.
+    if len(time_s) > 1 and time_s[-1] - time_s[0] >= period_s * (1.0 - 1e-9):
+        time_s, crushing_m, force_N = time_s[:-1], crushing_m[:-1], force_N[:-1]
+    phasor = np.exp(-2j * np.pi * time_s / period_s)
+    z1 = np.sum(crushing_m * phasor)
+    f1 = np.sum(force_N * phasor)
+    if abs(z1) == 0.0:
+        return math.nan, math.nan
+    ratio = f1 / z1
+    return float(abs(ratio)), float(np.degrees(np.angle(ratio)))
+
+
+def simulate(model: Model, signal: Callable[[float], tuple], duration_s: float,
+             step_s: float = 1e-3, method: str = 'auto',
+             progress: Optional[Callable[[float], None]] = None) -> SimulationResult:
+    """Drive ``model`` by ``signal(t) -> (z, z_dot)`` for ``duration_s`` [s].
+
+    Parameters
+    ----------
+    model : Model
+    signal : callable
+        The imposed crushing [m] and its rate [m/s].
+    duration_s : float
+        [s], > 0.
+    step_s : float
+        Fixed step and output interval, [s], > 0.
+    method : str
+        One of :data:`METHODS`.
+    progress : callable, optional
+        Called with the completed fraction (0 to 1) from time to time.
+    """
+    if method not in METHODS:
+        raise ValueError(f'method {method!r}: choose one of {", ".join(METHODS)}')
+    if not (duration_s > 0.0 and step_s > 0.0):
+        raise ValueError(f'duration {duration_s!r} s and step {step_s!r} s must be > 0')
+    n = int(round(duration_s / step_s))
+    time_s = np.arange(n + 1) * step_s
+    motion = [signal(float(t)) for t in time_s]
+    x0 = model.initial_state(motion[0])
+    started = time.perf_counter()
+    if method == 'reference':
+        states = solve_reference(model, signal, time_s, x0).tolist()
+        used = 'reference'
+    else:
+        stepper = FixedStepStepper(model, x0, method=method)
+        used = stepper.method
+        states = [list(x0)]
+        report_every = max(n // 20, 1)
+        for k in range(n):
+            states.append(stepper.advance(step_s, motion[k], motion[k + 1]))
+            if progress is not None and (k + 1) % report_every == 0:
+                progress((k + 1) / n)
+        model.check_state(stepper.x)
+    wall = time.perf_counter() - started
+    columns = {name: np.empty(n + 1) for name in SUSPENSION_OUTPUTS}
+    for k, (t, x, u) in enumerate(zip(time_s, states, motion)):
+        values = model.outputs(float(t), x, u)
+        for name in SUSPENSION_OUTPUTS:
+            columns[name][k] = values[name]
+    z = np.array([m[0] for m in motion])
+    z_dot = np.array([m[1] for m in motion])
+    return SimulationResult(model.name, used, step_s, time_s, z, z_dot, columns, wall)

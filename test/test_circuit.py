@@ -1,0 +1,133 @@
+"""Chambers and circuits: conservation of mass and energy, isentropic limits, heat exchange."""
+import math
+
+from hypothesis import given, settings, strategies as st
+import numpy as np
+import pytest
+
+from pneumatic_suspension.config import MODEL_NAMES, build_model, load_model, validate
+from pneumatic_suspension.excitation import Sine
+from pneumatic_suspension.physics.chamber import Bellow, Chamber, WallHeatExchange
+from pneumatic_suspension.physics.circuit import PneumaticCircuit
+from pneumatic_suspension.physics.gas import PerfectGas
+from pneumatic_suspension.physics.pipe_models import PIPE_MODELS
+from pneumatic_suspension.physics.steppers import FixedStepStepper, solve_reference
+from pneumatic_suspension.simulation import simulate
+
+ADIABATIC = WallHeatExchange(0.0, 1.0, 293.0)
+
+
+def _closed_bellow_and_tank():
+    """Table 1's bellow and tank with no pipe between them: every port closed."""
+    bellow = Bellow('bellow', 11.6e-3, ADIABATIC, volume_gradient_m2=0.13, effective_area_m2=0.13)
+    tank = Chamber('tank', 27e-3, ADIABATIC)
+    return PneumaticCircuit([bellow, tank], [], PerfectGas(), 4e5, 293.0)
+
+
+def _run(model, signal, duration, step=1e-3):
+    stepper = FixedStepStepper(model, model.initial_state(signal(0.0)))
+    states = [list(stepper.x)]
+    n = int(round(duration / step))
+    for k in range(n):
+        states.append(stepper.advance(step, signal(k * step), signal((k + 1) * step)))
+    return np.arange(n + 1) * step, np.array(states)
+
+
+def test_closed_ports_conserve_every_chamber_mass_exactly():
+    model = _closed_bellow_and_tank()
+    _, states = _run(model, Sine(0.02, 5.0), 0.6)
+    assert np.all(states[:, 0] == states[0, 0])
+    assert np.all(states[:, 2] == states[0, 2])
+
+
+def test_closed_bellow_follows_the_isentrope():
+    model = _closed_bellow_and_tank()
+    signal = Sine(0.02, 5.0)
+    t = np.linspace(0.0, 0.4, 41)
+    gamma = model.gas.gamma
+    # The reference to its tolerance; the second-order ROS2 at 1 ms to 1e-4
+    # (its entropy drifts by about 3e-7 per cycle, far below any wall heat flow).
+    for states, tolerance in ((solve_reference(model, signal, t), 1e-8),
+                              (_run(model, signal, 0.4)[1][::10], 1e-4)):
+        invariants = [model.outputs(0.0, x, signal(tk))['bellow_pressure_Pa']
+                      * model.chambers[0].volume(signal(tk))[0] ** gamma
+                      for tk, x in zip(t, states)]
+        assert np.ptp(invariants) / invariants[0] < tolerance       # p V^gamma constant
+
+
+@pytest.mark.parametrize('name', list(PIPE_MODELS))
+def test_open_pipe_conserves_the_total_mass_to_round_off(name):
+    model = load_model(model=name)
+    _, states = _run(model, Sine(0.02, 10.0), 0.3)
+    total = states[:, 0] + states[:, 2]
+    assert np.max(np.abs(total / total[0] - 1)) < 1e-13
+
+
+@settings(max_examples=100, deadline=None)
+@given(name=st.sampled_from(list(PIPE_MODELS)),
+       p_bellow=st.floats(1.5e5, 8e5), p_tank=st.floats(1.5e5, 8e5),
+       T_bellow=st.floats(250.0, 400.0), T_tank=st.floats(250.0, 400.0),
+       q=st.floats(-0.3, 0.3), z=st.floats(-0.03, 0.03), z_dot=st.floats(-2.0, 2.0))
+def test_internal_energy_changes_only_by_the_bellow_work(name, p_bellow, p_tank, T_bellow,
+                                                         T_tank, q, z, z_dot):
+    """Eq. 5 bookkeeping: enthalpy leaving one chamber enters the other; only p dV remains."""
+    model = load_model(model=name)
+    gas = model.gas
+    volume_b, volume_rate_b = model.chambers[0].volume((z, z_dot))
+    x = [gas.mass(p_bellow, T_bellow, volume_b), T_bellow,
+         gas.mass(p_tank, T_tank, 27e-3), T_tank] + [q] * model.connectors[0].state_size
+    dx = model.rhs(0.0, x, (z, z_dot))
+    energy_rate = gas.cv * (dx[0] * x[1] + x[0] * dx[1] + dx[2] * x[3] + x[2] * dx[3])
+    assert energy_rate == pytest.approx(-p_bellow * volume_rate_b,
+                                        rel=1e-9, abs=1e-9 * p_bellow * abs(volume_rate_b) + 1e-9)
+
+
+def test_wall_heat_exchange_relaxes_a_closed_tank_exponentially():
+    exchange = WallHeatExchange(10.0, 0.5, 293.0)
+    tank = Chamber('tank', 27e-3, exchange)
+    model = PneumaticCircuit([tank], [], PerfectGas(), 4e5, 350.0)
+    stepper = FixedStepStepper(model)
+    mass = stepper.x[0]
+    tau = mass * model.gas.cv / (10.0 * 0.5)
+    for _ in range(20000):
+        stepper.advance(1e-3, ())
+    expected = 293.0 + (350.0 - 293.0) * math.exp(-20.0 / tau)
+    assert stepper.x[1] == pytest.approx(expected, rel=1e-9)
+
+
+def test_adiabatic_chambers_heat_up_and_wall_exchange_bounds_it(table1_raw):
+    signal = Sine(0.02, 10.0)
+    temperatures = {}
+    for h in (0.0, 10.0):
+        model = build_model(validate(table1_raw, {
+            'model': 'fanno_differential', 'bellow.heat_transfer_coefficient_W_m2K': h,
+            'tank.heat_transfer_coefficient_W_m2K': h}))
+        result = simulate(model, signal, 4.0, 1e-3)
+        cycle_means = [np.mean(result.outputs['bellow_temperature_K'][k * 100:(k + 1) * 100])
+                       for k in range(40)]
+        temperatures[h] = cycle_means
+    adiabatic, cooled = temperatures[0.0], temperatures[10.0]
+    # Adiabatic: every cycle's mean temperature above the last (the pipe's
+    # dissipation stays in the gas).
+    assert all(b > a for a, b in zip(adiabatic[1:], adiabatic[2:]))
+    assert adiabatic[-1] > adiabatic[1] + 5.0
+    assert cooled[-1] < adiabatic[-1] - 1.0
+
+
+@pytest.mark.parametrize('name', MODEL_NAMES)
+def test_rest_is_an_equilibrium(name):
+    model = load_model(model=name)
+    x = model.initial_state()
+    derivative = model.rhs(0.0, x, (0.0, 0.0))
+    # Only the round-off of p = M R T / V: each state changes by less than
+    # 1e-12 of itself per second (1e-12 absolute for states that are zero).
+    for value, rate in zip(x, derivative):
+        assert abs(rate) < 1e-12 * max(abs(value), 1.0)
+
+
+def test_connector_must_name_existing_chambers():
+    from pneumatic_suspension.physics.pipe import PipeGeometry
+    from pneumatic_suspension.physics.pipe_models import FannoAlgebraicPipe
+    pipe = FannoAlgebraicPipe('pipe', PipeGeometry(1.0, 0.018, 0.03), PerfectGas(), 0, 3)
+    with pytest.raises(ValueError, match="connector 'pipe' names chamber 3"):
+        PneumaticCircuit([Chamber('tank', 0.01, ADIABATIC)], [pipe], PerfectGas(), 4e5, 293.0)

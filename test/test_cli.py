@@ -1,0 +1,93 @@
+"""The pneumatic-suspension command line, run in-process."""
+import csv
+import json
+
+import pytest
+
+from pneumatic_suspension.cli import main
+from pneumatic_suspension.physics.model import SUSPENSION_OUTPUTS
+from pneumatic_suspension.physics.pipe_models import PIPE_MODELS
+
+SUMMARY_KEYS = {'pressure_ratio_min', 'mach_exit_max', 'mass_flow_abs_max_kg_s',
+                'p_bellow_min_Pa', 'p_bellow_max_Pa', 'p_tank_min_Pa', 'p_tank_max_Pa',
+                'force_amplitude_N'}
+
+
+def test_simulate_all_writes_csv_figures_and_summary(tmp_path, capsys):
+    summary_path = tmp_path / 'summary.json'
+    code = main(['simulate', '--model', 'all', '--frequency', '10', '--cycles', '2',
+                 '--out-dir', str(tmp_path), '--summary-json', str(summary_path), '--quiet'])
+    assert code == 0
+    summary = json.loads(summary_path.read_text())
+    assert set(summary['models']) == set(PIPE_MODELS)
+    for name, entry in summary['models'].items():
+        assert SUMMARY_KEYS <= set(entry)
+        assert 0.0 < entry['pressure_ratio_min'] < 1.0
+        assert entry['p_bellow_min_Pa'] < 4e5 < entry['p_bellow_max_Pa']
+        assert 0.0 < entry['mach_exit_max'] <= 1.0
+    for name in PIPE_MODELS:
+        assert (tmp_path / f'{name}.png').stat().st_size > 10_000
+    assert (tmp_path / 'comparison.png').stat().st_size > 10_000
+    with open(tmp_path / 'timeseries.csv', newline='') as stream:
+        rows = list(csv.DictReader(stream))
+    assert set(rows[0]) == {'model', 'time_s', 'crushing_m', 'crushing_rate_m_s',
+                            *SUSPENSION_OUTPUTS}
+    assert len(rows) == 4 * 201
+    table = capsys.readouterr().out
+    for name in PIPE_MODELS:
+        assert name in table
+
+
+def test_simulate_pipe_length_and_set_override_the_configuration(tmp_path):
+    summaries = {}
+    for length in ('1.0', '0.5'):
+        path = tmp_path / f'{length}.json'
+        assert main(['simulate', '--model', 'oscillating_air_mass', '--frequency', '10',
+                     '--cycles', '2', '--pipe-length', length, '--no-plots', '--quiet',
+                     '--out-dir', str(tmp_path), '--summary-json', str(path)]) == 0
+        summaries[length] = json.loads(path.read_text())['models']['oscillating_air_mass']
+    # A shorter pipe carries more flow at 10 Hz (less inertia and friction).
+    assert summaries['0.5']['mass_flow_abs_max_kg_s'] > summaries['1.0']['mass_flow_abs_max_kg_s']
+
+
+def test_steady_writes_the_characteristic(tmp_path):
+    path = tmp_path / 'steady.json'
+    assert main(['steady', '--pipe-length', '1', '0.5', '--points', '21', '--json', str(path),
+                 '--out-dir', str(tmp_path)]) == 0
+    pipes = json.loads(path.read_text())['pipes']
+    assert [p['pipe_length_m'] for p in pipes] == [1.0, 0.5]
+    assert pipes[0]['critical_pressure_ratio'] < pipes[1]['critical_pressure_ratio']
+    for pipe in pipes:
+        points = pipe['points']
+        assert len(points) == 21
+        assert points[0]['pressure_ratio'] == 1.0 and points[0]['mass_flow_fanno_kg_s'] == 0.0
+        for point in points:
+            assert point['choked'] == (point['pressure_ratio'] <= pipe['critical_pressure_ratio'])
+            assert set(point) == {'pressure_ratio', 'mass_flow_incompressible_kg_s',
+                                  'mass_flow_fanno_kg_s', 'mach_exit_fanno', 'choked'}
+    assert (tmp_path / 'steady.png').stat().st_size > 10_000
+
+
+def test_bad_input_exits_2_with_a_message(tmp_path, capsys):
+    assert main(['simulate', '--model', 'magic', '--no-plots', '--out-dir', str(tmp_path)]) == 2
+    assert "--model 'magic'" in capsys.readouterr().err
+    assert main(['simulate', '--set', 'tank.volume_m3=-1', '--no-plots',
+                 '--out-dir', str(tmp_path)]) == 2
+    assert 'tank.volume_m3 = -1.0' in capsys.readouterr().err
+    assert main(['simulate', '--config', str(tmp_path / 'missing.yaml')]) == 2
+    assert 'missing.yaml' in capsys.readouterr().err
+
+
+@pytest.mark.parametrize('command', ['simulate', 'steady'])
+def test_help_explains_every_option_with_its_unit(command, capsys):
+    with pytest.raises(SystemExit) as done:
+        main([command, '--help'])
+    assert done.value.code == 0
+    text = capsys.readouterr().out
+    assert '--config' in text and '[m]' in text
+
+
+def test_keys_lists_the_schema(capsys):
+    assert main(['keys']) == 0
+    text = capsys.readouterr().out
+    assert 'pipe.length_m' in text and 'required' in text and '[m]' in text

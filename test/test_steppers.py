@@ -1,0 +1,182 @@
+"""The fixed-step stepper against the solve_ivp reference, its order, and its behaviour at rest."""
+import math
+
+import numpy as np
+import pytest
+
+from pneumatic_suspension.config import MODEL_NAMES, build_model, load_model, validate
+from pneumatic_suspension.excitation import Sine
+from pneumatic_suspension.physics.model import Model
+from pneumatic_suspension.physics.pipe_models import PIPE_MODELS
+from pneumatic_suspension.physics.steppers import FixedStepStepper, interpolate_inputs
+from pneumatic_suspension.simulation import simulate
+
+PRESSURES = ('bellow_pressure_Pa', 'tank_pressure_Pa')
+
+
+def _errors(name, frequency, cycles=3, step=1e-3):
+    """Stepper vs reference on the last cycle: (max pressure error / max pressure, peak flow error)."""
+    signal = Sine(0.02, frequency)
+    duration = cycles * signal.period_s
+    model = load_model(model=name)
+    fixed = simulate(model, signal, duration, step)
+    reference = simulate(model, signal, duration, step, method='reference')
+    mask = fixed.last_cycle(signal.period_s)
+    pressure_error = max(
+        np.max(np.abs(fixed.outputs[k][mask] - reference.outputs[k][mask]))
+        / np.max(reference.outputs[k][mask]) for k in PRESSURES)
+    flow_f = np.max(np.abs(fixed.outputs['pipe_mass_flow_kg_s'][mask]))
+    flow_r = np.max(np.abs(reference.outputs['pipe_mass_flow_kg_s'][mask]))
+    return pressure_error, abs(flow_f - flow_r) / flow_r
+
+
+@pytest.mark.parametrize('name', MODEL_NAMES)
+def test_stepper_meets_the_accuracy_target_on_the_papers_10_hz_case(name):
+    pressure_error, peak_flow_error = _errors(name, 10.0)
+    assert pressure_error < 0.005
+    assert peak_flow_error < 0.02
+
+
+@pytest.mark.parametrize('name', list(PIPE_MODELS))
+def test_stepper_meets_the_accuracy_target_at_1_hz(name):
+    pressure_error, peak_flow_error = _errors(name, 1.0, cycles=2)
+    assert pressure_error < 0.005
+    assert peak_flow_error < 0.02
+
+
+class _StiffScalar(Model):
+    """``y' = -k (y - cos t) - sin t``: solution ``cos t`` for any stiffness k."""
+
+    name = 'stiff_scalar'
+    state_names = ('y',)
+    stiff = True
+
+    def __init__(self, k):
+        self.k = k
+
+    def initial_state(self, inputs=(0.0, 0.0)):
+        return [1.0]
+
+    def rhs(self, t, x, inputs):
+        return [-self.k * (x[0] - math.cos(t)) - math.sin(t)]
+
+    def outputs(self, t, x, inputs):
+        return {'y': x[0]}
+
+
+class _Oscillator(_StiffScalar):
+    """``y'' = -y``: solution ``cos t``."""
+
+    name = 'oscillator'
+    state_names = ('y', 'v')
+    stiff = False
+
+    def __init__(self):
+        pass
+
+    def initial_state(self, inputs=(0.0, 0.0)):
+        return [1.0, 0.0]
+
+    def rhs(self, t, x, inputs):
+        return [x[1], -x[0]]
+
+
+def _final_error(model, method, step, t_end=0.5):
+    stepper = FixedStepStepper(model, method=method)
+    for _ in range(int(round(t_end / step))):
+        stepper.advance(step, ())
+    return abs(stepper.x[0] - math.cos(stepper.t))
+
+
+@pytest.mark.parametrize('model, method, order', [
+    (_Oscillator(), 'rk4', 4), (_StiffScalar(10.0), 'ros2', 2), (_Oscillator(), 'ros2', 2)])
+def test_methods_converge_at_their_order(model, method, order):
+    coarse, fine = _final_error(model, method, 0.005), _final_error(model, method, 0.0025)
+    assert math.log2(coarse / fine) == pytest.approx(order, abs=0.3)
+
+
+def test_ros2_is_stable_and_second_order_far_beyond_the_explicit_limit():
+    # k h = 1e4: RK4 blows up; ROS2 (L-stable, with f_t) follows the slow
+    # solution at second order, without the order reduction of stiff forcing.
+    stiff = _StiffScalar(1e7)
+    assert math.log2(_final_error(stiff, 'ros2', 2e-3) / _final_error(stiff, 'ros2', 1e-3)) \
+        == pytest.approx(2.0, abs=0.2)
+    assert _final_error(stiff, 'ros2', 1e-3) < 1e-4
+    blown_up = _final_error(stiff, 'rk4', 1e-3)
+    assert not blown_up < 1e3    # inf or NaN
+
+
+@pytest.mark.parametrize('name', ['incompressible_algebraic', 'fanno_algebraic'])
+def test_algebraic_models_come_to_rest_without_chatter(name, table1_raw):
+    """A held bellow with 100 Pa over the tank: the pressure difference decays to zero.
+
+    Its magnitude falls at every step (no chatter), it changes sign at most
+    once (an overshoot of the nonlinear step, below 1 % of the start), and it
+    reaches zero (no stall).
+    """
+    model = build_model(validate(table1_raw, {'model': name}))
+    x = model.initial_state()
+    x[0] *= 1.0 + 100.0 / 4e5          # 100 Pa more in the bellow
+    stepper = FixedStepStepper(model, x)
+    differences = []
+    for _ in range(1000):
+        out = model.outputs(0.0, stepper.advance(1e-3, (0.0, 0.0)), (0.0, 0.0))
+        differences.append(out['bellow_pressure_Pa'] - out['tank_pressure_Pa'])
+    magnitudes = [abs(d) for d in differences]
+    settled = [m for m in magnitudes if m > 1e-9]
+    assert all(b < a for a, b in zip(settled, settled[1:]))
+    sign_changes = sum(1 for a, b in zip(differences, differences[1:]) if a * b < 0)
+    assert sign_changes <= 1
+    assert -min(differences) < 1.0                       # overshoot below 1 % of 100 Pa
+    assert magnitudes[-1] < 1e-6                         # equilibrium reached
+
+
+def test_cubic_hermite_inputs_reproduce_a_cubic_motion():
+    def motion(t):
+        return (1 + 2 * t - 3 * t ** 2 + 0.5 * t ** 3, 2 - 6 * t + 1.5 * t ** 2)
+    dt = 0.3
+    for tau in (0.0, 0.1, 0.2, 0.3):
+        z, z_dot = interpolate_inputs(motion(0.0), motion(dt), dt, tau)
+        assert (z, z_dot) == pytest.approx(motion(tau), rel=1e-12)
+
+
+def test_first_order_hold_without_the_next_inputs():
+    assert interpolate_inputs((0.01, 0.5), None, 1e-3, 1e-3) == pytest.approx([0.0105, 0.5])
+
+
+def test_stepper_rejects_bad_steps_and_methods():
+    model = load_model(model='fanno_differential')
+    with pytest.raises(ValueError, match='method'):
+        FixedStepStepper(model, method='euler')
+    stepper = FixedStepStepper(model)
+    for bad in (0.0, -1e-3, math.nan):
+        with pytest.raises(ValueError, match='must be > 0'):
+            stepper.step(bad, 0.0, 0.0)
+    assert stepper.steps == 0 and stepper.t == 0.0
+
+
+def test_auto_method_follows_stiffness():
+    assert FixedStepStepper(load_model(model='fanno_algebraic')).method == 'ros2'
+    assert FixedStepStepper(_Oscillator()).method == 'rk4'
+
+
+@pytest.mark.parametrize('name', ['incompressible_differential', 'fanno_differential',
+                                  'oscillating_air_mass'])
+def test_short_pipes_make_the_differential_models_stiff(name, table1_raw):
+    # A 6 cm, 8 mm pipe: the air column's damping rate exceeds 1e4 1/s, past
+    # what RK4 can step at 1 ms; ROS2 stays on the reference.
+    model = build_model(validate(table1_raw, {'model': name, 'pipe.length_m': 0.0625,
+                                              'pipe.diameter_m': 0.0078125,
+                                              'bellow.volume_m3': 0.015625}))
+    signal = Sine(0.03, 1.0)
+    ros2 = simulate(model, signal, 1.0, 1e-3, method='ros2')
+    reference = simulate(model, signal, 1.0, 1e-3, method='reference')
+    p_ros2 = ros2.outputs['bellow_pressure_Pa']
+    p_reference = reference.outputs['bellow_pressure_Pa']
+    assert np.max(np.abs(p_ros2 - p_reference)) < 0.005 * np.max(p_reference)
+    if name == 'incompressible_differential':
+        stepper = FixedStepStepper(model, model.initial_state(signal(0.0)), method='rk4')
+        with pytest.raises((ArithmeticError, ValueError)):
+            for k in range(1000):
+                model.check_state(stepper.advance(1e-3, signal(k * 1e-3),
+                                                  signal((k + 1) * 1e-3)))
