@@ -21,6 +21,7 @@ setup(
     install_requires=[
         'numpy>=1.24,<3',
         'scipy>=1.10,<2',
+        'numba>=0.59,<1',
         'PyYAML>=6.0,<7',
     ],
     extras_require={

@@ -11,9 +11,9 @@ For every model, on the paper's 10 Hz case (20 mm, Table 1):
   1 ms, timed in the same run;
 * the Fanno fast path (tabulated) against the exact solver, per call.
 
-Timings are the best of ``--repeats`` runs (the least disturbed by the
-machine); everything is measured in this run, on this machine, and printed
-with the machine's description. Usage:
+Timings are the best of ``--repeats`` runs of at least 5000 steps (the
+least disturbed by the machine); everything is measured in this run, on
+this machine, and printed with the machine's description. Usage:
 
     python bench/bench_physics.py [--repeats 5] [--json out/bench_physics.json]
 """
@@ -37,6 +37,7 @@ from pneumatic_suspension.physics.steppers import FixedStepStepper, solve_refere
 PRESSURE_TARGET, FLOW_TARGET = 0.005, 0.02
 STEP_LADDER_S = (1e-3, 2e-3, 2.5e-3, 4e-3, 5e-3)
 FREQUENCY_HZ, AMPLITUDE_M, CYCLES = 10.0, 0.02, 5
+TIMED_STEPS = 5000
 
 
 def machine() -> dict:
@@ -90,10 +91,14 @@ def bench_model(name, repeats):
     for step in STEP_LADDER_S:
         times = np.arange(int(round(duration / step)) + 1) * step
         reference = solve_reference(model, signal, times)
-        states, wall, method = best_of(repeats, lambda: fixed_step_run(model, signal, step, duration))
+        states, _, method = fixed_step_run(model, signal, step, duration)
         pressure_error, flow_error = map(float, errors(model, signal, times, states, reference))
-        rows.append({'step_s': step, 'method': method, 'us_per_step': 1e6 * wall / (len(times) - 1),
-                     'real_time_factor': duration / wall, 'pressure_error': pressure_error,
+        # Timed over at least TIMED_STEPS steps: short runs are at the mercy of the machine.
+        timed = max(duration, TIMED_STEPS * step)
+        _, wall, _ = best_of(repeats, lambda: fixed_step_run(model, signal, step, timed))
+        rows.append({'step_s': step, 'method': method,
+                     'us_per_step': 1e6 * wall / int(round(timed / step)),
+                     'real_time_factor': timed / wall, 'pressure_error': pressure_error,
                      'peak_flow_error': flow_error,
                      'meets_target': bool(pressure_error < PRESSURE_TARGET
                                           and flow_error < FLOW_TARGET)})
@@ -110,6 +115,10 @@ def bench_solve_ivp(model, signal, duration, target_row, repeats):
     times = np.arange(int(round(duration / 1e-3)) + 1) * 1e-3
     reference = solve_reference(model, signal, times)
     x0 = np.asarray(model.initial_state(signal(0.0)))
+    # Timed like the stepper, over the same simulated time (solve_ivp's cost
+    # grows with it; its error is checked on the accuracy run).
+    timed = max(duration, TIMED_STEPS * 1e-3)
+    timed_times = np.arange(int(round(timed / 1e-3)) + 1) * 1e-3
 
     def fun(t, x):
         return model.rhs(t, x.tolist(), signal(t))
@@ -117,17 +126,18 @@ def bench_solve_ivp(model, signal, duration, target_row, repeats):
     for rtol in (1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9):
         atol = rtol * 1e-2 * np.maximum(np.abs(x0), 1e-3)
 
-        def run():
+        def run(t_end, t_eval):
             started = time.perf_counter()
-            result = solve_ivp(fun, (0.0, duration), x0, method='LSODA', t_eval=times,
+            result = solve_ivp(fun, (0.0, t_end), x0, method='LSODA', t_eval=t_eval,
                                rtol=rtol, atol=atol)
             return result.y.T, time.perf_counter() - started
 
-        states, wall = best_of(repeats, run)
+        states, _ = run(duration, times)
         pressure_error, flow_error = map(float, errors(model, signal, times, states, reference))
         if (pressure_error <= target_row['pressure_error']
                 and flow_error <= max(target_row['peak_flow_error'], 1e-6)):
-            return {'rtol': rtol, 'real_time_factor': duration / wall,
+            _, wall = best_of(repeats, lambda: run(timed, timed_times))
+            return {'rtol': rtol, 'real_time_factor': timed / wall,
                     'pressure_error': pressure_error, 'peak_flow_error': flow_error}
     return None
 

@@ -16,7 +16,7 @@ def _force_of(name, signal, cycles=4):
 
 def test_berg_parameters_from_the_geometry_are_the_linearised_air_system():
     model = load_model(model='equivalent_mechanical')
-    p = model.parameters
+    p = model.berg
     gamma, p0, S = 1.4, 4e5, 0.13
     k_bellow = gamma * p0 * S * S / 11.6e-3
     assert p.parallel_stiffness_N_m == pytest.approx(gamma * p0 * S * S / (11.6e-3 + 27e-3))

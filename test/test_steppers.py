@@ -6,9 +6,10 @@ import pytest
 
 from pneumatic_suspension.config import MODEL_NAMES, build_model, load_model, validate
 from pneumatic_suspension.excitation import Sine
+from pneumatic_suspension.physics._jit import kernel
 from pneumatic_suspension.physics.model import Model
 from pneumatic_suspension.physics.pipe_models import PIPE_MODELS
-from pneumatic_suspension.physics.steppers import FixedStepStepper, interpolate_inputs
+from pneumatic_suspension.physics.steppers import FixedStepStepper, hold, interpolate_inputs
 from pneumatic_suspension.simulation import simulate
 
 PRESSURES = ('bellow_pressure_Pa', 'tank_pressure_Pa')
@@ -44,21 +45,33 @@ def test_stepper_meets_the_accuracy_target_at_1_hz(name):
     assert peak_flow_error < 0.02
 
 
+@kernel
+def _stiff_scalar_rhs(t, x, inputs, parameters):
+    derivative = np.empty(1)
+    derivative[0] = -parameters[0][0] * (x[0] - math.cos(t)) - math.sin(t)
+    return derivative
+
+
+@kernel
+def _oscillator_rhs(t, x, inputs, parameters):
+    derivative = np.empty(2)
+    derivative[0] = x[1]
+    derivative[1] = -x[0]
+    return derivative
+
+
 class _StiffScalar(Model):
     """``y' = -k (y - cos t) - sin t``: solution ``cos t`` for any stiffness k."""
 
     name = 'stiff_scalar'
     state_names = ('y',)
-    stiff = True
+    kernel = staticmethod(_stiff_scalar_rhs)
 
     def __init__(self, k):
-        self.k = k
+        self.parameters = (np.array([k]),)
 
     def initial_state(self, inputs=(0.0, 0.0)):
         return [1.0]
-
-    def rhs(self, t, x, inputs):
-        return [-self.k * (x[0] - math.cos(t)) - math.sin(t)]
 
     def outputs(self, t, x, inputs):
         return {'y': x[0]}
@@ -70,15 +83,13 @@ class _Oscillator(_StiffScalar):
     name = 'oscillator'
     state_names = ('y', 'v')
     stiff = False
+    kernel = staticmethod(_oscillator_rhs)
 
     def __init__(self):
-        pass
+        self.parameters = (np.zeros(1),)
 
     def initial_state(self, inputs=(0.0, 0.0)):
         return [1.0, 0.0]
-
-    def rhs(self, t, x, inputs):
-        return [x[1], -x[0]]
 
 
 def _final_error(model, method, step, t_end=0.5):
@@ -136,12 +147,14 @@ def test_cubic_hermite_inputs_reproduce_a_cubic_motion():
         return (1 + 2 * t - 3 * t ** 2 + 0.5 * t ** 3, 2 - 6 * t + 1.5 * t ** 2)
     dt = 0.3
     for tau in (0.0, 0.1, 0.2, 0.3):
-        z, z_dot = interpolate_inputs(motion(0.0), motion(dt), dt, tau)
+        z, z_dot = interpolate_inputs(np.array(motion(0.0)), np.array(motion(dt)), dt, tau)
         assert (z, z_dot) == pytest.approx(motion(tau), rel=1e-12)
 
 
 def test_first_order_hold_without_the_next_inputs():
-    assert interpolate_inputs((0.01, 0.5), None, 1e-3, 1e-3) == pytest.approx([0.0105, 0.5])
+    start = np.array([0.01, 0.5, -0.02, 0.0])
+    end = hold(start, 1e-3)
+    assert interpolate_inputs(start, end, 1e-3, 0.5e-3) == pytest.approx([0.01025, 0.5, -0.02, 0])
 
 
 def test_stepper_rejects_bad_steps_and_methods():

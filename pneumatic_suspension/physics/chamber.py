@@ -14,6 +14,9 @@ leaving takes the chamber's own ``c_p T``.
 from dataclasses import dataclass
 import math
 
+import numpy as np
+
+from ._jit import kernel
 from .gas import PerfectGas
 
 #: Default inner-wall heat transfer coefficient [W/(m^2 K)]: free to mildly
@@ -60,6 +63,7 @@ class WallHeatExchange:
         return self.coefficient_W_m2K * self.area_m2 * (self.wall_temperature_K - temperature)
 
 
+@kernel
 def chamber_rates(cv: float, mass: float, temperature: float, pressure: float,
                   volume_rate: float, mass_inflow: float, enthalpy_inflow: float,
                   heat_inflow: float) -> tuple[float, float]:
@@ -102,6 +106,19 @@ def chamber_rates(cv: float, mass: float, temperature: float, pressure: float,
     return mass_inflow, temperature_rate
 
 
+@kernel
+def chamber_volume(row, inputs):
+    """``(V, dV/dt)`` [m^3, m^3/s] of a chamber row (:meth:`Chamber.row`) under the inputs.
+
+    ``V = V0 - (dV/dz) z`` for a bellow moved by the input pair
+    ``(z, z_dot)`` at ``row[2]``; constant for a tank (``row[2] < 0``).
+    """
+    index = int(row[2])
+    if index < 0:
+        return row[0], 0.0
+    return row[0] - row[1] * inputs[2 * index], -row[1] * inputs[2 * index + 1]
+
+
 @dataclass(frozen=True)
 class Chamber:
     """A rigid air volume: the auxiliary tank.
@@ -119,9 +136,21 @@ class Chamber:
     volume_m3: float
     heat_exchange: WallHeatExchange
 
+    #: Which input pair moves the chamber's wall; -1: none.
+    input_index = -1
+    #: ``dV/dz`` [m^2]; 0: rigid.
+    volume_gradient_m2 = 0.0
+
+    def row(self) -> np.ndarray:
+        """The chamber for the compiled circuit: ``[V0, dV/dz, input index, h A, T_wall]``."""
+        exchange = self.heat_exchange
+        return np.array([self.volume_m3, self.volume_gradient_m2, float(self.input_index),
+                         exchange.coefficient_W_m2K * exchange.area_m2,
+                         exchange.wall_temperature_K])
+
     def volume(self, inputs) -> tuple[float, float]:
         """``(V, dV/dt)`` [m^3, m^3/s] under the imposed motion ``inputs``."""
-        return self.volume_m3, 0.0
+        return chamber_volume(self.row(), np.asarray(inputs, dtype=float))
 
 
 @dataclass(frozen=True)
@@ -144,12 +173,6 @@ class Bellow(Chamber):
     volume_gradient_m2: float = 0.13
     effective_area_m2: float = 0.13
     input_index: int = 0
-
-    def volume(self, inputs) -> tuple[float, float]:
-        crushing = inputs[2 * self.input_index]
-        crushing_rate = inputs[2 * self.input_index + 1]
-        return (self.volume_m3 - self.volume_gradient_m2 * crushing,
-                -self.volume_gradient_m2 * crushing_rate)
 
     def force(self, pressure: float, atmospheric_pressure: float) -> float:
         """Eq. 3: ``F = A_e (p_b - p_a)`` [N]."""

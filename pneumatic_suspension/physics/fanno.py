@@ -21,7 +21,6 @@ Working variables, chosen for conditioning:
 References: A. H. Shapiro, *The dynamics and thermodynamics of compressible
 fluid flow*, Ronald Press, 1953, chapter 6.
 """
-from bisect import bisect_right
 from dataclasses import dataclass
 from functools import lru_cache
 import math
@@ -29,6 +28,8 @@ import math
 import numpy as np
 from scipy.interpolate import CubicSpline
 from scipy.optimize import brentq
+
+from ._jit import kernel
 
 #: Exit Mach numbers below this are treated with the low-Mach asymptote.
 _MACH_ASYMPTOTIC = 1e-7
@@ -262,10 +263,11 @@ class FannoFlowTable:
     Knots are exact solutions at exit Mach numbers ``M2 = k/n`` (no root
     finding on ``r``), joined by cubic splines of ``phi(s)`` and ``M2(s)``
     clamped to the exact low-Mach slopes at ``s = 0`` and, for ``phi``, to
-    zero slope at the choking point, where the flow stops growing. Evaluation is a
-    bisection and a cubic, about 30 times cheaper than :func:`solve_fanno`;
-    the relative error on the flow is below 1e-6 with the default 160 knots
-    (measured in ``test/test_fanno.py``).
+    zero slope at the choking point, where the flow stops growing. Evaluation
+    (:func:`table_value`) is a bisection and a cubic, a few hundred times
+    cheaper than :func:`solve_fanno`; the relative error on the flow is below
+    1e-6 for ``K`` up to 200 with the default 160 knots (measured in
+    ``test/test_fanno.py``).
 
     Parameters
     ----------
@@ -275,6 +277,15 @@ class FannoFlowTable:
         [-]
     knots : int
         Number of exit Mach intervals, >= 8.
+
+    Attributes
+    ----------
+    knots : numpy.ndarray
+        ``s`` at the knots, increasing from 0 to the choking ``s``.
+    flow_coefficients, mach_coefficients : numpy.ndarray
+        Per interval, the cubic's coefficients in ``s - knots[i]``, lowest
+        power first, shape ``(n + 1, 4)``: the last row, the constant choked
+        value, holds beyond the last knot.
     """
 
     def __init__(self, friction_parameter: float, gamma: float = 1.4, knots: int = 160):
@@ -292,8 +303,6 @@ class FannoFlowTable:
         self.gamma = gamma
         self.critical_pressure_ratio = 1.0 - s[-1] ** 2
         self.choked_normalized_mass_flow = float(phi[-1])
-        self._s_max = float(s[-1])
-        self._knots = s.tolist()
         # End conditions: at s = 0 the exact low-Mach slopes (phi -> s sqrt(2/(1+K)),
         # M2 -> s sqrt(2/(gamma (1+K)))), so the table keeps its relative accuracy
         # down to r -> 1; at the choking point phi stops growing (zero slope).
@@ -301,31 +310,41 @@ class FannoFlowTable:
         mach_slope_at_rest = flow_slope_at_rest / math.sqrt(gamma)
         flow_spline = CubicSpline(s, phi, bc_type=((1, flow_slope_at_rest), (1, 0.0)))
         mach_spline = CubicSpline(s, exit_mach, bc_type=((1, mach_slope_at_rest), 'not-a-knot'))
-        # Per-interval polynomial coefficients, lowest power first, as tuples
-        # of Python floats: scalar evaluation without numpy overhead.
-        self._flow_coefficients = [tuple(col[::-1]) for col in flow_spline.c.T.tolist()]
-        self._mach_coefficients = [tuple(col[::-1]) for col in mach_spline.c.T.tolist()]
-
-    def _interval(self, s: float) -> int:
-        return min(bisect_right(self._knots, s) - 1, len(self._flow_coefficients) - 1)
+        self.knots = s
+        self.flow_coefficients = _with_constant_tail(flow_spline.c, phi[-1])
+        self.mach_coefficients = _with_constant_tail(mach_spline.c, 1.0)
 
     def normalized_mass_flow(self, s: float) -> float:
         """``phi`` at ``s = sqrt(1 - p2/p0)`` in [0, 1]; constant once choked."""
-        if s >= self._s_max:
-            return self.choked_normalized_mass_flow
-        i = self._interval(s)
-        c0, c1, c2, c3 = self._flow_coefficients[i]
-        t = s - self._knots[i]
-        return c0 + t * (c1 + t * (c2 + t * c3))
+        return table_value(self.knots, self.flow_coefficients, s)
 
     def exit_mach(self, s: float) -> float:
         """``M2`` at ``s = sqrt(1 - p2/p0)``; 1 once choked."""
-        if s >= self._s_max:
-            return 1.0
-        i = self._interval(s)
-        c0, c1, c2, c3 = self._mach_coefficients[i]
-        t = s - self._knots[i]
-        return min(c0 + t * (c1 + t * (c2 + t * c3)), 1.0)
+        return min(table_value(self.knots, self.mach_coefficients, s), 1.0)
+
+
+def _with_constant_tail(spline_coefficients, end_value):
+    """Spline coefficients lowest power first, one row per interval, plus the constant tail."""
+    rows = np.asarray(spline_coefficients)[::-1].T
+    return np.ascontiguousarray(np.vstack([rows, [end_value, 0.0, 0.0, 0.0]]))
+
+
+@kernel
+def table_value(knots, coefficients, s):
+    """A tabulated function of :class:`FannoFlowTable` at ``s`` >= 0.
+
+    Parameters
+    ----------
+    knots : array, shape (n + 1,)
+    coefficients : array, shape (n + 1, 4)
+        Cubic per interval in ``s - knots[i]``, lowest power first; the last
+        row is the constant beyond ``knots[n]``.
+    s : float
+    """
+    i = max(np.searchsorted(knots, s, side='right') - 1, 0)
+    t = s - knots[i]
+    return (coefficients[i, 0] + t * (coefficients[i, 1]
+            + t * (coefficients[i, 2] + t * coefficients[i, 3])))
 
 
 @lru_cache(maxsize=64)

@@ -5,6 +5,8 @@ All quantities are SI: Pa, K, kg, m^3, J/(kg K), Pa s.
 from dataclasses import dataclass
 import math
 
+from ._jit import kernel
+
 #: Specific gas constant of dry air [J/(kg K)].
 R_AIR = 287.058
 #: Ratio of specific heats of air [-].
@@ -68,6 +70,7 @@ class PerfectGas:
         return math.sqrt(self.gamma * self.R * temperature)
 
 
+@kernel
 def air_viscosity(temperature: float) -> float:
     """Dynamic viscosity of air by Sutherland's law, [Pa s].
 

@@ -1,8 +1,8 @@
 """The interface every model offers to the steppers, the nodes and the tests.
 
-A model is a pure ODE ``dx/dt = rhs(t, x, inputs)``:
+A model is a pure ODE ``dx/dt = rhs(t, x, inputs)``, compiled (``kernel``):
 
-* ``x`` is a flat list of floats whose meaning ``state_names`` gives;
+* ``x`` is a flat array of floats whose meaning ``state_names`` gives;
 * ``inputs`` is the imposed motion, a flat sequence ``(z, z_dot)`` per
   bellow: crushing [m] (positive = compression) and crushing rate [m/s];
 * ``outputs(t, x, inputs)`` returns named physical quantities, each name
@@ -15,6 +15,8 @@ volumes, laminar equalisation near rest), so it defaults to true.
 """
 from abc import ABC, abstractmethod
 from typing import Sequence
+
+import numpy as np
 
 #: Output names shared by all single-airspring models (bellow-pipe-tank).
 SUSPENSION_OUTPUTS = (
@@ -43,9 +45,16 @@ class Model(ABC):
         Every chamber holds the configured initial pressure and temperature.
         """
 
-    @abstractmethod
-    def rhs(self, t: float, x: Sequence[float], inputs: Sequence[float]) -> list[float]:
+    #: The compiled right-hand side ``kernel(t, x, inputs, parameters)`` (module _jit),
+    #: arrays in and out; the steppers call it directly.
+    kernel = None
+    #: The model's data for :attr:`kernel`: a tuple of arrays.
+    parameters: tuple = ()
+
+    def rhs(self, t: float, x: Sequence[float], inputs: Sequence[float]) -> np.ndarray:
         """``dx/dt`` at time ``t`` [s], state ``x`` and inputs ``(z, z_dot, ...)``."""
+        return self.kernel(t, np.asarray(x, dtype=float), np.asarray(inputs, dtype=float),
+                           self.parameters)
 
     @abstractmethod
     def outputs(self, t: float, x: Sequence[float], inputs: Sequence[float]) -> dict[str, float]:

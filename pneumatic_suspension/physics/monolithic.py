@@ -6,10 +6,13 @@ serve as the fast, classical baselines the component models are compared with.
 from dataclasses import dataclass
 import math
 
+import numpy as np
+
+from ._jit import kernel
 from .chamber import Bellow, Chamber
 from .gas import P_ATMOSPHERIC, PerfectGas, air_viscosity
 from .model import Model
-from .pipe import LossLaw, PipeGeometry
+from .pipe import LossLaw, PipeGeometry, loss_pressure_drop
 
 
 @dataclass(frozen=True)
@@ -49,6 +52,31 @@ class AirspringGeometry:
         return air_viscosity(self.initial_temperature_K)
 
 
+@kernel
+def oscillating_air_mass_pressures(row, column_displacement, crushing):
+    """Eq. 2 for the bellow's and the tank's air: ``(p_b, p_t, V_b, V_t)`` [Pa, Pa, m^3, m^3].
+
+    ``row``: ``[p0, gamma, V_b0, dV_b/dz, V_t, A_p, ...]`` of :class:`OscillatingAirMass`.
+    """
+    p0, gamma, v_bellow0, gradient, v_tank0, area = row[0], row[1], row[2], row[3], row[4], row[5]
+    v_bellow = v_bellow0 - gradient * crushing - area * column_displacement
+    v_tank = v_tank0 + area * column_displacement
+    return (p0 * (v_bellow0 / v_bellow) ** gamma, p0 * (v_tank0 / v_tank) ** gamma,
+            v_bellow, v_tank)
+
+
+@kernel
+def oscillating_air_mass_rhs(t, x, inputs, parameters):
+    """Eq. 1: ``(y', y'')`` with the regularised loss law for the column's friction."""
+    row = parameters[0]
+    p_bellow, p_tank, _, _ = oscillating_air_mass_pressures(row, x[0], inputs[0])
+    loss = loss_pressure_drop(row[7] * x[1], row[11], row[12], row[8], row[9], row[10])
+    derivative = np.empty(2)
+    derivative[0] = x[1]
+    derivative[1] = ((p_tank - p_bellow) - loss) / row[6]
+    return derivative
+
+
 class OscillatingAirMass(Model):
     r"""Eqs. 1-3: the air column of the pipe as a rigid mass between two isentropic chambers.
 
@@ -67,39 +95,27 @@ class OscillatingAirMass(Model):
 
     name = 'oscillating_air_mass'
     state_names = ('column_displacement_m', 'column_velocity_m_s')
+    kernel = staticmethod(oscillating_air_mass_rhs)
 
     def __init__(self, geometry: AirspringGeometry):
         self.geometry = geometry
-        pipe = geometry.pipe
-        self._loss = LossLaw(pipe, pipe.lumped_loss)
-        self._density = geometry.initial_density
-        self._viscosity = geometry.initial_viscosity
-        self._area = pipe.area
-        self._column_mass_per_area = geometry.initial_density * pipe.length_m  # m_p / A_p
-        self._flow_per_velocity = geometry.initial_density * pipe.area          # q / y'
+        g, pipe = geometry, geometry.pipe
+        loss = LossLaw(pipe, pipe.lumped_loss)
+        density = g.initial_density
+        self.parameters = (np.array([
+            g.initial_pressure_Pa, g.gas.gamma, g.bellow.volume_m3, g.bellow.volume_gradient_m2,
+            g.tank.volume_m3, pipe.area,
+            density * pipe.length_m,           # m_p / A_p
+            density * pipe.area,               # q / y'
+            loss.laminar, loss.distributed, loss.lumped, density, g.initial_viscosity]),)
 
     def initial_state(self, inputs=(0.0, 0.0)):
         return [0.0, 0.0]
 
-    def _chamber_pressures(self, x, inputs):
-        """Eq. 2 for the bellow's and the tank's air: ``(p_b, p_t, V_b, V_t)``."""
-        g = self.geometry
-        gamma = g.gas.gamma
-        v_bellow = g.bellow.volume(inputs)[0] - self._area * x[0]
-        v_tank = g.tank.volume_m3 + self._area * x[0]
-        p_bellow = g.initial_pressure_Pa * (g.bellow.volume_m3 / v_bellow) ** gamma
-        p_tank = g.initial_pressure_Pa * (g.tank.volume_m3 / v_tank) ** gamma
-        return p_bellow, p_tank, v_bellow, v_tank
-
-    def rhs(self, t, x, inputs):
-        p_bellow, p_tank, _, _ = self._chamber_pressures(x, inputs)
-        loss = self._loss.pressure_drop(self._flow_per_velocity * x[1], self._density,
-                                        self._viscosity)
-        return [x[1], ((p_tank - p_bellow) - loss) / self._column_mass_per_area]   # Eq. 1
-
     def outputs(self, t, x, inputs):
         g = self.geometry
-        p_bellow, p_tank, v_bellow, v_tank = self._chamber_pressures(x, inputs)
+        p_bellow, p_tank, v_bellow, v_tank = oscillating_air_mass_pressures(
+            self.parameters[0], float(x[0]), float(inputs[0]))
         exponent = g.gas.gamma - 1.0
         return {
             'bellow_pressure_Pa': p_bellow,
@@ -107,8 +123,8 @@ class OscillatingAirMass(Model):
             # Isentropic: T V^(gamma - 1) constant.
             'bellow_temperature_K': g.initial_temperature_K * (g.bellow.volume_m3 / v_bellow) ** exponent,
             'tank_temperature_K': g.initial_temperature_K * (g.tank.volume_m3 / v_tank) ** exponent,
-            'pipe_mass_flow_kg_s': self._flow_per_velocity * x[1],
-            'pipe_exit_mach': abs(x[1]) / g.gas.speed_of_sound(g.initial_temperature_K),
+            'pipe_mass_flow_kg_s': self.parameters[0][7] * float(x[1]),
+            'pipe_exit_mach': abs(float(x[1])) / g.gas.speed_of_sound(g.initial_temperature_K),
             'bellow_force_N': g.bellow.force(p_bellow, g.atmospheric_pressure_Pa),   # Eq. 3
         }
 
@@ -175,6 +191,21 @@ class BergParameters:
             damping_exponent=2.0)
 
 
+@kernel
+def equivalent_mechanical_rhs(t, x, inputs, parameters):
+    """Berg's mass: ``M w'' = k2 (z - w) - c |w'|^beta sign(w')``.
+
+    ``parameters[0]``: ``[k2, c, beta, 1/M]``.
+    """
+    k2, c, beta, inverse_mass = parameters[0][0], parameters[0][1], parameters[0][2], parameters[0][3]
+    w, w_dot = x[0], x[1]
+    damper = c * abs(w_dot) ** beta
+    derivative = np.empty(2)
+    derivative[0] = w_dot
+    derivative[1] = (k2 * (inputs[0] - w) - math.copysign(damper, w_dot)) * inverse_mass
+    return derivative
+
+
 class EquivalentMechanical(Model):
     r"""Berg-type equivalent mechanical model (the paper's Ref. 3).
 
@@ -187,44 +218,38 @@ class EquivalentMechanical(Model):
 
     The ``A_e/S`` factor maps the forces of the volume coordinate ``S z`` to
     the force on the carbody; it is 1 for Table 1. The bellow pressure output
-    is ``p_a + F/A_e``; the model has no tank pressure, flow or Mach number
-    of its own: the tank pressure and flow outputs are those of the linear
-    air-column equivalent (``w`` maps to a displaced air volume ``S w``).
+    is ``p_a + F/A_e``; the model has no temperatures (NaN); its tank
+    pressure and flow outputs are those of the linear air-column equivalent
+    (``w`` maps to a displaced air volume ``S s w``).
     """
 
     name = 'equivalent_mechanical'
     state_names = ('mass_displacement_m', 'mass_velocity_m_s')
+    kernel = staticmethod(equivalent_mechanical_rhs)
 
     def __init__(self, geometry: AirspringGeometry, parameters: BergParameters = None):
         self.geometry = geometry
-        self.parameters = parameters or BergParameters.from_geometry(geometry)
-        p = self.parameters
+        self.berg = parameters or BergParameters.from_geometry(geometry)
+        p = self.berg
         g = geometry
+        self.parameters = (np.array([p.series_stiffness_N_m, p.damping_coefficient,
+                                     p.damping_exponent, 1.0 / p.mass_kg]),)
         self._force_scale = g.bellow.effective_area_m2 / g.bellow.volume_gradient_m2
         self._static_force = g.bellow.force(g.initial_pressure_Pa, g.atmospheric_pressure_Pa)
-        self._inverse_mass = 1.0 / p.mass_kg
         # The air-column equivalent: the mass position w in Berg coordinates
-        # is the displaced volume S w / s, s = V_t / (V_b + V_t).
+        # is the displaced volume S s w, s = V_t / (V_b + V_t).
         share = g.tank.volume_m3 / (g.bellow.volume_m3 + g.tank.volume_m3)
         self._displaced_volume_per_w = g.bellow.volume_gradient_m2 * share
 
     def initial_state(self, inputs=(0.0, 0.0)):
         return [inputs[0], 0.0]
 
-    def rhs(self, t, x, inputs):
-        p = self.parameters
-        w, w_dot = x
-        damper = p.damping_coefficient * abs(w_dot) ** p.damping_exponent
-        acceleration = (p.series_stiffness_N_m * (inputs[0] - w)
-                        - math.copysign(damper, w_dot)) * self._inverse_mass
-        return [w_dot, acceleration]
-
     def outputs(self, t, x, inputs):
-        g, p = self.geometry, self.parameters
-        z = inputs[0]
+        g, p = self.geometry, self.berg
+        z = float(inputs[0])
         force = self._static_force + self._force_scale * (
-            p.parallel_stiffness_N_m * z + p.series_stiffness_N_m * (z - x[0]))
-        displaced = self._displaced_volume_per_w * x[0]
+            p.parallel_stiffness_N_m * z + p.series_stiffness_N_m * (z - float(x[0])))
+        displaced = self._displaced_volume_per_w * float(x[0])
         tank_pressure = g.initial_pressure_Pa * (
             g.tank.volume_m3 / (g.tank.volume_m3 - displaced)) ** g.gas.gamma
         rho = g.initial_density
@@ -233,8 +258,8 @@ class EquivalentMechanical(Model):
             'tank_pressure_Pa': tank_pressure,
             'bellow_temperature_K': math.nan,
             'tank_temperature_K': math.nan,
-            'pipe_mass_flow_kg_s': -rho * self._displaced_volume_per_w * x[1],
-            'pipe_exit_mach': abs(self._displaced_volume_per_w * x[1] / g.pipe.area)
+            'pipe_mass_flow_kg_s': -rho * self._displaced_volume_per_w * float(x[1]),
+            'pipe_exit_mach': abs(self._displaced_volume_per_w * float(x[1]) / g.pipe.area)
             / g.gas.speed_of_sound(g.initial_temperature_K),
             'bellow_force_N': force,
         }

@@ -37,7 +37,8 @@ reservoir.
 from dataclasses import dataclass
 import math
 
-from .fanno import fanno_flow_table
+from ._jit import kernel
+from .fanno import fanno_flow_table, table_value
 from .friction import reynolds_number
 from .gas import PerfectGas, air_viscosity
 
@@ -83,6 +84,115 @@ class PipeGeometry:
         return math.inf if self.friction_factor == 0.0 else 64.0 / self.friction_factor
 
 
+# The loss law and the flow laws are kernels of floats (module _jit), shared
+# by the circuit's compiled right-hand side and the Python classes below.
+
+@kernel
+def loss_pressure_drop(mass_flow, density, viscosity, laminar, distributed, lumped):
+    """``dp_loss(q)`` [Pa] that drives the steady flow ``q`` [kg/s] (module docstring).
+
+    ``laminar``, ``distributed``, ``lumped``: the geometric factors of
+    :class:`LossLaw`, with ``R_lam = laminar mu/rho``, ``K_lambda =
+    distributed/rho``, ``K_zeta = lumped/rho``.
+    """
+    magnitude = abs(mass_flow)
+    friction = max(laminar * viscosity * magnitude, distributed * magnitude * magnitude)
+    return math.copysign(friction + lumped * magnitude * magnitude, mass_flow) / density
+
+
+@kernel
+def transition_pressure_drop(density, viscosity, laminar, distributed, lumped):
+    """The pressure drop [Pa] at which friction turns from laminar to turbulent."""
+    if distributed == 0.0:
+        return math.inf
+    q_t = laminar * viscosity / distributed           # R_lam / K_lambda
+    return (distributed + lumped) * q_t * q_t / density
+
+
+@kernel
+def laminar_mass_flow(pressure_difference, density, viscosity, laminar, lumped):
+    """Inverse of the laminar branch ``R_lam q + K_zeta q^2 = dp`` [kg/s] (stable form)."""
+    magnitude = abs(pressure_difference) * density
+    r_lam = laminar * viscosity
+    root = math.sqrt(r_lam * r_lam + 4.0 * lumped * magnitude)
+    return math.copysign(2.0 * magnitude / (r_lam + root), pressure_difference)
+
+
+@kernel
+def loss_mass_flow(pressure_difference, density, viscosity, laminar, distributed, lumped):
+    r"""The steady flow [kg/s] under ``dp = p_a - p_b`` [Pa]: Eq. 7, regularised.
+
+    .. math:: q = \mathrm{sign}(\Delta p)\sqrt{\frac{2\rho_p A_p^2 |\Delta p|}
+              {\lambda L_p/d_p + \zeta}}
+
+    above the transition; the laminar closed form below it.
+    """
+    if abs(pressure_difference) < transition_pressure_drop(density, viscosity, laminar,
+                                                          distributed, lumped):
+        return laminar_mass_flow(pressure_difference, density, viscosity, laminar, lumped)
+    return math.copysign(math.sqrt(abs(pressure_difference) * density / (distributed + lumped)),
+                         pressure_difference)
+
+
+@kernel
+def mean_density_and_viscosity(gas_constant, p_a, T_a, p_b, T_b):
+    """``(rho_p, mu)`` of the incompressible models: mean chamber density, viscosity at the mean T."""
+    return (0.5 * (p_a / T_a + p_b / T_b) / gas_constant,
+            air_viscosity(0.5 * (T_a + T_b)))
+
+
+@kernel
+def incompressible_algebraic_flow(gas_constant, laminar, distributed, lumped,
+                                  p_a, T_a, p_b, T_b):
+    """Eq. 7 (corrected, regularised): the steady flow [kg/s] from a to b."""
+    rho, mu = mean_density_and_viscosity(gas_constant, p_a, T_a, p_b, T_b)
+    return loss_mass_flow(p_a - p_b, rho, mu, laminar, distributed, lumped)
+
+
+@kernel
+def incompressible_flow_rate(gas_constant, laminar, distributed, lumped, area_over_length,
+                             p_a, T_a, p_b, T_b, mass_flow):
+    r"""Eq. 8: the air column's momentum balance, ``dq/dt`` [kg/s^2].
+
+    .. math:: \frac{dq}{dt} = \frac{A_p}{L_p}\left((p_a - p_b) - \Delta p_{loss}(q)\right)
+
+    with ``dp_loss`` the regularised loss law, whose turbulent branch is the
+    paper's ``(lambda L/d + zeta) q^2 sign(q) / (2 rho_p A_p^2)``.
+    """
+    rho, mu = mean_density_and_viscosity(gas_constant, p_a, T_a, p_b, T_b)
+    return area_over_length * ((p_a - p_b) - loss_pressure_drop(
+        mass_flow, rho, mu, laminar, distributed, lumped))
+
+
+@kernel
+def fanno_forward_flow(gas_constant, area, laminar, distributed, exit_loss, knots,
+                       coefficients, p_up, T_up, pressure_difference):
+    """Eqs. 10-16 from the reservoir at ``p_up`` [Pa], ``T_up`` [K] under ``dp`` [Pa] >= 0, [kg/s].
+
+    Below the transition Reynolds number, the laminar law with the Fanno
+    pipe's own exit loss (``exit_loss``, the lumped factor of ``zeta = 1``).
+    """
+    density = p_up / (gas_constant * T_up)
+    viscosity = air_viscosity(T_up)
+    if pressure_difference < transition_pressure_drop(density, viscosity, laminar, distributed,
+                                                      exit_loss):
+        return laminar_mass_flow(pressure_difference, density, viscosity, laminar, exit_loss)
+    s = math.sqrt(pressure_difference / p_up)
+    phi = table_value(knots, coefficients, s)
+    return phi * area * p_up / math.sqrt(gas_constant * T_up)
+
+
+@kernel
+def fanno_algebraic_flow(gas_constant, area, laminar, distributed, exit_loss, knots,
+                         coefficients, p_a, T_a, p_b, T_b):
+    """Eqs. 10-16: the steady flow [kg/s] from a to b, the higher pressure upstream."""
+    if p_a >= p_b:
+        return fanno_forward_flow(gas_constant, area, laminar, distributed, exit_loss, knots,
+                                  coefficients, p_a, T_a, p_a - p_b)
+    return -fanno_forward_flow(gas_constant, area, laminar, distributed, exit_loss, knots,
+                               coefficients, p_b, T_b, p_b - p_a)
+
+
 class LossLaw:
     """The regularised loss law of one pipe (module docstring), for any density and viscosity.
 
@@ -109,44 +219,21 @@ class LossLaw:
         self.laminar = 128.0 * pipe.length_m / (math.pi * pipe.diameter_m ** 4)   # [1/m^3]
         self.distributed = pipe.friction_parameter / (2.0 * area * area)           # [1/m^4]
         self.lumped = lumped_loss / (2.0 * area * area)                            # [1/m^4]
-        # Friction turns turbulent at q_t = R_lam/K_lambda = (laminar/distributed) mu.
-        self._transition_flow_per_viscosity = (
-            math.inf if self.distributed == 0.0 else self.laminar / self.distributed)
 
     def pressure_drop(self, mass_flow: float, density: float, viscosity: float) -> float:
-        """``dp_loss(q)`` [Pa] that drives the steady flow ``q`` [kg/s] at ``rho`` [kg/m^3], ``mu`` [Pa s]."""
-        magnitude = abs(mass_flow)
-        friction = max(self.laminar * viscosity * magnitude,
-                       self.distributed * magnitude * magnitude)
-        return math.copysign(friction + self.lumped * magnitude * magnitude,
-                             mass_flow) / density
+        """``dp_loss(q)`` [Pa] for ``q`` [kg/s] at ``rho`` [kg/m^3], ``mu`` [Pa s]."""
+        return loss_pressure_drop(mass_flow, density, viscosity, self.laminar,
+                                  self.distributed, self.lumped)
 
     def transition_pressure_drop(self, density: float, viscosity: float) -> float:
         """The pressure drop [Pa] at which friction turns from laminar to turbulent."""
-        q_t = self._transition_flow_per_viscosity * viscosity
-        return (self.distributed + self.lumped) * q_t * q_t / density
-
-    def laminar_mass_flow(self, pressure_difference: float, density: float,
-                          viscosity: float) -> float:
-        """Inverse of the laminar branch ``R_lam q + K_zeta q^2 = dp`` [kg/s] (stable form)."""
-        magnitude = abs(pressure_difference) * density
-        laminar = self.laminar * viscosity
-        root = math.sqrt(laminar * laminar + 4.0 * self.lumped * magnitude)
-        return math.copysign(2.0 * magnitude / (laminar + root), pressure_difference)
+        return transition_pressure_drop(density, viscosity, self.laminar, self.distributed,
+                                        self.lumped)
 
     def mass_flow(self, pressure_difference: float, density: float, viscosity: float) -> float:
-        r"""The steady flow [kg/s] under ``dp = p_a - p_b`` [Pa]: Eq. 7, regularised.
-
-        .. math:: q = \mathrm{sign}(\Delta p)\sqrt{\frac{2\rho_p A_p^2 |\Delta p|}
-                  {\lambda L_p/d_p + \zeta}}
-
-        above the transition; the laminar closed form below it.
-        """
-        if abs(pressure_difference) < self.transition_pressure_drop(density, viscosity):
-            return self.laminar_mass_flow(pressure_difference, density, viscosity)
-        return math.copysign(
-            math.sqrt(abs(pressure_difference) * density / (self.distributed + self.lumped)),
-            pressure_difference)
+        """Eq. 7, regularised: the steady flow [kg/s] under ``dp`` [Pa]."""
+        return loss_mass_flow(pressure_difference, density, viscosity, self.laminar,
+                              self.distributed, self.lumped)
 
 
 class IncompressiblePipeFlow:
@@ -163,28 +250,21 @@ class IncompressiblePipeFlow:
 
     def __init__(self, pipe: PipeGeometry, gas: PerfectGas):
         self.pipe = pipe
+        self.gas = gas
         self.loss = LossLaw(pipe, pipe.lumped_loss)
-        self._inverse_2R = 0.5 / gas.R
-        self._area_over_length = pipe.area / pipe.length_m
-
-    def _density_and_viscosity(self, p_a, T_a, p_b, T_b):
-        return self._inverse_2R * (p_a / T_a + p_b / T_b), air_viscosity(0.5 * (T_a + T_b))
+        self.area_over_length = pipe.area / pipe.length_m
 
     def algebraic(self, p_a: float, T_a: float, p_b: float, T_b: float) -> float:
         """Eq. 7 (corrected, regularised): the steady flow [kg/s] from a to b."""
-        rho, mu = self._density_and_viscosity(p_a, T_a, p_b, T_b)
-        return self.loss.mass_flow(p_a - p_b, rho, mu)
+        law = self.loss
+        return incompressible_algebraic_flow(self.gas.R, law.laminar, law.distributed,
+                                             law.lumped, p_a, T_a, p_b, T_b)
 
     def rate(self, p_a: float, T_a: float, p_b: float, T_b: float, mass_flow: float) -> float:
-        r"""Eq. 8: the air column's momentum balance, ``dq/dt`` [kg/s^2].
-
-        .. math:: \frac{dq}{dt} = \frac{A_p}{L_p}\left((p_a - p_b) - \Delta p_{loss}(q)\right)
-
-        with ``dp_loss`` the regularised loss law, whose turbulent branch is
-        the paper's ``(lambda L/d + zeta) q^2 sign(q) / (2 rho_p A_p^2)``.
-        """
-        rho, mu = self._density_and_viscosity(p_a, T_a, p_b, T_b)
-        return self._area_over_length * ((p_a - p_b) - self.loss.pressure_drop(mass_flow, rho, mu))
+        """Eq. 8: ``dq/dt`` [kg/s^2] of the air column carrying ``q`` [kg/s]."""
+        law = self.loss
+        return incompressible_flow_rate(self.gas.R, law.laminar, law.distributed, law.lumped,
+                                        self.area_over_length, p_a, T_a, p_b, T_b, mass_flow)
 
 
 class FannoPipeFlow:
@@ -208,31 +288,21 @@ class FannoPipeFlow:
         self.gas = gas
         self.table = fanno_flow_table(pipe.friction_parameter, gas.gamma)
         self.laminar = LossLaw(pipe, lumped_loss=1.0)
-        self._inverse_R = 1.0 / gas.R
-        self._flow_scale = pipe.area / math.sqrt(gas.R)      # q = phi A p0 / sqrt(R T0)
 
     def algebraic(self, p_a: float, T_a: float, p_b: float, T_b: float) -> float:
         """Eqs. 10-16: the steady flow [kg/s] from a to b."""
-        if p_a >= p_b:
-            return self._forward(p_a, T_a, p_a - p_b)
-        return -self._forward(p_b, T_b, p_b - p_a)
+        law = self.laminar
+        return fanno_algebraic_flow(self.gas.R, self.pipe.area, law.laminar, law.distributed,
+                                    law.lumped, self.table.knots, self.table.flow_coefficients,
+                                    p_a, T_a, p_b, T_b)
 
     def exit_mach(self, p_a: float, T_a: float, p_b: float, T_b: float) -> float:
         """The exit Mach number ``M2`` [-] of the steady flow (1 when choked)."""
-        p_up, T_up, p_down = (p_a, T_a, p_b) if p_a >= p_b else (p_b, T_b, p_a)
-        s = math.sqrt((p_up - p_down) / p_up)
-        return self.table.exit_mach(s)
-
-    def _forward(self, p_up, T_up, pressure_difference):
-        """Flow [kg/s] from the reservoir at ``p_up`` [Pa], ``T_up`` [K] under ``dp`` [Pa] >= 0."""
-        density = p_up * self._inverse_R / T_up
-        viscosity = air_viscosity(T_up)
-        if pressure_difference < self.laminar.transition_pressure_drop(density, viscosity):
-            return self.laminar.laminar_mass_flow(pressure_difference, density, viscosity)
-        s = math.sqrt(pressure_difference / p_up)
-        return self.table.normalized_mass_flow(s) * self._flow_scale * p_up / math.sqrt(T_up)
+        p_up, p_down = (p_a, p_b) if p_a >= p_b else (p_b, p_a)
+        return self.table.exit_mach(math.sqrt((p_up - p_down) / p_up))
 
 
+@kernel
 def fanno_differential_rate(delay: float, fanno_flow: float, mass_flow: float) -> float:
     r"""Eq. 17: ``dq/dt = alpha (q_F^2 sign(dp) - q^2 sign(q))`` [kg/s^2].
 

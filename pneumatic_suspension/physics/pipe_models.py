@@ -13,14 +13,52 @@ name                            state  equations
 ``fanno_algebraic``             --     Eqs. 10-16, tabulated, choking
 ``fanno_differential``          q      Eq. 17 with ``q_F`` of Eq. 16
 ==============================  =====  ==================================
-"""
-from .gas import PerfectGas
-from .pipe import (FannoPipeFlow, IncompressiblePipeFlow, PipeGeometry, column_mach,
-                   fanno_differential_rate, fanno_exit_mach_of_flow)
 
-#: Relative pressure perturbation for the flow sensitivities [-], and its floor [Pa].
-_SENSITIVITY_STEP = 1e-7
-_SENSITIVITY_FLOOR_PA = 1e-3
+For the compiled circuit each connector is a *kind* code and a row of
+parameters (:data:`PARAMETER_ROW`); :func:`connector_flow` is the one
+implementation of the four models, called both by the circuit's compiled
+right-hand side and by the Python methods of the classes here.
+"""
+import numpy as np
+
+from ._jit import kernel
+from .fanno import fanno_flow_table
+from .gas import PerfectGas
+from .pipe import (LossLaw, PipeGeometry, column_mach, fanno_algebraic_flow,
+                   fanno_differential_rate, fanno_exit_mach_of_flow,
+                   incompressible_algebraic_flow, incompressible_flow_rate)
+
+# Kind codes of the compiled circuit.
+INCOMPRESSIBLE_ALGEBRAIC, INCOMPRESSIBLE_DIFFERENTIAL, FANNO_ALGEBRAIC, FANNO_DIFFERENTIAL = range(4)
+
+#: Meaning of a connector's parameter row, in order.
+PARAMETER_ROW = ('gas_constant', 'area', 'area_over_length', 'laminar', 'distributed', 'lumped',
+                 'fanno_exit_loss', 'delay_per_kg')
+
+#: Number of Fanno table intervals of every connector (empty tables elsewhere).
+TABLE_KNOTS = 160
+
+
+@kernel
+def connector_flow(kind, row, knots, coefficients, p_a, T_a, p_b, T_b, q):
+    """``(flow a to b [kg/s], dq/dt [kg/s^2])`` of a connector of any kind.
+
+    ``q`` is the connector's state (its flow) for the differential kinds,
+    ignored by the algebraic ones, whose rate is 0.
+    """
+    R, area, area_over_length = row[0], row[1], row[2]
+    laminar, distributed, lumped, exit_loss, delay = row[3], row[4], row[5], row[6], row[7]
+    if kind == INCOMPRESSIBLE_ALGEBRAIC:
+        return incompressible_algebraic_flow(R, laminar, distributed, lumped,
+                                             p_a, T_a, p_b, T_b), 0.0
+    if kind == INCOMPRESSIBLE_DIFFERENTIAL:
+        return q, incompressible_flow_rate(R, laminar, distributed, lumped, area_over_length,
+                                           p_a, T_a, p_b, T_b, q)
+    q_fanno = fanno_algebraic_flow(R, area, laminar, distributed, exit_loss, knots, coefficients,
+                                   p_a, T_a, p_b, T_b)
+    if kind == FANNO_ALGEBRAIC:
+        return q_fanno, 0.0
+    return q, fanno_differential_rate(delay, q_fanno, q)
 
 
 class PipeConnector:
@@ -34,22 +72,36 @@ class PipeConnector:
     gas : PerfectGas
     upstream, downstream : int
         Indices of the chambers at ports a and b (flow positive from a to b).
+    delay_per_kg : float
+        ``alpha`` of Eq. 17, [1/kg] (the Fanno differential model only).
     """
 
     #: Name of the model in configurations.
     model = ''
+    #: Kind code in the compiled circuit.
+    kind = -1
     #: Number of state variables the connector adds.
     state_size = 0
-    #: Algebraic flow laws make the chambers' pressure equalisation stiff.
-    stiff = False
 
     def __init__(self, name: str, pipe: PipeGeometry, gas: PerfectGas, upstream: int,
-                 downstream: int):
+                 downstream: int, delay_per_kg: float = 1250.0):
         self.name = name
         self.pipe = pipe
         self.gas = gas
         self.upstream = upstream
         self.downstream = downstream
+        self.delay_per_kg = delay_per_kg
+        loss = LossLaw(pipe, pipe.lumped_loss)
+        exit_loss = LossLaw(pipe, 1.0).lumped
+        self.parameters = np.array([gas.R, pipe.area, pipe.area / pipe.length_m, loss.laminar,
+                                    loss.distributed, loss.lumped, exit_loss, delay_per_kg])
+        if 'fanno' in self.model:
+            self.table = fanno_flow_table(pipe.friction_parameter, gas.gamma, TABLE_KNOTS)
+            self.knots, self.coefficients = self.table.knots, self.table.flow_coefficients
+        else:
+            self.table = None
+            self.knots = np.zeros(TABLE_KNOTS + 1)
+            self.coefficients = np.zeros((TABLE_KNOTS + 1, 4))
 
     def __repr__(self):
         return (f'{type(self).__name__}({self.name!r}, {self.pipe!r}, '
@@ -62,32 +114,10 @@ class PipeConnector:
         return [0.0] * self.state_size
 
     def flow(self, p_a: float, T_a: float, p_b: float, T_b: float,
-             states) -> tuple[float, tuple[float, ...]]:
-        """``(q, d(states)/dt)``: the flow [kg/s] from a to b and the state rates."""
-        raise NotImplementedError
-
-    def sensitivities(self, p_a: float, T_a: float, p_b: float, T_b: float, states,
-                      response: float) -> tuple[float, float, float]:
-        """Forward differences of the connector's response for the stepper's Jacobian.
-
-        The response is the flow ``q`` of an algebraic connector, or the rate
-        ``dq/dt`` of a differential one (``response`` is its current value).
-        Returns ``(d/dp_a, d/dp_b, d/dq)``, the last 0 for an algebraic
-        connector.
-        """
-        def respond(p_a, p_b, states):
-            q, rates = self.flow(p_a, T_a, p_b, T_b, states)
-            return rates[0] if self.state_size else q
-
-        step = max(_SENSITIVITY_STEP * abs(p_a - p_b), _SENSITIVITY_FLOOR_PA)
-        d_pa = (respond(p_a + step, p_b, states) - response) / step
-        d_pb = (respond(p_a, p_b + step, states) - response) / step
-        if not self.state_size:
-            return d_pa, d_pb, 0.0
-        q = states[0]
-        q_step = max(_SENSITIVITY_STEP * abs(q), 1e-12)
-        d_q = (respond(p_a, p_b, (q + q_step,)) - response) / q_step
-        return d_pa, d_pb, d_q
+             q: float = 0.0) -> tuple[float, float]:
+        """``(q, dq/dt)``: the flow [kg/s] from a to b and, if differential, its rate."""
+        return connector_flow(self.kind, self.parameters, self.knots, self.coefficients,
+                              p_a, T_a, p_b, T_b, q)
 
     def exit_mach(self, p_a: float, T_a: float, p_b: float, T_b: float, q: float) -> float:
         """Mach number at the pipe exit for flow ``q`` [kg/s], [-]."""
@@ -100,69 +130,34 @@ class IncompressibleAlgebraicPipe(PipeConnector):
     """Eq. 7: the flow follows the pressure difference instantly (no pipe inertia)."""
 
     model = 'incompressible_algebraic'
-    stiff = True
-
-    def __init__(self, *args, **kwargs):
-        super().__init__(*args, **kwargs)
-        self._law = IncompressiblePipeFlow(self.pipe, self.gas)
-
-    def flow(self, p_a, T_a, p_b, T_b, states):
-        return self._law.algebraic(p_a, T_a, p_b, T_b), ()
+    kind = INCOMPRESSIBLE_ALGEBRAIC
 
 
 class IncompressibleDifferentialPipe(PipeConnector):
     """Eq. 8: the air column's momentum balance; the flow is a state."""
 
     model = 'incompressible_differential'
+    kind = INCOMPRESSIBLE_DIFFERENTIAL
     state_size = 1
-
-    def __init__(self, *args, **kwargs):
-        super().__init__(*args, **kwargs)
-        self._law = IncompressiblePipeFlow(self.pipe, self.gas)
-
-    def flow(self, p_a, T_a, p_b, T_b, states):
-        q = states[0]
-        return q, (self._law.rate(p_a, T_a, p_b, T_b, q),)
 
 
 class FannoAlgebraicPipe(PipeConnector):
     """Eqs. 10-16: steady compressible flow with friction, choking, both directions."""
 
     model = 'fanno_algebraic'
-    stiff = True
-
-    def __init__(self, *args, **kwargs):
-        super().__init__(*args, **kwargs)
-        self._law = FannoPipeFlow(self.pipe, self.gas)
-
-    def flow(self, p_a, T_a, p_b, T_b, states):
-        return self._law.algebraic(p_a, T_a, p_b, T_b), ()
+    kind = FANNO_ALGEBRAIC
 
     def exit_mach(self, p_a, T_a, p_b, T_b, q):
-        return self._law.exit_mach(p_a, T_a, p_b, T_b)
+        p_up, p_down = (p_a, p_b) if p_a >= p_b else (p_b, p_a)
+        return self.table.exit_mach(((p_up - p_down) / p_up) ** 0.5)
 
 
 class FannoDifferentialPipe(PipeConnector):
-    """Eq. 17: the Fanno flow reached through a delay on ``q^2``.
-
-    Parameters
-    ----------
-    delay_per_kg : float
-        ``alpha``, [1/kg], > 0 (Table 1: 1250).
-    """
+    """Eq. 17: the Fanno flow reached through a delay on ``q^2`` (``alpha``, Table 1: 1250 1/kg)."""
 
     model = 'fanno_differential'
+    kind = FANNO_DIFFERENTIAL
     state_size = 1
-
-    def __init__(self, *args, delay_per_kg: float = 1250.0, **kwargs):
-        super().__init__(*args, **kwargs)
-        self.delay_per_kg = delay_per_kg
-        self._law = FannoPipeFlow(self.pipe, self.gas)
-
-    def flow(self, p_a, T_a, p_b, T_b, states):
-        q = states[0]
-        q_fanno = self._law.algebraic(p_a, T_a, p_b, T_b)
-        return q, (fanno_differential_rate(self.delay_per_kg, q_fanno, q),)
 
     def exit_mach(self, p_a, T_a, p_b, T_b, q):
         """The Fanno exit Mach number of the pipe's own flow ``q`` (which lags ``q_F``)."""
