@@ -44,12 +44,16 @@ def _model_names(text: str) -> list[str]:
     return names
 
 
-def _add_config_options(parser):
+def _add_config_options(parser, several_pipe_lengths: bool = False):
     parser.add_argument('--config', type=Path, metavar='PATH',
                         help='YAML configuration (default: Table 1 of the paper, '
-                             'config/paper_table1.yaml); `pneumatic-suspension keys` lists its keys')
-    parser.add_argument('--pipe-length', type=float, metavar='M', nargs='+' if parser.prog.endswith('steady') else None,
-                        help='pipe length L_p [m], replacing the configuration\'s')
+                             'config/paper_table1.yaml); `pneumatic-suspension keys` lists '
+                             'its keys')
+    parser.add_argument('--pipe-length', type=float, metavar='M',
+                        nargs='+' if several_pipe_lengths else None,
+                        help='pipe length L_p [m], replacing the configuration\'s'
+                             + ('; several values give one curve each' if several_pipe_lengths
+                                else ''))
     parser.add_argument('--set', type=_parse_assignment, action='append', default=[],
                         metavar='KEY=VALUE',
                         help='override any configuration key, e.g. --set pipe.diameter_m=0.02 '
@@ -91,9 +95,10 @@ def _write_csv(path: Path, results) -> None:
 
 
 def _print_summary_table(summaries: dict) -> None:
-    header = (f'{"model":28s} {"method":9s} {"p_b min..max [bar]":>19s} {"p_t min..max [bar]":>19s} '
-              f'{"|q| max [kg/s]":>14s} {"M2 max":>7s} {"F ampl. [kN]":>12s} '
-              f'{"k_dyn [kN/m]":>12s} {"loss [deg]":>10s} {"x real time":>11s}')
+    header = (f'{"model":28s} {"method":9s} {"p_b min..max [bar]":>19s} '
+              f'{"p_t min..max [bar]":>19s} {"|q| max [kg/s]":>14s} {"M2 max":>7s} '
+              f'{"F ampl. [kN]":>12s} {"k_dyn [kN/m]":>12s} {"loss [deg]":>10s} '
+              f'{"x real time":>11s}')
     print(header)
     print('-' * len(header))
     for name, s in summaries.items():
@@ -231,7 +236,7 @@ def build_parser() -> argparse.ArgumentParser:
         description='Mass flow of the incompressible (Eq. 7) and exact Fanno (Eqs. 10-16) '
                     'models and the Fanno exit Mach number against p2/p0, the upstream '
                     'reservoir at the configuration\'s initial pressure and temperature.')
-    _add_config_options(steady)
+    _add_config_options(steady, several_pipe_lengths=True)
     steady.add_argument('--points', type=int, default=101, metavar='N',
                         help='number of pressure ratios in (0, 1] (default 101)')
     steady.add_argument('--json', type=Path, metavar='PATH', help='write the curves as JSON')

@@ -260,9 +260,9 @@ def build_model(c: dict) -> Model:
                         c['pipe.lumped_loss'])
     name = c['model']
     if name in PIPE_MODELS:
-        extra = {'delay_per_kg': c['pipe.fanno_delay_per_kg']} if name == 'fanno_differential' else {}
         # The paper's orientation: port a is the tank, port b the bellow, q = q_tb.
-        connector = PIPE_MODELS[name]("pipe", pipe, gas, upstream=1, downstream=0, **extra)
+        connector = PIPE_MODELS[name]('pipe', pipe, gas, upstream=1, downstream=0,
+                                      delay_per_kg=c['pipe.fanno_delay_per_kg'])
         return PneumaticCircuit([bellow, tank], [connector], gas, c['initial_pressure_Pa'],
                                 c['initial_temperature_K'], c['atmospheric_pressure_Pa'],
                                 name=name)

@@ -74,7 +74,8 @@ def test_missing_key_is_named(table1_raw):
 
 def test_unknown_key_is_named_with_the_known_ones(table1_raw):
     table1_raw['pipe']['lenght_m'] = 1.0
-    with pytest.raises(ConfigError, match=r"unknown key 'pipe.lenght_m'; known keys: .*pipe.length_m"):
+    with pytest.raises(ConfigError,
+                       match=r"unknown key 'pipe.lenght_m'; known keys: .*pipe.length_m"):
         validate(table1_raw)
 
 

@@ -2,12 +2,15 @@
 import math
 
 from hypothesis import given, settings, strategies as st
+import numpy as np
 import pytest
+from scipy.integrate import solve_ivp
 
 from pneumatic_suspension.physics.fanno import solve_fanno
 from pneumatic_suspension.physics.gas import air_viscosity
 from pneumatic_suspension.physics.pipe import (FannoPipeFlow, IncompressiblePipeFlow, LossLaw,
                                                PipeGeometry, fanno_exit_mach_of_flow)
+from pneumatic_suspension.physics.pipe_models import PIPE_MODELS
 
 RHO, MU = 4.7558, air_viscosity(293.0)
 
@@ -99,3 +102,21 @@ def test_exit_mach_of_a_flow_inverts_eq16(table1_pipe, air):
     mach = fanno_exit_mach_of_flow(air, q, table1_pipe.area, 293.0, 0.7 * 4e5)
     assert mach == pytest.approx(solution.exit_mach, rel=1e-10)
     assert fanno_exit_mach_of_flow(air, 10 * q, table1_pipe.area, 293.0, 0.7 * 4e5) == 1.0
+
+
+@pytest.mark.parametrize('differential, algebraic', [
+    ('incompressible_differential', 'incompressible_algebraic'),
+    ('fanno_differential', 'fanno_algebraic')])
+@pytest.mark.parametrize('p_bellow', [3.999e5, 3.9e5, 3.0e5, 1.0e5])
+def test_differential_models_relax_to_their_algebraic_counterpart(differential, algebraic,
+                                                                  p_bellow, table1_pipe, air):
+    """Under a held pressure difference (tank at 4 bar), dq/dt drives q to the algebraic flow."""
+    states = (4e5, 293.0, p_bellow, 293.0)
+    pipe_state = PIPE_MODELS[differential]('pipe', table1_pipe, air, 1, 0)
+    target = PIPE_MODELS[algebraic]('pipe', table1_pipe, air, 1, 0).flow(*states)[0]
+    result = solve_ivp(lambda t, q: [pipe_state.flow(*states, q[0])[1]], (0.0, 2.0), [0.0],
+                       method='LSODA', rtol=1e-10, atol=1e-14)
+    q_final = result.y[0, -1]
+    assert q_final == pytest.approx(target, rel=1e-6)
+    # Monotone approach from rest: no overshoot of the steady flow.
+    assert np.all(result.y[0] <= target * (1 + 1e-9))

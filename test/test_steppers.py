@@ -16,7 +16,7 @@ PRESSURES = ('bellow_pressure_Pa', 'tank_pressure_Pa')
 
 
 def _errors(name, frequency, cycles=3, step=1e-3):
-    """Stepper vs reference on the last cycle: (max pressure error / max pressure, peak flow error)."""
+    """Stepper vs reference, last cycle: (max pressure error / max pressure, peak flow error)."""
     signal = Sine(0.02, frequency)
     duration = cycles * signal.period_s
     model = load_model(model=name)

@@ -17,7 +17,7 @@ import math
 import numpy as np
 
 from ._jit import kernel
-from .gas import PerfectGas
+from .gas import PerfectGas  # noqa: F401 -- the doctests use it
 
 #: Default inner-wall heat transfer coefficient [W/(m^2 K)]: free to mildly
 #: forced convection of air, the range reported for airsprings and reservoirs

@@ -133,7 +133,7 @@ class PneumaticCircuit(Model):
         return tuple(names)
 
     def initial_state(self, inputs: Sequence[float] = (0.0, 0.0)) -> list[float]:
-        """Every chamber at the initial pressure and temperature for the bellow position of ``inputs``."""
+        """Every chamber at the initial pressure and temperature; bellows placed by ``inputs``."""
         state = []
         for chamber in self.chambers:
             volume, _ = chamber.volume(inputs)

@@ -178,7 +178,7 @@ class FannoSolution:
 
     def mass_flow(self, upstream_pressure: float, upstream_temperature: float,
                   area: float, gas_constant: float) -> float:
-        """Mass flow [kg/s] for stagnation ``p0`` [Pa], ``T0`` [K], pipe area [m^2], R [J/(kg K)]."""
+        """Mass flow [kg/s] for stagnation ``p0`` [Pa], ``T0`` [K], area [m^2], R [J/(kg K)]."""
         return (self.normalized_mass_flow * area * upstream_pressure
                 / math.sqrt(gas_constant * upstream_temperature))
 

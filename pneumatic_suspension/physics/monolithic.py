@@ -117,12 +117,13 @@ class OscillatingAirMass(Model):
         p_bellow, p_tank, v_bellow, v_tank = oscillating_air_mass_pressures(
             self.parameters[0], float(x[0]), float(inputs[0]))
         exponent = g.gas.gamma - 1.0
+        T0 = g.initial_temperature_K
         return {
             'bellow_pressure_Pa': p_bellow,
             'tank_pressure_Pa': p_tank,
             # Isentropic: T V^(gamma - 1) constant.
-            'bellow_temperature_K': g.initial_temperature_K * (g.bellow.volume_m3 / v_bellow) ** exponent,
-            'tank_temperature_K': g.initial_temperature_K * (g.tank.volume_m3 / v_tank) ** exponent,
+            'bellow_temperature_K': T0 * (g.bellow.volume_m3 / v_bellow) ** exponent,
+            'tank_temperature_K': T0 * (g.tank.volume_m3 / v_tank) ** exponent,
             'pipe_mass_flow_kg_s': self.parameters[0][7] * float(x[1]),
             'pipe_exit_mach': abs(float(x[1])) / g.gas.speed_of_sound(g.initial_temperature_K),
             'bellow_force_N': g.bellow.force(p_bellow, g.atmospheric_pressure_Pa),   # Eq. 3
@@ -197,7 +198,8 @@ def equivalent_mechanical_rhs(t, x, inputs, parameters):
 
     ``parameters[0]``: ``[k2, c, beta, 1/M]``.
     """
-    k2, c, beta, inverse_mass = parameters[0][0], parameters[0][1], parameters[0][2], parameters[0][3]
+    row = parameters[0]
+    k2, c, beta, inverse_mass = row[0], row[1], row[2], row[3]
     w, w_dot = x[0], x[1]
     damper = c * abs(w_dot) ** beta
     derivative = np.empty(2)

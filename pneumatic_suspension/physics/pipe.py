@@ -136,7 +136,7 @@ def loss_mass_flow(pressure_difference, density, viscosity, laminar, distributed
 
 @kernel
 def mean_density_and_viscosity(gas_constant, p_a, T_a, p_b, T_b):
-    """``(rho_p, mu)`` of the incompressible models: mean chamber density, viscosity at the mean T."""
+    """``(rho_p, mu)`` of the incompressible models: mean chamber density, mean-T viscosity."""
     return (0.5 * (p_a / T_a + p_b / T_b) / gas_constant,
             air_viscosity(0.5 * (T_a + T_b)))
 

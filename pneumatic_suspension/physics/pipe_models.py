@@ -29,7 +29,10 @@ from .pipe import (LossLaw, PipeGeometry, column_mach, fanno_algebraic_flow,
                    incompressible_algebraic_flow, incompressible_flow_rate)
 
 # Kind codes of the compiled circuit.
-INCOMPRESSIBLE_ALGEBRAIC, INCOMPRESSIBLE_DIFFERENTIAL, FANNO_ALGEBRAIC, FANNO_DIFFERENTIAL = range(4)
+INCOMPRESSIBLE_ALGEBRAIC = 0
+INCOMPRESSIBLE_DIFFERENTIAL = 1
+FANNO_ALGEBRAIC = 2
+FANNO_DIFFERENTIAL = 3
 
 #: Meaning of a connector's parameter row, in order.
 PARAMETER_ROW = ('gas_constant', 'area', 'area_over_length', 'laminar', 'distributed', 'lumped',

@@ -193,7 +193,7 @@ class FixedStepStepper:
 
     def step(self, dt: float, z: float, z_dot: float, z_next: Optional[float] = None,
              z_dot_next: Optional[float] = None) -> np.ndarray:
-        """One step of ``dt`` [s] of a single-bellow model driven by crushing ``z`` [m], rate ``z_dot`` [m/s].
+        """One step of ``dt`` [s] of a one-bellow model: crushing ``z`` [m], rate ``z_dot`` [m/s].
 
         ``z_next``, ``z_dot_next``: the motion at the end of the step, if known.
         """
