@@ -32,7 +32,8 @@ def test_loss_law_is_continuous_at_the_transition_reynolds_number(table1_pipe):
     assert below == pytest.approx(above, rel=1e-9)
     # The transition happens where 64/Re = lambda.
     reynolds = 4 * above / (math.pi * table1_pipe.diameter_m * MU)
-    assert reynolds == pytest.approx(64 / 0.03567, rel=1e-6)
+    assert reynolds == pytest.approx(table1_pipe.transition_reynolds, rel=1e-6)
+    assert table1_pipe.transition_reynolds == pytest.approx(64 / 0.03567)
 
 
 def test_regularised_law_has_a_finite_slope_at_rest(table1_pipe):

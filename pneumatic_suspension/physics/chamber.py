@@ -58,10 +58,6 @@ class WallHeatExchange:
     area_m2: float
     wall_temperature_K: float
 
-    def heat_flow(self, temperature: float) -> float:
-        """Heat flow into the gas [W] at gas temperature ``T`` [K]."""
-        return self.coefficient_W_m2K * self.area_m2 * (self.wall_temperature_K - temperature)
-
 
 @kernel
 def chamber_rates(cv: float, mass: float, temperature: float, pressure: float,
