@@ -15,6 +15,7 @@ setup(
         ('share/ament_index/resource_index/packages', ['resource/' + PACKAGE]),
         ('share/' + PACKAGE, ['package.xml']),
         ('share/' + PACKAGE + '/config', glob('config/*.yaml')),
+        ('share/' + PACKAGE + '/msg_defs', glob('msg_defs/*.yaml')),
     ],
     python_requires='>=3.10',
     # Declared once, here. Ranges are those tested on Python 3.11 and 3.12.
@@ -26,12 +27,18 @@ setup(
     ],
     extras_require={
         'plots': ['matplotlib>=3.7,<4'],
+        # ROS 2 Jazzy from PyPI wheels, for machines without a ROS installation.
+        # In a ROS 2 workspace these come from the distribution (package.xml).
+        'ros': ['ros-jazzy-rclpy[fastrtps]>=7.1,<8', 'ros-jazzy-std-msgs>=5.3,<6',
+                'ros-jazzy-sensor-msgs>=5.3,<6', 'ros-jazzy-geometry-msgs>=5.3,<6',
+                'ros-jazzy-std-srvs>=5.3,<6'],
         'test': ['pytest>=7.4,<10', 'hypothesis>=6.80,<7', 'matplotlib>=3.7,<4'],
     },
     zip_safe=True,
     entry_points={
         'console_scripts': [
             'pneumatic-suspension = pneumatic_suspension.cli:main',
+            'pneumatic_model_node = pneumatic_suspension.nodes.pneumatic_model_node:main',
         ],
     },
 )

@@ -1,4 +1,8 @@
-"""Shared fixtures: Table 1 and its models."""
+"""Shared fixtures: Table 1 and its models, and ROS 2 graphs for the node tests."""
+import itertools
+import os
+import time
+
 import pytest
 
 from pneumatic_suspension.config import read_config, validate
@@ -28,3 +32,62 @@ def air():
 @pytest.fixture
 def table1_pipe():
     return PipeGeometry(length_m=1.0, diameter_m=0.018, friction_factor=TABLE1_LAMBDA)
+
+
+# -- ROS 2 graphs in the test process ---------------------------------------
+# Each test gets its own rclpy context on a domain of this process and its own
+# namespace, so that parallel or leftover processes never cross-talk, and
+# discovery stays on this machine.
+os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+_graphs = itertools.count()
+
+
+def _domain_id() -> int:
+    return int(os.environ.get('ROS_DOMAIN_ID', 1 + os.getpid() % 100))
+
+
+class RosGraph:
+    """Nodes of one test, one executor, one namespace; spin until a condition holds."""
+
+    def __init__(self):
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context, domain_id=_domain_id())
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.namespace = f'/test_{os.getpid()}_{next(_graphs)}'
+        self.nodes = []
+
+    def add(self, node_class, **kwargs):
+        kwargs.setdefault('context', self.context)
+        kwargs.setdefault('namespace', self.namespace)
+        node = node_class(**kwargs)
+        self.executor.add_node(node)
+        self.nodes.append(node)
+        return node
+
+    def probe(self, name='probe'):
+        """A plain node for the test's own publishers and subscriptions."""
+        from rclpy.node import Node
+        return self.add(Node, node_name=name)
+
+    def spin_until(self, condition, what: str, timeout_s: float = 30.0):
+        """Process callbacks until ``condition()``; fail (not wait) past the timeout."""
+        deadline = time.monotonic() + timeout_s
+        while not condition():
+            if time.monotonic() > deadline:
+                raise AssertionError(f'timed out waiting for {what}')
+            self.executor.spin_once(timeout_sec=0.05)
+
+    def close(self):
+        for node in self.nodes:
+            node.destroy_node()
+        self.executor.shutdown()
+        self.context.try_shutdown()
+
+
+@pytest.fixture
+def ros():
+    graph = RosGraph()
+    yield graph
+    graph.close()

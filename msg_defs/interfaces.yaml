@@ -1,0 +1,99 @@
+# The interface contract of the pneumatic_suspension node suite.
+#
+# Every topic and service the nodes offer, with its relative name (resolved in
+# the node's namespace, e.g. /car1/bogie1/left/bellow_pressure), its standard
+# message type, which field carries which quantity in which unit, and its QoS.
+# The nodes create their endpoints from this file; test/test_contract.py fails
+# when code and contract disagree; the README's table is generated from it
+# (python -m pneumatic_suspension.interfaces --markdown).
+version: 1
+
+qos_profiles:
+  # Samples of a continuous signal: reliable so that a recorder or a
+  # co-simulation master sees every one, volatile (no latching), a short queue.
+  signal: {history: keep_last, depth: 100, reliability: reliable, durability: volatile}
+
+topics:
+  - name: bellow_displacement
+    type: sensor_msgs/msg/JointState
+    publisher: excitation_node
+    subscriber: pneumatic_model_node
+    qos: signal
+    description: >-
+      The imposed bellow motion, the airspring seen as a prismatic joint. One
+      message may carry all airsprings of a car: each model node takes the
+      entry whose name is its airspring_name parameter (or the only entry).
+    fields:
+      - {field: header.stamp, quantity: time of the sample, unit: s}
+      - {field: name, quantity: airspring name, unit: '-'}
+      - {field: position, quantity: bellow crushing z (positive compresses), unit: m}
+      - {field: velocity, quantity: crushing rate dz/dt, unit: m/s}
+
+  - name: bellow_pressure
+    type: sensor_msgs/msg/FluidPressure
+    publisher: pneumatic_model_node
+    qos: signal
+    description: Absolute air pressure in the bellow.
+    fields:
+      - {field: header.stamp, quantity: simulation time of the state, unit: s}
+      - {field: fluid_pressure, quantity: bellow absolute pressure p_b, unit: Pa}
+
+  - name: tank_pressure
+    type: sensor_msgs/msg/FluidPressure
+    publisher: pneumatic_model_node
+    qos: signal
+    description: Absolute air pressure in the auxiliary tank.
+    fields:
+      - {field: header.stamp, quantity: simulation time of the state, unit: s}
+      - {field: fluid_pressure, quantity: tank absolute pressure p_t, unit: Pa}
+
+  - name: bellow_temperature
+    type: sensor_msgs/msg/Temperature
+    publisher: pneumatic_model_node
+    qos: signal
+    description: >-
+      Air temperature in the bellow. sensor_msgs/Temperature is defined in
+      degrees Celsius: the node converts from its internal kelvin.
+    fields:
+      - {field: header.stamp, quantity: simulation time of the state, unit: s}
+      - {field: temperature, quantity: bellow air temperature, unit: degC}
+
+  - name: tank_temperature
+    type: sensor_msgs/msg/Temperature
+    publisher: pneumatic_model_node
+    qos: signal
+    description: Air temperature in the tank (degrees Celsius, as the message defines).
+    fields:
+      - {field: header.stamp, quantity: simulation time of the state, unit: s}
+      - {field: temperature, quantity: tank air temperature, unit: degC}
+
+  - name: pipe_flow
+    type: geometry_msgs/msg/Vector3Stamped
+    publisher: pneumatic_model_node
+    qos: signal
+    description: >-
+      The pipe's mass flow and exit Mach number. No standard message carries
+      a stamped mass flow; a stamped vector keeps both pipe quantities of one
+      instant in one message.
+    fields:
+      - {field: header.stamp, quantity: simulation time of the state, unit: s}
+      - {field: vector.x, quantity: mass flow q_tb from tank to bellow, unit: kg/s}
+      - {field: vector.y, quantity: Mach number at the pipe exit, unit: '-'}
+      - {field: vector.z, quantity: unused (0), unit: '-'}
+
+  - name: bellow_force
+    type: geometry_msgs/msg/WrenchStamped
+    publisher: pneumatic_model_node
+    qos: signal
+    description: >-
+      The airspring force on the carbody, F = A_e (p_b - p_a) (Eq. 3), along
+      the airspring axis, positive pushing the carbody away from the bogie.
+    fields:
+      - {field: header.stamp, quantity: simulation time of the state, unit: s}
+      - {field: wrench.force.z, quantity: bellow force F, unit: N}
+
+services:
+  - name: reset
+    type: std_srvs/srv/Trigger
+    server: pneumatic_model_node
+    description: Return the model to rest at the current simulation time.

@@ -1,0 +1,153 @@
+"""The interface contract (``msg_defs/interfaces.yaml``) as Python objects.
+
+The nodes create their endpoints from it, the tests check code against it,
+and ``python -m pneumatic_suspension.interfaces --markdown`` prints the
+README's table. Nothing here imports ROS: message types stay strings
+(``sensor_msgs/msg/JointState``) until a node resolves them.
+"""
+import argparse
+from dataclasses import dataclass
+import importlib
+from pathlib import Path
+import sys
+from typing import Optional
+
+import yaml
+
+from .config import PACKAGE
+
+CONTRACT_FILE = 'interfaces.yaml'
+
+
+@dataclass(frozen=True)
+class Field:
+    """One field of a message and what it carries."""
+
+    field: str
+    quantity: str
+    unit: str
+
+
+@dataclass(frozen=True)
+class QosProfile:
+    """History, depth, reliability and durability of an endpoint."""
+
+    history: str
+    depth: int
+    reliability: str
+    durability: str
+
+
+@dataclass(frozen=True)
+class Topic:
+    """A topic of the suite: relative name, standard type, fields, QoS."""
+
+    name: str
+    type: str
+    qos: QosProfile
+    description: str
+    fields: tuple
+    publisher: Optional[str] = None
+    subscriber: Optional[str] = None
+
+    def message_class(self):
+        """The generated Python class of the type (imports the message package)."""
+        return import_type(self.type)
+
+
+@dataclass(frozen=True)
+class Service:
+    """A service of the suite."""
+
+    name: str
+    type: str
+    server: str
+    description: str
+
+    def service_class(self):
+        return import_type(self.type)
+
+
+@dataclass(frozen=True)
+class Contract:
+    """Every topic and service, by name."""
+
+    topics: dict
+    services: dict
+
+    def topics_of(self, node: str, role: str) -> list:
+        """The topics of a node (``'pneumatic_model_node'``) in a role (``'publisher'``)."""
+        return [t for t in self.topics.values() if getattr(t, role) == node]
+
+
+def import_type(name: str):
+    """``sensor_msgs/msg/JointState`` -> the class ``sensor_msgs.msg.JointState``."""
+    package, kind, type_name = name.split('/')
+    return getattr(importlib.import_module(f'{package}.{kind}'), type_name)
+
+
+def find_contract_file() -> Path:
+    """``msg_defs/interfaces.yaml`` in the source tree or the package's share directory."""
+    candidates = [Path(__file__).resolve().parent.parent / 'msg_defs' / CONTRACT_FILE,
+                  Path(sys.prefix) / 'share' / PACKAGE / 'msg_defs' / CONTRACT_FILE]
+    try:
+        from ament_index_python.packages import get_package_share_directory
+        share = Path(get_package_share_directory(PACKAGE))
+        candidates.insert(0, share / 'msg_defs' / CONTRACT_FILE)
+    except Exception:  # noqa: BLE001 -- not in a ROS workspace
+        pass
+    for candidate in candidates:
+        if candidate.is_file():
+            return candidate
+    raise FileNotFoundError(f'{CONTRACT_FILE} not found in ' + ', '.join(map(str, candidates)))
+
+
+def load_contract(path: Optional[Path] = None) -> Contract:
+    """Read and check the contract: every topic's QoS names a profile, every field has a unit."""
+    with open(path or find_contract_file(), encoding='utf-8') as stream:
+        raw = yaml.safe_load(stream)
+    profiles = {name: QosProfile(**values) for name, values in raw['qos_profiles'].items()}
+    topics = {}
+    for entry in raw['topics']:
+        fields = tuple(Field(**f) for f in entry['fields'])
+        topics[entry['name']] = Topic(
+            name=entry['name'], type=entry['type'], qos=profiles[entry['qos']],
+            description=' '.join(entry['description'].split()), fields=fields,
+            publisher=entry.get('publisher'), subscriber=entry.get('subscriber'))
+    services = {entry['name']: Service(entry['name'], entry['type'], entry['server'],
+                                       ' '.join(entry['description'].split()))
+                for entry in raw.get('services', [])}
+    return Contract(topics, services)
+
+
+def markdown_table(contract: Contract) -> str:
+    """The contract as the README's table."""
+    lines = ['| topic / service | type | field | quantity | unit | QoS |',
+             '|---|---|---|---|---|---|']
+    for topic in contract.topics.values():
+        qos = f'{topic.qos.reliability}, {topic.qos.durability}, depth {topic.qos.depth}'
+        for i, field in enumerate(topic.fields):
+            head = (f'`{topic.name}`', f'`{topic.type}`') if i == 0 else ('', '')
+            lines.append(f'| {head[0]} | {head[1]} | `{field.field}` | {field.quantity} | '
+                         f'{field.unit} | {qos if i == 0 else ""} |')
+    for service in contract.services.values():
+        lines.append(f'| `{service.name}` (service) | `{service.type}` | | '
+                     f'{service.description} | | |')
+    return '\n'.join(lines)
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description='Print the interface contract.')
+    parser.add_argument('--markdown', action='store_true', help='as the README\'s table')
+    args = parser.parse_args(argv)
+    contract = load_contract()
+    if args.markdown:
+        print(markdown_table(contract))
+    else:
+        for topic in contract.topics.values():
+            print(f'{topic.name}: {topic.type} -- {topic.description}')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,69 @@
+"""What every node of the suite shares: contract endpoints, QoS, time conversions, main()."""
+import sys
+
+import rclpy
+from rclpy.exceptions import InvalidParameterValueException
+from rclpy.executors import ExternalShutdownException
+from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy)
+from rclpy.time import Time
+
+from ..interfaces import load_contract
+
+CONTRACT = load_contract()
+
+_HISTORY = {'keep_last': HistoryPolicy.KEEP_LAST, 'keep_all': HistoryPolicy.KEEP_ALL}
+_RELIABILITY = {'reliable': ReliabilityPolicy.RELIABLE,
+                'best_effort': ReliabilityPolicy.BEST_EFFORT}
+_DURABILITY = {'volatile': DurabilityPolicy.VOLATILE,
+               'transient_local': DurabilityPolicy.TRANSIENT_LOCAL}
+
+
+def qos_of(topic) -> QoSProfile:
+    """The rclpy QoS of a contract topic."""
+    q = topic.qos
+    return QoSProfile(history=_HISTORY[q.history], depth=q.depth,
+                      reliability=_RELIABILITY[q.reliability], durability=_DURABILITY[q.durability])
+
+
+def create_contract_publisher(node, topic_name: str):
+    """A publisher for a contract topic, with its type and QoS."""
+    topic = CONTRACT.topics[topic_name]
+    return node.create_publisher(topic.message_class(), topic.name, qos_of(topic))
+
+
+def create_contract_subscription(node, topic_name: str, callback, raw: bool = False):
+    """A subscription to a contract topic, with its type and QoS."""
+    topic = CONTRACT.topics[topic_name]
+    return node.create_subscription(topic.message_class(), topic.name, callback,
+                                    qos_of(topic), raw=raw)
+
+
+def stamp_to_seconds(stamp) -> float:
+    """``builtin_interfaces/Time`` -> seconds."""
+    return stamp.sec + 1e-9 * stamp.nanosec
+
+
+def seconds_to_stamp(seconds: float):
+    """Seconds -> ``builtin_interfaces/Time`` (rounded to the nanosecond)."""
+    return Time(nanoseconds=int(round(seconds * 1e9))).to_msg()
+
+
+def spin_node(node_class, args=None) -> int:
+    """The ``main`` of every node: init (parsing ``--ros-args``), spin, clean shutdown."""
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = node_class()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except (ValueError, InvalidParameterValueException) as error:
+        # A rejected configuration or parameter: say which, exit 2.
+        print(f'{node_class.__name__}: {error}', file=sys.stderr)
+        return 2
+    finally:
+        if node is not None:
+            print(f'{node.get_name()}: {node.summary()}', file=sys.stderr)
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0

@@ -1,0 +1,206 @@
+"""pneumatic_model_node on real rclpy and DDS.
+
+Lockstep against the offline simulation, determinism, parameter rejection,
+namespaced airsprings, the timer mode's whole steps, and the contract.
+"""
+import math
+
+import numpy as np
+import pytest
+import yaml
+from rclpy.parameter import Parameter
+from sensor_msgs.msg import JointState
+
+from pneumatic_suspension.config import find_config_file, load_model, read_config, validate
+from pneumatic_suspension.excitation import Sine
+from pneumatic_suspension.interfaces import load_contract
+from pneumatic_suspension.nodes.pneumatic_model_node import PneumaticModelNode
+from pneumatic_suspension.nodes.ros_common import qos_of, seconds_to_stamp, stamp_to_seconds
+from pneumatic_suspension.simulation import simulate
+
+CONTRACT = load_contract()
+OUTPUTS = ('bellow_pressure', 'tank_pressure', 'bellow_temperature', 'tank_temperature',
+           'pipe_flow', 'bellow_force')
+
+
+class Harness:
+    """A probe that feeds displacement samples to a model node and collects its outputs."""
+
+    def __init__(self, ros, namespace, input_topic='bellow_displacement'):
+        self.ros = ros
+        self.probe = ros.probe(f'probe_{namespace.strip("/").replace("/", "_")}')
+        topic = CONTRACT.topics['bellow_displacement']
+        name = input_topic if input_topic.startswith('/') else f'{namespace}/{input_topic}'
+        self.publisher = self.probe.create_publisher(JointState, name, qos_of(topic))
+        self.received = {name: [] for name in OUTPUTS}
+        for output in OUTPUTS:
+            spec = CONTRACT.topics[output]
+            self.probe.create_subscription(
+                spec.message_class(), f'{namespace}/{output}',
+                lambda message, output=output: self.received[output].append(message),
+                qos_of(spec))
+
+    def connected(self):
+        return (self.publisher.get_subscription_count() > 0 and all(
+            self.probe.count_publishers(f'{self.namespace_of(o)}') > 0 for o in OUTPUTS))
+
+    def namespace_of(self, output):
+        return next(s.topic_name for s in self.probe.subscriptions
+                    if s.topic_name.endswith('/' + output))
+
+    def wait_connected(self):
+        self.ros.spin_until(self.connected, 'the model node to connect')
+
+    def send(self, t, names, positions, velocities):
+        message = JointState()
+        message.header.stamp = seconds_to_stamp(t)
+        message.name = list(names)
+        message.position = [float(p) for p in positions]
+        message.velocity = [float(v) for v in velocities]
+        self.publisher.publish(message)
+
+    def forces(self):
+        return [m.wrench.force.z for m in self.received['bellow_force']]
+
+
+def _lockstep_node(ros, namespace=None, **parameters):
+    overrides = [Parameter('lockstep', value=True)] + [
+        Parameter(name, value=value) for name, value in parameters.items()]
+    return ros.add(PneumaticModelNode, namespace=namespace or ros.namespace,
+                   parameter_overrides=overrides)
+
+
+def _drive_in_lockstep(ros, harness, signal, samples, step=1e-3, t0=100.0):
+    """Send samples one at a time, each after the answer to the previous one."""
+    harness.wait_connected()
+    for k in range(samples):
+        t = t0 + k * step
+        harness.send(t, ['airspring'], *zip(signal(k * step)))
+        ros.spin_until(lambda: all(len(harness.received[o]) > k for o in OUTPUTS),
+                       f'the answer to sample {k}')
+    return harness
+
+
+def test_lockstep_outputs_match_the_offline_simulation(ros):
+    node = _lockstep_node(ros)
+    harness = _drive_in_lockstep(ros, Harness(ros, ros.namespace), Sine(0.02, 10.0), 201)
+    offline = simulate(load_model(), Sine(0.02, 10.0), 0.2, 1e-3)
+    forces = np.array(harness.forces())
+    assert np.max(np.abs(forces - offline.outputs['bellow_force_N'])) < 1e-6 * np.max(forces)
+    pressures = np.array([m.fluid_pressure for m in harness.received['bellow_pressure']])
+    assert pressures == pytest.approx(offline.outputs['bellow_pressure_Pa'], rel=1e-9)
+    flows = np.array([m.vector.x for m in harness.received['pipe_flow']])
+    assert flows == pytest.approx(offline.outputs['pipe_mass_flow_kg_s'], rel=1e-6, abs=1e-9)
+    celsius = np.array([m.temperature for m in harness.received['bellow_temperature']])
+    assert celsius + 273.15 == pytest.approx(offline.outputs['bellow_temperature_K'], rel=1e-9)
+    # Answers carry the stamp of the sample that produced them.
+    stamps = [stamp_to_seconds(m.header.stamp) for m in harness.received['bellow_force']]
+    assert stamps == pytest.approx(100.0 + np.arange(201) * 1e-3, abs=1e-9)
+    assert node.airspring.overruns == 0
+
+
+def test_lockstep_is_deterministic(ros):
+    signal = Sine(0.015, 7.0)
+    runs = []
+    for run in range(2):
+        namespace = f'{ros.namespace}/run{run}'
+        _lockstep_node(ros, namespace=namespace, model='fanno_algebraic')
+        harness = _drive_in_lockstep(ros, Harness(ros, namespace), signal, 60, step=1.7e-3)
+        runs.append(harness.forces())
+    assert runs[0] == runs[1]
+
+
+def test_rejected_parameter_names_key_and_range_and_keeps_the_node_running(ros):
+    node = _lockstep_node(ros)
+    result = node.set_parameters([Parameter('tank.volume_m3', value=-0.01)])[0]
+    assert not result.successful
+    assert 'tank.volume_m3' in result.reason
+    assert node.get_parameter('tank.volume_m3').value == pytest.approx(0.027)
+    result = node.set_parameters([Parameter('model', value='magic')])[0]
+    assert not result.successful and 'fanno_differential' in result.reason
+    result = node.set_parameters([Parameter('rate_hz', value=0.0)])[0]
+    assert not result.successful and 'rate_hz' in result.reason
+    assert node.set_parameters([Parameter('pipe.length_m', value=0.5)])[0].successful
+    assert node.airspring.model.connectors[0].pipe.length_m == 0.5
+    harness = _drive_in_lockstep(ros, Harness(ros, ros.namespace), Sine(0.02, 10.0), 3)
+    assert len(harness.forces()) == 3
+
+
+def test_two_namespaced_airsprings_share_one_displacement_message(ros):
+    shared = f'{ros.namespace}/car/bellow_displacement'
+    nodes = {}
+    for side in ('left', 'right'):
+        nodes[side] = ros.add(
+            PneumaticModelNode, namespace=f'{ros.namespace}/car/{side}',
+            parameter_overrides=[Parameter('lockstep', value=True),
+                                 Parameter('airspring_name', value=side)],
+            cli_args=['--ros-args', '-r', f'bellow_displacement:={shared}'])
+    harnesses = {side: Harness(ros, f'{ros.namespace}/car/{side}', input_topic=shared)
+                 for side in nodes}
+    for harness in harnesses.values():
+        harness.wait_connected()
+    sender = harnesses['left']
+    for k in range(50):
+        t = 10.0 + k * 1e-3
+        z = 0.02 * math.sin(2 * math.pi * 5.0 * k * 1e-3)
+        z_dot = 0.02 * 2 * math.pi * 5.0 * math.cos(2 * math.pi * 5.0 * k * 1e-3)
+        sender.send(t, ['right', 'left'], [-z, z], [-z_dot, z_dot])
+        ros.spin_until(lambda: all(len(h.forces()) > k for h in harnesses.values()),
+                       f'both answers to sample {k}')
+    static = 0.13 * (4e5 - 101325.0)
+    left = np.array(harnesses['left'].forces()) - static
+    right = np.array(harnesses['right'].forces()) - static
+    assert np.max(left) > 1000.0 and np.min(right) < -1000.0   # opposite crushing, opposite force
+    assert nodes['left'].airspring.t == nodes['right'].airspring.t == pytest.approx(0.049)
+
+
+def test_timer_mode_publishes_whole_steps(ros):
+    node = ros.add(PneumaticModelNode, parameter_overrides=[Parameter('rate_hz', value=500.0)])
+    harness = Harness(ros, ros.namespace)
+    harness.wait_connected()
+    ros.spin_until(lambda: len(harness.received['bellow_force']) >= 20, '20 timer ticks')
+    stamps = np.array([m.header.stamp.sec * 10**9 + m.header.stamp.nanosec
+                       for m in harness.received['bellow_force']], dtype=np.int64)
+    assert np.all(np.diff(stamps) > 0)
+    # Whole steps of 2 ms, to the rounding of a stamp to the nanosecond.
+    offsets = (stamps - stamps[0]) % 2_000_000
+    assert np.all(np.minimum(offsets, 2_000_000 - offsets) <= 1)
+    assert node.airspring.steps >= 20
+
+
+def test_endpoints_follow_the_contract(ros):
+    node = ros.add(PneumaticModelNode)
+    expected_publishers = {(f'{ros.namespace}/{t.name}', t.type)
+                           for t in CONTRACT.topics_of('pneumatic_model_node', 'publisher')}
+    expected_subscriptions = {(f'{ros.namespace}/{t.name}', t.type)
+                              for t in CONTRACT.topics_of('pneumatic_model_node', 'subscriber')}
+
+    def endpoints(query):
+        return {(name, types[0]) for name, types in query('pneumatic_model', ros.namespace)
+                if not name.endswith(('/parameter_events', '/rosout'))}
+
+    ros.spin_until(lambda: endpoints(node.get_publisher_names_and_types_by_node)
+                   == expected_publishers, 'the node\'s publishers in the graph')
+    assert endpoints(node.get_subscriber_names_and_types_by_node) == expected_subscriptions
+    services = {name for name, _ in node.get_service_names_and_types_by_node(
+        'pneumatic_model', ros.namespace)}
+    assert f'{ros.namespace}/reset' in services
+    for topic in CONTRACT.topics.values():
+        assert topic.fields and all(field.unit for field in topic.fields)
+
+
+def test_parameter_file_holds_table1():
+    with open(find_config_file('pneumatic_model_node.yaml'), encoding='utf-8') as stream:
+        parameters = yaml.safe_load(stream)['/**']['ros__parameters']
+    node_keys = ('rate_hz', 'lockstep', 'airspring_name', 'frame_id', 'hold_horizon_s')
+    physical = {k: v for k, v in parameters.items() if k not in node_keys}
+    assert validate(physical) == validate(read_config())
+
+
+def test_readme_shows_the_current_contract():
+    from pathlib import Path
+    from pneumatic_suspension.interfaces import markdown_table
+    readme = (Path(__file__).resolve().parent.parent / 'README.md').read_text()
+    begin, end = '<!-- contract table: begin -->\n', '\n<!-- contract table: end -->'
+    shown = readme[readme.index(begin) + len(begin):readme.index(end)]
+    assert shown == markdown_table(CONTRACT)
