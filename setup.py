@@ -39,6 +39,7 @@ setup(
         'console_scripts': [
             'pneumatic-suspension = pneumatic_suspension.cli:main',
             'pneumatic_model_node = pneumatic_suspension.nodes.pneumatic_model_node:main',
+            'excitation_node = pneumatic_suspension.nodes.excitation_node:main',
         ],
     },
 )

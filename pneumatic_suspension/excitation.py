@@ -3,7 +3,16 @@
 A signal is a callable ``signal(t) -> (z, z_dot)``: crushing [m] (positive =
 compression) and crushing rate [m/s] at time ``t`` [s]. The rate is the
 analytic derivative, never a finite difference, so that the bellow's
-``p dV/dt`` work is exact.
+``p dV/dt`` work is exact. Finite signals (chirp, step) have a
+``duration_s`` after which they hold still.
+
+=============  ===========================================================
+``sine``       :class:`Sine`, the paper's excitation
+``chirp``      :class:`Chirp`, linear or logarithmic sweep
+``step``       :class:`Step`, with a half-cosine rise
+``multisine``  :class:`MultiSine`, a sum of sines
+``random``     :func:`band_limited_random`, seeded, track-like spectrum
+=============  ===========================================================
 """
 from dataclasses import dataclass
 import math
@@ -49,3 +58,181 @@ class Sine:
         angle = omega * t + self.phase_rad
         return (self.offset_m + self.amplitude_m * math.sin(angle),
                 self.amplitude_m * omega * math.cos(angle))
+
+
+@dataclass(frozen=True)
+class MultiSine:
+    """``z(t) = offset + sum_k a_k sin(2 pi f_k t + phi_k)``.
+
+    Parameters
+    ----------
+    amplitudes_m : tuple of float
+        [m]
+    frequencies_Hz : tuple of float
+        [Hz], > 0, as many as amplitudes.
+    phases_rad : tuple of float, optional
+        [rad]; zeros by default.
+    offset_m : float
+        [m]
+    """
+
+    amplitudes_m: tuple
+    frequencies_Hz: tuple
+    phases_rad: tuple = ()
+    offset_m: float = 0.0
+
+    def __post_init__(self):
+        if len(self.amplitudes_m) != len(self.frequencies_Hz) or not self.amplitudes_m:
+            raise ValueError('amplitudes_m and frequencies_Hz: give as many of each, at least one')
+        if self.phases_rad and len(self.phases_rad) != len(self.amplitudes_m):
+            raise ValueError('phases_rad: one per amplitude, or none')
+        if any(not f > 0.0 for f in self.frequencies_Hz):
+            raise ValueError(f'frequencies_Hz={self.frequencies_Hz!r}: each must be > 0')
+
+    def __call__(self, t: float) -> tuple[float, float]:
+        phases = self.phases_rad or (0.0,) * len(self.amplitudes_m)
+        z, z_dot = self.offset_m, 0.0
+        for a, f, phase in zip(self.amplitudes_m, self.frequencies_Hz, phases):
+            omega = 2.0 * math.pi * f
+            z += a * math.sin(omega * t + phase)
+            z_dot += a * omega * math.cos(omega * t + phase)
+        return z, z_dot
+
+
+@dataclass(frozen=True)
+class Chirp:
+    """A sine sweep from ``start_frequency_Hz`` to ``end_frequency_Hz`` over ``duration_s``.
+
+    Linear sweep: phase ``2 pi (f0 t + (f1 - f0) t^2 / (2 T))``; logarithmic:
+    ``2 pi f0 T (k^(t/T) - 1) / ln k`` with ``k = f1/f0``. After ``duration_s``
+    the signal has ended (:attr:`duration_s`) and holds its offset.
+
+    Examples
+    --------
+    >>> sweep = Chirp(0.01, 0.5, 10.0, 20.0)
+    >>> sweep(0.0)[0], round(sweep(0.0)[1], 6)
+    (0.0, 0.031416)
+    """
+
+    amplitude_m: float
+    start_frequency_Hz: float
+    end_frequency_Hz: float
+    duration_s: float
+    sweep: str = 'linear'
+    offset_m: float = 0.0
+
+    def __post_init__(self):
+        if not (self.start_frequency_Hz > 0.0 and self.end_frequency_Hz > 0.0
+                and self.duration_s > 0.0):
+            raise ValueError('start_frequency_Hz, end_frequency_Hz and duration_s must be > 0')
+        if self.sweep not in ('linear', 'logarithmic'):
+            raise ValueError(f'sweep={self.sweep!r}: linear or logarithmic')
+
+    def __call__(self, t: float) -> tuple[float, float]:
+        if t >= self.duration_s or t < 0.0:
+            return self.offset_m, 0.0
+        f0, f1, T = self.start_frequency_Hz, self.end_frequency_Hz, self.duration_s
+        if self.sweep == 'linear' or f0 == f1:
+            phase = 2.0 * math.pi * (f0 * t + 0.5 * (f1 - f0) * t * t / T)
+            frequency = f0 + (f1 - f0) * t / T
+        else:
+            k = f1 / f0
+            phase = 2.0 * math.pi * f0 * T * (k ** (t / T) - 1.0) / math.log(k)
+            frequency = f0 * k ** (t / T)
+        return (self.offset_m + self.amplitude_m * math.sin(phase),
+                self.amplitude_m * 2.0 * math.pi * frequency * math.cos(phase))
+
+
+@dataclass(frozen=True)
+class Step:
+    """A step of ``height_m`` at ``start_s``, rising as a half cosine over ``rise_time_s``.
+
+    A true step has no velocity; the half-cosine ramp has a finite one, given
+    exactly. The signal has ended (:attr:`duration_s`) once the ramp is done.
+    """
+
+    height_m: float = 0.01
+    start_s: float = 0.1
+    rise_time_s: float = 0.01
+    offset_m: float = 0.0
+
+    def __post_init__(self):
+        if not self.rise_time_s > 0.0:
+            raise ValueError(f'rise_time_s={self.rise_time_s!r}: must be > 0')
+
+    @property
+    def duration_s(self) -> float:
+        return self.start_s + self.rise_time_s
+
+    def __call__(self, t: float) -> tuple[float, float]:
+        u = (t - self.start_s) / self.rise_time_s
+        if u <= 0.0:
+            return self.offset_m, 0.0
+        if u >= 1.0:
+            return self.offset_m + self.height_m, 0.0
+        return (self.offset_m + 0.5 * self.height_m * (1.0 - math.cos(math.pi * u)),
+                0.5 * self.height_m * math.pi / self.rise_time_s * math.sin(math.pi * u))
+
+
+def band_limited_random(rms_m: float, band_min_Hz: float, band_max_Hz: float,
+                        seed: int = 0, components: int = 200, offset_m: float = 0.0) -> MultiSine:
+    """A seeded, band-limited random crushing with a track-like spectrum.
+
+    ``components`` sines at frequencies spread logarithmically over the band,
+    with random phases, and amplitudes falling like ``1/f`` (a displacement
+    spectral density in ``1/f^2``, the shape of track irregularities seen by a
+    suspension), scaled to the requested RMS. The same seed gives the same
+    signal, with an exact velocity.
+
+    Parameters
+    ----------
+    rms_m : float
+        Root mean square of ``z - offset``, [m].
+    band_min_Hz, band_max_Hz : float
+        [Hz], 0 < min < max.
+    seed : int
+    components : int
+        Number of sines, >= 1.
+    offset_m : float
+        [m]
+
+    Examples
+    --------
+    >>> track = band_limited_random(0.005, 0.5, 20.0, seed=3)
+    >>> track(1.0) == band_limited_random(0.005, 0.5, 20.0, seed=3)(1.0)
+    True
+    """
+    import numpy as np
+    if not 0.0 < band_min_Hz < band_max_Hz:
+        raise ValueError(f'band [{band_min_Hz!r}, {band_max_Hz!r}] Hz: need 0 < min < max')
+    if components < 1 or rms_m < 0.0:
+        raise ValueError('components must be >= 1 and rms_m >= 0')
+    rng = np.random.default_rng(seed)
+    frequencies = np.geomspace(band_min_Hz, band_max_Hz, components)
+    amplitudes = 1.0 / frequencies
+    amplitudes *= rms_m / math.sqrt(0.5 * float(np.sum(amplitudes ** 2)))
+    phases = rng.uniform(0.0, 2.0 * math.pi, components)
+    return MultiSine(tuple(amplitudes.tolist()), tuple(frequencies.tolist()),
+                     tuple(phases.tolist()), offset_m)
+
+
+#: Signal kinds by name, as the excitation node's ``signal`` parameter selects them.
+SIGNAL_KINDS = ('sine', 'chirp', 'step', 'multisine', 'random')
+
+
+def make_signal(kind: str, p: dict):
+    """The signal ``kind`` (:data:`SIGNAL_KINDS`) from the excitation node's parameters ``p``."""
+    if kind == 'sine':
+        return Sine(p['amplitude_m'], p['frequency_Hz'], p['offset_m'], p['phase_rad'])
+    if kind == 'chirp':
+        return Chirp(p['amplitude_m'], p['start_frequency_Hz'], p['end_frequency_Hz'],
+                     p['sweep_duration_s'], p['sweep'], p['offset_m'])
+    if kind == 'step':
+        return Step(p['step_height_m'], p['step_start_s'], p['rise_time_s'], p['offset_m'])
+    if kind == 'multisine':
+        return MultiSine(tuple(p['amplitudes_m']), tuple(p['frequencies_Hz']),
+                         tuple(p['phases_rad']), p['offset_m'])
+    if kind == 'random':
+        return band_limited_random(p['rms_m'], p['band_min_Hz'], p['band_max_Hz'], p['seed'],
+                                   p['components'], p['offset_m'])
+    raise ValueError(f'signal {kind!r}: expected one of {", ".join(SIGNAL_KINDS)}')

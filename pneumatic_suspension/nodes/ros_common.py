@@ -54,7 +54,9 @@ def spin_node(node_class, args=None) -> int:
     node = None
     try:
         node = node_class()
-        rclpy.spin(node)
+        # A node that ends by itself (a finite excitation) sets ``done``.
+        while rclpy.ok() and not getattr(node, 'done', False):
+            rclpy.spin_once(node, timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except (ValueError, InvalidParameterValueException) as error:

@@ -1,0 +1,102 @@
+"""excitation_node: publishes the imposed bellow displacement at a fixed rate.
+
+    ros2 run pneumatic_suspension excitation_node --ros-args -p signal:=chirp \\
+        -p start_frequency_Hz:=0.5 -p end_frequency_Hz:=20.0 -p sweep_duration_s:=30.0
+
+Signals (``signal``): sine (the paper's 20 mm at 1 Hz by default), chirp,
+step, multisine, random (seeded, band-limited, track-like), each with its
+exact velocity (module :mod:`pneumatic_suspension.excitation`). Finite
+signals (a chirp, a step, or any with ``duration_s`` > 0) publish their last
+sample and end: the node stops, and its process exits with status 0.
+"""
+import sys
+
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.node import Node
+
+from ..excitation import SIGNAL_KINDS, make_signal
+from .ros_common import create_contract_publisher, spin_node
+
+#: Parameters: name -> (default, description with unit).
+PARAMETERS = {
+    'signal': ('sine', 'signal kind: ' + ', '.join(SIGNAL_KINDS)),
+    'rate_hz': (1000.0, 'publishing rate [Hz]'),
+    'duration_s': (0.0, 'how long to publish [s]; 0: the signal\'s own duration, or endless'),
+    'airspring_names': (['airspring'], 'JointState names: one entry per airspring, same motion'),
+    'frame_id': ('', 'frame_id of the messages'),
+    'amplitude_m': (0.02, 'sine and chirp semi-amplitude [m]'),
+    'frequency_Hz': (1.0, 'sine frequency [Hz]'),
+    'offset_m': (0.0, 'constant crushing added to every signal [m]'),
+    'phase_rad': (0.0, 'sine phase [rad]'),
+    'start_frequency_Hz': (0.5, 'chirp start frequency [Hz]'),
+    'end_frequency_Hz': (20.0, 'chirp end frequency [Hz]'),
+    'sweep_duration_s': (10.0, 'chirp duration [s]'),
+    'sweep': ('linear', 'chirp sweep: linear or logarithmic'),
+    'step_height_m': (0.01, 'step height [m]'),
+    'step_start_s': (0.1, 'step time [s]'),
+    'rise_time_s': (0.01, 'step rise time (half cosine) [s]'),
+    'amplitudes_m': ([0.01, 0.005], 'multisine amplitudes [m]'),
+    'frequencies_Hz': ([1.0, 5.0], 'multisine frequencies [Hz]'),
+    'phases_rad': ([0.0, 0.0], 'multisine phases [rad]'),
+    'rms_m': (0.005, 'random signal RMS [m]'),
+    'band_min_Hz': (0.5, 'random signal lowest frequency [Hz]'),
+    'band_max_Hz': (20.0, 'random signal highest frequency [Hz]'),
+    'seed': (0, 'random signal seed'),
+    'components': (200, 'random signal number of sines'),
+}
+
+
+class ExcitationNode(Node):
+    """Publishes ``signal(t)`` as a JointState at ``rate_hz``, ``t`` from the node's start."""
+
+    def __init__(self, **kwargs):
+        super().__init__('excitation', **kwargs)
+        for name, (default, description) in PARAMETERS.items():
+            self.declare_parameter(name, default, ParameterDescriptor(description=description))
+        values = {name: self.get_parameter(name).value for name in PARAMETERS}
+        if not values['rate_hz'] > 0.0:
+            raise ValueError(f'rate_hz = {values["rate_hz"]!r}: expected a number > 0')
+        self.signal = make_signal(values['signal'], values)
+        own_duration = getattr(self.signal, 'duration_s', 0.0)
+        self.duration_s = values['duration_s'] or own_duration
+        self.names = list(values['airspring_names'])
+        self.frame_id = values['frame_id']
+        self.published = 0
+        self.done = False
+        self._publisher = create_contract_publisher(self, 'bellow_displacement')
+        self._message = self._publisher.msg_type()
+        self._message.name = self.names
+        self._start_ns = self.get_clock().now().nanoseconds
+        self._timer = self.create_timer(1.0 / values['rate_hz'], self._on_tick)
+        self.get_logger().info(
+            f'{values["signal"]} to {len(self.names)} airspring(s) at {values["rate_hz"]:g} Hz'
+            + (f' for {self.duration_s:g} s' if self.duration_s else ''))
+
+    def _on_tick(self):
+        now = self.get_clock().now()
+        t = (now.nanoseconds - self._start_ns) * 1e-9
+        if self.duration_s and t >= self.duration_s:
+            t = self.duration_s
+            self.done = True
+        z, z_dot = self.signal(t)
+        message = self._message
+        message.header.stamp = now.to_msg()
+        message.header.frame_id = self.frame_id
+        message.position = [z] * len(self.names)
+        message.velocity = [z_dot] * len(self.names)
+        self._publisher.publish(message)
+        self.published += 1
+        if self.done:
+            self._timer.cancel()
+            self.get_logger().info(f'signal ended after {t:g} s')
+
+    def summary(self) -> str:
+        return f'{self.published} samples published'
+
+
+def main(args=None):
+    return spin_node(ExcitationNode, args)
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,58 @@
+"""excitation_node on real rclpy: samples are the signal at their stamps; finite ones end."""
+import pytest
+from rclpy.parameter import Parameter
+from sensor_msgs.msg import JointState
+
+from pneumatic_suspension.excitation import Step, band_limited_random
+from pneumatic_suspension.nodes.excitation_node import ExcitationNode
+from pneumatic_suspension.nodes.ros_common import CONTRACT, qos_of
+
+
+def _listen(ros, received):
+    probe = ros.probe()
+    probe.create_subscription(JointState, f'{ros.namespace}/bellow_displacement',
+                              received.append, qos_of(CONTRACT.topics['bellow_displacement']))
+    return probe
+
+
+def _signal_time(node, message):
+    stamp_ns = message.header.stamp.sec * 10**9 + message.header.stamp.nanosec
+    return (stamp_ns - node._start_ns) * 1e-9
+
+
+def test_finite_step_publishes_the_signal_and_ends(ros):
+    received = []
+    probe = _listen(ros, received)
+    node = ros.add(ExcitationNode, parameter_overrides=[
+        Parameter('signal', value='step'), Parameter('step_start_s', value=0.05),
+        Parameter('rise_time_s', value=0.05), Parameter('step_height_m', value=0.012),
+        Parameter('airspring_names', value=['left', 'right'])])
+    ros.spin_until(lambda: node.done, 'the step to end')
+    ros.spin_until(lambda: len(received) == node.published, 'every sample to arrive')
+    step = Step(0.012, 0.05, 0.05)
+    for message in received:
+        t = min(_signal_time(node, message), step.duration_s)
+        z, z_dot = step(t)
+        assert list(message.name) == ['left', 'right']
+        assert list(message.position) == pytest.approx([z, z], abs=1e-9)
+        assert list(message.velocity) == pytest.approx([z_dot, z_dot], abs=1e-6)
+    assert received[-1].position[0] == pytest.approx(0.012)
+    assert probe.count_publishers(f'{ros.namespace}/bellow_displacement') == 1
+
+
+def test_random_signal_is_the_seeded_one(ros):
+    received = []
+    _listen(ros, received)
+    node = ros.add(ExcitationNode, parameter_overrides=[
+        Parameter('signal', value='random'), Parameter('seed', value=5),
+        Parameter('duration_s', value=0.05)])
+    ros.spin_until(lambda: node.done and len(received) == node.published, 'the signal to end')
+    expected = band_limited_random(0.005, 0.5, 20.0, seed=5)
+    for message in received:
+        assert message.position[0] == pytest.approx(
+            expected(min(_signal_time(node, message), 0.05))[0], abs=1e-12)
+
+
+def test_invalid_signal_is_refused(ros):
+    with pytest.raises(ValueError, match="signal 'noise'"):
+        ros.add(ExcitationNode, parameter_overrides=[Parameter('signal', value='noise')])
