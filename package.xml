@@ -21,6 +21,8 @@
   <exec_depend>python3-numba</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
+  <!-- Also from PyPI, declared in setup.py (no rosdep keys in every distribution):
+       mcap and mcap-ros2-support, for the recorder and bag replay. -->
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>

@@ -24,6 +24,8 @@ setup(
         'scipy>=1.10,<2',
         'numba>=0.59,<1',
         'PyYAML>=6.0,<7',
+        'mcap>=1.1,<2',
+        'mcap-ros2-support>=0.5,<1',
     ],
     extras_require={
         'plots': ['matplotlib>=3.7,<4'],

@@ -1,0 +1,247 @@
+"""Bag directories in rosbag2's MCAP layout, readable by ``ros2 bag``, Foxglove and ``mcap``.
+
+A bag is a directory ``NAME/`` holding ``NAME_0.mcap``, ``NAME_1.mcap``, ...
+(one per split) and ``metadata.yaml``. Each MCAP file has the ``ros2``
+profile; one schema per message type, encoding ``ros2msg``, with the full
+definition text (:mod:`.definitions`); one channel per topic, message
+encoding ``cdr``, with the ``offered_qos_profiles`` and ``topic_type_hash``
+metadata; zstd-compressed chunks; and, when it is closed, the ``rosbag2``
+metadata record (the bag's metadata as YAML under ``serialized_metadata``).
+Messages are the serialized CDR bytes as received: nothing is decoded.
+"""
+from dataclasses import dataclass, field
+import os
+from pathlib import Path
+from typing import Optional
+
+from mcap.writer import CompressionType, Writer
+import yaml
+
+from .. import __version__
+from .definitions import full_definition, type_hash
+from .errors import BagError
+
+METADATA_VERSION = 9            # rosbag2's metadata.yaml of ROS 2 Jazzy
+_INFINITE = {'sec': 9223372036, 'nsec': 854775807}      # RMW_DURATION_INFINITE
+
+
+def qos_profile(history: str = 'keep_last', depth: int = 10, reliability: str = 'reliable',
+                durability: str = 'volatile', deadline=None, lifespan=None,
+                liveliness: str = 'automatic', liveliness_lease_duration=None,
+                avoid_ros_namespace_conventions: bool = False) -> dict:
+    """One offered QoS profile as rosbag2 (metadata version 9) writes it."""
+    return {'history': history, 'depth': depth, 'reliability': reliability,
+            'durability': durability, 'deadline': deadline or dict(_INFINITE),
+            'lifespan': lifespan or dict(_INFINITE), 'liveliness': liveliness,
+            'liveliness_lease_duration': liveliness_lease_duration or dict(_INFINITE),
+            'avoid_ros_namespace_conventions': avoid_ros_namespace_conventions}
+
+
+@dataclass
+class TopicRecord:
+    """A recorded topic and what was written of it."""
+
+    name: str
+    type: str
+    offered_qos_profiles: list
+    type_hash: str
+    message_count: int = 0
+
+    def metadata(self) -> dict:
+        return {'topic_metadata': {'name': self.name, 'type': self.type,
+                                   'serialization_format': 'cdr',
+                                   'offered_qos_profiles': self.offered_qos_profiles,
+                                   'type_description_hash': self.type_hash},
+                'message_count': self.message_count}
+
+
+@dataclass
+class _File:
+    path: Path
+    stream: object
+    writer: Writer
+    channels: dict = field(default_factory=dict)
+    first_ns: Optional[int] = None
+    last_ns: Optional[int] = None
+    message_count: int = 0
+    bytes_written: int = 0
+
+    def information(self) -> dict:
+        start = self.first_ns or 0
+        return {'path': self.path.name, 'starting_time': {'nanoseconds_since_epoch': start},
+                'duration': {'nanoseconds': (self.last_ns or start) - start},
+                'message_count': self.message_count}
+
+
+class BagWriter:
+    """Write a bag directory; a context manager that always finalises what it wrote.
+
+    Parameters
+    ----------
+    directory : path
+        The bag directory; it must not exist yet (as with ``ros2 bag record``).
+    split_size_bytes : int
+        Start a new file once this many message bytes went into the current
+        one; 0: never.
+    split_duration_s : float
+        Start a new file once its messages span this long, [s]; 0: never.
+    compression : str
+        ``'zstd'`` (rosbag2's default for MCAP here), ``'lz4'`` or ``'none'``.
+    ros_distro : str
+        Written to the metadata.
+    """
+
+    def __init__(self, directory: os.PathLike, split_size_bytes: int = 0,
+                 split_duration_s: float = 0.0, compression: str = 'zstd',
+                 ros_distro: str = 'jazzy'):
+        self.directory = Path(directory)
+        if self.directory.exists():
+            raise BagError(f'{self.directory} exists: a bag needs a new directory')
+        try:
+            self._compression = {'zstd': CompressionType.ZSTD, 'lz4': CompressionType.LZ4,
+                                 'none': CompressionType.NONE}[compression]
+        except KeyError:
+            raise BagError(f'compression {compression!r}: zstd, lz4 or none') from None
+        self.directory.mkdir(parents=True)
+        self.split_size_bytes = int(split_size_bytes)
+        self.split_duration_ns = int(split_duration_s * 1e9)
+        self.ros_distro = ros_distro
+        self.topics: dict = {}
+        self._schemas: dict = {}
+        self._closed_files: list = []
+        self._file: Optional[_File] = None
+        self._open_file()
+
+    # -- topics and messages ----------------------------------------------
+    def add_topic(self, name: str, type_name: str, offered_qos_profiles=None) -> TopicRecord:
+        """Declare a topic (``/ns/bellow_force``, ``geometry_msgs/msg/WrenchStamped``)."""
+        if name in self.topics:
+            return self.topics[name]
+        record = TopicRecord(name, type_name, list(offered_qos_profiles or [qos_profile()]),
+                             type_hash(type_name))
+        self.topics[name] = record
+        self._register_channel(self._file, record)
+        return record
+
+    def write(self, topic: str, data: bytes, log_time_ns: int,
+              publish_time_ns: Optional[int] = None) -> None:
+        """One serialized (CDR) message of a declared topic, at ``log_time_ns`` [ns since 1970]."""
+        if self._file is None:
+            raise BagError(f'{self.directory}: the bag is closed')
+        if topic not in self.topics:
+            raise BagError(f'topic {topic!r} was not added to {self.directory}')
+        current = self._file
+        if current.message_count and self._split_due(current, len(data), log_time_ns):
+            self.split()
+            current = self._file
+        record = self.topics[topic]
+        current.writer.add_message(current.channels[topic], log_time=log_time_ns, data=data,
+                                   publish_time=publish_time_ns or log_time_ns,
+                                   sequence=record.message_count)
+        record.message_count += 1
+        current.message_count += 1
+        current.bytes_written += len(data)
+        current.first_ns = log_time_ns if current.first_ns is None else min(current.first_ns,
+                                                                           log_time_ns)
+        current.last_ns = log_time_ns if current.last_ns is None else max(current.last_ns,
+                                                                         log_time_ns)
+
+    def _split_due(self, current: _File, size: int, log_time_ns: int) -> bool:
+        too_big = self.split_size_bytes and current.bytes_written + size > self.split_size_bytes
+        too_long = (self.split_duration_ns and current.first_ns is not None
+                    and log_time_ns - current.first_ns >= self.split_duration_ns)
+        return bool(too_big or too_long)
+
+    # -- files -------------------------------------------------------------
+    def _open_file(self):
+        index = len(self._closed_files)
+        path = self.directory / f'{self.directory.name}_{index}.mcap'
+        stream = open(path, 'wb')
+        writer = Writer(stream, compression=self._compression)
+        writer.start(profile='ros2', library=f'pneumatic_suspension {__version__}')
+        self._file = _File(path, stream, writer)
+        self._schemas = {}
+        for record in self.topics.values():
+            self._register_channel(self._file, record)
+
+    def _register_channel(self, current: _File, record: TopicRecord):
+        if record.type not in self._schemas:
+            self._schemas[record.type] = current.writer.register_schema(
+                name=record.type, encoding='ros2msg',
+                data=full_definition(record.type).encode('utf-8'))
+        current.channels[record.name] = current.writer.register_channel(
+            topic=record.name, message_encoding='cdr', schema_id=self._schemas[record.type],
+            metadata={'offered_qos_profiles': yaml.safe_dump(record.offered_qos_profiles,
+                                                              sort_keys=False),
+                      'topic_type_hash': record.type_hash})
+
+    def _close_file(self):
+        current = self._file
+        self._file = None
+        self._closed_files.append(current)
+        current.writer.add_metadata('rosbag2', {
+            'serialized_metadata': yaml.safe_dump(self.metadata(), sort_keys=False)})
+        current.writer.finish()
+        current.stream.close()
+
+    def split(self) -> Path:
+        """Close the current file and start the next; returns the closed file's path."""
+        if self._file is None:
+            raise BagError(f'{self.directory}: the bag is closed')
+        closed = self._file.path
+        self._close_file()
+        self._open_file()
+        return closed
+
+    def close(self) -> None:
+        """Finalise the last file and write ``metadata.yaml`` (idempotent)."""
+        if self._file is None:
+            return
+        self._close_file()
+        with open(self.directory / 'metadata.yaml', 'w', encoding='utf-8') as stream:
+            yaml.safe_dump({'rosbag2_bagfile_information': self.metadata()}, stream,
+                           sort_keys=False)
+
+    @property
+    def closed(self) -> bool:
+        return self._file is None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+        return False
+
+    # -- metadata ----------------------------------------------------------
+    def files(self) -> list:
+        return self._closed_files + ([self._file] if self._file is not None else [])
+
+    def metadata(self) -> dict:
+        """The bag's metadata, as ``metadata.yaml`` holds it (rosbag2 version 9)."""
+        written = [f for f in self.files() if f.message_count]
+        start = min((f.first_ns for f in written), default=0)
+        end = max((f.last_ns for f in written), default=start)
+        return {
+            'version': METADATA_VERSION,
+            'storage_identifier': 'mcap',
+            'duration': {'nanoseconds': end - start},
+            'starting_time': {'nanoseconds_since_epoch': start},
+            'message_count': sum(f.message_count for f in self.files()),
+            'topics_with_message_count': [r.metadata() for r in self.topics.values()],
+            'compression_format': '',
+            'compression_mode': '',
+            'relative_file_paths': [f.path.name for f in self.files()],
+            'files': [f.information() for f in self.files()],
+            'custom_data': {},
+            'ros_distro': self.ros_distro,
+        }
+
+    def summary(self) -> str:
+        """What was recorded: topics, counts, duration (printed when a recorder stops)."""
+        meta = self.metadata()
+        lines = [f'{self.directory}: {meta["message_count"]} messages in '
+                 f'{len(meta["files"])} file(s), {meta["duration"]["nanoseconds"] * 1e-9:.3f} s']
+        for record in self.topics.values():
+            lines.append(f'  {record.name} ({record.type}): {record.message_count}')
+        return '\n'.join(lines)
