@@ -42,6 +42,7 @@ setup(
             'pneumatic-suspension = pneumatic_suspension.cli:main',
             'pneumatic_model_node = pneumatic_suspension.nodes.pneumatic_model_node:main',
             'excitation_node = pneumatic_suspension.nodes.excitation_node:main',
+            'recorder_node = pneumatic_suspension.nodes.recorder_node:main',
         ],
     },
 )

@@ -97,3 +97,18 @@ services:
     type: std_srvs/srv/Trigger
     server: pneumatic_model_node
     description: Return the model to rest at the current simulation time.
+
+  - name: ~/pause
+    type: std_srvs/srv/Trigger
+    server: recorder_node
+    description: Stop writing messages (the bag stays open).
+
+  - name: ~/resume
+    type: std_srvs/srv/Trigger
+    server: recorder_node
+    description: Write messages again after a pause.
+
+  - name: ~/split
+    type: std_srvs/srv/Trigger
+    server: recorder_node
+    description: Close the current MCAP file and continue in the next.

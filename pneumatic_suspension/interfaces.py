@@ -136,12 +136,26 @@ def markdown_table(contract: Contract) -> str:
     return '\n'.join(lines)
 
 
+TABLE_BEGIN = '<!-- contract table: begin -->\n'
+TABLE_END = '\n<!-- contract table: end -->'
+
+
+def with_table(readme: str, contract: Contract) -> str:
+    """The README text with the contract table between its markers replaced."""
+    start = readme.index(TABLE_BEGIN) + len(TABLE_BEGIN)
+    return readme[:start] + markdown_table(contract) + readme[readme.index(TABLE_END):]
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description='Print the interface contract.')
     parser.add_argument('--markdown', action='store_true', help='as the README\'s table')
+    parser.add_argument('--update-readme', type=Path, metavar='README',
+                        help='replace the table between the contract markers of this file')
     args = parser.parse_args(argv)
     contract = load_contract()
-    if args.markdown:
+    if args.update_readme:
+        args.update_readme.write_text(with_table(args.update_readme.read_text(), contract))
+    elif args.markdown:
         print(markdown_table(contract))
     else:
         for topic in contract.topics.values():

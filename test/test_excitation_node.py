@@ -31,7 +31,8 @@ def test_finite_step_publishes_the_signal_and_ends(ros):
     ros.spin_until(lambda: len(received) == node.published, 'every sample to arrive')
     step = Step(0.012, 0.05, 0.05)
     for message in received:
-        t = min(_signal_time(node, message), step.duration_s)
+        t = _signal_time(node, message)
+        assert t <= step.duration_s + 1e-9
         z, z_dot = step(t)
         assert list(message.name) == ['left', 'right']
         assert list(message.position) == pytest.approx([z, z], abs=1e-9)
@@ -50,7 +51,7 @@ def test_random_signal_is_the_seeded_one(ros):
     expected = band_limited_random(0.005, 0.5, 20.0, seed=5)
     for message in received:
         assert message.position[0] == pytest.approx(
-            expected(min(_signal_time(node, message), 0.05))[0], abs=1e-12)
+            expected(_signal_time(node, message))[0], abs=1e-12)
 
 
 def test_invalid_signal_is_refused(ros):

@@ -198,9 +198,8 @@ def test_parameter_file_holds_table1():
 
 
 def test_readme_shows_the_current_contract():
+    """Regenerate with python -m pneumatic_suspension.interfaces --update-readme README.md."""
     from pathlib import Path
-    from pneumatic_suspension.interfaces import markdown_table
+    from pneumatic_suspension.interfaces import with_table
     readme = (Path(__file__).resolve().parent.parent / 'README.md').read_text()
-    begin, end = '<!-- contract table: begin -->\n', '\n<!-- contract table: end -->'
-    shown = readme[readme.index(begin) + len(begin):readme.index(end)]
-    assert shown == markdown_table(CONTRACT)
+    assert readme == with_table(readme, CONTRACT)

@@ -66,6 +66,7 @@ class _StiffScalar(Model):
     name = 'stiff_scalar'
     state_names = ('y',)
     kernel = staticmethod(_stiff_scalar_rhs)
+    input_size = 0
 
     def __init__(self, k):
         self.parameters = (np.array([k]),)
@@ -155,6 +156,14 @@ def test_first_order_hold_without_the_next_inputs():
     start = np.array([0.01, 0.5, -0.02, 0.0])
     end = hold(start, 1e-3)
     assert interpolate_inputs(start, end, 1e-3, 0.5e-3) == pytest.approx([0.01025, 0.5, -0.02, 0])
+
+
+def test_stepper_rejects_inputs_of_the_wrong_size():
+    stepper = FixedStepStepper(load_model(model='fanno_algebraic'))
+    with pytest.raises(ValueError, match='takes 2 inputs'):
+        stepper.advance(1e-3, (0.0, 0.0, 0.0, 0.0))
+    with pytest.raises(ValueError, match='takes 2 inputs'):
+        stepper.advance(1e-3, (0.0, 0.0), (0.0,))
 
 
 def test_stepper_rejects_bad_steps_and_methods():

@@ -13,6 +13,7 @@ import sys
 
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
+from rclpy.time import Time
 
 from ..excitation import SIGNAL_KINDS, make_signal
 from .ros_common import create_contract_publisher, spin_node
@@ -24,6 +25,8 @@ PARAMETERS = {
     'duration_s': (0.0, 'how long to publish [s]; 0: the signal\'s own duration, or endless'),
     'airspring_names': (['airspring'], 'JointState names: one entry per airspring, same motion'),
     'frame_id': ('', 'frame_id of the messages'),
+    'wait_for_subscribers': (0, 'start the signal (t = 0) only once this many subscriptions '
+                                'listen, so that none misses its beginning'),
     'amplitude_m': (0.02, 'sine and chirp semi-amplitude [m]'),
     'frequency_Hz': (1.0, 'sine frequency [Hz]'),
     'offset_m': (0.0, 'constant crushing added to every signal [m]'),
@@ -66,21 +69,33 @@ class ExcitationNode(Node):
         self._publisher = create_contract_publisher(self, 'bellow_displacement')
         self._message = self._publisher.msg_type()
         self._message.name = self.names
-        self._start_ns = self.get_clock().now().nanoseconds
+        self.wait_for_subscribers = values['wait_for_subscribers']
+        self._start_ns = None if self.wait_for_subscribers else self.get_clock().now().nanoseconds
         self._timer = self.create_timer(1.0 / values['rate_hz'], self._on_tick)
         self.get_logger().info(
             f'{values["signal"]} to {len(self.names)} airspring(s) at {values["rate_hz"]:g} Hz'
             + (f' for {self.duration_s:g} s' if self.duration_s else ''))
 
+    @property
+    def started(self) -> bool:
+        return self._start_ns is not None
+
     def _on_tick(self):
         now = self.get_clock().now()
+        if self._start_ns is None:
+            if self._publisher.get_subscription_count() < self.wait_for_subscribers:
+                return
+            self._start_ns = now.nanoseconds
         t = (now.nanoseconds - self._start_ns) * 1e-9
+        stamp = now.to_msg()
         if self.duration_s and t >= self.duration_s:
+            # The last sample: the signal at its end, stamped with the end.
             t = self.duration_s
+            stamp = Time(nanoseconds=self._start_ns + int(round(t * 1e9))).to_msg()
             self.done = True
         z, z_dot = self.signal(t)
         message = self._message
-        message.header.stamp = now.to_msg()
+        message.header.stamp = stamp
         message.header.frame_id = self.frame_id
         message.position = [z] * len(self.names)
         message.velocity = [z_dot] * len(self.names)

@@ -65,6 +65,7 @@ def spin_node(node_class, args=None) -> int:
         return 2
     finally:
         if node is not None:
+            # summary() also finalises what the node owns (the recorder's bag).
             print(f'{node.get_name()}: {node.summary()}', file=sys.stderr)
             node.destroy_node()
         rclpy.try_shutdown()

@@ -108,6 +108,8 @@ class PneumaticCircuit(Model):
             self._state_offsets.append(offset if connector.state_size else -1)
             offset += connector.state_size
         self.parameters = self._pack()
+        bellows = [c.input_index for c in self.chambers if c.input_index >= 0]
+        self.input_size = 2 * (max(bellows) + 1) if bellows else 0
 
     def _pack(self) -> tuple:
         """The arrays of :func:`circuit_rhs`."""

@@ -50,6 +50,8 @@ class Model(ABC):
     kernel = None
     #: The model's data for :attr:`kernel`: a tuple of arrays.
     parameters: tuple = ()
+    #: Number of input floats: ``(z, z_dot)`` per bellow.
+    input_size: int = 2
 
     def rhs(self, t: float, x: Sequence[float], inputs: Sequence[float]) -> np.ndarray:
         """``dx/dt`` at time ``t`` [s], state ``x`` and inputs ``(z, z_dot, ...)``."""

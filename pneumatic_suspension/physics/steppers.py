@@ -190,6 +190,12 @@ class FixedStepStepper:
         self.steps = 0
         self._advance = compiled_methods(model.kernel)[method]
         self._parameters = model.parameters
+        self._compile()
+
+    def _compile(self):
+        """Take one throw-away step, so that compilation happens now, not in a real-time callback."""
+        rest = np.zeros(self.model.input_size)
+        self._advance(self.t, self.x.copy(), rest, rest, 1e-6, self._parameters)
 
     def step(self, dt: float, z: float, z_dot: float, z_next: Optional[float] = None,
              z_dot_next: Optional[float] = None) -> np.ndarray:
@@ -208,6 +214,11 @@ class FixedStepStepper:
         inputs = np.asarray(inputs, dtype=float)
         inputs_next = hold(inputs, dt) if inputs_next is None else np.asarray(inputs_next,
                                                                               dtype=float)
+        # The compiled code does not check bounds: check the sizes here.
+        if inputs.shape != (self.model.input_size,) or inputs_next.shape != inputs.shape:
+            raise ValueError(f'{self.model.name} takes {self.model.input_size} inputs '
+                             f'(z, z_dot per bellow), got {inputs.shape[0]} and '
+                             f'{inputs_next.shape[0]}')
         self.x = self._advance(self.t, self.x, inputs, inputs_next, dt, self._parameters)
         self.t += dt
         self.steps += 1

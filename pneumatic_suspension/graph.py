@@ -1,0 +1,117 @@
+"""Launch-free graphs: excitation, pneumatic model and recorder composed in one process.
+
+The nodes talk over real DDS, as in a launched system, but run in one
+executor that this module spins. :func:`run_graph` is what
+``pneumatic-suspension graph`` and the graph test run; ``examples/`` shows
+the same composition written out for users' own scripts.
+"""
+from dataclasses import dataclass
+from pathlib import Path
+import time
+from typing import Optional
+
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.parameter import Parameter
+
+from .nodes.excitation_node import ExcitationNode
+from .nodes.pneumatic_model_node import PneumaticModelNode
+from .nodes.recorder_node import RecorderNode
+
+
+@dataclass
+class GraphResult:
+    """What a graph run produced."""
+
+    bag: Path
+    samples: int
+    answers: int
+    summary: str
+
+
+def _parameters(values: dict) -> list:
+    return [Parameter(name, value=value) for name, value in values.items()]
+
+
+def run_graph(bag: Path, duration_s: float, model_parameters: Optional[dict] = None,
+              excitation_parameters: Optional[dict] = None, namespace: str = '/airspring',
+              domain_id: Optional[int] = None, timeout_s: float = 600.0,
+              progress=None) -> GraphResult:
+    """Excitation -> model (lockstep) -> recorder, for ``duration_s`` of excitation.
+
+    The model answers every displacement sample (lockstep), so the bag holds
+    one output of each kind per input sample. The excitation starts once the
+    model and the recorder listen, and the run ends when every answer is
+    recorded; the bag is then closed.
+
+    Parameters
+    ----------
+    bag : path
+        Bag directory to create.
+    duration_s : float
+        Length of the excitation, [s].
+    model_parameters, excitation_parameters : dict, optional
+        ROS parameters of the two nodes (``{'pipe.length_m': 0.5}``).
+    namespace : str
+        Namespace of the three nodes.
+    domain_id : int, optional
+        ROS domain; default from ``ROS_DOMAIN_ID``.
+    timeout_s : float
+        Wall-clock limit, [s]: a graph that does not finish is an error.
+    progress : callable, optional
+        Called with the fraction of the excitation done.
+    """
+    context = rclpy.Context()
+    rclpy.init(context=context, **({} if domain_id is None else {'domain_id': domain_id}))
+    executor = SingleThreadedExecutor(context=context)
+    nodes = []
+    try:
+        common = {'context': context, 'namespace': namespace}
+        model = PneumaticModelNode(parameter_overrides=_parameters(
+            {**(model_parameters or {}), 'lockstep': True}), **common)
+        recorder = RecorderNode(parameter_overrides=_parameters({'bag': str(bag)}), **common)
+        nodes += [model, recorder]
+        for node in nodes:
+            executor.add_node(node)
+        wanted = {recorder.resolve_topic_name(t) for t in recorder.get_parameter('topics').value}
+        deadline = time.monotonic() + timeout_s
+
+        def spin_until(condition, what):
+            while not condition():
+                if time.monotonic() > deadline:
+                    raise TimeoutError(f'graph: timed out waiting for {what}')
+                executor.spin_once(timeout_sec=0.05)
+
+        spin_until(lambda: recorder.recording == wanted, 'the recorder to subscribe')
+        spin_until(lambda: all(p.get_subscription_count() >= 1
+                               for p in model._output_publishers.values()),
+                   'the model\'s outputs to reach the recorder')
+        excitation = ExcitationNode(parameter_overrides=_parameters(
+            {**(excitation_parameters or {}), 'duration_s': duration_s,
+             'wait_for_subscribers': 2}), **common)
+        nodes.append(excitation)
+        executor.add_node(excitation)
+        last_report = [0.0]
+
+        def finished():
+            if progress and excitation.started and time.monotonic() - last_report[0] > 1.0:
+                last_report[0] = time.monotonic()
+                elapsed = (excitation.get_clock().now().nanoseconds - excitation._start_ns) * 1e-9
+                progress(min(elapsed / duration_s, 1.0))
+            if not excitation.done:
+                return False
+            topics = recorder.bag.topics
+            return all(name in topics and topics[name].message_count >= excitation.published
+                       for name in wanted)
+        spin_until(finished, 'every sample to be answered and recorded')
+        recorder.close()
+        force = recorder.bag.topics[recorder.resolve_topic_name('bellow_force')]
+        return GraphResult(Path(bag), excitation.published, force.message_count,
+                           recorder.bag.summary())
+    finally:
+        for node in nodes:
+            if isinstance(node, RecorderNode):
+                node.close()
+            node.destroy_node()
+        executor.shutdown()
+        context.try_shutdown()

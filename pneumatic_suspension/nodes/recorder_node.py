@@ -1,0 +1,144 @@
+"""recorder_node: records topics, raw, into a rosbag2-compatible MCAP bag directory.
+
+    ros2 run pneumatic_suspension recorder_node --ros-args -p bag:=run1 \\
+        -p topic_regex:='/car1/.*' -p split_duration_s:=60.0
+
+Topics by name (``topics``, relative names resolved in the node's namespace;
+default: the suite's own topics) or by regular expression (``topic_regex``),
+discovered as they appear. Messages go to the file as received, without
+deserialisation (:mod:`pneumatic_suspension.recording`). Services ``~/pause``,
+``~/resume``, ``~/split``; Ctrl-C or SIGTERM closes a valid bag and prints
+what was recorded.
+"""
+from datetime import datetime
+import re
+import sys
+
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+
+from ..interfaces import import_type
+from ..recording.writer import BagWriter, qos_profile
+from .ros_common import CONTRACT, spin_node
+
+PARAMETERS = {
+    'bag': ('', 'bag directory to create [path]; empty: rosbag2_<date>_<time>'),
+    'topics': ([t for t in CONTRACT.topics], 'topics to record (relative names resolve in the '
+                                               'node namespace); ignored if topic_regex is set'),
+    'topic_regex': ('', 'record every topic whose full name matches this regular expression'),
+    'split_size_bytes': (0, 'start a new file after this many message bytes; 0: never'),
+    'split_duration_s': (0.0, 'start a new file after this long [s]; 0: never'),
+    'compression': ('zstd', 'chunk compression: zstd, lz4 or none'),
+    'discovery_period_s': (0.1, 'how often to look for new topics [s]'),
+}
+
+_POLICY_NAMES = {ReliabilityPolicy.RELIABLE: 'reliable', ReliabilityPolicy.BEST_EFFORT:
+                 'best_effort', DurabilityPolicy.VOLATILE: 'volatile',
+                 DurabilityPolicy.TRANSIENT_LOCAL: 'transient_local'}
+
+
+def _duration(duration) -> dict:
+    nanoseconds = duration.nanoseconds
+    return {'sec': nanoseconds // 10**9, 'nsec': nanoseconds % 10**9}
+
+
+def offered_profile(qos) -> dict:
+    """An rclpy QoSProfile as rosbag2 writes an offered profile."""
+    return qos_profile(
+        history=qos.history.name.lower(), depth=qos.depth,
+        reliability=_POLICY_NAMES.get(qos.reliability, qos.reliability.name.lower()),
+        durability=_POLICY_NAMES.get(qos.durability, qos.durability.name.lower()),
+        deadline=_duration(qos.deadline), lifespan=_duration(qos.lifespan),
+        liveliness=qos.liveliness.name.lower(),
+        liveliness_lease_duration=_duration(qos.liveliness_lease_duration),
+        avoid_ros_namespace_conventions=qos.avoid_ros_namespace_conventions)
+
+
+def request_for(offers) -> QoSProfile:
+    """The subscription QoS that connects to every offer (rosbag2's adaptation)."""
+    reliable = offers and all(o.reliability == ReliabilityPolicy.RELIABLE for o in offers)
+    latched = offers and all(o.durability == DurabilityPolicy.TRANSIENT_LOCAL for o in offers)
+    return QoSProfile(depth=1000,
+                      reliability=ReliabilityPolicy.RELIABLE if reliable or not offers
+                      else ReliabilityPolicy.BEST_EFFORT,
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL if latched
+                      else DurabilityPolicy.VOLATILE)
+
+
+class RecorderNode(Node):
+    """Subscribes raw to the chosen topics and writes every message to a bag."""
+
+    def __init__(self, **kwargs):
+        super().__init__('recorder', **kwargs)
+        for name, (default, description) in PARAMETERS.items():
+            self.declare_parameter(name, default, ParameterDescriptor(description=description))
+        value = {name: self.get_parameter(name).value for name in PARAMETERS}
+        directory = value['bag'] or datetime.now().strftime('rosbag2_%Y_%m_%d-%H_%M_%S')
+        self.bag = BagWriter(directory, value['split_size_bytes'], value['split_duration_s'],
+                             value['compression'])
+        self._regex = re.compile(value['topic_regex']) if value['topic_regex'] else None
+        self._wanted = set() if self._regex else {self.resolve_topic_name(t)
+                                                 for t in value['topics']}
+        self.paused = False
+        self._subscriptions_by_topic = {}
+        self._timer = self.create_timer(value['discovery_period_s'], self.discover)
+        services = {'~/pause': self._on_pause, '~/resume': self._on_resume,
+                    '~/split': self._on_split}
+        for name, callback in services.items():
+            self.create_service(CONTRACT.services[name].service_class(), name, callback)
+        self.discover()
+        self.get_logger().info(f'recording to {self.bag.directory}')
+
+    @property
+    def recording(self) -> set:
+        """Full names of the topics subscribed so far."""
+        return set(self._subscriptions_by_topic)
+
+    def wants(self, topic: str) -> bool:
+        return bool(self._regex.fullmatch(topic)) if self._regex else topic in self._wanted
+
+    def discover(self):
+        """Subscribe to every wanted topic that now appears in the graph."""
+        for topic, types in self.get_topic_names_and_types():
+            if topic in self._subscriptions_by_topic or not self.wants(topic) or not types:
+                continue
+            offers = [info.qos_profile for info in self.get_publishers_info_by_topic(topic)]
+            self.bag.add_topic(topic, types[0], [offered_profile(q) for q in offers] or None)
+            message_class = import_type(types[0])
+            self._subscriptions_by_topic[topic] = self.create_subscription(
+                message_class, topic, lambda data, topic=topic: self._on_message(topic, data),
+                request_for(offers), raw=True)
+
+    def _on_message(self, topic, data: bytes):
+        if not self.paused and not self.bag.closed:
+            self.bag.write(topic, data, self.get_clock().now().nanoseconds)
+
+    def _on_pause(self, request, response):
+        self.paused, response.success, response.message = True, True, 'paused'
+        return response
+
+    def _on_resume(self, request, response):
+        self.paused, response.success, response.message = False, True, 'recording'
+        return response
+
+    def _on_split(self, request, response):
+        closed = self.bag.split()
+        response.success, response.message = True, f'closed {closed.name}'
+        return response
+
+    def close(self):
+        """Finalise the bag (idempotent)."""
+        self.bag.close()
+
+    def summary(self) -> str:
+        self.close()
+        return self.bag.summary()
+
+
+def main(args=None):
+    return spin_node(RecorderNode, args)
+
+
+if __name__ == '__main__':
+    sys.exit(main())

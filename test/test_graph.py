@@ -1,0 +1,54 @@
+"""The launch-free graph (excitation -> model -> recorder) against the offline simulation."""
+import numpy as np
+import pytest
+
+from conftest import _domain_id
+from pneumatic_suspension.config import load_model
+from pneumatic_suspension.excitation import Sine
+from pneumatic_suspension.graph import run_graph
+from pneumatic_suspension.realtime import RealTimeAirspring
+from pneumatic_suspension.recording.reader import read_messages
+from pneumatic_suspension.simulation import simulate
+
+
+def _ns(stamp) -> int:
+    return stamp.sec * 10**9 + stamp.nanosec
+
+
+def test_recorded_graph_agrees_with_the_offline_simulation(tmp_path):
+    namespace = f'/graph_{_domain_id()}'
+    result = run_graph(tmp_path / 'bag', 0.3, excitation_parameters={'frequency_Hz': 10.0},
+                       namespace=namespace, domain_id=_domain_id())
+    assert result.samples > 50 and result.answers == result.samples
+    by_topic = {}
+    for topic, _, message in read_messages(tmp_path / 'bag'):
+        by_topic.setdefault(topic.rsplit('/', 1)[1], []).append(message)
+    samples = by_topic['bellow_displacement']
+    assert len(samples) == result.samples
+    for name in ('bellow_force', 'bellow_pressure', 'tank_pressure', 'pipe_flow'):
+        assert [_ns(m.header.stamp) for m in by_topic[name]] == [_ns(s.header.stamp)
+                                                                   for s in samples]
+    t0 = _ns(samples[0].header.stamp)
+    times = np.array([(_ns(s.header.stamp) - t0) * 1e-9 for s in samples])
+
+    # The same samples through the same core, offline: the same numbers.
+    airspring = RealTimeAirspring(load_model(), 1e-3)
+    forces = []
+    for t, sample in zip(times, samples):
+        airspring.lockstep(float(t), sample.position[0], sample.velocity[0])
+        forces.append(airspring.outputs()['bellow_force_N'])
+    recorded_force = np.array([m.wrench.force.z for m in by_topic['bellow_force']])
+    assert recorded_force == pytest.approx(forces, rel=1e-12)
+
+    # The offline simulation of the excitation itself, at the recorded stamps.
+    signal = Sine(0.02, 10.0)
+    for t, sample in zip(times, samples):
+        assert sample.position[0] == pytest.approx(signal(t)[0], abs=1e-12)
+    reference = simulate(load_model(), signal, float(times[-1]), 1e-4, method='reference')
+    for name, key in (('bellow_pressure', 'bellow_pressure_Pa'),
+                      ('tank_pressure', 'tank_pressure_Pa')):
+        recorded = np.array([m.fluid_pressure for m in by_topic[name]])
+        expected = np.interp(times, reference.time_s, reference.outputs[key])
+        assert np.max(np.abs(recorded - expected)) < 0.005 * np.max(expected)
+    expected_force = np.interp(times, reference.time_s, reference.outputs['bellow_force_N'])
+    assert np.max(np.abs(recorded_force - expected_force)) < 0.005 * np.max(expected_force)
