@@ -193,7 +193,7 @@ class FixedStepStepper:
         self._compile()
 
     def _compile(self):
-        """Take one throw-away step, so that compilation happens now, not in a real-time callback."""
+        """One throw-away step: compile now, not in the first real-time callback."""
         rest = np.zeros(self.model.input_size)
         self._advance(self.t, self.x.copy(), rest, rest, 1e-6, self._parameters)
 
