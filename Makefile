@@ -1,5 +1,6 @@
 # The two commands of the README, and the rest of the routine.
-#   make demo   set up .venv and run the paper's excitation test, all four pipe models
+#   make demo   set up .venv; run the node graph (excitation -> model -> recorder) over real
+#               DDS, and the paper's 10 Hz test with the four pipe models offline
 #   make test   set up .venv and run the test suite
 PYTHON ?= python3
 VENV ?= .venv
@@ -15,6 +16,9 @@ $(STAMP): setup.py
 	touch $(STAMP)
 
 demo: $(STAMP)
+	rm -rf out/demo
+	ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST $(BIN)/pneumatic-suspension graph \
+		--duration 2 --frequency 2 --bag out/demo/graph_bag --png out/demo/graph.png
 	$(BIN)/pneumatic-suspension simulate --model all --frequency 10 --cycles 5 \
 		--out-dir out/demo --summary-json out/demo/summary.json
 	$(BIN)/pneumatic-suspension steady --pipe-length 1 0.5 --out-dir out/demo \

@@ -34,7 +34,8 @@ setup(
         'ros': ['ros-jazzy-rclpy[fastrtps]>=7.1,<8', 'ros-jazzy-std-msgs>=5.3,<6',
                 'ros-jazzy-sensor-msgs>=5.3,<6', 'ros-jazzy-geometry-msgs>=5.3,<6',
                 'ros-jazzy-std-srvs>=5.3,<6'],
-        'test': ['pytest>=7.4,<10', 'hypothesis>=6.80,<7', 'matplotlib>=3.7,<4'],
+        'test': ['pytest>=7.4,<10', 'hypothesis>=6.80,<7', 'matplotlib>=3.7,<4',
+                 'colcon-core>=0.15,<1', 'colcon-ros>=0.4,<1'],
     },
     zip_safe=True,
     entry_points={

@@ -2,6 +2,8 @@
 
     pneumatic-suspension simulate --model all --frequency 10 --cycles 5
     pneumatic-suspension steady --pipe-length 1 0.5
+    pneumatic-suspension graph --duration 2 --frequency 2 --bag out/graph/bag
+    pneumatic-suspension replay out/graph/bag --out out/replayed
     pneumatic-suspension keys
 
 Every command reads the same YAML configuration (Table 1 by default) through
@@ -17,7 +19,7 @@ import time
 
 from . import __version__
 from .config import (MODEL_NAMES, SCHEMA, ConfigError, build_model, read_config, validate)
-from .excitation import Sine
+from .excitation import SIGNAL_KINDS, Sine
 from .physics.model import SUSPENSION_OUTPUTS
 from .physics.pipe_models import PIPE_MODELS
 from .simulation import METHODS, simulate
@@ -70,7 +72,7 @@ def _progress_printer(label: str, quiet: bool):
 
     def report(fraction):
         now = time.perf_counter()
-        if now - last[0] < 1.0:
+        if now - last[0] < 1.0 or fraction <= 0.0:
             return
         last[0] = now
         elapsed = now - started
@@ -184,6 +186,65 @@ def command_steady(args) -> int:
     return 0
 
 
+def _model_node_parameters(args) -> dict:
+    """The pneumatic-model node's parameters for the command's configuration options."""
+    parameters = {key: value for key, value in args.set}
+    if args.config:
+        parameters['config_file'] = str(args.config.resolve())
+    if args.model:
+        parameters['model'] = args.model
+    if args.pipe_length is not None:
+        parameters['pipe.length_m'] = args.pipe_length
+    # Validate here, with the command line's own messages, before any node starts.
+    raw = read_config(args.config)
+    validate(raw, {k: v for k, v in parameters.items() if k != 'config_file'})
+    return parameters
+
+
+def command_graph(args) -> int:
+    from .graph import run_graph
+    if args.bag.exists():
+        raise ValueError(f'--bag {args.bag} exists: give a new directory (a bag is never '
+                         'overwritten)')
+    if args.model and args.model not in MODEL_NAMES:
+        raise ConfigError(f'--model {args.model!r}: expected one of ' + ', '.join(MODEL_NAMES))
+    model_parameters = _model_node_parameters(args)
+    excitation = {'signal': args.signal, 'amplitude_m': args.amplitude,
+                  'frequency_Hz': args.frequency, 'rate_hz': args.rate}
+    print(f'graph: excitation ({args.signal}, {args.rate:g} Hz) -> pneumatic model '
+          f'(lockstep) -> recorder, {args.duration:g} s, real DDS', file=sys.stderr)
+    result = run_graph(args.bag, args.duration, model_parameters, excitation,
+                       namespace=args.namespace,
+                       progress=_progress_printer('excitation', args.quiet))
+    print(result.summary)
+    written = [args.bag]
+    if not args.no_plots:
+        from .plotting import plot_bag
+        png = args.png or args.bag.parent / f'{args.bag.name}.png'
+        written.append(plot_bag(args.bag, png, f'Recorded graph: {args.signal}, '
+                                f'{args.amplitude * 1e3:g} mm, {args.frequency:g} Hz'))
+    print(f'{result.samples} samples, {result.answers} answers; wrote '
+          + ', '.join(map(str, written)))
+    return 0
+
+
+def command_replay(args) -> int:
+    from .config import build_model
+    from .replay import replay
+    if args.out.exists():
+        raise ValueError(f'--out {args.out} exists: give a new directory')
+    parameters = _model_node_parameters(args)
+    parameters.pop('config_file', None)
+    model = build_model(validate(read_config(args.config), parameters))
+    result = replay(args.bag, args.out, model, topic=args.topic,
+                    airspring_name=args.airspring_name,
+                    progress=_progress_printer('replay', args.quiet))
+    print(result.summary)
+    print(f'{result.samples} samples, {result.simulated_s:.3f} s simulated in '
+          f'{result.wall_s:.3f} s ({result.real_time_factor:.0f} x real time)')
+    return 0
+
+
 def command_keys(args) -> int:
     for key in SCHEMA:
         default = 'required' if key.required else (
@@ -245,6 +306,51 @@ def build_parser() -> argparse.ArgumentParser:
     steady.add_argument('--no-plots', action='store_true', help='skip the PNG figure')
     steady.set_defaults(run=command_steady)
 
+    graph = commands.add_parser(
+        'graph', help='excitation, model and recorder nodes in one process, over real DDS',
+        description='Compose excitation_node -> pneumatic_model_node (lockstep) -> '
+                    'recorder_node in one process (no launch), run the excitation for '
+                    '--duration seconds, and write the recorded bag (rosbag2 MCAP) and a '
+                    'figure of the recorded pressures, flow and force.')
+    _add_config_options(graph)
+    graph.add_argument('--model', metavar='NAME', help='model: ' + ', '.join(MODEL_NAMES))
+    graph.add_argument('--signal', default='sine', choices=SIGNAL_KINDS,
+                       help='excitation signal (default sine; the node has more parameters)')
+    graph.add_argument('--frequency', type=float, default=1.0, metavar='HZ',
+                       help='sine frequency [Hz] (default 1)')
+    graph.add_argument('--amplitude', type=float, default=0.02, metavar='M',
+                       help='sine and chirp semi-amplitude [m] (default 0.02)')
+    graph.add_argument('--duration', type=float, default=2.0, metavar='S',
+                       help='how long the excitation runs [s] (default 2)')
+    graph.add_argument('--rate', type=float, default=1000.0, metavar='HZ',
+                       help='excitation publishing rate [Hz] (default 1000)')
+    graph.add_argument('--bag', type=Path, default=Path('out/graph/bag'), metavar='DIR',
+                       help='bag directory to create (default out/graph/bag)')
+    graph.add_argument('--png', type=Path, metavar='PATH',
+                       help='figure of the recording (default: beside the bag, <bag>.png)')
+    graph.add_argument('--namespace', default='/airspring', metavar='NS',
+                       help='namespace of the three nodes (default /airspring)')
+    graph.add_argument('--no-plots', action='store_true', help='skip the figure')
+    graph.add_argument('--quiet', action='store_true', help='no progress output')
+    graph.set_defaults(run=command_graph)
+
+    replay_parser = commands.add_parser(
+        'replay', help='run a model offline over the displacement recorded in a bag',
+        description='Read the JointState displacement samples of BAG, advance the model to '
+                    'each sample\'s stamp (as the node does in lockstep), faster than real '
+                    'time, and write the samples and the outputs as a new bag.')
+    replay_parser.add_argument('bag', type=Path, metavar='BAG', help='bag directory to read')
+    replay_parser.add_argument('--out', type=Path, required=True, metavar='DIR',
+                               help='bag directory to write')
+    replay_parser.add_argument('--topic', metavar='NAME',
+                               help='the displacement topic (default: the only JointState one)')
+    replay_parser.add_argument('--airspring-name', default='', metavar='NAME',
+                               help='which JointState entry (default: the first)')
+    _add_config_options(replay_parser)
+    replay_parser.add_argument('--model', metavar='NAME', help='model: ' + ', '.join(MODEL_NAMES))
+    replay_parser.add_argument('--quiet', action='store_true', help='no progress output')
+    replay_parser.set_defaults(run=command_replay)
+
     keys = commands.add_parser('keys', help='list every configuration key with its unit and range')
     keys.set_defaults(run=command_keys)
     return parser
@@ -255,7 +361,7 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     try:
         return args.run(args)
-    except (ConfigError, FileNotFoundError, ValueError) as error:
+    except (ConfigError, FileNotFoundError, ValueError, TimeoutError) as error:
         print(f'pneumatic-suspension {args.command}: error: {error}', file=sys.stderr)
         return 2
 

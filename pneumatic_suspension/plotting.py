@@ -97,3 +97,38 @@ def plot_steady(pipes: Sequence[dict], path: Path, title: str) -> Path:
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+def plot_bag(bag: Path, path: Path, title: str) -> Path:
+    """The recorded displacement, pressures, pipe flow and force of a bag against time."""
+    from .recording.reader import read_messages
+    series = {}
+    for topic, _, message in read_messages(bag):
+        name = topic.rsplit('/', 1)[1]
+        stamp = message.header.stamp.sec + 1e-9 * message.header.stamp.nanosec
+        series.setdefault(name, []).append((stamp, message))
+    start = min(s[0][0] for s in series.values())
+    plt = _pyplot()
+    fig, axes = plt.subplots(4, 1, sharex=True, figsize=(9, 10))
+
+    def draw(ax, name, value, label, scale=1.0, style='-'):
+        points = series.get(name, [])
+        ax.plot([t - start for t, _ in points], [value(m) * scale for _, m in points], style,
+                label=label)
+
+    draw(axes[0], 'bellow_displacement', lambda m: m.position[0], 'crushing z', 1e3)
+    draw(axes[1], 'bellow_pressure', lambda m: m.fluid_pressure, 'bellow', 1e-5)
+    draw(axes[1], 'tank_pressure', lambda m: m.fluid_pressure, 'tank', 1e-5, '--')
+    draw(axes[2], 'pipe_flow', lambda m: m.vector.x, 'q_tb')
+    draw(axes[3], 'bellow_force', lambda m: m.wrench.force.z, 'F', 1e-3)
+    labels = ('crushing [mm]', 'pressure [bar]', 'pipe mass flow [kg/s]', 'bellow force [kN]')
+    for ax, label in zip(axes, labels):
+        ax.set_ylabel(label)
+        ax.grid(True, alpha=0.3)
+    axes[1].legend(loc='upper right')
+    axes[-1].set_xlabel('time from the first message [s]')
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

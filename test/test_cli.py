@@ -91,3 +91,20 @@ def test_keys_lists_the_schema(capsys):
     assert main(['keys']) == 0
     text = capsys.readouterr().out
     assert 'pipe.length_m' in text and 'required' in text and '[m]' in text
+
+
+def test_graph_command_writes_the_bag_and_its_figure(tmp_path, capsys, monkeypatch):
+    from conftest import _domain_id
+    monkeypatch.setenv('ROS_DOMAIN_ID', str(_domain_id()))
+    bag = tmp_path / 'bag'
+    assert main(['graph', '--duration', '0.2', '--frequency', '5', '--bag', str(bag),
+                 '--namespace', f'/cli_{_domain_id()}', '--quiet',
+                 '--model', 'oscillating_air_mass']) == 0
+    out = capsys.readouterr().out
+    assert 'bellow_force (geometry_msgs/msg/WrenchStamped)' in out
+    assert (bag / 'metadata.yaml').is_file()
+    assert (tmp_path / 'bag.png').stat().st_size > 10_000
+    assert main(['graph', '--bag', str(bag)]) == 2          # never overwrites a bag
+    assert 'exists' in capsys.readouterr().err
+    assert main(['replay', str(bag), '--out', str(tmp_path / 'again'), '--quiet']) == 0
+    assert 'x real time' in capsys.readouterr().out

@@ -7,6 +7,7 @@ from pneumatic_suspension.config import load_model
 from pneumatic_suspension.excitation import Sine
 from pneumatic_suspension.graph import run_graph
 from pneumatic_suspension.realtime import RealTimeAirspring
+from pneumatic_suspension.replay import replay
 from pneumatic_suspension.recording.reader import read_messages
 from pneumatic_suspension.simulation import simulate
 
@@ -52,3 +53,15 @@ def test_recorded_graph_agrees_with_the_offline_simulation(tmp_path):
         assert np.max(np.abs(recorded - expected)) < 0.005 * np.max(expected)
     expected_force = np.interp(times, reference.time_s, reference.outputs['bellow_force_N'])
     assert np.max(np.abs(recorded_force - expected_force)) < 0.005 * np.max(expected_force)
+
+    # Replaying the bag reproduces its input, and the same model the same outputs.
+    replayed = replay(tmp_path / 'bag', tmp_path / 'replayed', load_model())
+    assert replayed.samples == len(samples)
+    again = {}
+    for topic, _, message in read_messages(tmp_path / 'replayed'):
+        again.setdefault(topic.rsplit('/', 1)[1], []).append(message)
+    assert [(_ns(m.header.stamp), m.position[0], m.velocity[0])
+            for m in again['bellow_displacement']] == \
+        [(_ns(m.header.stamp), m.position[0], m.velocity[0]) for m in samples]
+    assert [m.wrench.force.z for m in again['bellow_force']] == pytest.approx(
+        recorded_force.tolist(), rel=1e-12)

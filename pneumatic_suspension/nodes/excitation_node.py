@@ -23,7 +23,9 @@ PARAMETERS = {
     'signal': ('sine', 'signal kind: ' + ', '.join(SIGNAL_KINDS)),
     'rate_hz': (1000.0, 'publishing rate [Hz]'),
     'duration_s': (0.0, 'how long to publish [s]; 0: the signal\'s own duration, or endless'),
-    'airspring_names': (['airspring'], 'JointState names: one entry per airspring, same motion'),
+    'airspring_names': (['airspring'], 'JointState names: one entry per airspring'),
+    'gains': ([1.0], 'per airspring, the factor on the signal (e.g. [1.0, -1.0]: left and '
+                     'right in opposite phase); one value: the same for all'),
     'frame_id': ('', 'frame_id of the messages'),
     'wait_for_subscribers': (0, 'start the signal (t = 0) only once this many subscriptions '
                                 'listen, so that none misses its beginning'),
@@ -63,6 +65,11 @@ class ExcitationNode(Node):
         own_duration = getattr(self.signal, 'duration_s', 0.0)
         self.duration_s = values['duration_s'] or own_duration
         self.names = list(values['airspring_names'])
+        gains = list(values['gains'])
+        if len(gains) not in (1, len(self.names)):
+            raise ValueError(f'gains: {len(gains)} values for {len(self.names)} airsprings; '
+                             'give one, or one per airspring')
+        self.gains = gains * len(self.names) if len(gains) == 1 else gains
         self.frame_id = values['frame_id']
         self.published = 0
         self.done = False
@@ -97,8 +104,8 @@ class ExcitationNode(Node):
         message = self._message
         message.header.stamp = stamp
         message.header.frame_id = self.frame_id
-        message.position = [z] * len(self.names)
-        message.velocity = [z_dot] * len(self.names)
+        message.position = [g * z for g in self.gains]
+        message.velocity = [g * z_dot for g in self.gains]
         self._publisher.publish(message)
         self.published += 1
         if self.done:

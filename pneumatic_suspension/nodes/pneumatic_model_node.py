@@ -19,9 +19,8 @@ from rclpy.time import Time
 
 from ..config import SCHEMA, ConfigError, build_model, read_config, validate
 from ..realtime import RealTimeAirspring
+from .messages import OUTPUT_TOPICS, output_messages
 from .ros_common import CONTRACT, create_contract_publisher, create_contract_subscription, spin_node
-
-ZERO_CELSIUS_K = 273.15
 
 #: The node's own parameters: name -> (default, description with unit, (min, max) or None).
 NODE_PARAMETERS = {
@@ -63,9 +62,8 @@ class PneumaticModelNode(Node):
         self.airspring = RealTimeAirspring(build_model(self._config), self._step_s(),
                                            t0=self._now_s(),
                                            hold_horizon_s=self.get_parameter('hold_horizon_s').value)
-        self._output_publishers = {name: create_contract_publisher(self, name) for name in (
-            'bellow_pressure', 'tank_pressure', 'bellow_temperature', 'tank_temperature',
-            'pipe_flow', 'bellow_force')}
+        self._output_publishers = {name: create_contract_publisher(self, name)
+                                   for name in OUTPUT_TOPICS}
         self._subscription = create_contract_subscription(self, 'bellow_displacement',
                                                           self._on_displacement)
         self._timer = None
@@ -186,27 +184,9 @@ class PneumaticModelNode(Node):
         return response
 
     def _publish(self):
-        out = self.airspring.outputs()
-        stamp = self._stamp(self.airspring.t)
-        frame = self.get_parameter('frame_id').value
-        messages = {}
-        for name in ('bellow', 'tank'):
-            pressure = self._output_publishers[f'{name}_pressure'].msg_type()
-            pressure.fluid_pressure = float(out[f'{name}_pressure_Pa'])
-            messages[f'{name}_pressure'] = pressure
-            temperature = self._output_publishers[f'{name}_temperature'].msg_type()
-            temperature.temperature = float(out[f'{name}_temperature_K']) - ZERO_CELSIUS_K
-            messages[f'{name}_temperature'] = temperature
-        flow = self._output_publishers['pipe_flow'].msg_type()
-        flow.vector.x = float(out['pipe_mass_flow_kg_s'])
-        flow.vector.y = float(out['pipe_exit_mach'])
-        messages['pipe_flow'] = flow
-        force = self._output_publishers['bellow_force'].msg_type()
-        force.wrench.force.z = float(out['bellow_force_N'])
-        messages['bellow_force'] = force
+        messages = output_messages(self.airspring.outputs(), self._stamp(self.airspring.t),
+                                   self.get_parameter('frame_id').value)
         for name, message in messages.items():
-            message.header.stamp = stamp
-            message.header.frame_id = frame
             self._output_publishers[name].publish(message)
 
     def summary(self) -> str:

@@ -1,0 +1,97 @@
+"""Replay: a model run offline over the displacement recorded in a bag, results written as a bag.
+
+Each recorded ``JointState`` sample advances the model to its stamp, as the
+pneumatic-model node does in lockstep, as fast as the machine goes; the
+output bag holds the input samples and the outputs on the contract's topics,
+in the input topic's namespace, stamped as the samples.
+"""
+from dataclasses import dataclass
+from pathlib import Path
+import time
+from typing import Optional
+
+from rclpy.serialization import serialize_message
+from rclpy.time import Time
+from sensor_msgs.msg import JointState
+
+from .nodes.messages import OUTPUT_TOPICS, output_messages
+from .physics.model import Model
+from .realtime import RealTimeAirspring
+from .recording import BagError
+from .recording.reader import read_messages
+from .recording.writer import BagWriter
+
+JOINT_STATE = 'sensor_msgs/msg/JointState'
+
+
+@dataclass
+class ReplayResult:
+    samples: int
+    simulated_s: float
+    wall_s: float
+    summary: str
+
+    @property
+    def real_time_factor(self) -> float:
+        return self.simulated_s / self.wall_s if self.wall_s else float('inf')
+
+
+def _displacement_topic(bag: Path) -> str:
+    import yaml
+    info = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    topics = [t['topic_metadata']['name'] for t in info['topics_with_message_count']
+              if t['topic_metadata']['type'] == JOINT_STATE]
+    if len(topics) != 1:
+        raise BagError(f'{bag}: {len(topics)} JointState topics ({", ".join(topics)}); '
+                       'choose one with --topic')
+    return topics[0]
+
+
+def replay(bag: Path, out: Path, model: Model, topic: Optional[str] = None,
+           airspring_name: str = '', step_s: float = 1e-3, frame_id: str = 'airspring',
+           progress=None) -> ReplayResult:
+    """Run ``model`` over the displacement samples of ``bag``; write ``out``."""
+    bag, out = Path(bag), Path(out)
+    topic = topic or _displacement_topic(bag)
+    namespace = topic.rsplit('/', 1)[0]
+    samples = [message for _, _, message in read_messages(bag, topics=[topic])]
+    if not samples:
+        raise BagError(f'{bag}: no message on {topic}')
+    airspring = RealTimeAirspring(model, step_s)
+    started = time.perf_counter()
+    first_ns = None
+    with BagWriter(out) as writer:
+        writer.add_topic(topic, JOINT_STATE)
+        for name in OUTPUT_TOPICS:
+            writer.add_topic(f'{namespace}/{name}', _type_of(name))
+        for k, sample in enumerate(samples):
+            stamp_ns = sample.header.stamp.sec * 10**9 + sample.header.stamp.nanosec
+            first_ns = stamp_ns if first_ns is None else first_ns
+            index = list(sample.name).index(airspring_name) if airspring_name else 0
+            velocity = sample.velocity[index] if len(sample.velocity) > index else 0.0
+            airspring.lockstep((stamp_ns - first_ns) * 1e-9, sample.position[index], velocity)
+            stamp = Time(nanoseconds=stamp_ns).to_msg()
+            writer.write(topic, serialize_message(_joint_state(sample, stamp)), stamp_ns)
+            for name, message in output_messages(airspring.outputs(), stamp, frame_id).items():
+                writer.write(f'{namespace}/{name}', serialize_message(message), stamp_ns)
+            if progress and k % 1000 == 0:
+                progress(k / len(samples))
+    return ReplayResult(len(samples), airspring.t, time.perf_counter() - started,
+                        writer.summary())
+
+
+def _type_of(name: str) -> str:
+    from .nodes.ros_common import CONTRACT
+    return CONTRACT.topics[name].type
+
+
+def _joint_state(decoded, stamp) -> JointState:
+    """A decoded (mcap_ros2) JointState as the generated class, for re-serialisation."""
+    message = JointState()
+    message.header.stamp = stamp
+    message.header.frame_id = decoded.header.frame_id
+    message.name = list(decoded.name)
+    message.position = list(decoded.position)
+    message.velocity = list(decoded.velocity)
+    message.effort = list(decoded.effort)
+    return message

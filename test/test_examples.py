@@ -1,0 +1,31 @@
+"""The launch-free examples run as users will run them."""
+import os
+from pathlib import Path
+import subprocess
+import sys
+
+import yaml
+
+from conftest import _domain_id
+
+EXAMPLES = Path(__file__).resolve().parent.parent / 'examples'
+
+
+def test_two_airsprings_example_records_both_airsprings_in_opposite_phase(tmp_path):
+    from pneumatic_suspension.recording.reader import read_messages
+    bag = tmp_path / 'bag'
+    run = subprocess.run([sys.executable, str(EXAMPLES / 'two_airsprings.py'), str(bag)],
+                         env=dict(os.environ, ROS_DOMAIN_ID=str(_domain_id())),
+                         capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0, run.stderr
+    info = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    counts = {t['topic_metadata']['name']: t['message_count']
+              for t in info['topics_with_message_count']}
+    assert len(counts) == 13 and len(set(counts.values())) == 1
+    left = [m.wrench.force.z for _, _, m in read_messages(bag, ['/bogie1/left/bellow_force'])]
+    right = [m.wrench.force.z for _, _, m in read_messages(bag, ['/bogie1/right/bellow_force'])]
+    static = 0.13 * (4e5 - 101325.0)
+    # Opposite crushing: one airspring above its static force while the other is below.
+    assert max(left) - static > 1000.0 and static - min(right) > 1000.0
+    quarter = len(left) // 6
+    assert (left[quarter] - static) * (right[quarter] - static) < 0.0
