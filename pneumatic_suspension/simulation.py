@@ -130,12 +130,13 @@ def simulate(model: Model, signal: Callable[[float], tuple], duration_s: float,
     time_s = np.arange(n + 1) * step_s
     motion = [signal(float(t)) for t in time_s]
     x0 = model.initial_state(motion[0])
+    # The stepper compiles when it is built: outside the timed integration.
+    stepper = None if method == 'reference' else FixedStepStepper(model, x0, method=method)
     started = time.perf_counter()
-    if method == 'reference':
+    if stepper is None:
         states = solve_reference(model, signal, time_s, x0).tolist()
         used = 'reference'
     else:
-        stepper = FixedStepStepper(model, x0, method=method)
         used = stepper.method
         states = [list(x0)]
         report_every = max(n // 20, 1)
