@@ -12,6 +12,7 @@ analytic derivative, never a finite difference, so that the bellow's
 ``step``       :class:`Step`, with a half-cosine rise
 ``multisine``  :class:`MultiSine`, a sum of sines
 ``random``     :func:`band_limited_random`, seeded, track-like spectrum
+``bag``        :func:`recorded_signal`, a recorded displacement replayed
 =============  ===========================================================
 """
 from dataclasses import dataclass
@@ -217,7 +218,7 @@ def band_limited_random(rms_m: float, band_min_Hz: float, band_max_Hz: float,
 
 
 #: Signal kinds by name, as the excitation node's ``signal`` parameter selects them.
-SIGNAL_KINDS = ('sine', 'chirp', 'step', 'multisine', 'random')
+SIGNAL_KINDS = ('sine', 'chirp', 'step', 'multisine', 'random', 'bag')
 
 
 def make_signal(kind: str, p: dict):
@@ -235,4 +236,103 @@ def make_signal(kind: str, p: dict):
     if kind == 'random':
         return band_limited_random(p['rms_m'], p['band_min_Hz'], p['band_max_Hz'], p['seed'],
                                    p['components'], p['offset_m'])
+    if kind == 'bag':
+        if not p['bag_path']:
+            raise ValueError('signal bag: set bag_path to a bag directory or .mcap file')
+        return recorded_signal(p['bag_path'], p['bag_topic'], p['bag_airspring_name'],
+                               p['time_scale'], p['loop'])
     raise ValueError(f'signal {kind!r}: expected one of {", ".join(SIGNAL_KINDS)}')
+
+
+class RecordedSignal:
+    """A recorded displacement replayed as a signal: cubic Hermite between the samples.
+
+    The recorded positions and velocities fix the interpolant (exact for
+    the rate at each sample). ``time_scale`` > 1 plays faster (the rate is
+    scaled with it); ``loop`` starts again after the last sample, otherwise
+    the signal ends there (:attr:`duration_s`) and holds the last position.
+
+    Parameters
+    ----------
+    times_s : sequence of float
+        Sample times from the first, [s], increasing.
+    positions_m, velocities_m_s : sequence of float
+        The recorded crushing [m] and rate [m/s].
+    time_scale : float
+        Playback speed, > 0.
+    loop : bool
+
+    Examples
+    --------
+    >>> replayed = RecordedSignal([0.0, 1.0], [0.0, 1.0], [1.0, 1.0])
+    >>> replayed(0.5)
+    (0.5, 1.0)
+    """
+
+    def __init__(self, times_s, positions_m, velocities_m_s, time_scale: float = 1.0,
+                 loop: bool = False):
+        import numpy as np
+        self.times = np.asarray(times_s, dtype=float)
+        self.positions = np.asarray(positions_m, dtype=float)
+        self.velocities = np.asarray(velocities_m_s, dtype=float)
+        if len(self.times) < 2 or np.any(np.diff(self.times) <= 0.0):
+            raise ValueError('a recorded signal needs two or more samples at increasing times')
+        if not time_scale > 0.0:
+            raise ValueError(f'time_scale={time_scale!r}: must be > 0')
+        self.time_scale = time_scale
+        self.loop = loop
+        self.recorded_duration_s = float(self.times[-1])
+
+    @property
+    def duration_s(self) -> float:
+        """Playback duration [s]; 0 (endless) when looping."""
+        return 0.0 if self.loop else self.recorded_duration_s / self.time_scale
+
+    def __call__(self, t: float) -> tuple[float, float]:
+        import numpy as np
+        tau = t * self.time_scale
+        if self.loop:
+            tau %= self.recorded_duration_s
+        if tau >= self.recorded_duration_s:
+            return float(self.positions[-1]), 0.0
+        tau = max(tau, 0.0)
+        i = int(np.searchsorted(self.times, tau, side='right')) - 1
+        h = self.times[i + 1] - self.times[i]
+        u = (tau - self.times[i]) / h
+        z0, z1 = self.positions[i], self.positions[i + 1]
+        v0, v1 = self.velocities[i] * h, self.velocities[i + 1] * h
+        z = ((1 + 2 * u) * (1 - u) ** 2 * z0 + u * (1 - u) ** 2 * v0
+             + u * u * (3 - 2 * u) * z1 + u * u * (u - 1) * v1)
+        dz_du = 6 * u * (u - 1) * (z0 - z1) + (1 - u) * (1 - 3 * u) * v0 + u * (3 * u - 2) * v1
+        return float(z), float(dz_du / h * self.time_scale)
+
+
+def recorded_signal(bag, topic: str = '', airspring_name: str = '', time_scale: float = 1.0,
+                    loop: bool = False) -> RecordedSignal:
+    """The displacement of one airspring recorded in a bag (JointState samples) as a signal.
+
+    Parameters
+    ----------
+    bag : path
+        A bag directory or .mcap file.
+    topic : str
+        The JointState topic; empty: the only one in the bag.
+    airspring_name : str
+        The JointState entry; empty: the first.
+    """
+    from .recording import BagError
+    from .recording.reader import joint_state_topic, read_messages
+    topic = topic or joint_state_topic(bag)
+    times, positions, velocities = [], [], []
+    for _, _, message in read_messages(bag, topics=[topic]):
+        names = list(message.name)
+        index = names.index(airspring_name) if airspring_name else 0
+        stamp = message.header.stamp.sec * 10**9 + message.header.stamp.nanosec
+        times.append(stamp)
+        positions.append(message.position[index])
+        velocities.append(message.velocity[index] if len(message.velocity) > index else 0.0)
+    if len(times) < 2:
+        raise BagError(f'{bag}: {len(times)} samples on {topic}, need two or more')
+    start = times[0]
+    return RecordedSignal([(t - start) * 1e-9 for t in times], positions, velocities,
+                          time_scale, loop)

@@ -18,7 +18,7 @@ from .nodes.messages import OUTPUT_TOPICS, output_messages
 from .physics.model import Model
 from .realtime import RealTimeAirspring
 from .recording import BagError
-from .recording.reader import read_messages
+from .recording.reader import joint_state_topic, read_messages
 from .recording.writer import BagWriter
 
 JOINT_STATE = 'sensor_msgs/msg/JointState'
@@ -36,23 +36,12 @@ class ReplayResult:
         return self.simulated_s / self.wall_s if self.wall_s else float('inf')
 
 
-def _displacement_topic(bag: Path) -> str:
-    import yaml
-    info = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
-    topics = [t['topic_metadata']['name'] for t in info['topics_with_message_count']
-              if t['topic_metadata']['type'] == JOINT_STATE]
-    if len(topics) != 1:
-        raise BagError(f'{bag}: {len(topics)} JointState topics ({", ".join(topics)}); '
-                       'choose one with --topic')
-    return topics[0]
-
-
 def replay(bag: Path, out: Path, model: Model, topic: Optional[str] = None,
            airspring_name: str = '', step_s: float = 1e-3, frame_id: str = 'airspring',
            progress=None) -> ReplayResult:
     """Run ``model`` over the displacement samples of ``bag``; write ``out``."""
     bag, out = Path(bag), Path(out)
-    topic = topic or _displacement_topic(bag)
+    topic = topic or joint_state_topic(bag)
     namespace = topic.rsplit('/', 1)[0]
     samples = [message for _, _, message in read_messages(bag, topics=[topic])]
     if not samples:

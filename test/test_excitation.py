@@ -56,3 +56,49 @@ def test_random_is_seeded_with_the_requested_rms():
 def test_invalid_signals_are_refused(make):
     with pytest.raises(ValueError):
         make()
+
+
+def _sine_bag(directory, signal, duration=0.5, step=1e-3):
+    from rclpy.serialization import serialize_message
+    from sensor_msgs.msg import JointState
+    from pneumatic_suspension.recording.writer import BagWriter
+    with BagWriter(directory) as bag:
+        bag.add_topic('/car/bellow_displacement', 'sensor_msgs/msg/JointState')
+        for k in range(int(round(duration / step)) + 1):
+            t = k * step
+            message = JointState(name=['right', 'left'])
+            message.header.stamp.sec, message.header.stamp.nanosec = 50, int(t * 1e9)
+            z, z_dot = signal(t)
+            message.position, message.velocity = [-z, z], [-z_dot, z_dot]
+            bag.write('/car/bellow_displacement', serialize_message(message),
+                      50 * 10**9 + int(t * 1e9))
+
+
+def test_recorded_signal_replays_the_bag_with_time_scale_and_loop(tmp_path):
+    from pneumatic_suspension.excitation import recorded_signal
+    sine = Sine(0.02, 4.0)
+    _sine_bag(tmp_path / 'bag', sine)
+    replayed = recorded_signal(tmp_path / 'bag', airspring_name='left')
+    assert replayed.duration_s == pytest.approx(0.5)
+    for t in np.linspace(0.0, 0.4999, 97):
+        # Cubic Hermite through 1 ms samples: errors of order h^4 and h^3.
+        assert replayed(t)[0] == pytest.approx(sine(t)[0], abs=1e-9)
+        assert replayed(t)[1] == pytest.approx(sine(t)[1], abs=1e-7)
+    assert replayed(0.7) == (pytest.approx(sine(0.5)[0]), 0.0)
+    fast = recorded_signal(tmp_path / 'bag', airspring_name='right', time_scale=2.0, loop=True)
+    assert fast.duration_s == 0.0
+    z, z_dot = fast(0.1)
+    assert z == pytest.approx(-sine(0.2)[0], abs=1e-9)
+    assert z_dot == pytest.approx(-2.0 * sine(0.2)[1], abs=1e-6)
+    assert fast(0.1 + 0.25) == pytest.approx(fast(0.1), abs=1e-9)     # looped
+
+
+def test_a_bag_with_two_joint_state_topics_needs_the_topic_named(tmp_path):
+    from pneumatic_suspension.excitation import recorded_signal
+    from pneumatic_suspension.recording import BagError
+    from pneumatic_suspension.recording.writer import BagWriter
+    with BagWriter(tmp_path / 'bag') as bag:
+        bag.add_topic('/a', 'sensor_msgs/msg/JointState')
+        bag.add_topic('/b', 'sensor_msgs/msg/JointState')
+    with pytest.raises(BagError, match='2 JointState topics'):
+        recorded_signal(tmp_path / 'bag')

@@ -57,3 +57,21 @@ def test_random_signal_is_the_seeded_one(ros):
 def test_invalid_signal_is_refused(ros):
     with pytest.raises(ValueError, match="signal 'noise'"):
         ros.add(ExcitationNode, parameter_overrides=[Parameter('signal', value='noise')])
+
+
+def test_bag_signal_replays_a_recording_faster(ros, tmp_path):
+    from test_excitation import _sine_bag
+    from pneumatic_suspension.excitation import Sine, recorded_signal
+    _sine_bag(tmp_path / 'bag', Sine(0.02, 4.0), duration=0.4)
+    received = []
+    _listen(ros, received)
+    node = ros.add(ExcitationNode, parameter_overrides=[
+        Parameter('signal', value='bag'), Parameter('bag_path', value=str(tmp_path / 'bag')),
+        Parameter('bag_airspring_name', value='left'), Parameter('time_scale', value=4.0)])
+    ros.spin_until(lambda: node.done and len(received) == node.published, 'the replay to end')
+    assert node.duration_s == pytest.approx(0.1)
+    expected = recorded_signal(tmp_path / 'bag', airspring_name='left', time_scale=4.0)
+    for message in received:
+        assert message.position[0] == pytest.approx(
+            expected(_signal_time(node, message))[0], abs=1e-12)
+    assert received[-1].position[0] == pytest.approx(Sine(0.02, 4.0)(0.4)[0], abs=1e-9)

@@ -5,7 +5,9 @@
 
 Signals (``signal``): sine (the paper's 20 mm at 1 Hz by default), chirp,
 step, multisine, random (seeded, band-limited, track-like), each with its
-exact velocity (module :mod:`pneumatic_suspension.excitation`). Finite
+exact velocity, and bag: a recorded displacement replayed (``bag_path``,
+``bag_topic``, ``time_scale``, ``loop``), interpolated between its samples
+with their recorded rates (module :mod:`pneumatic_suspension.excitation`). Finite
 signals (a chirp, a step, or any with ``duration_s`` > 0) publish their last
 sample and end: the node stops, and its process exits with status 0.
 """
@@ -48,6 +50,11 @@ PARAMETERS = {
     'band_max_Hz': (20.0, 'random signal highest frequency [Hz]'),
     'seed': (0, 'random signal seed'),
     'components': (200, 'random signal number of sines'),
+    'bag_path': ('', 'signal bag: the bag directory or .mcap file to replay [path]'),
+    'bag_topic': ('', 'signal bag: its JointState topic; empty: the only one'),
+    'bag_airspring_name': ('', 'signal bag: which JointState entry; empty: the first'),
+    'time_scale': (1.0, 'signal bag: playback speed (2.0: twice as fast)'),
+    'loop': (False, 'signal bag: start again after the last sample'),
 }
 
 

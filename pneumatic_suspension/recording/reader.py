@@ -25,6 +25,23 @@ def bag_files(path) -> list:
     return files
 
 
+def joint_state_topic(path) -> str:
+    """The only ``sensor_msgs/msg/JointState`` topic of a bag (an error if none or several)."""
+    topics = set()
+    for file in bag_files(path):
+        with open(file, 'rb') as stream:
+            summary = make_reader(stream).get_summary()
+        schemas = summary.schemas if summary else {}
+        for channel in (summary.channels.values() if summary else ()):
+            schema = schemas.get(channel.schema_id)
+            if schema is not None and schema.name == 'sensor_msgs/msg/JointState':
+                topics.add(channel.topic)
+    if len(topics) != 1:
+        raise BagError(f'{path}: {len(topics)} JointState topics ({", ".join(sorted(topics))}); '
+                       'name the one to use')
+    return topics.pop()
+
+
 def read_messages(path, topics=None):
     """Yield ``(topic, log_time_ns, message)`` of a bag, decoded with ``mcap_ros2``.
 
