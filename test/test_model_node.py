@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 import yaml
 from rclpy.parameter import Parameter
+from rclpy.time import Time
 from sensor_msgs.msg import JointState
 
 from pneumatic_suspension.config import find_config_file, load_model, read_config, validate
@@ -203,3 +204,31 @@ def test_readme_shows_the_current_contract():
     from pneumatic_suspension.interfaces import with_table
     readme = (Path(__file__).resolve().parent.parent / 'README.md').read_text()
     assert readme == with_table(readme, CONTRACT)
+
+
+def test_timer_mode_follows_simulated_time(ros):
+    from rosgraph_msgs.msg import Clock
+    node = ros.add(PneumaticModelNode, parameter_overrides=[
+        Parameter('use_sim_time', value=True), Parameter('rate_hz', value=1000.0)])
+    harness = Harness(ros, ros.namespace)
+    clock = harness.probe.create_publisher(Clock, '/clock', 10)
+    harness.wait_connected()
+    ros.spin_until(lambda: clock.get_subscription_count() > 0, 'the node to listen to /clock')
+
+    def set_clock(nanoseconds):
+        clock.publish(Clock(clock=Time(nanoseconds=nanoseconds).to_msg()))
+        ros.spin_until(lambda: node.get_clock().now().nanoseconds == nanoseconds,
+                       f'the node clock at {nanoseconds} ns')
+
+    start = 100 * 10**9
+    set_clock(start)
+    harness.send(100.0, ['airspring'], [0.01], [0.0])
+    ros.spin_until(lambda: node.airspring.motion(0.0)[0] == 0.01, 'the sample')
+    for k in range(1, 21):
+        set_clock(start + k * 1_000_000)
+        ros.spin_until(lambda: node.airspring.t >= k * 1e-3 - 1e-12, f'simulated time {k} ms')
+    ros.spin_until(lambda: len(harness.received['bellow_force']) == 20, 'twenty answers')
+    stamps = [m.header.stamp.sec * 10**9 + m.header.stamp.nanosec
+              for m in harness.received['bellow_force']]
+    assert stamps == [start + k * 1_000_000 for k in range(1, 21)]
+    assert node.airspring.steps == 20

@@ -56,11 +56,11 @@ class PneumaticModelNode(Node):
         self._config = validate(self._raw_config)
         self._declare_model_parameters()
         self._config = validate(self._raw_config, self._model_parameter_values())
-        # Simulation time runs in seconds from this origin: a float of seconds
-        # since 1970 would round every step to 0.2 us.
-        self._origin_ns = self.get_clock().now().nanoseconds
+        # Simulation time runs in seconds from an origin, the time of the first
+        # tick or input (a float of seconds since 1970 would round every step
+        # to 0.2 us; with use_sim_time the clock may still read 0 here).
+        self._origin_ns = None
         self.airspring = RealTimeAirspring(build_model(self._config), self._step_s(),
-                                           t0=self._now_s(),
                                            hold_horizon_s=self.get_parameter('hold_horizon_s').value)
         self._output_publishers = {name: create_contract_publisher(self, name)
                                    for name in OUTPUT_TOPICS}
@@ -112,6 +112,8 @@ class PneumaticModelNode(Node):
                         successful=False,
                         reason=f'{p.name} = {p.value!r}: expected a number in [{low:g}, {high:g}]')
         if model_changes:
+            if self._origin_ns is None:
+                self._origin_ns = self.get_clock().now().nanoseconds
             try:
                 config = validate(self._raw_config, self._model_parameter_values(model_changes))
                 model = build_model(config)
@@ -129,7 +131,9 @@ class PneumaticModelNode(Node):
         return self._seconds(self.get_clock().now().nanoseconds)
 
     def _seconds(self, nanoseconds: int) -> float:
-        """A ROS time [ns] as simulation time [s] from the node's origin."""
+        """A ROS time [ns] as simulation time [s] from the node's origin (set by the first)."""
+        if self._origin_ns is None:
+            self._origin_ns = nanoseconds
         return (nanoseconds - self._origin_ns) * 1e-9
 
     def _stamp(self, seconds: float):
@@ -153,6 +157,8 @@ class PneumaticModelNode(Node):
         if lockstep and not self.airspring.started:
             self._origin_ns = stamp_ns      # the co-simulation's time, from its first sample
         t = self._seconds(stamp_ns)
+        if not self.airspring.started:
+            self.airspring.restart(t, *sample)
         if lockstep:
             self.airspring.lockstep(t, *sample)
             self._publish()
@@ -174,7 +180,10 @@ class PneumaticModelNode(Node):
         return float(message.position[index]), float(velocity)
 
     def _on_tick(self):
-        if self.airspring.advance_to(self._now_s()) > 0:
+        now = self._now_s()
+        if not self.airspring.started:      # at rest, bellow at 0, from the first tick
+            self.airspring.restart(now)
+        if self.airspring.advance_to(now) > 0:
             self._publish()
 
     def _on_reset(self, request, response):
