@@ -11,12 +11,12 @@ import time
 from typing import Optional
 
 import rclpy
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 
 from .nodes.excitation_node import ExcitationNode
 from .nodes.pneumatic_model_node import PneumaticModelNode
 from .nodes.recorder_node import RecorderNode
+from .nodes.ros_common import fast_executor
 
 
 @dataclass
@@ -63,7 +63,7 @@ def run_graph(bag: Path, duration_s: float, model_parameters: Optional[dict] = N
     """
     context = rclpy.Context()
     rclpy.init(context=context, **({} if domain_id is None else {'domain_id': domain_id}))
-    executor = SingleThreadedExecutor(context=context)
+    executor = fast_executor(context)
     nodes = []
     try:
         common = {'context': context, 'namespace': namespace}

@@ -13,6 +13,7 @@ what was recorded.
 from datetime import datetime
 import re
 import sys
+import time
 
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
@@ -31,6 +32,7 @@ PARAMETERS = {
     'split_duration_s': (0.0, 'start a new file after this long [s]; 0: never'),
     'compression': ('zstd', 'chunk compression: zstd, lz4 or none'),
     'discovery_period_s': (0.1, 'how often to look for new topics [s]'),
+    'queue_depth': (10000, 'messages each subscription may hold before the oldest is dropped'),
 }
 
 _POLICY_NAMES = {ReliabilityPolicy.RELIABLE: 'reliable', ReliabilityPolicy.BEST_EFFORT:
@@ -55,11 +57,11 @@ def offered_profile(qos) -> dict:
         avoid_ros_namespace_conventions=qos.avoid_ros_namespace_conventions)
 
 
-def request_for(offers) -> QoSProfile:
+def request_for(offers, depth: int) -> QoSProfile:
     """The subscription QoS that connects to every offer (rosbag2's adaptation)."""
     reliable = offers and all(o.reliability == ReliabilityPolicy.RELIABLE for o in offers)
     latched = offers and all(o.durability == DurabilityPolicy.TRANSIENT_LOCAL for o in offers)
-    return QoSProfile(depth=1000,
+    return QoSProfile(depth=depth,
                       reliability=ReliabilityPolicy.RELIABLE if reliable or not offers
                       else ReliabilityPolicy.BEST_EFFORT,
                       durability=DurabilityPolicy.TRANSIENT_LOCAL if latched
@@ -81,6 +83,8 @@ class RecorderNode(Node):
         self._wanted = set() if self._regex else {self.resolve_topic_name(t)
                                                  for t in value['topics']}
         self.paused = False
+        self._queue_depth = value['queue_depth']
+        self._use_sim_time = self.get_parameter('use_sim_time').value
         self._subscriptions_by_topic = {}
         self._timer = self.create_timer(value['discovery_period_s'], self.discover)
         services = {'~/pause': self._on_pause, '~/resume': self._on_resume,
@@ -108,11 +112,17 @@ class RecorderNode(Node):
             message_class = import_type(types[0])
             self._subscriptions_by_topic[topic] = self.create_subscription(
                 message_class, topic, lambda data, topic=topic: self._on_message(topic, data),
-                request_for(offers), raw=True)
+                request_for(offers, self._queue_depth), raw=True)
 
     def _on_message(self, topic, data: bytes):
         if not self.paused and not self.bag.closed:
-            self.bag.write(topic, data, self.get_clock().now().nanoseconds)
+            self.bag.write(topic, data, self._receive_time_ns())
+
+    def _receive_time_ns(self) -> int:
+        """The receive time: the node's clock under use_sim_time, the system clock otherwise."""
+        if self._use_sim_time:
+            return self.get_clock().now().nanoseconds
+        return time.time_ns()      # the same clock, without building a Time object
 
     def _on_pause(self, request, response):
         self.paused, response.success, response.message = True, True, 'paused'

@@ -1,4 +1,5 @@
 """What every node of the suite shares: contract endpoints, QoS, time conversions, main()."""
+import io
 import sys
 
 import rclpy
@@ -48,15 +49,33 @@ def seconds_to_stamp(seconds: float):
     return Time(nanoseconds=int(round(seconds * 1e9))).to_msg()
 
 
+def fast_executor(context=None):
+    """rclpy's events executor where the distribution has it (Jazzy, Kilted), else the default.
+
+    It dispatches callbacks several times faster than SingleThreadedExecutor,
+    which the recorder needs to keep up with a graph at 1 kHz. It enables
+    faulthandler on the process's stderr, so it cannot start where stderr is
+    not a file (a captured test, a notebook): the default executor serves there.
+    """
+    try:
+        from rclpy.experimental import EventsExecutor
+        return EventsExecutor(context=context)
+    except (ImportError, io.UnsupportedOperation):
+        from rclpy.executors import SingleThreadedExecutor
+        return SingleThreadedExecutor(context=context)
+
+
 def spin_node(node_class, args=None) -> int:
     """The ``main`` of every node: init (parsing ``--ros-args``), spin, clean shutdown."""
     rclpy.init(args=args)
     node = None
     try:
         node = node_class()
+        executor = fast_executor()
+        executor.add_node(node)
         # A node that ends by itself (a finite excitation) sets ``done``.
         while rclpy.ok() and not getattr(node, 'done', False):
-            rclpy.spin_once(node, timeout_sec=0.1)
+            executor.spin_once(timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except (ValueError, InvalidParameterValueException) as error:

@@ -141,10 +141,10 @@ class BagWriter:
         record.message_count += 1
         current.message_count += 1
         current.bytes_written += len(data)
-        current.first_ns = log_time_ns if current.first_ns is None else min(current.first_ns,
-                                                                           log_time_ns)
-        current.last_ns = log_time_ns if current.last_ns is None else max(current.last_ns,
-                                                                         log_time_ns)
+        if current.first_ns is None or log_time_ns < current.first_ns:
+            current.first_ns = log_time_ns
+        if current.last_ns is None or log_time_ns > current.last_ns:
+            current.last_ns = log_time_ns
 
     def _split_due(self, current: _File, size: int, log_time_ns: int) -> bool:
         too_big = self.split_size_bytes and current.bytes_written + size > self.split_size_bytes
