@@ -5,7 +5,11 @@ import shutil
 import subprocess
 import sys
 
+import pytest
+
 from conftest import _domain_id
+
+pytestmark = pytest.mark.ros   # real rclpy and DDS; also run on Kilted (make test-kilted)
 
 ROOT = Path(__file__).resolve().parent.parent
 _SKIP = {'.git', 'build', 'install', 'log', 'out', '__pycache__', '.pytest_cache',

@@ -4,9 +4,12 @@ from pathlib import Path
 import subprocess
 import sys
 
+import pytest
 import yaml
 
 from conftest import _domain_id
+
+pytestmark = pytest.mark.ros   # real rclpy and DDS; also run on Kilted (make test-kilted)
 
 EXAMPLES = Path(__file__).resolve().parent.parent / 'examples'
 

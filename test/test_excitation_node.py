@@ -7,6 +7,8 @@ from pneumatic_suspension.excitation import Step, band_limited_random
 from pneumatic_suspension.nodes.excitation_node import ExcitationNode
 from pneumatic_suspension.nodes.ros_common import CONTRACT, qos_of
 
+pytestmark = pytest.mark.ros   # real rclpy and DDS; also run on Kilted (make test-kilted)
+
 
 def _listen(ros, received):
     probe = ros.probe()

@@ -11,6 +11,8 @@ from pneumatic_suspension.replay import replay
 from pneumatic_suspension.recording.reader import read_messages
 from pneumatic_suspension.simulation import simulate
 
+pytestmark = pytest.mark.ros   # real rclpy and DDS; also run on Kilted (make test-kilted)
+
 
 def _ns(stamp) -> int:
     return stamp.sec * 10**9 + stamp.nanosec

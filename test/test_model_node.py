@@ -19,6 +19,8 @@ from pneumatic_suspension.nodes.pneumatic_model_node import PneumaticModelNode
 from pneumatic_suspension.nodes.ros_common import qos_of, seconds_to_stamp, stamp_to_seconds
 from pneumatic_suspension.simulation import simulate
 
+pytestmark = pytest.mark.ros   # real rclpy and DDS; also run on Kilted (make test-kilted)
+
 CONTRACT = load_contract()
 OUTPUTS = ('bellow_pressure', 'tank_pressure', 'bellow_temperature', 'tank_temperature',
            'pipe_flow', 'bellow_force')

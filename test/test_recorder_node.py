@@ -17,6 +17,8 @@ from pneumatic_suspension.nodes.recorder_node import RecorderNode
 from pneumatic_suspension.nodes.ros_common import CONTRACT, qos_of
 from pneumatic_suspension.recording.reader import bag_files, read_messages
 
+pytestmark = pytest.mark.ros   # real rclpy and DDS; also run on Kilted (make test-kilted)
+
 QOS = qos_of(CONTRACT.topics['bellow_pressure'])
 
 
