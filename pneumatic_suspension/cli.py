@@ -62,6 +62,19 @@ def _add_config_options(parser, several_pipe_lengths: bool = False):
                              '(repeatable)')
 
 
+def _add_sine_options(parser, default_frequency: float = 1.0):
+    parser.add_argument('--frequency', type=float, default=default_frequency, metavar='HZ',
+                        help=f'sine frequency f [Hz] (default {default_frequency:g}; the paper '
+                             'runs 1 and 10)')
+    parser.add_argument('--amplitude', type=float, default=0.02, metavar='M',
+                        help='semi-amplitude A [m] (default 0.02, the paper\'s 20 mm)')
+
+
+def _add_output_options(parser, what: str):
+    parser.add_argument('--no-plots', action='store_true', help=f'skip {what}')
+    parser.add_argument('--quiet', action='store_true', help='no progress output')
+
+
 def _progress_printer(label: str, quiet: bool):
     """Progress on stderr, at most once a second: runs shorter than that stay silent."""
     if quiet:
@@ -271,10 +284,7 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument('--model', metavar='NAME|all',
                      help='model(s) to run, comma-separated: ' + ', '.join(MODEL_NAMES)
                           + '; all = the four pipe models (default: the configuration\'s model)')
-    sim.add_argument('--frequency', type=float, default=1.0, metavar='HZ',
-                     help='excitation frequency f [Hz] (default 1; the paper also runs 10)')
-    sim.add_argument('--amplitude', type=float, default=0.02, metavar='M',
-                     help='crushing semi-amplitude A [m] (default 0.02, the paper\'s 20 mm)')
+    _add_sine_options(sim)
     sim.add_argument('--cycles', type=int, default=5, metavar='N',
                      help='number of excitation periods to simulate (default 5); the summary '
                           'evaluates the last one')
@@ -288,8 +298,7 @@ def build_parser() -> argparse.ArgumentParser:
                      help='directory for the CSV and the figures (default out/simulate)')
     sim.add_argument('--summary-json', type=Path, metavar='PATH',
                      help='write the last-cycle summary per model as JSON')
-    sim.add_argument('--no-plots', action='store_true', help='skip the PNG figures')
-    sim.add_argument('--quiet', action='store_true', help='no progress output')
+    _add_output_options(sim, 'the PNG figures')
     sim.set_defaults(run=command_simulate)
 
     steady = commands.add_parser(
@@ -316,10 +325,7 @@ def build_parser() -> argparse.ArgumentParser:
     graph.add_argument('--model', metavar='NAME', help='model: ' + ', '.join(MODEL_NAMES))
     graph.add_argument('--signal', default='sine', choices=SIGNAL_KINDS,
                        help='excitation signal (default sine; the node has more parameters)')
-    graph.add_argument('--frequency', type=float, default=1.0, metavar='HZ',
-                       help='sine frequency [Hz] (default 1)')
-    graph.add_argument('--amplitude', type=float, default=0.02, metavar='M',
-                       help='sine and chirp semi-amplitude [m] (default 0.02)')
+    _add_sine_options(graph)
     graph.add_argument('--duration', type=float, default=2.0, metavar='S',
                        help='how long the excitation runs [s] (default 2)')
     graph.add_argument('--rate', type=float, default=1000.0, metavar='HZ',
@@ -330,8 +336,7 @@ def build_parser() -> argparse.ArgumentParser:
                        help='figure of the recording (default: beside the bag, <bag>.png)')
     graph.add_argument('--namespace', default='/airspring', metavar='NS',
                        help='namespace of the three nodes (default /airspring)')
-    graph.add_argument('--no-plots', action='store_true', help='skip the figure')
-    graph.add_argument('--quiet', action='store_true', help='no progress output')
+    _add_output_options(graph, 'the figure')
     graph.set_defaults(run=command_graph)
 
     replay_parser = commands.add_parser(

@@ -23,6 +23,20 @@ def _pyplot():
     return plt
 
 
+def _finish(fig, axes, labels, xlabel: str, title: str, path: Path) -> Path:
+    """Label and grid the stacked axes, title, save and close the figure."""
+    plt = _pyplot()
+    for ax, label in zip(axes, labels):
+        ax.set_ylabel(label)
+        ax.grid(True, alpha=0.3)
+    axes[-1].set_xlabel(xlabel)
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
 def plot_simulation(result: SimulationResult, path: Path, title: str) -> Path:
     """Bellow and tank pressure, mass flow, exit Mach number and force against time."""
     plt = _pyplot()
@@ -33,16 +47,8 @@ def plot_simulation(result: SimulationResult, path: Path, title: str) -> Path:
     axes[1].plot(t, out['pipe_mass_flow_kg_s'])
     axes[2].plot(t, out['pipe_exit_mach'])
     axes[3].plot(t, out['bellow_force_N'] / 1e3)
-    for ax, (_, label) in zip(axes, _PANELS):
-        ax.set_ylabel(label)
-        ax.grid(True, alpha=0.3)
     axes[0].legend(loc='upper right')
-    axes[-1].set_xlabel('time [s]')
-    fig.suptitle(title)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _finish(fig, axes, [label for _, label in _PANELS], 'time [s]', title, path)
 
 
 def plot_comparison(results: Sequence[SimulationResult], path: Path, title: str,
@@ -121,14 +127,6 @@ def plot_bag(bag: Path, path: Path, title: str) -> Path:
     draw(axes[1], 'tank_pressure', lambda m: m.fluid_pressure, 'tank', 1e-5, '--')
     draw(axes[2], 'pipe_flow', lambda m: m.vector.x, 'q_tb')
     draw(axes[3], 'bellow_force', lambda m: m.wrench.force.z, 'F', 1e-3)
-    labels = ('crushing [mm]', 'pressure [bar]', 'pipe mass flow [kg/s]', 'bellow force [kN]')
-    for ax, label in zip(axes, labels):
-        ax.set_ylabel(label)
-        ax.grid(True, alpha=0.3)
     axes[1].legend(loc='upper right')
-    axes[-1].set_xlabel('time from the first message [s]')
-    fig.suptitle(title)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    labels = ('crushing [mm]', 'pressure [bar]', 'pipe mass flow [kg/s]', 'bellow force [kN]')
+    return _finish(fig, axes, labels, 'time from the first message [s]', title, path)
