@@ -234,3 +234,15 @@ def test_timer_mode_follows_simulated_time(ros):
               for m in harness.received['bellow_force']]
     assert stamps == [start + k * 1_000_000 for k in range(1, 21)]
     assert node.airspring.steps == 20
+
+
+def test_rate_mode_and_sim_time_changes_take_effect(ros):
+    node = ros.add(PneumaticModelNode, parameter_overrides=[Parameter('rate_hz', value=200.0)])
+    assert node.set_parameters([Parameter('rate_hz', value=400.0)])[0].successful
+    assert node.airspring.step_s == 1.0 / 400.0
+    assert node._timer.timer_period_ns == 2_500_000
+    assert node.set_parameters([Parameter('lockstep', value=True)])[0].successful
+    assert node._timer is None
+    assert node.set_parameters([Parameter('use_sim_time', value=True)])[0].successful
+    result = node.set_parameters([Parameter('config_file', value='other.yaml')])[0]
+    assert not result.successful and 'start-up' in result.reason

@@ -35,6 +35,10 @@ NODE_PARAMETERS = {
 }
 
 
+#: The configuration keys, declared as parameters of the same names.
+_MODEL_KEYS = {key.path for key in SCHEMA}
+
+
 def _descriptor(description, value_range=None):
     descriptor = ParameterDescriptor(description=description)
     if value_range is not None:
@@ -103,8 +107,11 @@ class PneumaticModelNode(Node):
         return values
 
     def _on_set_parameters(self, parameters) -> SetParametersResult:
-        model_changes = [p for p in parameters if p.name not in NODE_PARAMETERS]
+        model_changes = [p for p in parameters if p.name in _MODEL_KEYS]
         for p in parameters:
+            if p.name == 'config_file':
+                return SetParametersResult(successful=False,
+                                           reason='config_file is read at start-up only')
             if p.name in NODE_PARAMETERS and NODE_PARAMETERS[p.name][2] is not None:
                 low, high = NODE_PARAMETERS[p.name][2]
                 if not low <= p.value <= high:
@@ -124,7 +131,22 @@ class PneumaticModelNode(Node):
             self.airspring = RealTimeAirspring(model, self.airspring.step_s, t0=self.airspring.t,
                                                hold_horizon_s=self.airspring.hold_horizon_s)
             self.airspring.restart(self.airspring.t, *position)
+        self._apply_node_parameters({p.name: p.value for p in parameters})
         return SetParametersResult(successful=True)
+
+    def _apply_node_parameters(self, values: dict):
+        """Rate, mode and hold take effect at once (the others are read where used)."""
+        if 'hold_horizon_s' in values:
+            self.airspring.hold_horizon_s = values['hold_horizon_s']
+        if 'rate_hz' in values:
+            self.airspring.step_s = 1.0 / values['rate_hz']
+        if 'rate_hz' in values or 'lockstep' in values:
+            if self._timer is not None:
+                self.destroy_timer(self._timer)
+                self._timer = None
+            lockstep = values.get('lockstep', self.get_parameter('lockstep').value)
+            if not lockstep:
+                self._timer = self.create_timer(self.airspring.step_s, self._on_tick)
 
     # -- time --------------------------------------------------------------
     def _now_s(self) -> float:
@@ -145,6 +167,7 @@ class PneumaticModelNode(Node):
     def _start_timer(self):
         if not self.get_parameter('lockstep').value:
             self._timer = self.create_timer(self._step_s(), self._on_tick)
+
 
     # -- callbacks ---------------------------------------------------------
     def _on_displacement(self, message):
