@@ -39,7 +39,7 @@ setup(
                        'ros-sensor-msgs>=5.5,<6', 'ros-geometry-msgs>=5.5,<6',
                        'ros-std-srvs>=5.5,<6', 'ros-rosgraph-msgs>=2.3,<3'],
         'test': ['pytest>=7.4,<10', 'hypothesis>=6.80,<7', 'matplotlib>=3.7,<4',
-                 'colcon-core>=0.15,<1', 'colcon-ros>=0.4,<1'],
+                 'colcon-core>=0.15,<1', 'colcon-ros>=0.4,<1', 'rosbags>=0.10,<1'],
     },
     zip_safe=True,
     entry_points={

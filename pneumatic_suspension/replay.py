@@ -12,13 +12,12 @@ from typing import Optional
 
 from rclpy.serialization import serialize_message
 from rclpy.time import Time
-from sensor_msgs.msg import JointState
 
 from .nodes.messages import OUTPUT_TOPICS, output_messages
 from .physics.model import Model
 from .realtime import RealTimeAirspring
 from .recording import BagError
-from .recording.reader import joint_state_topic, read_messages
+from .recording.reader import joint_state_topic, read_records
 from .recording.writer import BagWriter
 
 JOINT_STATE = 'sensor_msgs/msg/JointState'
@@ -43,7 +42,9 @@ def replay(bag: Path, out: Path, model: Model, topic: Optional[str] = None,
     bag, out = Path(bag), Path(out)
     topic = topic or joint_state_topic(bag)
     namespace = topic.rsplit('/', 1)[0]
-    samples = [message for _, _, message in read_messages(bag, topics=[topic])]
+    # The samples' own bytes go to the output bag: the input is reproduced exactly.
+    records = [(data, message) for _, _, data, message in read_records(bag, topics=[topic])]
+    samples = [message for _, message in records]
     if not samples:
         raise BagError(f'{bag}: no message on {topic}')
     airspring = RealTimeAirspring(model, step_s)
@@ -60,7 +61,7 @@ def replay(bag: Path, out: Path, model: Model, topic: Optional[str] = None,
             velocity = sample.velocity[index] if len(sample.velocity) > index else 0.0
             airspring.lockstep((stamp_ns - first_ns) * 1e-9, sample.position[index], velocity)
             stamp = Time(nanoseconds=stamp_ns).to_msg()
-            writer.write(topic, serialize_message(_joint_state(sample, stamp)), stamp_ns)
+            writer.write(topic, records[k][0], stamp_ns)
             for name, message in output_messages(airspring.outputs(), stamp, frame_id).items():
                 writer.write(f'{namespace}/{name}', serialize_message(message), stamp_ns)
             if progress and k % 1000 == 0:
@@ -72,15 +73,3 @@ def replay(bag: Path, out: Path, model: Model, topic: Optional[str] = None,
 def _type_of(name: str) -> str:
     from .nodes.ros_common import CONTRACT
     return CONTRACT.topics[name].type
-
-
-def _joint_state(decoded, stamp) -> JointState:
-    """A decoded (mcap_ros2) JointState as the generated class, for re-serialisation."""
-    message = JointState()
-    message.header.stamp = stamp
-    message.header.frame_id = decoded.header.frame_id
-    message.name = list(decoded.name)
-    message.position = list(decoded.position)
-    message.velocity = list(decoded.velocity)
-    message.effort = list(decoded.effort)
-    return message

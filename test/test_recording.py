@@ -20,6 +20,9 @@ def _joint_state(i):
     message.name = ['left']
     message.position = [0.001 * i]
     message.velocity = [0.1]
+    # Not empty: rclpy's serialize_message pads a message that ends with an
+    # empty float64 sequence with 4 bytes the wire does not carry.
+    message.effort = [0.0]
     return serialize_message(message)
 
 
@@ -71,7 +74,7 @@ def test_messages_read_back_decoded(tmp_path):
     assert messages[7][1] == 1_070_000_000
 
 
-@pytest.mark.parametrize('options, files', [({'split_size_bytes': 1000}, 4),
+@pytest.mark.parametrize('options, files', [({'split_size_bytes': 1000}, 5),
                                              ({'split_duration_s': 0.1}, 5)])
 def test_splits_keep_every_message_and_the_metadata_true(tmp_path, options, files):
     _write(tmp_path / 'bag', **options)
@@ -113,3 +116,21 @@ def test_misuse_is_reported(tmp_path):
         bag.write(TOPIC, b'', 0)
     with pytest.raises(BagError, match='no such bag'):
         bag_files(tmp_path / 'nothing')
+
+
+def test_an_independent_rosbag2_reader_opens_the_bag(tmp_path):
+    """rosbags, a conformant rosbag2 implementation, reads metadata, QoS and messages."""
+    from rosbags.rosbag2 import Reader
+    from rosbags.typesys import Stores, get_typestore
+    _write(tmp_path / 'bag', split_size_bytes=1000)
+    store = get_typestore(Stores.ROS2_JAZZY)
+    with Reader(tmp_path / 'bag') as reader:
+        assert reader.message_count == 50
+        assert reader.ros_distro == 'jazzy'
+        assert reader.duration == 490_000_000 + 1     # rosbags counts the last nanosecond
+        [connection] = reader.connections
+        assert (connection.topic, connection.msgtype) == (TOPIC, 'sensor_msgs/msg/JointState')
+        assert connection.ext.offered_qos_profiles[0].depth == 100
+        stamps = [store.deserialize_cdr(raw, connection.msgtype).header.stamp.sec
+                  for _, _, raw in reader.messages()]
+    assert stamps == list(range(50))

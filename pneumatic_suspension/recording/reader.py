@@ -47,8 +47,14 @@ def read_messages(path, topics=None):
 
     The messages are plain Python objects with the fields of their type.
     """
+    for topic, log_time, _, decoded in read_records(path, topics):
+        yield topic, log_time, decoded
+
+
+def read_records(path, topics=None):
+    """Yield ``(topic, log_time_ns, serialized bytes, decoded message)`` of a bag."""
     for file in bag_files(path):
         with open(file, 'rb') as stream:
             reader = make_reader(stream, decoder_factories=[DecoderFactory()])
             for _, channel, message, decoded in reader.iter_decoded_messages(topics=topics):
-                yield channel.topic, message.log_time, decoded
+                yield channel.topic, message.log_time, message.data, decoded
