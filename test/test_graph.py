@@ -67,3 +67,11 @@ def test_recorded_graph_agrees_with_the_offline_simulation(tmp_path):
         [(_ns(m.header.stamp), m.position[0], m.velocity[0]) for m in samples]
     assert [m.wrench.force.z for m in again['bellow_force']] == pytest.approx(
         recorded_force.tolist(), rel=1e-12)
+
+    # And rosbags, an independent rosbag2 reader, deserialises every recorded message.
+    from rosbags.rosbag2 import Reader
+    from rosbags.typesys import Stores, get_typestore
+    store = get_typestore(Stores.ROS2_JAZZY)
+    with Reader(tmp_path / 'bag') as reader:
+        decoded = [store.deserialize_cdr(raw, c.msgtype) for c, _, raw in reader.messages()]
+    assert len(decoded) == 7 * len(samples)
