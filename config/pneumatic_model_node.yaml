@@ -18,6 +18,8 @@
       volume_m3: 0.0116
       volume_gradient_m2: 0.13
       effective_area_m2: 0.13
+      # Adiabatic, as the paper's test. For runs longer than a few seconds set
+      # 10.0 here and in tank: adiabatic air heats up over 2 K per cycle at 10 Hz.
       heat_transfer_coefficient_W_m2K: 0.0
     tank:
       volume_m3: 0.027

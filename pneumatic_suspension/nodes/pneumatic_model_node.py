@@ -79,6 +79,15 @@ class PneumaticModelNode(Node):
         self.get_logger().info(
             f'{self._config["model"]} at {self.get_parameter("rate_hz").value:g} Hz'
             f'{", lockstep" if self.get_parameter("lockstep").value else ""}')
+        adiabatic = [c for c in ('bellow', 'tank')
+                     if self._config[f'{c}.heat_transfer_coefficient_W_m2K'] == 0.0]
+        if adiabatic and self._config['model'] not in ('oscillating_air_mass',
+                                                       'equivalent_mechanical'):
+            self.get_logger().warning(
+                f'{" and ".join(adiabatic)} adiabatic (as the paper\'s test): under sustained '
+                'excitation the air heats up without bound (over 2 K per cycle at 10 Hz); for '
+                'long runs set <chamber>.heat_transfer_coefficient_W_m2K (10 is a plausible '
+                'value)')
 
     # -- parameters --------------------------------------------------------
     def _declare_model_parameters(self):
