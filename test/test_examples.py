@@ -32,3 +32,16 @@ def test_two_airsprings_example_records_both_airsprings_in_opposite_phase(tmp_pa
     assert max(left) - static > 1000.0 and static - min(right) > 1000.0
     quarter = len(left) // 6
     assert (left[quarter] - static) * (right[quarter] - static) < 0.0
+
+
+def test_lockstep_cosimulation_example_is_deterministic_and_physical(monkeypatch):
+    import importlib.util
+    monkeypatch.setenv('ROS_DOMAIN_ID', str(_domain_id()))
+    spec = importlib.util.spec_from_file_location('cosim', EXAMPLES / 'cosimulation_lockstep.py')
+    cosim = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(cosim)
+    first, second = cosim.main(0.6), cosim.main(0.6)
+    assert first == second                      # same inputs, same outputs, bit for bit
+    t, bogie, body, force = zip(*first)
+    assert abs(force[0] - cosim.STATIC_FORCE_N) < 1e-6 * cosim.STATIC_FORCE_N
+    assert max(body) > 0.02                      # the carbody follows, and overshoots
