@@ -202,11 +202,16 @@ class PneumaticModelNode(Node):
         name = self.get_parameter('airspring_name').value
         if name:
             if name not in message.name:
+                self.get_logger().warning(
+                    f'no JointState entry {name!r} (the message names {list(message.name)}); '
+                    'ignored: check airspring_name', throttle_duration_sec=5.0)
                 return None
             index = list(message.name).index(name)
         else:
             index = 0
         if index >= len(message.position):
+            self.get_logger().warning('a JointState without position: ignored',
+                                      throttle_duration_sec=5.0)
             return None
         velocity = message.velocity[index] if index < len(message.velocity) else 0.0
         return float(message.position[index]), float(velocity)
