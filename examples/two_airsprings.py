@@ -40,8 +40,7 @@ def main(bag: str) -> None:
 
     # The recorder has found all outputs (6 per airspring) and the input, and every
     # output publisher reaches it: nothing published from now on is missed.
-    spin_until(lambda: len(recorder.recording) == 13 and all(
-        p.get_subscription_count() > 0 for m in models for p in m._output_publishers.values()))
+    spin_until(lambda: len(recorder.recording) == 13 and all(m.outputs_reach() for m in models))
     excitation = ExcitationNode(namespace='/bogie1', parameter_overrides=[
         Parameter('airspring_names', value=list(SIDES)), Parameter('gains', value=[1.0, -1.0]),
         Parameter('frequency_Hz', value=1.5), Parameter('duration_s', value=2.0),

@@ -83,9 +83,7 @@ def run_graph(bag: Path, duration_s: float, model_parameters: Optional[dict] = N
                 executor.spin_once(timeout_sec=0.05)
 
         spin_until(lambda: recorder.recording == wanted, 'the recorder to subscribe')
-        spin_until(lambda: all(p.get_subscription_count() >= 1
-                               for p in model._output_publishers.values()),
-                   'the model\'s outputs to reach the recorder')
+        spin_until(model.outputs_reach, 'the model\'s outputs to reach the recorder')
         excitation = ExcitationNode(parameter_overrides=_parameters(
             {**(excitation_parameters or {}), 'duration_s': duration_s,
              'wait_for_subscribers': 2}), **common)
@@ -96,8 +94,7 @@ def run_graph(bag: Path, duration_s: float, model_parameters: Optional[dict] = N
         def finished():
             if progress and excitation.started and time.monotonic() - last_report[0] > 1.0:
                 last_report[0] = time.monotonic()
-                elapsed = (excitation.get_clock().now().nanoseconds - excitation._start_ns) * 1e-9
-                progress(min(elapsed / duration_s, 1.0))
+                progress(min(excitation.elapsed_s() / duration_s, 1.0))
             if not excitation.done:
                 return False
             topics = recorder.bag.topics

@@ -18,8 +18,7 @@ def _listen(ros, received):
 
 
 def _signal_time(node, message):
-    stamp_ns = message.header.stamp.sec * 10**9 + message.header.stamp.nanosec
-    return (stamp_ns - node._start_ns) * 1e-9
+    return node.signal_time(message.header.stamp)
 
 
 def test_finite_step_publishes_the_signal_and_ends(ros):

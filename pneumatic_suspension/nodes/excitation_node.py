@@ -94,6 +94,16 @@ class ExcitationNode(Node):
     def started(self) -> bool:
         return self._start_ns is not None
 
+    def signal_time(self, stamp) -> float:
+        """The signal time [s] of a published sample's stamp (``builtin_interfaces/Time``)."""
+        return (stamp.sec * 1_000_000_000 + stamp.nanosec - self._start_ns) * 1e-9
+
+    def elapsed_s(self) -> float:
+        """Signal time now [s]; 0 before the start."""
+        if self._start_ns is None:
+            return 0.0
+        return (self.get_clock().now().nanoseconds - self._start_ns) * 1e-9
+
     def _on_tick(self):
         now = self.get_clock().now()
         if self._start_ns is None:

@@ -235,6 +235,11 @@ class PneumaticModelNode(Node):
         for name, message in messages.items():
             self._output_publishers[name].publish(message)
 
+    def outputs_reach(self, subscriptions: int = 1) -> bool:
+        """Whether every output publisher has at least this many matched subscriptions."""
+        return all(p.get_subscription_count() >= subscriptions
+                   for p in self._output_publishers.values())
+
     def summary(self) -> str:
         """What the node did, printed when it stops."""
         return (f'{self.airspring.steps} steps to {self.airspring.t:.3f} s of simulated time, '
