@@ -92,17 +92,10 @@ def plot_steady(pipes: Sequence[dict], path: Path, title: str) -> Path:
                      label=f'L = {length:g} m')
         for ax in (ax_flow, ax_mach):
             ax.axvline(pipe['critical_pressure_ratio'], color=line.get_color(), lw=0.8, ls=':')
-    ax_flow.set_ylabel('mass flow [kg/s]')
-    ax_mach.set_ylabel('Fanno exit Mach number M2 [-]')
-    ax_mach.set_xlabel('pressure ratio p2/p0 [-] (dotted: critical ratio)')
     for ax in (ax_flow, ax_mach):
-        ax.grid(True, alpha=0.3)
         ax.legend(fontsize='small')
-    fig.suptitle(title)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _finish(fig, (ax_flow, ax_mach), ('mass flow [kg/s]', 'Fanno exit Mach number M2 [-]'),
+                   'pressure ratio p2/p0 [-] (dotted: critical ratio)', title, path)
 
 
 def plot_bag(bag: Path, path: Path, title: str) -> Path:
