@@ -18,6 +18,8 @@ analytic derivative, never a finite difference, so that the bellow's
 from dataclasses import dataclass
 import math
 
+import numpy as np
+
 
 @dataclass(frozen=True)
 class Sine:
@@ -203,7 +205,6 @@ def band_limited_random(rms_m: float, band_min_Hz: float, band_max_Hz: float,
     >>> track(1.0) == band_limited_random(0.005, 0.5, 20.0, seed=3)(1.0)
     True
     """
-    import numpy as np
     if not 0.0 < band_min_Hz < band_max_Hz:
         raise ValueError(f'band [{band_min_Hz!r}, {band_max_Hz!r}] Hz: need 0 < min < max')
     if components < 1 or rms_m < 0.0:
@@ -271,7 +272,6 @@ class RecordedSignal:
 
     def __init__(self, times_s, positions_m, velocities_m_s, time_scale: float = 1.0,
                  loop: bool = False):
-        import numpy as np
         self.times = np.asarray(times_s, dtype=float)
         self.positions = np.asarray(positions_m, dtype=float)
         self.velocities = np.asarray(velocities_m_s, dtype=float)
@@ -289,7 +289,6 @@ class RecordedSignal:
         return 0.0 if self.loop else self.recorded_duration_s / self.time_scale
 
     def __call__(self, t: float) -> tuple[float, float]:
-        import numpy as np
         tau = t * self.time_scale
         if self.loop:
             tau %= self.recorded_duration_s

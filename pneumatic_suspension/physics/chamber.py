@@ -12,6 +12,7 @@ jet is dissipated in the receiving chamber and so stays in the gas); a flow
 leaving takes the chamber's own ``c_p T``.
 """
 from dataclasses import dataclass
+from functools import cached_property
 import math
 
 import numpy as np
@@ -137,6 +138,7 @@ class Chamber:
     #: ``dV/dz`` [m^2]; 0: rigid.
     volume_gradient_m2 = 0.0
 
+    @cached_property
     def row(self) -> np.ndarray:
         """The chamber for the compiled circuit: ``[V0, dV/dz, input index, h A, T_wall]``."""
         exchange = self.heat_exchange
@@ -146,7 +148,7 @@ class Chamber:
 
     def volume(self, inputs) -> tuple[float, float]:
         """``(V, dV/dt)`` [m^3, m^3/s] under the imposed motion ``inputs``."""
-        return chamber_volume(self.row(), np.asarray(inputs, dtype=float))
+        return chamber_volume(self.row, np.asarray(inputs, dtype=float))
 
 
 @dataclass(frozen=True)

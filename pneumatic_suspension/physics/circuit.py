@@ -114,7 +114,7 @@ class PneumaticCircuit(Model):
     def _pack(self) -> tuple:
         """The arrays of :func:`circuit_rhs`."""
         m = len(self.connectors)
-        chambers = np.array([c.row() for c in self.chambers]).reshape(len(self.chambers), 5)
+        chambers = np.array([c.row for c in self.chambers]).reshape(len(self.chambers), 5)
         connectors = np.array([[c.kind, c.upstream, c.downstream, offset] for c, offset in
                                zip(self.connectors, self._state_offsets)],
                               dtype=np.int64).reshape(m, 4)

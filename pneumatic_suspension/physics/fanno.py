@@ -31,6 +31,9 @@ from scipy.optimize import brentq
 
 from ._jit import kernel
 
+#: Exit Mach intervals of a :class:`FannoFlowTable` unless told otherwise.
+DEFAULT_KNOTS = 160
+
 #: Exit Mach numbers below this are treated with the low-Mach asymptote.
 _MACH_ASYMPTOTIC = 1e-7
 
@@ -288,7 +291,8 @@ class FannoFlowTable:
         value, holds beyond the last knot.
     """
 
-    def __init__(self, friction_parameter: float, gamma: float = 1.4, knots: int = 160):
+    def __init__(self, friction_parameter: float, gamma: float = 1.4,
+                 knots: int = DEFAULT_KNOTS):
         if knots < 8:
             raise ValueError(f'knots={knots!r}: need at least 8')
         exit_mach = np.linspace(0.0, 1.0, knots + 1)
@@ -349,6 +353,6 @@ def table_value(knots, coefficients, s):
 
 @lru_cache(maxsize=64)
 def fanno_flow_table(friction_parameter: float, gamma: float = 1.4,
-                     knots: int = 160) -> FannoFlowTable:
+                     knots: int = DEFAULT_KNOTS) -> FannoFlowTable:
     """A shared :class:`FannoFlowTable` per pipe (tables are immutable once built)."""
     return FannoFlowTable(friction_parameter, gamma, knots)

@@ -39,7 +39,6 @@ import math
 
 from ._jit import kernel
 from .fanno import fanno_flow_table, table_value
-from .friction import reynolds_number
 from .gas import PerfectGas, air_viscosity
 
 
@@ -349,4 +348,4 @@ def column_mach(gas: PerfectGas, mass_flow: float, area: float,
 
 
 __all__ = ['PipeGeometry', 'LossLaw', 'IncompressiblePipeFlow', 'FannoPipeFlow',
-           'fanno_differential_rate', 'fanno_exit_mach_of_flow', 'column_mach', 'reynolds_number']
+           'fanno_differential_rate', 'fanno_exit_mach_of_flow', 'column_mach']

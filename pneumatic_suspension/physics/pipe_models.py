@@ -22,9 +22,9 @@ right-hand side and by the Python methods of the classes here.
 import numpy as np
 
 from ._jit import kernel
-from .fanno import fanno_flow_table
+from .fanno import DEFAULT_KNOTS
 from .gas import PerfectGas
-from .pipe import (LossLaw, PipeGeometry, column_mach, fanno_algebraic_flow,
+from .pipe import (FannoPipeFlow, LossLaw, PipeGeometry, column_mach, fanno_algebraic_flow,
                    fanno_differential_rate, fanno_exit_mach_of_flow,
                    incompressible_algebraic_flow, incompressible_flow_rate)
 
@@ -38,8 +38,8 @@ FANNO_DIFFERENTIAL = 3
 PARAMETER_ROW = ('gas_constant', 'area', 'area_over_length', 'laminar', 'distributed', 'lumped',
                  'fanno_exit_loss', 'delay_per_kg')
 
-#: Number of Fanno table intervals of every connector (empty tables elsewhere).
-TABLE_KNOTS = 160
+#: Fanno table intervals of every connector (zero tables for the incompressible ones).
+TABLE_KNOTS = DEFAULT_KNOTS
 
 
 @kernel
@@ -99,10 +99,10 @@ class PipeConnector:
         self.parameters = np.array([gas.R, pipe.area, pipe.area / pipe.length_m, loss.laminar,
                                     loss.distributed, loss.lumped, exit_loss, delay_per_kg])
         if 'fanno' in self.model:
-            self.table = fanno_flow_table(pipe.friction_parameter, gas.gamma, TABLE_KNOTS)
-            self.knots, self.coefficients = self.table.knots, self.table.flow_coefficients
+            self.fanno = FannoPipeFlow(pipe, gas)
+            self.knots = self.fanno.table.knots
+            self.coefficients = self.fanno.table.flow_coefficients
         else:
-            self.table = None
             self.knots = np.zeros(TABLE_KNOTS + 1)
             self.coefficients = np.zeros((TABLE_KNOTS + 1, 4))
 
@@ -151,8 +151,7 @@ class FannoAlgebraicPipe(PipeConnector):
     kind = FANNO_ALGEBRAIC
 
     def exit_mach(self, p_a, T_a, p_b, T_b, q):
-        p_up, p_down = (p_a, p_b) if p_a >= p_b else (p_b, p_a)
-        return self.table.exit_mach(((p_up - p_down) / p_up) ** 0.5)
+        return self.fanno.exit_mach(p_a, T_a, p_b, T_b)
 
 
 class FannoDifferentialPipe(PipeConnector):
