@@ -64,9 +64,15 @@ class RealTimeAirspring:
         self.started = True
 
     def set_input(self, t: float, z: float, z_dot: float) -> None:
-        """The latest displacement sample: stamp [s], crushing [m], rate [m/s]."""
+        """The latest displacement sample: stamp [s], crushing [m], rate [m/s].
+
+        The first sample, if it comes before any tick, puts the model at rest
+        at its stamp and position.
+        """
+        if not self.started:
+            self.restart(t, z, z_dot)
+            return
         self._sample = (t, z, z_dot)
-        self.started = True
 
     def motion(self, t: float) -> tuple:
         """``(z, z_dot)`` at ``t`` [s] by the hold of the latest sample."""
@@ -89,7 +95,7 @@ class RealTimeAirspring:
     def lockstep(self, t: float, z: float, z_dot: float) -> int:
         """Advance exactly to the sample's stamp ``t`` [s]; returns the number of steps."""
         if not self.started:
-            self.restart(t, z, z_dot)
+            self.set_input(t, z, z_dot)
             return 0
         previous = np.array(self.motion(self.t))
         span = t - self.t

@@ -189,8 +189,6 @@ class PneumaticModelNode(Node):
         if lockstep and not self.airspring.started:
             self._origin_ns = stamp_ns      # the co-simulation's time, from its first sample
         t = self._seconds(stamp_ns)
-        if not self.airspring.started:
-            self.airspring.restart(t, *sample)
         if lockstep:
             self.airspring.lockstep(t, *sample)
             self._publish()
