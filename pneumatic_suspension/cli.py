@@ -125,12 +125,18 @@ def _print_summary_table(summaries: dict) -> None:
               f'{s["loss_angle_deg"]:10.2f} {s["real_time_factor"]:11.1f}')
 
 
-def command_simulate(args) -> int:
+def _configuration(args, pipe_length=None) -> tuple:
+    """``(raw YAML, overrides, validated)`` of --config, --set and a pipe length [m]."""
     raw = read_config(args.config)
     overrides = dict(args.set)
-    if args.pipe_length is not None:
-        overrides['pipe.length_m'] = args.pipe_length
-    names = _model_names(args.model) if args.model else [validate(raw, overrides)['model']]
+    if pipe_length is not None:
+        overrides['pipe.length_m'] = pipe_length
+    return raw, overrides, validate(raw, overrides)
+
+
+def command_simulate(args) -> int:
+    raw, overrides, base = _configuration(args, args.pipe_length)
+    names = _model_names(args.model) if args.model else [base['model']]
     signal = Sine(args.amplitude, args.frequency)
     duration = args.cycles * signal.period_s
     args.out_dir.mkdir(parents=True, exist_ok=True)
@@ -146,9 +152,8 @@ def command_simulate(args) -> int:
     written = [csv_path]
     if not args.no_plots:
         from .plotting import plot_comparison, plot_simulation
-        length = validate(raw, overrides)['pipe.length_m']
-        title = f'{args.amplitude * 1e3:g} mm at {args.frequency:g} Hz, L_p = {length:g} m'
-
+        title = (f'{args.amplitude * 1e3:g} mm at {args.frequency:g} Hz, '
+                 f'L_p = {base["pipe.length_m"]:g} m')
         for result in results:
             written.append(plot_simulation(result, args.out_dir / f'{result.model}.png',
                                            f'{result.model}: {title}'))
@@ -167,9 +172,8 @@ def command_simulate(args) -> int:
 
 
 def command_steady(args) -> int:
-    raw = read_config(args.config)
-    overrides = dict(args.set)
-    lengths = args.pipe_length or [validate(raw, overrides)['pipe.length_m']]
+    raw, overrides, base = _configuration(args)       # each --pipe-length is a curve
+    lengths = args.pipe_length or [base['pipe.length_m']]
     pipes = []
     for length in lengths:
         model = build_model(validate(raw, {**overrides, 'pipe.length_m': length,
@@ -191,27 +195,22 @@ def command_steady(args) -> int:
     if not args.no_plots:
         from .plotting import plot_steady
         args.out_dir.mkdir(parents=True, exist_ok=True)
-        p0 = validate(raw, overrides)['initial_pressure_Pa']
-        written.append(plot_steady(pipes, args.out_dir / 'steady.png',
-                                   f'Steady pipe flow from p0 = {p0 / 1e5:g} bar'))
+        written.append(plot_steady(pipes, args.out_dir / 'steady.png', 'Steady pipe flow from '
+                                   f'p0 = {base["initial_pressure_Pa"] / 1e5:g} bar'))
     if written:
         print('wrote ' + ', '.join(map(str, written)))
     return 0
 
 
-def _model_node_parameters(args) -> dict:
-    """The pneumatic-model node's parameters for the command's configuration options."""
-    parameters = {key: value for key, value in args.set}
-    if args.config:
-        parameters['config_file'] = str(args.config.resolve())
+def _model_configuration(args) -> tuple:
+    """``(overrides, validated)`` of the configuration options and --model.
+
+    Validated here, with the command line's own messages, before any node starts.
+    """
+    raw, overrides, _ = _configuration(args, args.pipe_length)
     if args.model:
-        parameters['model'] = args.model
-    if args.pipe_length is not None:
-        parameters['pipe.length_m'] = args.pipe_length
-    # Validate here, with the command line's own messages, before any node starts.
-    raw = read_config(args.config)
-    validate(raw, {k: v for k, v in parameters.items() if k != 'config_file'})
-    return parameters
+        overrides['model'] = args.model
+    return overrides, validate(raw, overrides)
 
 
 def command_graph(args) -> int:
@@ -221,7 +220,9 @@ def command_graph(args) -> int:
                          'overwritten)')
     if args.model and args.model not in MODEL_NAMES:
         raise ConfigError(f'--model {args.model!r}: expected one of ' + ', '.join(MODEL_NAMES))
-    model_parameters = _model_node_parameters(args)
+    model_parameters, _ = _model_configuration(args)
+    if args.config:
+        model_parameters['config_file'] = str(args.config.resolve())
     excitation = {'signal': args.signal, 'amplitude_m': args.amplitude,
                   'frequency_Hz': args.frequency, 'rate_hz': args.rate}
     print(f'graph: excitation ({args.signal}, {args.rate:g} Hz) -> pneumatic model '
@@ -242,13 +243,10 @@ def command_graph(args) -> int:
 
 
 def command_replay(args) -> int:
-    from .config import build_model
     from .replay import replay
     if args.out.exists():
         raise ValueError(f'--out {args.out} exists: give a new directory')
-    parameters = _model_node_parameters(args)
-    parameters.pop('config_file', None)
-    model = build_model(validate(read_config(args.config), parameters))
+    model = build_model(_model_configuration(args)[1])
     result = replay(args.bag, args.out, model, topic=args.topic,
                     airspring_name=args.airspring_name,
                     progress=_progress_printer('replay', args.quiet))
