@@ -127,7 +127,9 @@ def _log_pressure_ratio(exit_mach: float, gain: float, gamma: float) -> tuple[fl
     """
     b = 0.5 * (gamma - 1.0)
     x2 = 1.0 / (exit_mach * exit_mach)
-    inlet_mach = exit_mach if gain == 0.0 else 1.0 / math.sqrt(x2 + gain)
+    # d >= 0, so M1 <= M2; the bound also holds against the last bit of rounding
+    # when d is so small that x2 + d rounds back to x2.
+    inlet_mach = min(exit_mach, 1.0 / math.sqrt(x2 + gain))
     a1 = b * inlet_mach * inlet_mach
     a2 = b * exit_mach * exit_mach
     log_p1_over_p0 = -gamma / (gamma - 1.0) * math.log1p(a1)           # Eq. 11
