@@ -14,6 +14,7 @@ from rclpy.serialization import serialize_message
 from rclpy.time import Time
 
 from .nodes.messages import OUTPUT_TOPICS, output_messages
+from .nodes.ros_common import CONTRACT
 from .physics.model import Model
 from .realtime import RealTimeAirspring
 from .recording import BagError
@@ -53,7 +54,7 @@ def replay(bag: Path, out: Path, model: Model, topic: Optional[str] = None,
     with BagWriter(out) as writer:
         writer.add_topic(topic, JOINT_STATE)
         for name in OUTPUT_TOPICS:
-            writer.add_topic(f'{namespace}/{name}', _type_of(name))
+            writer.add_topic(f'{namespace}/{name}', CONTRACT.topics[name].type)
         for k, sample in enumerate(samples):
             stamp_ns = sample.header.stamp.sec * 10**9 + sample.header.stamp.nanosec
             first_ns = stamp_ns if first_ns is None else first_ns
@@ -68,8 +69,3 @@ def replay(bag: Path, out: Path, model: Model, topic: Optional[str] = None,
                 progress(k / len(samples))
     return ReplayResult(len(samples), airspring.t, time.perf_counter() - started,
                         writer.summary())
-
-
-def _type_of(name: str) -> str:
-    from .nodes.ros_common import CONTRACT
-    return CONTRACT.topics[name].type

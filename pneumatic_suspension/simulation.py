@@ -13,10 +13,10 @@ from typing import Callable, Optional
 import numpy as np
 
 from .physics.model import SUSPENSION_OUTPUTS, Model
-from .physics.steppers import FixedStepStepper, solve_reference
+from .physics.steppers import METHODS as STEPPER_METHODS, FixedStepStepper, solve_reference
 
 #: Integration choices of :func:`simulate`.
-METHODS = ('auto', 'rk4', 'ros2', 'reference')
+METHODS = ('auto',) + STEPPER_METHODS + ('reference',)
 
 
 @dataclass
