@@ -11,10 +11,16 @@ KILTED_VENV ?= .venv-kilted
 
 .PHONY: demo test test-kilted bench clean
 
-$(STAMP): setup.py
+INTERFACES := CMakeLists.txt package.xml $(wildcard msg_defs/msg/*.msg) msg_defs/build-into-venv.sh
+# The sources editable; 'compat' (the source tree on sys.path) so that the generated
+# pneumatic_suspension.msg, installed apart, extends the package (msg_defs/build-into-venv.sh).
+EDITABLE := --config-settings editable_mode=compat -e
+
+$(STAMP): setup.py $(INTERFACES)
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[test,plots,ros]'
+	$(BIN)/python -m pip install --quiet $(EDITABLE) '.[test,plots,ros,ros-build]'
+	msg_defs/build-into-venv.sh $(VENV)
 	touch $(STAMP)
 
 demo: $(STAMP)
@@ -30,11 +36,15 @@ test: $(STAMP)
 	$(BIN)/python -m pytest
 
 # The ROS tests again, on ROS 2 Kilted's wheels instead of Jazzy's.
-test-kilted:
+test-kilted: $(KILTED_VENV)/.installed
+	$(KILTED_VENV)/bin/python -m pytest -m ros
+
+$(KILTED_VENV)/.installed: setup.py $(INTERFACES)
 	$(PYTHON) -m venv $(KILTED_VENV)
 	$(KILTED_VENV)/bin/python -m pip install --quiet --upgrade pip
-	$(KILTED_VENV)/bin/python -m pip install --quiet -e '.[test,plots,ros-kilted]'
-	$(KILTED_VENV)/bin/python -m pytest -m ros
+	$(KILTED_VENV)/bin/python -m pip install --quiet $(EDITABLE) '.[test,plots,ros-kilted,ros-kilted-build]'
+	msg_defs/build-into-venv.sh $(KILTED_VENV)
+	touch $@
 
 bench: $(STAMP)
 	$(BIN)/python bench/bench_physics.py
