@@ -5,7 +5,9 @@
 # message type, which field carries which quantity in which unit, and its QoS.
 # The nodes create their endpoints from this file; test/test_contract.py fails
 # when code and contract disagree; the README's table is generated from it
-# (python -m pneumatic_suspension.interfaces --markdown).
+# (python -m pneumatic_suspension.interfaces --markdown). A topic with a
+# `configuration` is published only with that kind of configuration file:
+# `airspring` (one airspring, Table 1) or `circuit` (a vehicle's circuit).
 version: 1
 
 qos_profiles:
@@ -34,6 +36,7 @@ topics:
   - name: bellow_pressure
     type: sensor_msgs/msg/FluidPressure
     publisher: pneumatic_model_node
+    configuration: airspring
     qos: signal
     description: Absolute air pressure in the bellow.
     fields:
@@ -43,6 +46,7 @@ topics:
   - name: tank_pressure
     type: sensor_msgs/msg/FluidPressure
     publisher: pneumatic_model_node
+    configuration: airspring
     qos: signal
     description: Absolute air pressure in the auxiliary tank.
     fields:
@@ -52,6 +56,7 @@ topics:
   - name: bellow_temperature
     type: sensor_msgs/msg/Temperature
     publisher: pneumatic_model_node
+    configuration: airspring
     qos: signal
     description: >-
       Air temperature in the bellow. sensor_msgs/Temperature is defined in
@@ -63,6 +68,7 @@ topics:
   - name: tank_temperature
     type: sensor_msgs/msg/Temperature
     publisher: pneumatic_model_node
+    configuration: airspring
     qos: signal
     description: Air temperature in the tank (degrees Celsius, as the message defines).
     fields:
@@ -72,6 +78,7 @@ topics:
   - name: pipe_flow
     type: geometry_msgs/msg/Vector3Stamped
     publisher: pneumatic_model_node
+    configuration: airspring
     qos: signal
     description: >-
       The pipe's mass flow and exit Mach number. No standard message carries
@@ -86,6 +93,7 @@ topics:
   - name: bellow_force
     type: geometry_msgs/msg/WrenchStamped
     publisher: pneumatic_model_node
+    configuration: airspring
     qos: signal
     description: >-
       The airspring force on the carbody, F = A_e (p_b - p_a) (Eq. 3), along
@@ -93,6 +101,46 @@ topics:
     fields:
       - {field: header.stamp, quantity: simulation time of the state, unit: s}
       - {field: wrench.force.z, quantity: bellow force F, unit: N}
+
+  - name: circuit_state
+    type: pneumatic_suspension/msg/CircuitState
+    publisher: pneumatic_model_node
+    configuration: circuit
+    qos: signal
+    description: >-
+      With a circuit configuration (several airsprings, valves, reservoirs),
+      instead of the one-airspring topics above: the whole circuit at each
+      step in one message of this package's interface (msg_defs/msg), so
+      that a car at 1 kHz is one message a millisecond, not 28. Arrays
+      parallel to their names; the recorder writes the definition into the
+      bag.
+    fields:
+      - {field: header.stamp, quantity: simulation time of the state, unit: s}
+      - {field: pressure_pa, quantity: absolute pressure per chamber (chamber_names), unit: Pa}
+      - {field: temperature_k, quantity: air temperature per chamber, unit: K}
+      - {field: mass_kg, quantity: 'air mass per chamber; of a supply or an atmosphere, the net mass it took in', unit: kg}
+      - {field: mass_flow_kg_s, quantity: 'mass flow per connector (connector_names), from its from chamber to its to', unit: kg/s}
+      - {field: valve_opening, quantity: 'opening per valve (valve_names), 0 closed to 1 open', unit: '-'}
+      - {field: crushing_m, quantity: bellow crushing per airspring (airspring_names), unit: m}
+      - {field: force_n, quantity: 'bellow force A_e (p_b - p_a) per airspring', unit: N}
+      - {field: air_drawn_kg, quantity: air given by the supplies since the start, unit: kg}
+      - {field: air_vented_kg, quantity: air taken by the atmospheres since the start, unit: kg}
+
+  - name: airspring_forces
+    type: sensor_msgs/msg/JointState
+    publisher: pneumatic_model_node
+    configuration: circuit
+    qos: signal
+    description: >-
+      With a circuit configuration: the airspring forces for the multibody
+      side, the airsprings as the prismatic joints of bellow_displacement
+      (same names), the force as the joint's effort.
+    fields:
+      - {field: header.stamp, quantity: simulation time of the state, unit: s}
+      - {field: name, quantity: airspring name, unit: '-'}
+      - {field: position, quantity: bellow crushing z the state was integrated with, unit: m}
+      - {field: velocity, quantity: crushing rate dz/dt, unit: m/s}
+      - {field: effort, quantity: 'bellow force A_e (p_b - p_a), positive pushing the carbody away', unit: N}
 
   - name: /diagnostics
     type: diagnostic_msgs/msg/DiagnosticArray

@@ -75,7 +75,10 @@ def run_graph(bag: Path, duration_s: float, model_parameters: Optional[dict] = N
         common = {'context': context, 'namespace': namespace}
         model = PneumaticModelNode(parameter_overrides=_parameters(
             {**(model_parameters or {}), 'lockstep': True}), **common)
-        recorder = RecorderNode(parameter_overrides=_parameters({'bag': str(bag)}), **common)
+        # What this model publishes (a circuit's topics or one airspring's), and its input.
+        topics = ['bellow_displacement', *model.binding.output_topics]
+        recorder = RecorderNode(parameter_overrides=_parameters(
+            {'bag': str(bag), 'topics': topics}), **common)
         nodes += [model, recorder]
         for node in nodes:
             executor.add_node(node)

@@ -51,6 +51,8 @@ class Topic:
     subscriber: Optional[str] = None
     #: The name of its QoS profile in the contract (``signal``, ``status``).
     profile: str = 'signal'
+    #: Published only with this kind of configuration (``airspring``, ``circuit``); None: any.
+    configuration: Optional[str] = None
 
     def message_class(self):
         """The generated Python class of the type (imports the message package)."""
@@ -81,9 +83,11 @@ class Contract:
         """Names of the topics that carry the simulation's signals (not the nodes' status)."""
         return [t.name for t in self.topics.values() if t.profile == 'signal']
 
-    def topics_of(self, node: str, role: str) -> list:
-        """The topics of a node (``'pneumatic_model_node'``) in a role (``'publisher'``)."""
-        return [t for t in self.topics.values() if getattr(t, role) == node]
+    def topics_of(self, node: str, role: str, configuration: Optional[str] = None) -> list:
+        """The topics of a node (``'pneumatic_model_node'``) in a role (``'publisher'``),
+        all of them or those it has with one kind of ``configuration`` (``'circuit'``)."""
+        return [t for t in self.topics.values() if getattr(t, role) == node and (
+            configuration is None or t.configuration in (None, configuration))]
 
 
 def stamp_nanoseconds(stamp) -> int:
@@ -153,7 +157,7 @@ def load_contract(path: Optional[Path] = None) -> Contract:
             name=entry['name'], type=entry['type'], qos=profiles[entry['qos']],
             description=' '.join(entry['description'].split()), fields=fields,
             publisher=entry.get('publisher'), subscriber=entry.get('subscriber'),
-            profile=entry['qos'])
+            profile=entry['qos'], configuration=entry.get('configuration'))
     services = {entry['name']: Service(entry['name'], entry['type'], entry['server'],
                                        ' '.join(entry['description'].split()))
                 for entry in raw.get('services', [])}

@@ -1,14 +1,18 @@
 """Driving a model from timestamped displacement samples: the pneumatic-model node without ROS.
 
+A sample gives the crushing and its rate of every airspring the model has
+(one for the paper's models, several for a circuit), as arrays; scalars are
+accepted for one airspring.
+
 Two ways to follow the samples, as the node offers them:
 
-* **timer mode** (:meth:`RealTimeAirspring.set_input` then
-  :meth:`~RealTimeAirspring.advance_to`): the node's timer asks to reach the
+* **timer mode** (:meth:`RealTimeModel.set_input` then
+  :meth:`~RealTimeModel.advance_to`): the node's timer asks to reach the
   clock's time; the integrator takes as many whole fixed steps as fit, so no
   simulated time is lost when a tick comes late, and counts the ticks that
   needed more than one step (overruns). Each step runs from the motion the
   previous one ended with to the latest sample's prediction at the step's
-  end (:meth:`~RealTimeAirspring.prediction`: extrapolated to second order,
+  end (:meth:`~RealTimeModel.prediction`: extrapolated to second order,
   by its rate and the acceleration since the sample before, for at most
   the hold horizon, then held). The motion is thus continuous across
   samples, and its volume and its rate agree to third order: a new sample
@@ -16,7 +20,7 @@ Two ways to follow the samples, as the node offers them:
   move. (A first-order hold restarted at each sample did: the volume jumped
   at every sample, the work missed it, and a long 10 Hz run settled 29 K
   hotter than in lockstep; now within 0.5 K, ``test_realtime.py``.)
-* **lockstep** (:meth:`~RealTimeAirspring.lockstep`): each sample advances the
+* **lockstep** (:meth:`~RealTimeModel.lockstep`): each sample advances the
   model exactly to its stamp, the motion interpolated (cubic Hermite) between
   the previous sample and this one, in equal steps no longer than the fixed
   step. The outputs depend on the samples only, never on the wall clock.
@@ -38,7 +42,7 @@ does the same. The predicted and interpolated motion is clamped to the
 range. A step that fails even in substeps
 (:class:`~.physics.steppers.StepError`) leaves the state as it was and is
 counted; outputs are checked before they are given out
-(:meth:`RealTimeAirspring.checked_outputs`).
+(:meth:`RealTimeModel.checked_outputs`).
 """
 from collections import Counter
 import math
@@ -54,29 +58,39 @@ from .physics.steppers import FixedStepStepper, interpolate_inputs
 RESYNC_SAMPLES = 3
 
 
-def monotone_rates(z0: float, v0: float, z1: float, v1: float, span: float) -> tuple:
+def monotone_rates(z0, v0, z1, v1, span: float) -> tuple:
     """End rates [m/s] that keep the cubic Hermite from ``z0`` to ``z1`` monotone (Fritsch-Carlson).
 
     A rate against the secant's direction becomes 0; rates too steep for the
-    secant are scaled down together until ``alpha^2 + beta^2 <= 9``.
+    secant are scaled down together until ``alpha^2 + beta^2 <= 9``. Arrays
+    (one entry per airspring) or scalars.
 
     Examples
     --------
-    >>> monotone_rates(0.0, 1.0, 0.01, 1.0, 0.3)     # 1 m/s at both ends of a 10 mm, 0.3 s gap
-    (0.07071067811865475, 0.07071067811865475)
+    1 m/s at both ends of a 10 mm rise over a 0.3 s gap, and of a drop:
+
+    >>> rates = np.array([1.0, -1.0])
+    >>> monotone_rates(np.zeros(2), rates, np.array([0.01, -0.01]), rates, 0.3)
+    (array([ 0.07071068, -0.07071068]), array([ 0.07071068, -0.07071068]))
     """
-    secant = (z1 - z0) / span
-    if secant == 0.0:
-        return 0.0, 0.0
-    alpha, beta = max(v0 / secant, 0.0), max(v1 / secant, 0.0)
-    norm = math.hypot(alpha, beta)
-    if norm > 3.0:
-        alpha, beta = 3.0 * alpha / norm, 3.0 * beta / norm
-    return alpha * secant, beta * secant
+    secant = (np.asarray(z1, dtype=float) - z0) / span
+    moving = secant != 0.0
+    safe = np.where(moving, secant, 1.0)
+    alpha = np.where(moving, np.maximum(v0 / safe, 0.0), 0.0)
+    beta = np.where(moving, np.maximum(v1 / safe, 0.0), 0.0)
+    scale = np.minimum(1.0, 3.0 / np.maximum(np.hypot(alpha, beta), 1e-300))
+    return alpha * scale * secant, beta * scale * secant
 
 
-class RealTimeAirspring:
-    """A one-bellow model, its fixed-step stepper and the latest input sample.
+def interleaved(z, z_dot) -> np.ndarray:
+    """The model's input vector ``(z_0, z_dot_0, z_1, z_dot_1, ...)`` of crushings and rates."""
+    inputs = np.empty(2 * len(z))
+    inputs[0::2], inputs[1::2] = z, z_dot
+    return inputs
+
+
+class RealTimeModel:
+    """A model of one airspring or a circuit of several, its fixed-step stepper, the latest sample.
 
     Parameters
     ----------
@@ -122,7 +136,7 @@ class RealTimeAirspring:
         self.last_problem: Optional[str] = None
         self._finished_steps = self._finished_substeps = 0    # of steppers replaced
         self.stepper = None
-        self.model, self._range = model, model.crushing_ranges[0]
+        self.use_ranges(model)
         self.restart(t0)
         self.started = False   # no sample yet
 
@@ -140,38 +154,63 @@ class RealTimeAirspring:
         """Steps that needed substeps to stay physical."""
         return self._finished_substeps + self.stepper.substepped
 
-    def use_model(self, model: Model) -> None:
-        """Another model (new parameters), at rest at the state's time and the bellow's place.
+    def use_ranges(self, model: Model) -> None:
+        """Take ``model`` and its airsprings' crushing ranges (no new state)."""
+        self.model = model
+        self.airsprings = model.input_size // 2
+        ranges = np.array(model.crushing_ranges, dtype=float).reshape(self.airsprings, 2)
+        self._low, self._high = ranges[:, 0], ranges[:, 1]
+
+    def use_model(self, model: Model, keep_state: bool = False) -> None:
+        """Another model (new parameters), at rest at the state's time and the bellows' places,
+        or, with ``keep_state``, from the current state (a model of the same states).
 
         A model not started yet (no sample, no tick) stays so.
         """
+        if keep_state:
+            self.use_ranges(model)
+            self._finished_steps, self._finished_substeps = self.steps, self.substepped
+            self.stepper = FixedStepStepper(model, self.stepper.x.copy(), t0=self.t)
+            return
         started = self.started
-        self.model, self._range = model, model.crushing_ranges[0]
+        self.use_ranges(model)
         self.restart(self.t, *self.motion())
         self.started = started
 
-    def restart(self, t: float, z: float = 0.0, z_dot: float = 0.0) -> None:
-        """Rest state at time ``t`` [s] with the bellow at ``z`` [m]."""
+    def _pair(self, z, z_dot) -> tuple:
+        """``(z, z_dot)`` as arrays of one entry per airspring (a scalar applies to all)."""
+        shape = (self.airsprings,)
+        return (np.broadcast_to(np.asarray(z, dtype=float), shape).copy(),
+                np.broadcast_to(np.asarray(z_dot, dtype=float), shape).copy())
+
+    def restart(self, t: float, z=0.0, z_dot=0.0) -> None:
+        """Rest state at time ``t`` [s] with the bellows at ``z`` [m]."""
         if self.stepper is not None:
             self._finished_steps, self._finished_substeps = self.steps, self.substepped
-        inputs = (z, z_dot)
-        self.stepper = FixedStepStepper(self.model, self.model.initial_state(inputs), t0=t)
+        z, z_dot = self._pair(z, z_dot)
+        self._motion = interleaved(z, z_dot)
+        self.stepper = FixedStepStepper(self.model, self.model.initial_state(self._motion),
+                                        t0=t)
         self._sample = (t, z, z_dot)
         self._interval = math.inf          # between the latest two samples, [s]
-        self._acceleration = 0.0
+        self._acceleration = np.zeros(self.airsprings)
         self._from_sample = False          # _sample is a rest state, not a sample
-        self._motion = np.array(inputs, dtype=float)
         self._timeline = []                # refused samples that may be a new timeline
         self.started = True
 
     def motion(self) -> tuple:
-        """``(z, z_dot)`` [m, m/s] at the state's time: what the state was integrated with."""
-        return float(self._motion[0]), float(self._motion[1])
+        """``(z, z_dot)`` [m, m/s] at the state's time, arrays: what the state was integrated with."""
+        return self._motion[0::2].copy(), self._motion[1::2].copy()
+
+    @property
+    def inputs(self) -> np.ndarray:
+        """The model's input vector at the state's time (:func:`interleaved` motion)."""
+        return self._motion.copy()
 
     # -- samples -------------------------------------------------------------
-    def _refusal(self, t: float, z: float, z_dot: float, lockstep: bool) -> Optional[tuple]:
+    def _refusal(self, t: float, z, z_dot, lockstep: bool) -> Optional[tuple]:
         """``(reason, sentence)`` if the sample ``(t, z, z_dot)`` cannot be used, else None."""
-        problem = self.model.input_problem((z, z_dot))
+        problem = self.model.input_problem(interleaved(z, z_dot))
         if problem is not None:
             return 'invalid', f'sample at {t:.6f} s: {problem}'
         if not math.isfinite(t):
@@ -210,12 +249,13 @@ class RealTimeAirspring:
         timeline.append(t)
         return len(timeline) >= RESYNC_SAMPLES
 
-    def set_input(self, t: float, z: float, z_dot: float) -> Optional[str]:
-        """The latest displacement sample: stamp [s], crushing [m], rate [m/s].
+    def set_input(self, t: float, z, z_dot) -> Optional[str]:
+        """The latest displacement sample: stamp [s], crushings [m], rates [m/s].
 
         Returns why it was refused, or None. The first sample, if it comes
         before any tick, puts the model at rest at its stamp and position.
         """
+        z, z_dot = self._pair(z, z_dot)
         refusal = self._refusal(t, z, z_dot, lockstep=False)
         if refusal is not None:
             return self._refuse(*refusal)
@@ -226,19 +266,16 @@ class RealTimeAirspring:
             t_previous, _, z_dot_previous = self._sample
             self._interval = t - t_previous if self._from_sample else math.inf
             recent = self._interval <= self.hold_horizon_s
-            self._acceleration = (z_dot - z_dot_previous) / self._interval if recent else 0.0
+            self._acceleration = ((z_dot - z_dot_previous) / self._interval if recent
+                                  else np.zeros(self.airsprings))
             self._sample = (t, z, z_dot)
         self._from_sample = True
         return None
 
-    def _clamped(self, z: float, z_dot: float) -> tuple:
-        """``(z, z_dot)`` inside the model's crushing range: at a limit, at rest."""
-        low, high = self._range
-        if z < low:
-            return low, 0.0
-        if z > high:
-            return high, 0.0
-        return z, z_dot
+    def _clamped(self, z, z_dot) -> tuple:
+        """``(z, z_dot)`` inside the model's crushing ranges: at a limit, at rest."""
+        outside = (z < self._low) | (z > self._high)
+        return np.clip(z, self._low, self._high), np.where(outside, 0.0, z_dot)
 
     @property
     def horizon_s(self) -> float:
@@ -247,7 +284,7 @@ class RealTimeAirspring:
         return max(self.hold_horizon_s, 1.5 * interval)
 
     def prediction(self, t: float) -> tuple:
-        """``(z, z_dot)`` at ``t`` [s] by the hold of the latest sample, inside the range.
+        """``(z, z_dot)`` arrays at ``t`` [s] by the hold of the latest sample, inside the range.
 
         ``z + z_dot tau + a tau^2 / 2`` for ``tau = t - t_s`` up to the hold
         horizon (:attr:`horizon_s`), held beyond; ``a`` is the change of rate
@@ -258,7 +295,7 @@ class RealTimeAirspring:
         tau = min(max(t - t_s, 0.0), horizon)
         position = z + (z_dot + 0.5 * a * tau) * tau
         if t - t_s > horizon:
-            return self._clamped(position, 0.0)
+            return self._clamped(position, np.zeros(self.airsprings))
         return self._clamped(position, z_dot + a * tau)
 
     @property
@@ -295,13 +332,13 @@ class RealTimeAirspring:
             return 0
         n = int(math.floor(span / self.step_s + 1e-9))
         for _ in range(n):
-            end = np.array(self.prediction(self.t + self.step_s))
+            end = interleaved(*self.prediction(self.t + self.step_s))
             self._step(self.step_s, self._motion, end)
         if n > 1:
             self.overruns += 1
         return n
 
-    def lockstep(self, t: float, z: float, z_dot: float) -> Optional[str]:
+    def lockstep(self, t: float, z, z_dot) -> Optional[str]:
         """Advance exactly to the sample's stamp ``t`` [s]; returns why it was refused, or None.
 
         A sample stamped at the model's time is accepted and changes nothing:
@@ -310,6 +347,7 @@ class RealTimeAirspring:
         row of a new timeline restarts the model at rest on it, and is
         accepted.
         """
+        z, z_dot = self._pair(z, z_dot)
         refusal = self._refusal(t, z, z_dot, lockstep=True)
         if refusal is not None:
             if refusal[0] == 'invalid' or not self._on_new_timeline(t):
@@ -328,20 +366,23 @@ class RealTimeAirspring:
         self._sample, self._from_sample = (t, z, z_dot), True
         return None
 
-    def _interpolate_to(self, t: float, z: float, z_dot: float, span: float) -> None:
+    def _interpolate_to(self, t: float, z, z_dot, span: float) -> None:
         """Steps over ``span`` [s] to the sample ``(t, z, z_dot)``, cubic Hermite (monotone
         across a hole in the data), landing on ``t`` exactly."""
-        z0, v0, v1 = self._motion[0], self._motion[1], z_dot
+        (z0, v0), v1 = self.motion(), z_dot
         if span > 2.0 * self._interval:     # the rates say little across a hole
             v0, v1 = monotone_rates(z0, v0, z, v1, span)
-        previous, current = np.array([z0, v0]), np.array([z, v1])
+        previous, current = interleaved(z0, v0), interleaved(z, v1)
         self._motion = previous
         n = max(int(math.ceil(span / self.step_s - 1e-9)), 1)
         h = span / n
         start_time = self.t
         for k in range(1, n + 1):
-            end = current if k == n else np.array(
-                self._clamped(*interpolate_inputs(previous, current, span, k * h)))
+            if k == n:
+                end = current
+            else:
+                between = interpolate_inputs(previous, current, span, k * h)
+                end = interleaved(*self._clamped(between[0::2], between[1::2]))
             self._step(h, self._motion, end)
         # Land on the stamp exactly, free of the round-off of n additions.
         self.stepper.t = start_time + span

@@ -19,7 +19,7 @@ from .interfaces import SelectionError, joint_state_sample, stamp_nanoseconds
 from .nodes.messages import OUTPUT_TOPICS, output_messages
 from .nodes.ros_common import CONTRACT
 from .physics.model import Model
-from .realtime import RealTimeAirspring
+from .realtime import RealTimeModel
 from .recording import BagError
 from .recording.reader import JOINT_STATE, joint_state_topic, read_records
 from .recording.writer import BagWriter
@@ -46,7 +46,7 @@ def replay(bag: Path, out: Path, model: Model, topic: Optional[str] = None,
            progress=None) -> ReplayResult:
     """Run ``model`` over the displacement samples of ``bag``; write ``out``.
 
-    Samples the model refuses (:meth:`RealTimeAirspring.lockstep`: outside
+    Samples the model refuses (:meth:`RealTimeModel.lockstep`: outside
     the stroke, stamps not increasing) are copied without outputs, and
     counted; samples with a non-finite number are left out. A replay that
     fails or is interrupted writes nothing: ``out`` is removed.
@@ -87,7 +87,7 @@ class _Replay:
         self.writer.add_topic(self.topic, JOINT_STATE)
         for name in OUTPUT_TOPICS:
             self.writer.add_topic(f'{namespace}/{name}', CONTRACT.topics[name].type)
-        airspring = RealTimeAirspring(self.model, self.step_s)
+        airspring = RealTimeModel(self.model, self.step_s)
         refusals, first_ns = [], None
         for k, (data, sample) in enumerate(records):
             try:

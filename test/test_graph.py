@@ -6,7 +6,7 @@ from conftest import _domain_id
 from pneumatic_suspension.config import load_model
 from pneumatic_suspension.excitation import Sine
 from pneumatic_suspension.graph import run_graph
-from pneumatic_suspension.realtime import RealTimeAirspring
+from pneumatic_suspension.realtime import RealTimeModel
 from pneumatic_suspension.replay import replay
 from pneumatic_suspension.recording.reader import read_messages
 from pneumatic_suspension.simulation import simulate
@@ -35,7 +35,7 @@ def test_recorded_graph_agrees_with_the_offline_simulation(tmp_path):
     times = np.array([(_ns(s.header.stamp) - t0) * 1e-9 for s in samples])
 
     # The same samples through the same core, offline: the same numbers.
-    airspring = RealTimeAirspring(load_model(), 1e-3)
+    airspring = RealTimeModel(load_model(), 1e-3)
     forces = []
     for t, sample in zip(times, samples):
         airspring.lockstep(float(t), sample.position[0], sample.velocity[0])

@@ -176,7 +176,8 @@ def test_endpoints_follow_the_contract(ros):
     node = ros.add(PneumaticModelNode)
     expected_publishers = {(t.name if t.name.startswith('/') else f'{ros.namespace}/{t.name}',
                             t.type)
-                           for t in CONTRACT.topics_of('pneumatic_model_node', 'publisher')}
+                           for t in CONTRACT.topics_of('pneumatic_model_node', 'publisher',
+                                                       'airspring')}
     expected_subscriptions = {(f'{ros.namespace}/{t.name}', t.type)
                               for t in CONTRACT.topics_of('pneumatic_model_node', 'subscriber')}
 
@@ -250,7 +251,7 @@ def test_timer_mode_follows_simulated_time(ros):
     set_clock(start)
     harness.send(100.0, ['airspring'], [0.01], [0.0])
     ros.spin_until(lambda: node.airspring.samples == 1, 'the sample')
-    assert node.airspring.prediction(0.001) == (0.01, 0.0)
+    assert node.airspring.prediction(0.001) == ([0.01], [0.0])
     for k in range(1, 21):
         set_clock(start + k * 1_000_000)
         ros.spin_until(lambda: node.airspring.t >= k * 1e-3 - 1e-12, f'simulated time {k} ms')

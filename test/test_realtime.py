@@ -9,12 +9,12 @@ from pneumatic_suspension.excitation import Sine
 from pneumatic_suspension.physics.chamber import (DEFAULT_BELLOW_HEAT_TRANSFER_COEFFICIENT,
                                                   DEFAULT_TANK_HEAT_TRANSFER_COEFFICIENT)
 from pneumatic_suspension.physics.steppers import StepError
-from pneumatic_suspension.realtime import RealTimeAirspring
+from pneumatic_suspension.realtime import RealTimeModel
 from pneumatic_suspension.simulation import simulate
 
 
 def test_late_ticks_lose_no_simulated_time_and_count_as_overruns():
-    airspring = RealTimeAirspring(load_model(model='fanno_differential'), 1e-3)
+    airspring = RealTimeModel(load_model(model='fanno_differential'), 1e-3)
     assert airspring.advance_to(0.0105) == 10        # whole steps only
     assert airspring.t == pytest.approx(0.010)
     assert airspring.overruns == 1
@@ -27,7 +27,7 @@ def test_late_ticks_lose_no_simulated_time_and_count_as_overruns():
 def test_lockstep_reproduces_the_offline_simulation():
     signal = Sine(0.02, 10.0)
     model = load_model(model='fanno_differential')
-    airspring = RealTimeAirspring(model, 1e-3)
+    airspring = RealTimeModel(model, 1e-3)
     forces = []
     for k in range(0, 301):
         t = k * 1e-3
@@ -42,7 +42,7 @@ def test_lockstep_lands_on_irregular_stamps_deterministically():
     stamps = np.cumsum(np.random.default_rng(7).uniform(0.2e-3, 3.7e-3, 200))
 
     def run():
-        airspring = RealTimeAirspring(load_model(model='incompressible_algebraic'), 1e-3)
+        airspring = RealTimeModel(load_model(model='incompressible_algebraic'), 1e-3)
         airspring.lockstep(0.0, *signal(0.0))
         out = []
         for t in stamps:
@@ -60,7 +60,7 @@ def test_lockstep_lands_on_irregular_stamps_deterministically():
 
 
 def test_hold_extrapolates_by_the_rate_and_acceleration_then_holds():
-    airspring = RealTimeAirspring(load_model(model='fanno_differential'), 1e-3,
+    airspring = RealTimeModel(load_model(model='fanno_differential'), 1e-3,
                                   hold_horizon_s=0.05)
     airspring.set_input(1.0, 0.01, 0.1)
     assert airspring.prediction(1.02) == pytest.approx((0.012, 0.1))
@@ -81,7 +81,7 @@ def _run_timer_mode(model, signal, stamps, arrivals, tick_phase_s=0.37e-3, after
 
     Returns the airspring and the bellow temperature after every tick.
     """
-    airspring = RealTimeAirspring(model, 1e-3)
+    airspring = RealTimeModel(model, 1e-3)
     airspring.set_input(0.0, *signal(0.0))
     temperatures, k = [], 1
     for tick in np.arange(1, int(round((stamps[-1] + after_s) * 1e3)) + 1) * 1e-3 + tick_phase_s:
@@ -104,7 +104,7 @@ def test_timer_mode_heats_the_air_as_lockstep_does_over_a_long_run():
     signal = Sine(0.02, 10.0)
     stamps, arrivals = _arrivals(20.0)
     timer, timer_temperatures = _run_timer_mode(model, signal, stamps, arrivals)
-    lockstep = RealTimeAirspring(model, 1e-3)
+    lockstep = RealTimeModel(model, 1e-3)
     lockstep_temperatures = []
     for t in stamps:
         assert lockstep.lockstep(float(t), *signal(float(t))) is None
@@ -137,7 +137,7 @@ def test_a_stopped_excitation_is_held_inside_the_stroke():
     ((0.4, 0.0, 0.0), 'stale'), ((1e6, 0.0, 0.0), 'too far ahead')])
 def test_bad_samples_are_refused_and_the_state_kept(sample, reason):
     for lockstep in (True, False):
-        airspring = RealTimeAirspring(load_model(model='fanno_differential'), 1e-3)
+        airspring = RealTimeModel(load_model(model='fanno_differential'), 1e-3)
         feed = airspring.lockstep if lockstep else airspring.set_input
         assert feed(0.5, 0.01, 0.0) is None
         state, t = airspring.stepper.x.copy(), airspring.t
@@ -152,7 +152,7 @@ def test_bad_samples_are_refused_and_the_state_kept(sample, reason):
 
 
 def test_refusals_name_the_value_and_the_accepted_range():
-    airspring = RealTimeAirspring(load_model(model='fanno_differential'), 1e-3)
+    airspring = RealTimeModel(load_model(model='fanno_differential'), 1e-3)
     assert airspring.lockstep(0.0, 0.0, 0.0) is None
     assert airspring.lockstep(0.001, 0.2, 0.0) == (
         'sample at 0.001000 s: crushing 0.2 m: outside the range [-0.0892308, 0.0803077] m '
@@ -161,7 +161,7 @@ def test_refusals_name_the_value_and_the_accepted_range():
 
 
 def test_a_repeated_lockstep_stamp_is_answered_unchanged():
-    airspring = RealTimeAirspring(load_model(model='fanno_differential'), 1e-3)
+    airspring = RealTimeModel(load_model(model='fanno_differential'), 1e-3)
     signal = Sine(0.02, 10.0)
     for t in (0.0, 0.001, 0.002):
         airspring.lockstep(t, *signal(t))
@@ -186,7 +186,7 @@ def test_a_hole_in_lockstep_samples_is_interpolated_without_overshoot():
     # 10 Hz samples of the paper's 20 mm sine, then 0.3 s missing: the
     # Hermite of the recorded rates would swing far past both samples (to
     # 94 mm, past the bellow's end); the monotone interpolation stays between.
-    airspring = RealTimeAirspring(load_model(model='incompressible_algebraic'), 1e-3)
+    airspring = RealTimeModel(load_model(model='incompressible_algebraic'), 1e-3)
     signal = Sine(0.02, 10.0, phase_rad=1.0)
     for t in (0.0, 0.1, 0.2):
         airspring.lockstep(t, *signal(t))
@@ -201,7 +201,7 @@ def test_a_hole_in_lockstep_samples_is_interpolated_without_overshoot():
 def test_regular_lockstep_samples_keep_their_recorded_rates():
     # 50 Hz samples: each interval is the sampling's rhythm, not a hole, and
     # the Hermite of the recorded rates follows the sine between them.
-    airspring = RealTimeAirspring(load_model(model='incompressible_algebraic'), 1e-3)
+    airspring = RealTimeModel(load_model(model='incompressible_algebraic'), 1e-3)
     signal = Sine(0.02, 10.0)
     for t in (0.0, 0.02, 0.04):
         airspring.lockstep(t, *signal(t))
@@ -212,7 +212,7 @@ def test_regular_lockstep_samples_keep_their_recorded_rates():
 
 
 def test_a_stray_stamp_is_refused_but_a_new_timeline_is_followed():
-    airspring = RealTimeAirspring(load_model(model='fanno_differential'), 1e-3)
+    airspring = RealTimeModel(load_model(model='fanno_differential'), 1e-3)
     for t in (0.0, 0.001, 0.002):
         assert airspring.lockstep(t, 0.0, 0.0) is None
     assert airspring.lockstep(5000.0, 0.0, 0.0) is not None          # one stray stamp
@@ -228,7 +228,7 @@ def test_a_stray_stamp_is_refused_but_a_new_timeline_is_followed():
 
 
 def test_a_clock_jump_restarts_the_timer_mode_instead_of_integrating_it():
-    airspring = RealTimeAirspring(load_model(model='fanno_differential'), 1e-3)
+    airspring = RealTimeModel(load_model(model='fanno_differential'), 1e-3)
     airspring.advance_to(0.01)
     steps = airspring.steps
     assert airspring.advance_to(1e6) == 0          # not 1e9 steps in one tick
@@ -239,14 +239,14 @@ def test_a_clock_jump_restarts_the_timer_mode_instead_of_integrating_it():
 
 
 def test_the_first_sample_after_a_rest_start_has_no_acceleration():
-    airspring = RealTimeAirspring(load_model(model='fanno_differential'), 1e-3)
+    airspring = RealTimeModel(load_model(model='fanno_differential'), 1e-3)
     airspring.advance_to(0.001)                    # started at rest by the timer
     airspring.set_input(0.001, 0.0, 1.26)          # a zero crossing at 1.26 m/s
     assert airspring.prediction(0.011) == pytest.approx((0.0126, 1.26))
 
 
 def test_a_failed_step_keeps_the_state_and_the_time_moves_on():
-    airspring = RealTimeAirspring(load_model(model='fanno_differential'), 1e-3)
+    airspring = RealTimeModel(load_model(model='fanno_differential'), 1e-3)
     airspring.lockstep(0.0, 0.0, 0.0)
     state = airspring.stepper.x.copy()
 
@@ -260,7 +260,7 @@ def test_a_failed_step_keeps_the_state_and_the_time_moves_on():
 
 
 def test_restart_puts_the_model_at_rest_at_the_given_position():
-    airspring = RealTimeAirspring(load_model(model='fanno_algebraic'), 1e-3)
+    airspring = RealTimeModel(load_model(model='fanno_algebraic'), 1e-3)
     airspring.restart(5.0, 0.01, 0.0)
     out = airspring.outputs()
     assert airspring.t == 5.0
@@ -268,14 +268,14 @@ def test_restart_puts_the_model_at_rest_at_the_given_position():
 
 
 def test_a_new_model_keeps_the_time_the_place_and_the_counters():
-    airspring = RealTimeAirspring(load_model(model='fanno_differential'), 1e-3)
+    airspring = RealTimeModel(load_model(model='fanno_differential'), 1e-3)
     signal = Sine(0.02, 10.0)
     for k in range(10):
         airspring.lockstep(k * 1e-3, *signal(k * 1e-3))
     airspring.lockstep(-1.0, 0.0, 0.0)                 # one refusal
-    steps, motion = airspring.steps, airspring.motion()
+    steps, inputs = airspring.steps, airspring.inputs
     airspring.use_model(load_model(model='fanno_algebraic'))
     assert airspring.model.name == 'fanno_algebraic'
-    assert airspring.t == 9 * 1e-3 and airspring.motion() == motion
+    assert airspring.t == 9 * 1e-3 and np.array_equal(airspring.inputs, inputs)
     assert airspring.steps == steps and airspring.rejected == {'stale': 1}
     assert airspring.samples == 10

@@ -1,8 +1,13 @@
 """The model's outputs as the contract's messages: one place for the field mapping.
 
+``output_messages`` fills the one-airspring topics, :class:`CircuitStateFiller`
+a circuit's ``circuit_state``.
+
 Used by pneumatic_model_node to publish and by ``pneumatic-suspension replay``
 to write bags, so both fill the same fields with the same units.
 """
+import numpy as np
+
 from .ros_common import CONTRACT
 
 ZERO_CELSIUS_K = 273.15
@@ -35,3 +40,43 @@ def output_messages(outputs: dict, stamp, frame_id: str) -> dict:
         message.header.stamp = stamp
         message.header.frame_id = frame_id
     return messages
+
+
+class CircuitStateFiller:
+    """A circuit's outputs (:meth:`PneumaticCircuit.outputs`) as one ``CircuitState``.
+
+    The names and the output keys are looked up once, for a message at every step.
+    ``vehicle`` is a :class:`~pneumatic_suspension.circuit_config.VehicleCircuit`.
+    """
+
+    def __init__(self, vehicle):
+        circuit = vehicle.circuit
+        self._class = CONTRACT.topics['circuit_state'].message_class()
+        self.chambers = [c.name for c in circuit.chambers]
+        self._pressure = [f'{name}_pressure_Pa' for name in self.chambers]
+        self._mass, self._temperature = zip(*(c.state_names() for c in circuit.chambers))
+        self.connectors = [c.name for c in circuit.connectors]
+        self._flow = [f'{name}_mass_flow_kg_s' for name in self.connectors]
+        # Which connectors open and close: those with an opening among their outputs.
+        at_rest = np.zeros(circuit.input_size)
+        outputs = circuit.outputs(0.0, np.array(circuit.initial_state(at_rest)), at_rest)
+        self.valves = [name for name in self.connectors if f'{name}_opening' in outputs]
+        self._opening = [f'{name}_opening' for name in self.valves]
+        self.airsprings = list(vehicle.airspring_names)
+        self._force = [f'{vehicle.bellows[name].name}_force_N' for name in self.airsprings]
+        self._drawn = [f'{name}_net_inflow_kg' for name in vehicle.supplies]
+        self._vented = [f'{name}_net_inflow_kg' for name in vehicle.atmospheres]
+
+    def message(self, outputs: dict, inputs):
+        """The message of ``outputs`` at the bellows' motion ``inputs`` (z, z_dot pairs)."""
+        def values(keys):
+            return [float(outputs[key]) for key in keys]
+        return self._class(
+            chamber_names=self.chambers, pressure_pa=values(self._pressure),
+            temperature_k=values(self._temperature), mass_kg=values(self._mass),
+            connector_names=self.connectors, mass_flow_kg_s=values(self._flow),
+            valve_names=self.valves, valve_opening=values(self._opening),
+            airspring_names=self.airsprings, crushing_m=[float(z) for z in inputs[0::2]],
+            force_n=values(self._force),
+            air_drawn_kg=-sum(values(self._drawn)), air_vented_kg=sum(values(self._vented)))
+

@@ -2,13 +2,21 @@
 
     ros2 run pneumatic_suspension pneumatic_model_node --ros-args \\
         --params-file config/pneumatic_model_node.yaml -r __ns:=/car1/bogie1/left
+    ros2 run pneumatic_suspension pneumatic_model_node --ros-args \\
+        -p config_file:=config/car.yaml -r __ns:=/car1
+
+With a one-airspring configuration (Table 1) it publishes that airspring's
+topics; with a circuit configuration (``circuit:``, a car) all airsprings
+come in one JointState and the circuit goes out in one ``circuit_state``
+message a step, the forces as a JointState (:mod:`.model_bindings`).
 
 Parameters: the configuration keys of ``pneumatic-suspension keys`` (the same
-meaning, unit and range as in the YAML configuration, e.g. ``pipe.length_m``)
-plus the node's own (:data:`NODE_PARAMETERS`). A rejected value leaves the
-node running with its previous value; an accepted physical value rebuilds the
-model at rest at the current simulation time, if the new model is valid
-there.
+meaning, unit and range as in the YAML configuration, e.g. ``pipe.length_m``,
+or a circuit's ``connectors.<name>.<key>``) plus the node's own
+(:data:`NODE_PARAMETERS`). A rejected value leaves the node running with its
+previous value; an accepted physical value rebuilds the model at the current
+simulation time, if the new model is valid there: at rest for one airspring,
+from the circuit's current state for a circuit.
 
 What the node cannot use it refuses and says why, at most every 5 s: a
 displacement sample that is not finite, outside the bellow's stroke, stamped
@@ -28,25 +36,26 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from rclpy.parameter import Parameter
 from rclpy.time import Time
 
-from ..config import MONOLITHIC_MODELS, SCHEMA, ConfigError, build_model, read_config, validate
-from ..interfaces import SelectionError, joint_state_sample, stamp_nanoseconds
+from ..config import ConfigError, read_config
+from ..interfaces import SelectionError, stamp_nanoseconds
 from ..monitoring import ThermalRunawayMonitor
 from ..physics.steppers import FixedStepStepper
-from ..realtime import RealTimeAirspring
-from .messages import OUTPUT_TOPICS, output_messages
+from ..realtime import RealTimeModel
+from .model_bindings import binding_for
 from .ros_common import (CONTRACT, create_contract_publisher, create_contract_subscription,
-                         declare_parameters, parameter_descriptor, publish, spin_node)
+                         declare_parameters, publish, spin_node)
 
 #: The node's own parameters: name -> (default, description with unit[, (min, max)]).
 NODE_PARAMETERS = {
     'rate_hz': (1000.0, 'fixed integration rate of the timer mode [Hz]', (1.0, 20000.0)),
     'lockstep': (False, 'true: each displacement message advances the model to its stamp and '
                         'is answered with the outputs at that stamp (co-simulation)'),
-    'airspring_name': ('', 'which JointState entry is this airspring; empty: the first'),
-    'config_file': ('', 'YAML configuration read at start-up [path]; empty: Table 1'),
+    'airspring_name': ('', 'which JointState entry is this airspring; empty: the first (a '
+                           'circuit reads its airsprings by their names)'),
+    'config_file': ('', 'YAML configuration read at start-up, one airspring or a circuit '
+                        '[path]; empty: Table 1'),
     'frame_id': ('airspring', 'frame_id of the published messages'),
     'hold_horizon_s': (0.02, 'how long a displacement sample is extrapolated by its rate and '
                              'acceleration before it is held; in lockstep, the gap beyond which '
@@ -55,14 +64,12 @@ NODE_PARAMETERS = {
                               'ones are refused [s]', (0.001, 3600.0)),
 }
 
-#: The configuration keys, declared as parameters of the same names.
-_MODEL_KEYS = {key.path for key in SCHEMA}
 #: How often the node reports its health [s], and repeats a warning at most.
 STATUS_PERIOD_S = 1.0
 WARNING_PERIOD_S = 5.0
 
 
-def diagnostic_status(name: str, airspring: RealTimeAirspring, withheld: int,
+def diagnostic_status(name: str, airspring: RealTimeModel, withheld: int,
                       worst=None) -> DiagnosticStatus:
     """The node's health: the level, the latest worst problem, and the counters.
 
@@ -82,7 +89,7 @@ def diagnostic_status(name: str, airspring: RealTimeAirspring, withheld: int,
 
 
 class PneumaticModelNode(Node):
-    """One airspring (bellow, pipe, tank) integrated at a fixed rate or in lockstep."""
+    """An airspring (bellow, pipe, tank) or a circuit, integrated at a fixed rate or in lockstep."""
 
     #: What ``--help`` lists.
     PARAMETERS = NODE_PARAMETERS
@@ -91,17 +98,14 @@ class PneumaticModelNode(Node):
         super().__init__('pneumatic_model', **kwargs)
         declare_parameters(self, NODE_PARAMETERS)
         config_file = self.get_parameter('config_file').value or None
-        self._raw_config = read_config(config_file)
-        self._config = validate(self._raw_config)
-        self._declare_model_parameters()
-        self._config = validate(self._raw_config, self._model_parameter_values())
+        self.binding = binding_for(self, read_config(config_file))
         # Simulation time runs in seconds from an origin, the time of the first
         # tick or input (a float of seconds since 1970 would round every step
         # to 0.2 us; with use_sim_time the clock may still read 0 here).
         self._origin_ns = None
-        self.airspring = self._new_airspring(build_model(self._config))
+        self.airspring = self._new_airspring(self.binding.model)
         self._output_publishers = {name: create_contract_publisher(self, name)
-                                   for name in OUTPUT_TOPICS}
+                                   for name in self.binding.output_topics}
         self._subscription = create_contract_subscription(self, 'bellow_displacement',
                                                           self._on_displacement)
         self._timer = None
@@ -124,49 +128,14 @@ class PneumaticModelNode(Node):
         self._status_timer = self.create_timer(STATUS_PERIOD_S, self._report_status,
                                                clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(
-            f'{self._config["model"]} at {self.get_parameter("rate_hz").value:g} Hz'
+            f'{self.binding.description} at {self.get_parameter("rate_hz").value:g} Hz'
             f'{", lockstep" if self.get_parameter("lockstep").value else ""}')
-        self._warn_if_adiabatic()
-
-    def _warn_if_adiabatic(self):
-        adiabatic = [c for c in ('bellow', 'tank')
-                     if self._config[f'{c}.heat_transfer_coefficient_W_m2K'] == 0.0]
-        if adiabatic and self._config['model'] not in MONOLITHIC_MODELS:
-            self.get_logger().warning(
-                f'{" and ".join(adiabatic)} adiabatic (as the paper\'s test): under sustained '
-                'excitation the air heats up without bound (over 2 K per cycle at 10 Hz); for '
-                'long runs leave <chamber>.heat_transfer_coefficient_W_m2K out (defaults '
-                '100 and 50, README) or set it')
+        for warning in self.binding.warnings():
+            self.get_logger().warning(warning)
 
     # -- parameters --------------------------------------------------------
-    def _declare_model_parameters(self):
-        for key in SCHEMA:
-            value = self._config[key.path]
-            # A closed range goes into the descriptor, for tools to show; open
-            # ones are checked by the configuration schema, which names them.
-            value_range = None
-            if key.minimum is not None and key.maximum is not None:
-                value_range = (key.minimum, key.maximum)
-            description = f'{key.description}; accepted: {key.accepted()}'
-            if value is None:       # derived unless given: typed, no value
-                self.declare_parameter(key.path, Parameter.Type.DOUBLE,
-                                       parameter_descriptor(description, value_range))
-            else:
-                self.declare_parameter(key.path, value,
-                                       parameter_descriptor(description, value_range))
-
-    def _model_parameter_values(self, changes=()):
-        values = {}
-        for key in SCHEMA:
-            parameter = self.get_parameter_or(key.path)
-            if parameter.type_ != Parameter.Type.NOT_SET:
-                values[key.path] = parameter.value
-        for parameter in changes:
-            values[parameter.name] = parameter.value
-        return values
-
-    def _new_airspring(self, model) -> RealTimeAirspring:
-        return RealTimeAirspring(model, self._step_s(),
+    def _new_airspring(self, model) -> RealTimeModel:
+        return RealTimeModel(model, self._step_s(),
                                  hold_horizon_s=self.get_parameter('hold_horizon_s').value,
                                  max_sample_gap_s=self.get_parameter('max_sample_gap_s').value)
 
@@ -175,11 +144,10 @@ class PneumaticModelNode(Node):
         if any(p.name == 'config_file' for p in parameters):
             return SetParametersResult(successful=False,
                                        reason='config_file is read at start-up only')
-        model_changes = [p for p in parameters if p.name in _MODEL_KEYS]
+        model_changes = [p for p in parameters if self.binding.owns(p.name)]
         if model_changes:
             try:
-                config = validate(self._raw_config, self._model_parameter_values(model_changes))
-                model = build_model(config)
+                config, model = self.binding.rebuilt(model_changes)
                 self._check_valid_here(model)
             except (ConfigError, ValueError) as error:
                 return SetParametersResult(successful=False, reason=str(error))
@@ -189,16 +157,19 @@ class PneumaticModelNode(Node):
                                              f'({error}); the node goes on with the old one')
             if self._origin_ns is None:
                 self._origin_ns = self.get_clock().now().nanoseconds
-            self._config = config
-            self.airspring.use_model(model)
+            self.binding.use(config, model)
+            self.airspring.use_model(model, keep_state=self.binding.keeps_state)
         self._apply_node_parameters({p.name: p.value for p in parameters})
         return SetParametersResult(successful=True)
 
     def _check_valid_here(self, model) -> None:
-        """Raise ValueError (or StepError) unless ``model`` steps at rest where the bellow is now."""
-        position = self.airspring.motion()
+        """Raise ValueError (or StepError) unless ``model`` steps where the bellows are now
+        (from rest, or from the current state if the binding keeps it)."""
+        position = self.airspring.inputs
         model.check_inputs(position)
-        trial = FixedStepStepper(model, model.initial_state(position))
+        state = (self.airspring.stepper.x if self.binding.keeps_state
+                 else model.initial_state(position))
+        trial = FixedStepStepper(model, state)
         trial.advance(self.airspring.step_s, position, position)   # StepError if it cannot
         problem = model.output_problem(model.outputs(trial.t, trial.x, position))
         if problem is not None:
@@ -265,9 +236,9 @@ class PneumaticModelNode(Node):
             self._warn(DiagnosticStatus.WARN, f'displacement refused: {refusal}', 'refused')
 
     def _select(self, message):
-        """``(z, z_dot)`` of this airspring in a JointState, or None if absent."""
+        """``(z, z_dot)`` of this airspring (arrays of a circuit's) in a JointState, or None."""
         try:
-            return joint_state_sample(message, self._airspring_name)
+            return self.binding.select(message, self._airspring_name)
         except SelectionError as error:
             self._warn(DiagnosticStatus.WARN, f'displacement ignored: {error}', 'selection')
             return None
@@ -291,12 +262,12 @@ class PneumaticModelNode(Node):
             self.withheld_outputs += 1
             self._warn(DiagnosticStatus.ERROR, f'outputs withheld: {problem}', 'withheld')
             return
-        messages = output_messages(outputs, self._stamp(self.airspring.t), self._frame_id)
+        messages = self.binding.messages(outputs, self.airspring.inputs,
+                                         self._stamp(self.airspring.t), self._frame_id)
         for name, message in messages.items():
             publish(self, self._output_publishers[name], message)
         self.published += 1
-        runaway = self._thermal.update(self.airspring.t, {
-            'bellow': outputs['bellow_temperature_K'], 'tank': outputs['tank_temperature_K']})
+        runaway = self._thermal.update(self.airspring.t, self.binding.temperatures(outputs))
         if runaway:
             self._warn(DiagnosticStatus.WARN, runaway, 'thermal')
 
@@ -321,7 +292,7 @@ class PneumaticModelNode(Node):
                         if name == self.get_name() and namespace == self.get_namespace())
         if same_name > 1:
             found.append(f'{same_name} nodes are named {self.get_fully_qualified_name()}')
-        force = self._output_publishers['bellow_force']
+        force = self._output_publishers[self.binding.conflict_topic]
         publishers = self.count_publishers(force.topic_name)
         if publishers > 1:
             found.append(f'{publishers} publishers on {force.topic_name}: two airsprings '
@@ -336,7 +307,8 @@ class PneumaticModelNode(Node):
         if airspring.holding and not self._lockstep:
             self._warn(DiagnosticStatus.WARN,
                        f'no displacement since {airspring.latest_sample_s:.3f} s of simulated '
-                       f'time: holding the crushing at {airspring.motion()[0]:.6g} m', 'holding')
+                       f'time: holding the crushing at '
+                       f'{", ".join(f"{z:.6g}" for z in airspring.motion()[0])} m', 'holding')
         if airspring.resynchronised > self._reported[1]:
             self._warn(DiagnosticStatus.WARN, airspring.last_problem, 'resynchronised')
         failed = airspring.failed_steps - self._reported[0]

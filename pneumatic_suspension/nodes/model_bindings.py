@@ -1,0 +1,203 @@
+"""What pneumatic_model_node simulates: the paper's airspring, or a vehicle's circuit.
+
+The node's shell (time, lockstep, refusals, diagnostics) is the same for
+both; a binding says what differs:
+
+* :class:`AirspringBinding` -- one airspring of the paper's models (a Table 1
+  style configuration): its keys as parameters (``pipe.length_m``), the
+  displacement of one JointState entry, the one-airspring topics
+  (``bellow_pressure``, ``bellow_force``, ...). A parameter change rebuilds
+  the model at rest.
+* :class:`CircuitBinding` -- a circuit configuration (``circuit:``, see
+  :mod:`..circuit_config`): the displacements of all its airsprings from one
+  JointState, by name; one ``circuit_state`` message per step and the forces
+  as a JointState's efforts. Its connectors' numeric keys are parameters by
+  dotted names (``connectors.levelling_1L.dead_band_m``); a change keeps the
+  circuit's state (pressures, masses, valve openings): a valve retuned
+  while the car runs does not empty its bellows.
+"""
+import copy
+
+from sensor_msgs.msg import JointState
+
+from ..circuit_config import CONNECTOR_KEYS, build_circuit
+from ..config import MONOLITHIC_MODELS, SCHEMA, ConfigError, build_model, validate
+from ..interfaces import SelectionError, joint_state_sample
+from .messages import OUTPUT_TOPICS, CircuitStateFiller, output_messages
+from .ros_common import parameter_descriptor
+
+#: The keys of a circuit's connectors that are not numbers to tune at run time.
+_STRUCTURE_KEYS = {'from', 'to', 'vent', 'sensors', 'friction'}
+
+
+def _declare(node, name: str, value, description: str, value_range) -> None:
+    """One configuration key as a parameter: typed without a value if derived (None)."""
+    descriptor = parameter_descriptor(description, value_range)
+    if value is None:
+        from rclpy.parameter import Parameter
+        node.declare_parameter(name, Parameter.Type.DOUBLE, descriptor)
+    else:
+        node.declare_parameter(name, value, descriptor)
+
+
+def _range(key):
+    """A key's closed range for the descriptor (open ones the configuration checks)."""
+    if key.minimum is not None and key.maximum is not None:
+        return key.minimum, key.maximum
+    return None
+
+
+class AirspringBinding:
+    """One airspring of the paper's models, configured by :data:`..config.SCHEMA` keys."""
+
+    output_topics = OUTPUT_TOPICS
+    #: The topic whose second publisher means two airsprings share a namespace.
+    conflict_topic = 'bellow_force'
+    #: A parameter change restarts the model at rest (another model may have other states).
+    keeps_state = False
+
+    def __init__(self, node, raw: dict):
+        self._node, self._raw = node, raw
+        config = validate(raw)
+        for key in SCHEMA:
+            _declare(node, key.path, config[key.path],
+                     f'{key.description}; accepted: {key.accepted()}', _range(key))
+        self.config = validate(raw, self._values())
+        self.model = build_model(self.config)
+
+    def owns(self, name: str) -> bool:
+        return name in {key.path for key in SCHEMA}
+
+    def _values(self, changes=()) -> dict:
+        from rclpy.parameter import Parameter
+        values = {}
+        for key in SCHEMA:
+            parameter = self._node.get_parameter_or(key.path)
+            if parameter.type_ != Parameter.Type.NOT_SET:
+                values[key.path] = parameter.value
+        values.update((p.name, p.value) for p in changes)
+        return values
+
+    def rebuilt(self, changes):
+        """``(config, model)`` with ``changes`` applied; ConfigError or ValueError if refused."""
+        config = validate(self._raw, self._values(changes))
+        return config, build_model(config)
+
+    def use(self, config, model) -> None:
+        self.config, self.model = config, model
+
+    @property
+    def description(self) -> str:
+        return self.config['model']
+
+    def warnings(self) -> list:
+        """Start-up warnings: adiabatic chambers heat up without bound under excitation."""
+        adiabatic = [c for c in ('bellow', 'tank')
+                     if self.config[f'{c}.heat_transfer_coefficient_W_m2K'] == 0.0]
+        if not adiabatic or self.config['model'] in MONOLITHIC_MODELS:
+            return []
+        return [f'{" and ".join(adiabatic)} adiabatic (as the paper\'s test): under sustained '
+                'excitation the air heats up without bound (over 2 K per cycle at 10 Hz); for '
+                'long runs leave <chamber>.heat_transfer_coefficient_W_m2K out (defaults '
+                '100 and 50, README) or set it']
+
+    def select(self, message, airspring_name: str) -> tuple:
+        """``(z, z_dot)`` of this airspring; SelectionError if the message lacks it."""
+        return joint_state_sample(message, airspring_name)
+
+    def messages(self, outputs: dict, inputs, stamp, frame_id: str) -> dict:
+        return output_messages(outputs, stamp, frame_id)
+
+    def temperatures(self, outputs: dict) -> dict:
+        return {'bellow': outputs['bellow_temperature_K'], 'tank': outputs['tank_temperature_K']}
+
+
+class CircuitBinding:
+    """A vehicle's circuit (``circuit:`` configuration), all its airsprings in one message."""
+
+    output_topics = ('circuit_state', 'airspring_forces')
+    conflict_topic = 'circuit_state'
+    #: A connector's new parameters keep the state: same chambers, same connectors.
+    keeps_state = True
+
+    def __init__(self, node, raw: dict):
+        self._node, self._raw = node, raw
+        self.vehicle = build_circuit(raw['circuit'])
+        self.model = self.vehicle.circuit
+        self._tunable = {}                 # parameter name -> (connector, key)
+        for name, values in raw['circuit']['connectors'].items():
+            for key in CONNECTOR_KEYS[values['kind']]:
+                if key.path in _STRUCTURE_KEYS:
+                    continue
+                parameter = f'connectors.{name}.{key.path}'
+                self._tunable[parameter] = (name, key.path)
+                value = values.get(key.path, key.default)
+                if isinstance(value, int) and not isinstance(value, bool):
+                    value = float(value)     # a DOUBLE parameter, though the YAML says 0
+                _declare(node, parameter, value,
+                         f'{values["kind"]} {name}: {key.description}; accepted: '
+                         f'{key.accepted()}', _range(key))
+        self._filler = CircuitStateFiller(self.vehicle)
+
+    def owns(self, name: str) -> bool:
+        return name in self._tunable
+
+    def rebuilt(self, changes):
+        """``(raw, circuit)`` with the connectors' keys changed; ConfigError if refused."""
+        raw = copy.deepcopy(self._raw)
+        for parameter in changes:
+            connector, key = self._tunable[parameter.name]
+            raw['circuit']['connectors'][connector][key] = parameter.value
+        vehicle = build_circuit(raw['circuit'])
+        return (raw, vehicle), vehicle.circuit
+
+    def use(self, config, model) -> None:
+        self._raw, self.vehicle = config
+        self.model = model
+
+    @property
+    def description(self) -> str:
+        circuit = self.model
+        return (f'circuit of {len(self.vehicle.airspring_names)} airsprings '
+                f'({", ".join(self.vehicle.airspring_names)}), {len(circuit.chambers)} chambers, '
+                f'{len(circuit.connectors)} connectors')
+
+    def warnings(self) -> list:
+        return []
+
+    def select(self, message, airspring_name: str = '') -> tuple:
+        """``(z, z_dot)`` arrays of every airspring, by name; SelectionError if one is missing."""
+        names = list(message.name)
+        missing = [name for name in self.vehicle.airspring_names if name not in names]
+        if missing:
+            raise SelectionError(f'no JointState entry for airsprings {missing} (the message '
+                                 f'names {names}): one message carries all the circuit\'s '
+                                 'airsprings')
+        pairs = [joint_state_sample(message, name) for name in self.vehicle.airspring_names]
+        return [z for z, _ in pairs], [z_dot for _, z_dot in pairs]
+
+    def messages(self, outputs: dict, inputs, stamp, frame_id: str) -> dict:
+        state = self._filler.message(outputs, inputs)
+        forces = JointState(name=list(self.vehicle.airspring_names),
+                            position=list(state.crushing_m),
+                            velocity=[float(v) for v in inputs[1::2]],
+                            effort=list(state.force_n))
+        for message in (state, forces):
+            message.header.stamp = stamp
+            message.header.frame_id = frame_id
+        return {'circuit_state': state, 'airspring_forces': forces}
+
+    def temperatures(self, outputs: dict) -> dict:
+        return {chamber.name: outputs[chamber.state_names()[1]]
+                for chamber in self.model.chambers
+                if not chamber.boundary_pressure_Pa}     # supplies and atmospheres are fixed
+
+
+def binding_for(node, raw: dict):
+    """The binding of a configuration: a circuit if it has ``circuit:``, else one airspring."""
+    if 'circuit' not in raw:
+        return AirspringBinding(node, raw)
+    if set(raw) != {'circuit'}:
+        raise ConfigError('a circuit configuration has one top-level key, circuit; this one '
+                          f'also has {sorted(set(raw) - {"circuit"})}')
+    return CircuitBinding(node, raw)

@@ -1,0 +1,149 @@
+"""pneumatic_model_node with a circuit configuration (config/car.yaml) on real rclpy and DDS.
+
+All airsprings in one JointState in; one CircuitState and one JointState of
+forces out per step; the same numbers as the offline real-time driver;
+missing airsprings refused; connectors' parameters tuned at run time
+without losing the circuit's state.
+"""
+import numpy as np
+import pytest
+from rcl_interfaces.msg import ParameterType
+from rclpy.parameter import Parameter
+from sensor_msgs.msg import JointState
+
+from pneumatic_suspension.circuit_config import load_circuit
+from pneumatic_suspension.config import find_config_file
+from pneumatic_suspension.excitation import Sine
+from pneumatic_suspension.interfaces import load_contract, stamp_nanoseconds
+from pneumatic_suspension.msg import CircuitState
+from pneumatic_suspension.physics.connectors import LEVELLING_ROW
+from pneumatic_suspension.nodes.pneumatic_model_node import PneumaticModelNode
+from pneumatic_suspension.nodes.ros_common import qos_of, seconds_to_stamp, stamp_to_seconds
+from pneumatic_suspension.realtime import RealTimeModel
+
+pytestmark = pytest.mark.ros   # real rclpy and DDS; also run on Kilted (make test-kilted)
+
+CONTRACT = load_contract()
+CAR = find_config_file('car.yaml')
+AIRSPRINGS = ('1L', '1R', '2L', '2R')
+#: Per airspring: the sine's gain and phase (a roll and a pitch on the bounce).
+GAINS, PHASES = (1.0, 0.5, -0.5, 0.8), (0.0, 0.3, 1.0, 2.0)
+
+
+def _motion(t: float) -> tuple:
+    """The four crushings and rates [m, m/s] at ``t`` [s]."""
+    pairs = [Sine(0.01 * g, 2.0, phase_rad=p)(t) for g, p in zip(GAINS, PHASES)]
+    return [z for z, _ in pairs], [v for _, v in pairs]
+
+
+class CircuitHarness:
+    """Feeds the car's displacements to a circuit model node and collects its two outputs."""
+
+    def __init__(self, ros, node):
+        self.ros, self.node = ros, node
+        probe = ros.probe('probe')
+        topic = CONTRACT.topics['bellow_displacement']
+        self.publisher = probe.create_publisher(JointState,
+                                                f'{ros.namespace}/bellow_displacement',
+                                                qos_of(topic))
+        self.states, self.forces = [], []
+        for name, store in (('circuit_state', self.states), ('airspring_forces', self.forces)):
+            spec = CONTRACT.topics[name]
+            probe.create_subscription(spec.message_class(), f'{ros.namespace}/{name}',
+                                      store.append, qos_of(spec))
+        ros.spin_until(lambda: self.publisher.get_subscription_count() > 0
+                       and node.outputs_reach(), 'the circuit node to connect')
+
+    def send(self, t: float, names=AIRSPRINGS, motion=None):
+        z, z_dot = motion or _motion(t)
+        message = JointState(name=list(names), position=z, velocity=z_dot)
+        message.header.stamp = seconds_to_stamp(100.0 + t)
+        self.publisher.publish(message)
+
+    def drive(self, samples: int, step_s: float = 1e-3, start: int = 0):
+        """Samples ``start .. start + samples - 1``, each after the answer to the one before."""
+        for k in range(start, start + samples):
+            answers = len(self.states) + 1
+            self.send(k * step_s)
+            self.ros.spin_until(lambda: len(self.states) == len(self.forces) == answers,
+                                f'the answer to sample {k}')
+
+
+def _circuit_node(ros, **parameters):
+    overrides = [Parameter('lockstep', value=True), Parameter('config_file', value=str(CAR))]
+    overrides += [Parameter(name, value=value) for name, value in parameters.items()]
+    return ros.add(PneumaticModelNode, parameter_overrides=overrides)
+
+
+def test_one_message_per_step_with_the_offline_numbers(ros):
+    node = _circuit_node(ros)
+    harness = CircuitHarness(ros, node)
+    harness.drive(40)
+    offline = RealTimeModel(load_circuit(CAR).circuit, 1e-3)
+    origin_ns = stamp_nanoseconds(seconds_to_stamp(100.0))
+    for k, state in enumerate(harness.states):
+        # The node's times: its stamps less the first, in ns (as it computes them).
+        t = (stamp_nanoseconds(seconds_to_stamp(100.0 + k * 1e-3)) - origin_ns) * 1e-9
+        assert offline.lockstep(t, *_motion(k * 1e-3)) is None
+        expected = offline.outputs()
+        assert stamp_to_seconds(state.header.stamp) == pytest.approx(100.0 + k * 1e-3, abs=1e-9)
+        assert list(state.pressure_pa) == [expected[f'{c}_pressure_Pa']
+                                           for c in state.chamber_names]
+        assert list(state.force_n) == [expected[f'bellow_{a}_force_N'] for a in AIRSPRINGS]
+        assert list(state.mass_flow_kg_s) == [expected[f'{c}_mass_flow_kg_s']
+                                              for c in state.connector_names]
+    last = harness.states[-1]
+    assert list(last.airspring_names) == list(AIRSPRINGS)
+    assert list(last.crushing_m) == pytest.approx(_motion(0.039)[0], abs=1e-15)
+    assert set(last.valve_names) == {'feed', 'levelling_1L', 'levelling_1R', 'levelling_2L',
+                                     'levelling_2R', 'dpv_1', 'dpv_2'}
+    assert all(0.0 <= opening <= 1.0 for opening in last.valve_opening)
+    assert len(last.chamber_names) == 11 and len(last.connector_names) == 11
+    # The forces for the multibody side: the same numbers as efforts of the same joints.
+    forces = harness.forces[-1]
+    assert list(forces.name) == list(AIRSPRINGS)
+    assert list(forces.effort) == list(last.force_n)
+    assert list(forces.velocity) == pytest.approx(_motion(0.039)[1], abs=1e-12)
+    assert last.air_drawn_kg >= 0.0 and last.air_vented_kg >= 0.0
+
+
+def test_a_message_without_every_airspring_is_refused_and_said(ros):
+    node = _circuit_node(ros)
+    harness = CircuitHarness(ros, node)
+    harness.drive(3)
+    harness.send(0.003, names=('1L', '1R', '2L'), motion=([0.0] * 3, [0.0] * 3))
+    ros.spin_until(lambda: node.handled_samples == 4, 'the incomplete sample')
+    assert node.published == 3
+    level, sentence = node._worst
+    assert "airsprings ['2R']" in sentence
+    harness.drive(2, start=4)          # and the node goes on
+    assert node.published == 5
+
+
+def test_a_valve_retuned_at_run_time_keeps_the_circuit_state(ros):
+    node = _circuit_node(ros)
+    harness = CircuitHarness(ros, node)
+    harness.drive(20)
+    name = 'connectors.levelling_1L.dead_band_m'
+    descriptor = node.describe_parameter(name)
+    assert descriptor.type == ParameterType.PARAMETER_DOUBLE
+    assert '[m]' in descriptor.description and 'levelling_valve' in descriptor.description
+    state, t = node.airspring.stepper.x.copy(), node.airspring.t
+    assert node.set_parameters([Parameter(name, value=0.02)])[0].successful
+    valve = next(c for c in node.airspring.model.connectors if c.name == 'levelling_1L')
+    assert valve.parameters[LEVELLING_ROW.index('dead_band')] == 0.02
+    assert np.array_equal(node.airspring.stepper.x, state) and node.airspring.t == t
+    refused = node.set_parameters([Parameter(name, value=-1.0)])[0]
+    assert not refused.successful and name in refused.reason
+    assert not node.has_parameter('connectors.levelling_1L.vent')   # the structure is the file's
+    harness.drive(5, start=20)
+    assert len(harness.states) == 25
+
+
+def test_the_recorder_writes_the_circuit_state_definition(tmp_path):
+    """rosbags reads a circuit_state bag without this package (its definition in the schema)."""
+    from pneumatic_suspension.recording.definitions import full_definition
+    definition = full_definition('pneumatic_suspension/msg/CircuitState')
+    assert definition.startswith('# The whole pneumatic circuit')
+    assert 'MSG: std_msgs/Header' in definition and 'float64[] force_n' in definition
+    assert CircuitState().__class__.__module__.startswith('pneumatic_suspension.msg')
