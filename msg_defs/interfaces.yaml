@@ -120,7 +120,7 @@ topics:
       - {field: temperature_k, quantity: air temperature per chamber, unit: K}
       - {field: mass_kg, quantity: 'air mass per chamber; of a supply or an atmosphere, the net mass it took in', unit: kg}
       - {field: mass_flow_kg_s, quantity: 'mass flow per connector (connector_names), from its from chamber to its to', unit: kg/s}
-      - {field: valve_opening, quantity: 'opening per valve (valve_names), 0 closed to 1 open', unit: '-'}
+      - {field: valve_opening, quantity: 'opening per valve (valve_names), 0 closed to 1 open; a levelling valve''s signed, < 0 venting', unit: '-'}
       - {field: crushing_m, quantity: bellow crushing per airspring (airspring_names), unit: m}
       - {field: force_n, quantity: 'bellow force A_e (p_b - p_a) per airspring', unit: N}
       - {field: air_drawn_kg, quantity: air given by the supplies since the start, unit: kg}

@@ -97,7 +97,7 @@ def test_one_message_per_step_with_the_offline_numbers(ros):
     assert list(last.crushing_m) == pytest.approx(_motion(0.039)[0], abs=1e-15)
     assert set(last.valve_names) == {'feed', 'levelling_1L', 'levelling_1R', 'levelling_2L',
                                      'levelling_2R', 'dpv_1', 'dpv_2'}
-    assert all(0.0 <= opening <= 1.0 for opening in last.valve_opening)
+    assert all(-1.0 <= opening <= 1.0 for opening in last.valve_opening)
     assert len(last.chamber_names) == 11 and len(last.connector_names) == 11
     # The forces for the multibody side: the same numbers as efforts of the same joints.
     forces = harness.forces[-1]

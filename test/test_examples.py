@@ -45,3 +45,33 @@ def test_lockstep_cosimulation_example_is_deterministic_and_physical(monkeypatch
     t, bogie, body, force = zip(*first)
     assert abs(force[0] - cosim.STATIC_FORCE_N) < 1e-6 * cosim.STATIC_FORCE_N
     assert max(body) > 0.02                      # the carbody follows, and overshoots
+
+
+def test_car_levelling_example_relevels_after_a_load_step_and_survives_a_burst(tmp_path):
+    """The car body in lockstep with the circuit node (config/car.yaml), in simulated time."""
+    import json
+    summary_path = tmp_path / 'summary.json'
+    run = subprocess.run([sys.executable, str(EXAMPLES / 'car_levelling.py'), '--quiet',
+                          '--duration-s', '15', '--summary-json', str(summary_path),
+                          '--png', str(tmp_path / 'car.png')],
+                         env=dict(os.environ, ROS_DOMAIN_ID=str(_domain_id())),
+                         capture_output=True, text=True, timeout=600)
+    assert run.returncode == 0, run.stderr
+    assert (tmp_path / 'car.png').stat().st_size > 10_000
+    summary = json.loads(summary_path.read_text())
+    load_step, burst = summary['load_step'], summary['burst']
+    assert load_step['dead_band_m'] == 0.005
+    # Relevelled: inside the dead band at the end, and the time it took was reported.
+    assert 1.0 < load_step['relevelling_time_s'] < 14.0
+    assert set(load_step['final_height_error_m']) == {'1L', '1R', '2L', '2R'}
+    assert all(abs(e) <= load_step['dead_band_m']
+               for e in load_step['final_height_error_m'].values())
+    # Filling 4 t of load at ~0.5 bar more in 0.08 m^3 of bellow and reservoir each: ~0.2 kg.
+    assert 0.05 < load_step['air_drawn_kg'] < 1.0
+    assert burst['nonfinite_count'] == 0 and load_step['nonfinite_count'] == 0
+    assert burst['mass_min_kg'] > 0.0
+    # The burst bellow near the atmosphere (its levelling valve still feeds the hole), the
+    # body on its emergency spring at 1L, the roll limited: tens of mrad, not a capsizing.
+    assert burst['burst_bellow_final_pressure_Pa'] < burst['atmospheric_pressure_Pa'] + 0.3e5
+    assert burst['height_final_m']['1L'] < -0.03
+    assert 0.001 < burst['roll_max_rad'] < 0.05

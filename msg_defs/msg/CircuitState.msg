@@ -17,7 +17,8 @@ string[] connector_names
 float64[] mass_flow_kg_s        # from the connector's `from` chamber to its `to` [kg/s]
 
 # The connectors that open and close (levelling, check, differential
-# pressure valves, leaks): their opening, 0 closed to 1 fully open [-].
+# pressure valves, leaks): their opening [-], 0 closed to 1 fully open; a
+# levelling valve's is signed, > 0 filling the bellow, < 0 venting it.
 string[] valve_names
 float64[] valve_opening
 
