@@ -114,3 +114,68 @@ def test_connector_must_name_existing_chambers():
     pipe = FannoAlgebraicPipe('pipe', PipeGeometry(1.0, 0.018, 0.03), PerfectGas(), 0, 3)
     with pytest.raises(ValueError, match="connector 'pipe' names chamber 3"):
         PneumaticCircuit([Chamber('tank', 0.01, ADIABATIC)], [pipe], PerfectGas(), 4e5, 293.0)
+
+
+# -- the Jacobian ROS2 steps with ----------------------------------------------
+def _car_with_a_burst_in_motion():
+    """config/car.yaml plus an open leak, after 0.2 s of a 20 mm roll-and-pitch motion."""
+    import yaml
+    from pneumatic_suspension.circuit_config import build_circuit
+    from pneumatic_suspension.config import find_config_file
+    from pneumatic_suspension.realtime import RealTimeModel
+    raw = yaml.safe_load(find_config_file('car.yaml').read_text())
+    raw['circuit']['connectors']['burst'] = {'kind': 'leak', 'from': 'bellow_1L',
+                                             'to': 'atmosphere', 'diameter_m': 0.01,
+                                             'open_time_s': 0.0}
+    circuit = build_circuit(raw['circuit']).circuit
+    signals = [Sine(0.02 * g, 2.0, phase_rad=p) for g, p in zip((1, .5, -.5, .8), (0, .3, 1, 2))]
+
+    def motion(t):
+        return [s(t)[0] for s in signals], [s(t)[1] for s in signals]
+    driver = RealTimeModel(circuit, 1e-3)
+    for k in range(201):
+        driver.lockstep(k * 1e-3, *motion(k * 1e-3))
+    return circuit, driver
+
+
+def _jacobian_by_differences(model, t, x, inputs):
+    f0 = model.rhs(t, x, inputs)
+    jacobian = np.empty((len(x), len(x)))
+    for j in range(len(x)):
+        delta = 1e-7 * max(abs(x[j]), 1e-6)
+        moved = x.copy()
+        moved[j] += delta
+        jacobian[:, j] = (model.rhs(t, moved, inputs) - f0) / delta
+    return jacobian
+
+
+def test_circuit_jacobian_by_blocks_is_the_jacobian_of_the_rhs():
+    from pneumatic_suspension.physics.circuit import circuit_jacobian
+    circuit, driver = _car_with_a_burst_in_motion()
+    x, inputs = driver.stepper.x, driver.inputs
+    expected = _jacobian_by_differences(circuit, driver.t, x, inputs)
+    # A boundary's columns are left out (they change nothing): see jacobian_sparsity.
+    expected[:, ~circuit.jacobian_sparsity.any(axis=0)] = 0.0
+    blocks = np.empty_like(expected)
+    circuit_jacobian(driver.t, x, inputs, circuit.parameters, blocks)
+    row_scale = np.abs(expected).max(axis=1, keepdims=True) + 1e-300
+    assert np.max(np.abs(blocks - expected) / row_scale) < 1e-5     # forward differences
+    assert np.count_nonzero(blocks) > 60                            # not trivially zero
+    # Nothing outside the declared sparsity.
+    assert not np.any(blocks[~circuit.jacobian_sparsity])
+
+
+def test_coloured_differences_give_the_dense_jacobian_steps_bit_for_bit():
+    from pneumatic_suspension.physics.steppers import column_colours
+    circuit, driver = _car_with_a_burst_in_motion()
+    assert column_colours(circuit.jacobian_sparsity).max() + 1 < len(circuit.state_names) / 1.5
+    inputs = driver.inputs
+    runs = {}
+    for jacobian in ('dense', 'sparse', 'model'):
+        stepper = FixedStepStepper(circuit, driver.stepper.x, t0=driver.t, jacobian=jacobian)
+        for _ in range(50):
+            stepper.advance(1e-3, inputs, inputs)
+        runs[jacobian] = stepper.x
+    assert np.array_equal(runs['sparse'], runs['dense'])
+    # By blocks: other round-off in J, the same solution to far below the method's error.
+    assert runs['model'] == pytest.approx(runs['dense'], rel=1e-8)

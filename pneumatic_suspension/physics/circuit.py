@@ -20,6 +20,8 @@ from typing import Sequence
 
 import numpy as np
 
+from numba import njit
+
 from ._jit import kernel
 from .chamber import (BOUNDARY_PRESSURE, ROW_LENGTH, WALL_CONDUCTANCE, WALL_TEMPERATURE, Bellow,
                       Chamber, chamber_rates, chamber_volume)
@@ -35,7 +37,7 @@ PORTS = ('kind', 'port_a', 'port_b', 'port_c', 'state')
 KIND, PORT_A, PORT_B, PORT_C, STATE = range(len(PORTS))
 
 
-@kernel
+@njit(cache=True, inline='always')
 def transfer(q, cp, a, b, T_a, T_b, mass_in, enthalpy_in):
     """Book a flow ``q`` [kg/s] from chamber a to b, with the total enthalpy of the one it leaves."""
     enthalpy = q * cp * (T_a if q >= 0.0 else T_b)
@@ -43,6 +45,56 @@ def transfer(q, cp, a, b, T_a, T_b, mass_in, enthalpy_in):
     mass_in[b] += q
     enthalpy_in[a] -= enthalpy
     enthalpy_in[b] += enthalpy
+
+
+@njit(cache=True, inline='always')
+def connector_transfers(k, t, x, inputs, pressures, connectors, rows, knots, coefficients, cp,
+                        mass_in, enthalpy_in, local):
+    """Book connector ``k``'s flows into ``mass_in`` [kg/s] and ``enthalpy_in`` [W]; returns
+    the rate of its own state (0 if it has none).
+
+    At the chambers' indices, or with ``local`` at 0, 1, 2 for its ports a, b, c (three
+    floats each: one connector alone, for :func:`circuit_jacobian`).
+    """
+    kind, a, b = connectors[k, KIND], connectors[k, PORT_A], connectors[k, PORT_B]
+    offset = connectors[k, STATE]
+    T_a, T_b = x[2 * a + 1], x[2 * b + 1]
+    state = x[offset] if offset >= 0 else 0.0
+    into_a, into_b = (0, 1) if local else (a, b)
+    if kind == LEVELLING_VALVE:            # three ports: reservoir -> bellow -> atmosphere
+        c = connectors[k, PORT_C]
+        fill, vent, rate = levelling_valve_rates(rows[k], state, inputs, pressures[a], T_a,
+                                                 pressures[b], T_b, pressures[c])
+        transfer(fill, cp, into_a, into_b, T_a, T_b, mass_in, enthalpy_in)
+        transfer(vent, cp, into_b, 2 if local else c, T_b, x[2 * c + 1], mass_in, enthalpy_in)
+        return rate
+    q, rate = connector_flow(kind, rows[k], knots[k], coefficients[k], t,
+                             pressures[a], T_a, pressures[b], T_b, state)
+    transfer(q, cp, into_a, into_b, T_a, T_b, mass_in, enthalpy_in)
+    return rate
+
+
+@kernel
+def chamber_pressures(chambers, x, inputs, R):
+    """``(p, V, dV/dt)`` per chamber [Pa, m^3, m^3/s] (Eq. 6; a boundary's own pressure)."""
+    n = chambers.shape[0]
+    pressures, volumes, volume_rates = np.empty(n), np.empty(n), np.empty(n)
+    for i in range(n):
+        if chambers[i, BOUNDARY_PRESSURE] > 0.0:      # supply, atmosphere: fixed
+            pressures[i], volumes[i], volume_rates[i] = chambers[i, BOUNDARY_PRESSURE], 1.0, 0.0
+            continue
+        volumes[i], volume_rates[i] = chamber_volume(chambers[i], inputs)
+        pressures[i] = x[2 * i] * R * x[2 * i + 1] / volumes[i]               # Eq. 6
+    return pressures, volumes, volume_rates
+
+
+@kernel
+def chamber_derivative(chambers, i, cv, mass, temperature, pressure, volume_rate, mass_in,
+                       enthalpy_in):
+    """Eqs. 4 and 5 of chamber ``i`` with its wall's heat exchange."""
+    heat = chambers[i, WALL_CONDUCTANCE] * (chambers[i, WALL_TEMPERATURE] - temperature)
+    return chamber_rates(cv, mass, temperature, pressure, volume_rate, mass_in, enthalpy_in,
+                         heat)
 
 
 @kernel
@@ -56,44 +108,118 @@ def circuit_rhs(t, x, inputs, parameters):
     chambers, connectors, rows, knots, coefficients, gas = parameters
     R, cp, cv = gas[0], gas[1], gas[2]
     n = chambers.shape[0]
-    pressures = np.empty(n)
-    volume_rates = np.empty(n)
-    for i in range(n):
-        if chambers[i, BOUNDARY_PRESSURE] > 0.0:      # supply, atmosphere: fixed
-            pressures[i], volume_rates[i] = chambers[i, BOUNDARY_PRESSURE], 0.0
-            continue
-        volume, volume_rates[i] = chamber_volume(chambers[i], inputs)
-        pressures[i] = x[2 * i] * R * x[2 * i + 1] / volume                   # Eq. 6
+    pressures, _, volume_rates = chamber_pressures(chambers, x, inputs, R)
     mass_in = np.zeros(n)
     enthalpy_in = np.zeros(n)
     derivative = np.zeros(x.shape[0])
     for k in range(connectors.shape[0]):
-        kind, a, b = connectors[k, KIND], connectors[k, PORT_A], connectors[k, PORT_B]
-        offset = connectors[k, STATE]
-        T_a, T_b = x[2 * a + 1], x[2 * b + 1]
-        state = x[offset] if offset >= 0 else 0.0
-        if kind == LEVELLING_VALVE:        # three ports: reservoir -> bellow -> atmosphere
-            c = connectors[k, PORT_C]
-            fill, vent, rate = levelling_valve_rates(rows[k], state, inputs, pressures[a], T_a,
-                                                     pressures[b], T_b, pressures[c])
-            transfer(fill, cp, a, b, T_a, T_b, mass_in, enthalpy_in)
-            transfer(vent, cp, b, c, T_b, x[2 * c + 1], mass_in, enthalpy_in)
-        else:
-            q, rate = connector_flow(kind, rows[k], knots[k], coefficients[k], t,
-                                     pressures[a], T_a, pressures[b], T_b, state)
-            transfer(q, cp, a, b, T_a, T_b, mass_in, enthalpy_in)
-        if offset >= 0:
-            derivative[offset] = rate
+        rate = connector_transfers(k, t, x, inputs, pressures, connectors, rows, knots,
+                                   coefficients, cp, mass_in, enthalpy_in, False)
+        if connectors[k, STATE] >= 0:
+            derivative[connectors[k, STATE]] = rate
     for i in range(n):
         if chambers[i, BOUNDARY_PRESSURE] > 0.0:      # the net inflow; T stays
             derivative[2 * i], derivative[2 * i + 1] = mass_in[i], 0.0
             continue
-        temperature = x[2 * i + 1]
-        heat = chambers[i, WALL_CONDUCTANCE] * (chambers[i, WALL_TEMPERATURE] - temperature)
-        derivative[2 * i], derivative[2 * i + 1] = chamber_rates(
-            cv, x[2 * i], temperature, pressures[i], volume_rates[i], mass_in[i],
-            enthalpy_in[i], heat)                                              # Eqs. 4, 5
+        derivative[2 * i], derivative[2 * i + 1] = chamber_derivative(
+            chambers, i, cv, x[2 * i], x[2 * i + 1], pressures[i], volume_rates[i],
+            mass_in[i], enthalpy_in[i])                                        # Eqs. 4, 5
     return derivative
+
+
+@kernel
+def _relative_step(value):
+    """The finite-difference step of a state [its unit]."""
+    return 1e-7 * max(abs(value), 1e-6)
+
+
+@kernel
+def circuit_jacobian(t, x, inputs, parameters, jacobian):
+    """``d(dx/dt)/dx`` of :func:`circuit_rhs` into ``jacobian``, by blocks.
+
+    Each connector's transfers are differenced in the states at its ports
+    and its own (a few evaluations of one connector, not of the circuit),
+    each chamber's Eqs. 4-5 in its own state; the chain rule through the
+    chambers' inflows (Eq. 5 is linear in them) joins the blocks. The cost
+    grows with the number of connectors, not with the square of the
+    states. A boundary's states are no column (see
+    :attr:`PneumaticCircuit.jacobian_sparsity`).
+    """
+    chambers, connectors, rows, knots, coefficients, gas = parameters
+    R, cp, cv = gas[0], gas[1], gas[2]
+    n, N = chambers.shape[0], x.shape[0]
+    pressures, volumes, volume_rates = chamber_pressures(chambers, x, inputs, R)
+    y = x.copy()
+    # The sensitivities of every chamber's mass and enthalpy inflows to every state.
+    mass_in, enthalpy_in = np.zeros(n), np.zeros(n)
+    d_mass, d_enthalpy = np.zeros((n, N)), np.zeros((n, N))
+    jacobian[:, :] = 0.0
+    columns = np.empty(7, dtype=np.int64)
+    # One connector's flows into its ports a, b, c: at the state, and moved.
+    base_mass, base_enthalpy = np.empty(3), np.empty(3)
+    moved_mass, moved_enthalpy = np.empty(3), np.empty(3)
+    for k in range(connectors.shape[0]):
+        base_mass[:], base_enthalpy[:] = 0.0, 0.0
+        base_rate = connector_transfers(k, t, y, inputs, pressures, connectors, rows, knots,
+                                        coefficients, cp, base_mass, base_enthalpy, True)
+        count = 0
+        for port in range(3):
+            i = connectors[k, PORT_A + port]
+            if i >= 0:
+                mass_in[i] += base_mass[port]
+                enthalpy_in[i] += base_enthalpy[port]
+                if chambers[i, BOUNDARY_PRESSURE] == 0.0:
+                    columns[count], columns[count + 1] = 2 * i, 2 * i + 1
+                    count += 2
+        offset = connectors[k, STATE]
+        if offset >= 0:
+            columns[count] = offset
+            count += 1
+        for c in range(count):
+            j = columns[c]
+            delta = _relative_step(x[j])
+            y[j] = x[j] + delta
+            chamber = j // 2 if j < 2 * n else -1
+            if chamber >= 0:
+                pressures[chamber] = y[2 * chamber] * R * y[2 * chamber + 1] / volumes[chamber]
+            moved_mass[:], moved_enthalpy[:] = 0.0, 0.0
+            moved_rate = connector_transfers(k, t, y, inputs, pressures, connectors, rows,
+                                             knots, coefficients, cp, moved_mass,
+                                             moved_enthalpy, True)
+            y[j] = x[j]
+            if chamber >= 0:
+                pressures[chamber] = x[2 * chamber] * R * x[2 * chamber + 1] / volumes[chamber]
+            for port in range(3):
+                i = connectors[k, PORT_A + port]
+                if i >= 0:
+                    d_mass[i, j] += (moved_mass[port] - base_mass[port]) / delta
+                    d_enthalpy[i, j] += (moved_enthalpy[port] - base_enthalpy[port]) / delta
+            if offset >= 0:
+                jacobian[offset, j] = (moved_rate - base_rate) / delta
+    for i in range(n):
+        if chambers[i, BOUNDARY_PRESSURE] > 0.0:      # its net inflow; its T is fixed
+            jacobian[2 * i, :] = d_mass[i, :]
+            continue
+        mass, temperature = x[2 * i], x[2 * i + 1]
+        # Eq. 5 is linear in the inflows: dT/dt = (H_in - c_v T M_in + ...) / (M c_v).
+        per_heat_capacity, cv_temperature = 1.0 / (mass * cv), cv * temperature
+        for j in range(N):
+            jacobian[2 * i, j] = d_mass[i, j]
+            jacobian[2 * i + 1, j] = (d_enthalpy[i, j] - cv_temperature * d_mass[i, j]) * (
+                per_heat_capacity)
+        # The chamber's own state, at fixed inflows (through Eq. 6 and the wall too).
+        rates = chamber_derivative(chambers, i, cv, mass, temperature, pressures[i],
+                                   volume_rates[i], mass_in[i], enthalpy_in[i])
+        for own in range(2):
+            j = 2 * i + own
+            delta = _relative_step(x[j])
+            y[j] = x[j] + delta
+            pressure = y[2 * i] * R * y[2 * i + 1] / volumes[i]
+            moved = chamber_derivative(chambers, i, cv, y[2 * i], y[2 * i + 1], pressure,
+                                       volume_rates[i], mass_in[i], enthalpy_in[i])
+            y[j] = x[j]
+            jacobian[2 * i, j] += (moved[0] - rates[0]) / delta
+            jacobian[2 * i + 1, j] += (moved[1] - rates[1]) / delta
 
 
 class PneumaticCircuit(Model):
@@ -116,6 +242,7 @@ class PneumaticCircuit(Model):
     """
 
     kernel = staticmethod(circuit_rhs)
+    jacobian_kernel = staticmethod(circuit_jacobian)
 
     def __init__(self, chambers: Sequence[Chamber], connectors: Sequence[Connector],
                  gas: PerfectGas, initial_pressure_Pa: float, initial_temperature_K: float,
@@ -200,6 +327,30 @@ class PneumaticCircuit(Model):
                                                          inputs, t).items():
                 values[f'{connector.name}_{name}'] = value
         return values
+
+    @cached_property
+    def jacobian_sparsity(self) -> np.ndarray:
+        """Which states each rate depends on: a chamber's own two, and through each
+        connector the states of the chambers at its ports and the connector's own state.
+
+        A boundary's states (the net mass it gave, its fixed temperature) are no
+        column: its temperature never changes (its rate is 0, and so is its
+        increment in any step), and nothing depends on its net mass.
+        """
+        n = len(self.state_names)
+        pattern = np.zeros((n, n), dtype=np.bool_)
+        for i in range(len(self.chambers)):
+            pattern[2 * i:2 * i + 2, 2 * i:2 * i + 2] = True
+        for connector, offset in zip(self.connectors, self._state_offsets):
+            ports = [connector.upstream, connector.downstream] + (
+                [connector.vent] if connector.vent >= 0 else [])
+            states = [k for i in ports for k in (2 * i, 2 * i + 1)]
+            states += [offset] if offset >= 0 else []
+            pattern[np.ix_(states, states)] = True
+        for i, chamber in enumerate(self.chambers):
+            if chamber.boundary_pressure_Pa:
+                pattern[:, 2 * i:2 * i + 2] = False
+        return pattern
 
     @cached_property
     def crushing_ranges(self) -> tuple:

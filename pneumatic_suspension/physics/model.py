@@ -74,6 +74,17 @@ class Model(ABC):
         return np.array([name.endswith(('_mass_kg', '_temperature_K'))
                          for name in self.state_names])
 
+    @property
+    def jacobian_sparsity(self) -> np.ndarray:
+        """``pattern[i, j]``: whether ``dx_i/dt`` may depend on ``x_j`` (booleans, n x n).
+
+        Dense unless a model knows better (a circuit: each chamber only sees
+        the chambers its connectors join); the stepper's finite-difference
+        Jacobian perturbs the columns that share no row together.
+        """
+        n = len(self.state_names)
+        return np.ones((n, n), dtype=np.bool_)
+
     @abstractmethod
     def initial_state(self, inputs: Sequence[float] = (0.0, 0.0)) -> list[float]:
         """The state at rest for the bellow position of ``inputs``.
@@ -84,6 +95,9 @@ class Model(ABC):
     #: The compiled right-hand side ``kernel(t, x, inputs, parameters)`` (module _jit),
     #: arrays in and out; the steppers call it directly.
     kernel = None
+    #: Optionally, ``jacobian_kernel(t, x, inputs, parameters, out)``: ``d(dx/dt)/dx`` into
+    #: ``out`` (n x n), cheaper than finite differences of the whole :attr:`kernel`.
+    jacobian_kernel = None
     #: The model's data for :attr:`kernel`: a tuple of arrays.
     parameters: tuple = ()
     #: Number of input floats: ``(z, z_dot)`` per bellow.

@@ -33,6 +33,7 @@ from ._jit import kernel
 from .model import Model, StateError, is_physical
 
 METHODS = ('rk4', 'ros2')
+JACOBIANS = ('model', 'sparse', 'dense')
 
 _ROS2_GAMMA = 1.0 + 1.0 / math.sqrt(2.0)
 
@@ -70,17 +71,26 @@ def hold(inputs, dt):
 
 @kernel
 def _lu_factor(a):
-    """In-place LU with partial pivoting of a small dense matrix; returns the pivots."""
+    """In-place LU with partial pivoting of a small dense matrix; returns the pivots.
+
+    Rows with nothing to eliminate are skipped: a circuit's W is mostly zeros,
+    and its elimination costs what its non-zeros do, not n^3 / 3.
+    """
     n = a.shape[0]
     pivots = np.arange(n)
     for k in range(n):
-        p = k + np.argmax(np.abs(a[k:, k]))
+        p, largest = k, abs(a[k, k])
+        for i in range(k + 1, n):
+            if abs(a[i, k]) > largest:
+                p, largest = i, abs(a[i, k])
         if p != k:
             for j in range(n):
                 a[k, j], a[p, j] = a[p, j], a[k, j]
             pivots[k], pivots[p] = pivots[p], pivots[k]
         inverse = 1.0 / a[k, k]
         for i in range(k + 1, n):
+            if a[i, k] == 0.0:
+                continue
             factor = a[i, k] * inverse
             a[i, k] = factor
             for j in range(k + 1, n):
@@ -104,20 +114,92 @@ def _lu_solve(lu, pivots, b):
     return y
 
 
+def column_colours(pattern: np.ndarray) -> np.ndarray:
+    """A colour per column of a sparsity ``pattern`` (rows x columns, booleans), greedily:
+    columns of one colour share no row, so one right-hand side perturbed along all of
+    them gives each its Jacobian column (Curtis, Powell & Reid, 1974).
+
+    Examples
+    --------
+    A chain ``x0 - x1 - x2 - x3`` (tridiagonal) needs three evaluations, not four:
+
+    >>> chain = np.eye(4, dtype=bool) | np.eye(4, k=1, dtype=bool) | np.eye(4, k=-1, dtype=bool)
+    >>> column_colours(chain)
+    array([0, 1, 2, 0])
+    """
+    pattern = np.asarray(pattern, dtype=bool)
+    colours = np.full(pattern.shape[1], -1, dtype=np.int64)
+    rows_taken = []                      # per colour, the rows its columns reach
+    for j in range(pattern.shape[1]):
+        for colour, taken in enumerate(rows_taken):
+            if not np.any(taken & pattern[:, j]):
+                break
+        else:
+            colour = len(rows_taken)
+            rows_taken.append(np.zeros(pattern.shape[0], dtype=bool))
+        colours[j] = colour
+        rows_taken[colour] |= pattern[:, j]
+    return colours
+
+
+def _w_by_differences(rhs):
+    """``W -= gamma h J`` with J by forward differences of ``rhs``, coloured columns."""
+    @njit
+    def subtract_jacobian(t, x, inputs, parameters, f0, gamma_h, colours, pattern, w):
+        # The columns of one colour (column_colours) share no row: perturbed
+        # together, one evaluation gives them all (the same numbers as one
+        # column at a time, where the sparsity pattern holds).
+        n = x.shape[0]
+        deltas = np.empty(n)
+        for j in range(n):
+            deltas[j] = 1e-7 * max(abs(x[j]), 1e-6)
+        for colour in range(colours.max() + 1):
+            shifted = x.copy()
+            for j in range(n):
+                if colours[j] == colour:
+                    shifted[j] += deltas[j]
+            change = rhs(t, shifted, inputs, parameters) - f0
+            for j in range(n):
+                if colours[j] == colour:
+                    scale = gamma_h / deltas[j]
+                    for i in range(n):
+                        if pattern[i, j]:
+                            w[i, j] -= change[i] * scale
+    return subtract_jacobian
+
+
+def _w_by_model(jacobian):
+    """``W -= gamma h J`` with the model's own Jacobian kernel."""
+    @njit
+    def subtract_jacobian(t, x, inputs, parameters, f0, gamma_h, colours, pattern, w):
+        n = x.shape[0]
+        j = np.empty((n, n))
+        jacobian(t, x, inputs, parameters, j)
+        for row in range(n):
+            for column in range(n):
+                if j[row, column] != 0.0:
+                    w[row, column] -= gamma_h * j[row, column]
+    return subtract_jacobian
+
+
 @lru_cache(maxsize=None)
-def compiled_methods(rhs) -> dict:
+def compiled_methods(rhs, jacobian=None) -> dict:
     """RK4 and ROS2 compiled around one model kernel ``rhs(t, x, inputs, parameters)``.
 
-    Each returns the new state and whether it is physical
+    ROS2's Jacobian comes from ``jacobian(t, x, inputs, parameters, out)`` if
+    given (:attr:`~.model.Model.jacobian_kernel`), else from finite
+    differences of ``rhs`` (coloured by the ``pattern`` passed to each step).
+    Each method returns the new state and whether it is physical
     (:func:`~.model.is_physical` against the model's ``positive`` mask).
 
     Compiled once per kernel and process (a closure cannot be cached on
     disk; the kernels it calls are), on the first step.
     """
     gamma = _ROS2_GAMMA
+    subtract_jacobian = _w_by_differences(rhs) if jacobian is None else _w_by_model(jacobian)
 
     @njit
-    def rk4(t, x, inputs, inputs_next, h, parameters):
+    def rk4(t, x, inputs, inputs_next, h, parameters, colours, pattern):
         u_mid = interpolate_inputs(inputs, inputs_next, h, 0.5 * h)
         k1 = rhs(t, x, inputs, parameters)
         k2 = rhs(t + 0.5 * h, x + 0.5 * h * k1, u_mid, parameters)
@@ -126,13 +208,14 @@ def compiled_methods(rhs) -> dict:
         return x + (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
 
     @njit
-    def ros2(t, x, inputs, inputs_next, h, parameters):
+    def ros2(t, x, inputs, inputs_next, h, parameters, colours, pattern):
         # W k1 = f(t, x) + gamma h f_t
         # W k2 = f(t + h, x + h k1) - 2 k1 - gamma h f_t,   x' = x + h (3 k1 + k2) / 2
         # with W = I - gamma h J. The time derivative f_t (through the moving
         # bellow) keeps the method second order on stiff, driven modes;
         # without it they lag their forcing by O(h). J and f_t by forward
-        # differences: ROS2 is a W-method, second order whatever its Jacobian.
+        # differences (or the model's own kernel): ROS2 is a W-method, second
+        # order whatever its Jacobian.
         n = x.shape[0]
         gamma_h = gamma * h
         f0 = rhs(t, x, inputs, parameters)
@@ -140,13 +223,7 @@ def compiled_methods(rhs) -> dict:
         f_t = (rhs(t + delta_t, x, interpolate_inputs(inputs, inputs_next, h, delta_t),
                    parameters) - f0) / delta_t
         w = np.eye(n)
-        for j in range(n):
-            delta = 1e-7 * max(abs(x[j]), 1e-6)
-            shifted = x.copy()
-            shifted[j] += delta
-            column = (rhs(t, shifted, inputs, parameters) - f0) * (gamma_h / delta)
-            for i in range(n):
-                w[i, j] -= column[i]
+        subtract_jacobian(t, x, inputs, parameters, f0, gamma_h, colours, pattern, w)
         pivots = _lu_factor(w)
         k1 = _lu_solve(w, pivots, f0 + gamma_h * f_t)
         f1 = rhs(t + h, x + h * k1, inputs_next, parameters)
@@ -156,8 +233,8 @@ def compiled_methods(rhs) -> dict:
     def checked(method):
         """The step, and whether its result is physical (one call from Python, not two)."""
         @njit
-        def step(t, x, inputs, inputs_next, h, parameters, positive):
-            x_new = method(t, x, inputs, inputs_next, h, parameters)
+        def step(t, x, inputs, inputs_next, h, parameters, positive, colours, pattern):
+            x_new = method(t, x, inputs, inputs_next, h, parameters, colours, pattern)
             return x_new, is_physical(x_new, positive)
         return step
 
@@ -191,6 +268,13 @@ class FixedStepStepper:
     method : str
         ``'rk4'``, ``'ros2'`` or ``'auto'`` (ROS2 for models that can be
         stiff, which is all of this package's; RK4 otherwise).
+    jacobian : str
+        ROS2's Jacobian: ``'model'`` (the model's
+        :attr:`~.model.Model.jacobian_kernel`, a circuit's by blocks), or
+        finite differences of the whole right-hand side, ``'sparse'`` (the
+        columns coloured by :attr:`~.model.Model.jacobian_sparsity`) or
+        ``'dense'`` (one column at a time); ``'auto'``: the model's if it has
+        one, else sparse.
 
     Examples
     --------
@@ -203,7 +287,7 @@ class FixedStepStepper:
     """
 
     def __init__(self, model: Model, x0: Optional[Sequence[float]] = None, t0: float = 0.0,
-                 method: str = 'auto'):
+                 method: str = 'auto', jacobian: str = 'auto'):
         if method == 'auto':
             method = 'ros2' if model.stiff else 'rk4'
         if method not in METHODS:
@@ -215,15 +299,29 @@ class FixedStepStepper:
         self.steps = 0
         #: Steps that needed substeps to stay physical.
         self.substepped = 0
-        self._advance = compiled_methods(model.kernel)[method]
-        self._parameters = model.parameters
-        self._positive = model.positive_states
+        if jacobian == 'auto':
+            jacobian = 'model' if model.jacobian_kernel is not None else 'sparse'
+        if jacobian not in JACOBIANS:
+            raise ValueError(f'jacobian {jacobian!r}: choose one of {", ".join(JACOBIANS)} '
+                             'or auto')
+        self.jacobian = jacobian
+        compiled = compiled_methods(model.kernel, model.jacobian_kernel
+                                    if jacobian == 'model' else None)[method]
+        pattern = model.jacobian_sparsity if jacobian == 'sparse' else np.ones(
+            (len(self.x), len(self.x)), dtype=np.bool_)
+        colours = column_colours(pattern)
+        positive = model.positive_states
+
+        def advance(t, x, inputs, inputs_next, h):
+            return compiled(t, x, inputs, inputs_next, h, model.parameters, positive, colours,
+                            pattern)
+        self._advance = advance
         self._compile()
 
     def _compile(self):
         """One throw-away step: compile now, not in the first real-time callback."""
         rest = np.zeros(self.model.input_size)
-        self._advance(self.t, self.x.copy(), rest, rest, 1e-6, self._parameters, self._positive)
+        self._advance(self.t, self.x.copy(), rest, rest, 1e-6)
 
     def step(self, dt: float, z: float, z_dot: float, z_next: Optional[float] = None,
              z_dot_next: Optional[float] = None) -> np.ndarray:
@@ -247,8 +345,7 @@ class FixedStepStepper:
             raise ValueError(f'{self.model.name} takes {self.model.input_size} inputs '
                              f'(z, z_dot per bellow), got {inputs.shape[0]} and '
                              f'{inputs_next.shape[0]}')
-        x, physical = self._advance(self.t, self.x, inputs, inputs_next, dt, self._parameters,
-                                    self._positive)
+        x, physical = self._advance(self.t, self.x, inputs, inputs_next, dt)
         if not physical:
             x = self._retry_in_substeps(dt, inputs, inputs_next)
             self.substepped += 1
@@ -267,8 +364,7 @@ class FixedStepStepper:
                 for k in range(n):
                     begin = interpolate_inputs(inputs, inputs_next, dt, k * h)
                     end = interpolate_inputs(inputs, inputs_next, dt, (k + 1) * h)
-                    x, physical = self._advance(self.t + k * h, x, begin, end, h,
-                                                self._parameters, self._positive)
+                    x, physical = self._advance(self.t + k * h, x, begin, end, h)
                     if not physical:
                         break
                 else:
