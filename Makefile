@@ -49,6 +49,7 @@ $(KILTED_VENV)/.installed: setup.py $(INTERFACES)
 bench: $(STAMP)
 	$(BIN)/python bench/bench_physics.py
 	$(BIN)/python bench/bench_nodes.py
+	$(BIN)/python bench/bench_circuit.py
 
 clean:
 	rm -rf $(VENV) $(KILTED_VENV) out build install log *.egg-info

@@ -32,6 +32,7 @@ os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
 os.environ.setdefault('ROS_DOMAIN_ID', '42')
 
 import rclpy  # noqa: E402
+import rclpy.parameter  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 
@@ -57,8 +58,11 @@ def _tick_statistics(ticks, seconds, cpu, steps=None) -> dict:
             'cpu_percent': 100.0 * cpu / seconds}
 
 
-def bench_timers(seconds: float) -> dict:
-    """The model node at 1 kHz, and an empty 1 kHz timer, one after the other."""
+def bench_timers(seconds: float, model_parameters=None) -> dict:
+    """The model node at 1 kHz, and an empty 1 kHz timer, one after the other.
+
+    ``model_parameters``: the node's parameters (a circuit's ``config_file``).
+    """
     from pneumatic_suspension.nodes.pneumatic_model_node import PneumaticModelNode
     from pneumatic_suspension.nodes.ros_common import fast_executor
     results = {}
@@ -70,7 +74,9 @@ def bench_timers(seconds: float) -> dict:
             node = Node('empty_timer')
             node.create_timer(1e-3, lambda: ticks.append(time.perf_counter()))
         else:
-            node = PneumaticModelNode(namespace='/bench')
+            node = PneumaticModelNode(namespace='/bench', parameter_overrides=[
+                rclpy.parameter.Parameter(name, value=value)
+                for name, value in (model_parameters or {}).items()])
             original = node._on_tick
 
             def timed_tick(original=original):

@@ -20,8 +20,6 @@ from typing import Sequence
 
 import numpy as np
 
-from numba import njit
-
 from ._jit import kernel
 from .chamber import (BOUNDARY_PRESSURE, ROW_LENGTH, WALL_CONDUCTANCE, WALL_TEMPERATURE, Bellow,
                       Chamber, chamber_rates, chamber_volume)
@@ -37,7 +35,7 @@ PORTS = ('kind', 'port_a', 'port_b', 'port_c', 'state')
 KIND, PORT_A, PORT_B, PORT_C, STATE = range(len(PORTS))
 
 
-@njit(cache=True, inline='always')
+@kernel
 def transfer(q, cp, a, b, T_a, T_b, mass_in, enthalpy_in):
     """Book a flow ``q`` [kg/s] from chamber a to b, with the total enthalpy of the one it leaves."""
     enthalpy = q * cp * (T_a if q >= 0.0 else T_b)
@@ -47,31 +45,28 @@ def transfer(q, cp, a, b, T_a, T_b, mass_in, enthalpy_in):
     enthalpy_in[b] += enthalpy
 
 
-@njit(cache=True, inline='always')
-def connector_transfers(k, t, x, inputs, pressures, connectors, rows, knots, coefficients, cp,
-                        mass_in, enthalpy_in, local):
-    """Book connector ``k``'s flows into ``mass_in`` [kg/s] and ``enthalpy_in`` [W]; returns
-    the rate of its own state (0 if it has none).
-
-    At the chambers' indices, or with ``local`` at 0, 1, 2 for its ports a, b, c (three
-    floats each: one connector alone, for :func:`circuit_jacobian`).
-    """
+@kernel
+def connector_flows(k, t, x, inputs, pressures, connectors, rows, knots, coefficients):
+    """Connector ``k``'s ``(q_ab, q_bc, rate)``: its flow from port a to b [kg/s], from b to
+    c [kg/s] (a levelling valve's vent; 0 for two ports) and the rate of its own state."""
     kind, a, b = connectors[k, KIND], connectors[k, PORT_A], connectors[k, PORT_B]
     offset = connectors[k, STATE]
     T_a, T_b = x[2 * a + 1], x[2 * b + 1]
     state = x[offset] if offset >= 0 else 0.0
-    into_a, into_b = (0, 1) if local else (a, b)
     if kind == LEVELLING_VALVE:            # three ports: reservoir -> bellow -> atmosphere
-        c = connectors[k, PORT_C]
-        fill, vent, rate = levelling_valve_rates(rows[k], state, inputs, pressures[a], T_a,
-                                                 pressures[b], T_b, pressures[c])
-        transfer(fill, cp, into_a, into_b, T_a, T_b, mass_in, enthalpy_in)
-        transfer(vent, cp, into_b, 2 if local else c, T_b, x[2 * c + 1], mass_in, enthalpy_in)
-        return rate
-    q, rate = connector_flow(kind, rows[k], knots[k], coefficients[k], t,
-                             pressures[a], T_a, pressures[b], T_b, state)
-    transfer(q, cp, into_a, into_b, T_a, T_b, mass_in, enthalpy_in)
-    return rate
+        return levelling_valve_rates(rows[k], state, inputs, pressures[a], T_a, pressures[b],
+                                     T_b, pressures[connectors[k, PORT_C]])
+    q, rate = connector_flow(kind, rows[k], knots[k], coefficients[k], t, pressures[a], T_a,
+                             pressures[b], T_b, state)
+    return q, 0.0, rate
+
+
+@kernel
+def book_flows(q_ab, q_bc, cp, T_a, T_b, T_c, a, b, c, mass_in, enthalpy_in):
+    """Book a connector's :func:`connector_flows` into the inflows of its ports ``a, b, c``."""
+    transfer(q_ab, cp, a, b, T_a, T_b, mass_in, enthalpy_in)
+    if c >= 0:
+        transfer(q_bc, cp, b, c, T_b, T_c, mass_in, enthalpy_in)
 
 
 @kernel
@@ -113,8 +108,11 @@ def circuit_rhs(t, x, inputs, parameters):
     enthalpy_in = np.zeros(n)
     derivative = np.zeros(x.shape[0])
     for k in range(connectors.shape[0]):
-        rate = connector_transfers(k, t, x, inputs, pressures, connectors, rows, knots,
-                                   coefficients, cp, mass_in, enthalpy_in, False)
+        q_ab, q_bc, rate = connector_flows(k, t, x, inputs, pressures, connectors, rows, knots,
+                                           coefficients)
+        a, b, c = connectors[k, PORT_A], connectors[k, PORT_B], connectors[k, PORT_C]
+        book_flows(q_ab, q_bc, cp, x[2 * a + 1], x[2 * b + 1], x[2 * c + 1] if c >= 0 else 0.0,
+                   a, b, c, mass_in, enthalpy_in)
         if connectors[k, STATE] >= 0:
             derivative[connectors[k, STATE]] = rate
     for i in range(n):
@@ -159,9 +157,13 @@ def circuit_jacobian(t, x, inputs, parameters, jacobian):
     base_mass, base_enthalpy = np.empty(3), np.empty(3)
     moved_mass, moved_enthalpy = np.empty(3), np.empty(3)
     for k in range(connectors.shape[0]):
+        a, b, c = connectors[k, PORT_A], connectors[k, PORT_B], connectors[k, PORT_C]
+        local_c = 2 if c >= 0 else -1
         base_mass[:], base_enthalpy[:] = 0.0, 0.0
-        base_rate = connector_transfers(k, t, y, inputs, pressures, connectors, rows, knots,
-                                        coefficients, cp, base_mass, base_enthalpy, True)
+        q_ab, q_bc, base_rate = connector_flows(k, t, y, inputs, pressures, connectors, rows,
+                                                knots, coefficients)
+        book_flows(q_ab, q_bc, cp, y[2 * a + 1], y[2 * b + 1], y[2 * c + 1] if c >= 0 else 0.0,
+                   0, 1, local_c, base_mass, base_enthalpy)
         count = 0
         for port in range(3):
             i = connectors[k, PORT_A + port]
@@ -183,9 +185,11 @@ def circuit_jacobian(t, x, inputs, parameters, jacobian):
             if chamber >= 0:
                 pressures[chamber] = y[2 * chamber] * R * y[2 * chamber + 1] / volumes[chamber]
             moved_mass[:], moved_enthalpy[:] = 0.0, 0.0
-            moved_rate = connector_transfers(k, t, y, inputs, pressures, connectors, rows,
-                                             knots, coefficients, cp, moved_mass,
-                                             moved_enthalpy, True)
+            q_ab, q_bc, moved_rate = connector_flows(k, t, y, inputs, pressures, connectors,
+                                                     rows, knots, coefficients)
+            book_flows(q_ab, q_bc, cp, y[2 * a + 1], y[2 * b + 1],
+                       y[2 * c + 1] if c >= 0 else 0.0, 0, 1, local_c, moved_mass,
+                       moved_enthalpy)
             y[j] = x[j]
             if chamber >= 0:
                 pressures[chamber] = x[2 * chamber] * R * x[2 * chamber + 1] / volumes[chamber]
