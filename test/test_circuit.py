@@ -159,7 +159,7 @@ def test_circuit_jacobian_by_blocks_is_the_jacobian_of_the_rhs():
     blocks = np.empty_like(expected)
     circuit_jacobian(driver.t, x, inputs, circuit.parameters, blocks)
     row_scale = np.abs(expected).max(axis=1, keepdims=True) + 1e-300
-    assert np.max(np.abs(blocks - expected) / row_scale) < 1e-5     # forward differences
+    assert np.max(np.abs(blocks - expected) / row_scale) < 3e-7     # forward differences
     assert np.count_nonzero(blocks) > 60                            # not trivially zero
     # Nothing outside the declared sparsity.
     assert not np.any(blocks[~circuit.jacobian_sparsity])

@@ -46,17 +46,19 @@ def transfer(q, cp, a, b, T_a, T_b, mass_in, enthalpy_in):
 
 
 @kernel
-def connector_flows(k, t, x, inputs, pressures, connectors, rows, knots, coefficients):
-    """Connector ``k``'s ``(q_ab, q_bc, rate)``: its flow from port a to b [kg/s], from b to
-    c [kg/s] (a levelling valve's vent; 0 for two ports) and the rate of its own state."""
-    kind, a, b = connectors[k, KIND], connectors[k, PORT_A], connectors[k, PORT_B]
-    offset = connectors[k, STATE]
+def connector_flows(kind, a, b, c, offset, row, knots, coefficients, t, x, inputs, pressures):
+    """A connector's ``(q_ab, q_bc, rate)``: its flow from port a to b [kg/s], from b to c
+    [kg/s] (a levelling valve's vent; 0 for two ports) and the rate of its own state.
+
+    ``kind``, ports ``a, b, c`` and state ``offset`` as in :data:`PORTS`; ``row``,
+    ``knots``, ``coefficients``: its rows of :attr:`PneumaticCircuit.parameters`.
+    """
     T_a, T_b = x[2 * a + 1], x[2 * b + 1]
     state = x[offset] if offset >= 0 else 0.0
     if kind == LEVELLING_VALVE:            # three ports: reservoir -> bellow -> atmosphere
-        return levelling_valve_rates(rows[k], state, inputs, pressures[a], T_a, pressures[b],
-                                     T_b, pressures[connectors[k, PORT_C]])
-    q, rate = connector_flow(kind, rows[k], knots[k], coefficients[k], t, pressures[a], T_a,
+        return levelling_valve_rates(row, state, inputs, pressures[a], T_a, pressures[b], T_b,
+                                     pressures[c])
+    q, rate = connector_flow(kind, row, knots, coefficients, t, pressures[a], T_a,
                              pressures[b], T_b, state)
     return q, 0.0, rate
 
@@ -108,13 +110,14 @@ def circuit_rhs(t, x, inputs, parameters):
     enthalpy_in = np.zeros(n)
     derivative = np.zeros(x.shape[0])
     for k in range(connectors.shape[0]):
-        q_ab, q_bc, rate = connector_flows(k, t, x, inputs, pressures, connectors, rows, knots,
-                                           coefficients)
-        a, b, c = connectors[k, PORT_A], connectors[k, PORT_B], connectors[k, PORT_C]
+        kind, a, b = connectors[k, KIND], connectors[k, PORT_A], connectors[k, PORT_B]
+        c, offset = connectors[k, PORT_C], connectors[k, STATE]
+        q_ab, q_bc, rate = connector_flows(kind, a, b, c, offset, rows[k], knots[k],
+                                           coefficients[k], t, x, inputs, pressures)
         book_flows(q_ab, q_bc, cp, x[2 * a + 1], x[2 * b + 1], x[2 * c + 1] if c >= 0 else 0.0,
                    a, b, c, mass_in, enthalpy_in)
-        if connectors[k, STATE] >= 0:
-            derivative[connectors[k, STATE]] = rate
+        if offset >= 0:
+            derivative[offset] = rate
     for i in range(n):
         if chambers[i, BOUNDARY_PRESSURE] > 0.0:      # the net inflow; T stays
             derivative[2 * i], derivative[2 * i + 1] = mass_in[i], 0.0
@@ -157,11 +160,13 @@ def circuit_jacobian(t, x, inputs, parameters, jacobian):
     base_mass, base_enthalpy = np.empty(3), np.empty(3)
     moved_mass, moved_enthalpy = np.empty(3), np.empty(3)
     for k in range(connectors.shape[0]):
-        a, b, c = connectors[k, PORT_A], connectors[k, PORT_B], connectors[k, PORT_C]
+        kind, a, b = connectors[k, KIND], connectors[k, PORT_A], connectors[k, PORT_B]
+        c, offset = connectors[k, PORT_C], connectors[k, STATE]
+        row, row_knots, row_coefficients = rows[k], knots[k], coefficients[k]
         local_c = 2 if c >= 0 else -1
         base_mass[:], base_enthalpy[:] = 0.0, 0.0
-        q_ab, q_bc, base_rate = connector_flows(k, t, y, inputs, pressures, connectors, rows,
-                                                knots, coefficients)
+        q_ab, q_bc, base_rate = connector_flows(kind, a, b, c, offset, row, row_knots,
+                                                row_coefficients, t, y, inputs, pressures)
         book_flows(q_ab, q_bc, cp, y[2 * a + 1], y[2 * b + 1], y[2 * c + 1] if c >= 0 else 0.0,
                    0, 1, local_c, base_mass, base_enthalpy)
         count = 0
@@ -173,20 +178,19 @@ def circuit_jacobian(t, x, inputs, parameters, jacobian):
                 if chambers[i, BOUNDARY_PRESSURE] == 0.0:
                     columns[count], columns[count + 1] = 2 * i, 2 * i + 1
                     count += 2
-        offset = connectors[k, STATE]
         if offset >= 0:
             columns[count] = offset
             count += 1
-        for c in range(count):
-            j = columns[c]
+        for column in range(count):
+            j = columns[column]
             delta = _relative_step(x[j])
             y[j] = x[j] + delta
             chamber = j // 2 if j < 2 * n else -1
             if chamber >= 0:
                 pressures[chamber] = y[2 * chamber] * R * y[2 * chamber + 1] / volumes[chamber]
             moved_mass[:], moved_enthalpy[:] = 0.0, 0.0
-            q_ab, q_bc, moved_rate = connector_flows(k, t, y, inputs, pressures, connectors,
-                                                     rows, knots, coefficients)
+            q_ab, q_bc, moved_rate = connector_flows(kind, a, b, c, offset, row, row_knots,
+                                                     row_coefficients, t, y, inputs, pressures)
             book_flows(q_ab, q_bc, cp, y[2 * a + 1], y[2 * b + 1],
                        y[2 * c + 1] if c >= 0 else 0.0, 0, 1, local_c, moved_mass,
                        moved_enthalpy)
