@@ -1,4 +1,5 @@
-"""ament_python package definition: the same file serves `pip install` and `colcon build`."""
+"""The pip package definition (the physics, the command line, the nodes' Python): colcon builds
+the ROS 2 package from CMakeLists.txt and package.xml instead."""
 from glob import glob
 
 from setuptools import find_packages, setup
