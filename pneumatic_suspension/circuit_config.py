@@ -121,6 +121,8 @@ CONNECTOR_KEYS = {
         _between('time_constant_s', 'lag of its opening [s]: ride motions faster than this do '
                  'not open it', 1e-3, 1e4),
         _between('set_crushing_m', 'the crushing it keeps [m]', -1.0, 1.0, 0.0),
+        _between('hysteresis_m', 'how far inside the dead band an open valve closes [m]; at '
+                 'most dead_band_m', 0.0, 1.0, 0.0),
         Key('sensors', 'the airsprings whose mean crushing it senses: one, or two for '
             'three-point levelling'),
     ],
@@ -290,9 +292,13 @@ def _connector(name: str, values, chambers: dict, airsprings: list, gas: Perfect
         raise ConfigError(f'{prefix}.sensors = {sensors!r}: expected a list of one or two '
                           'airsprings among ' + ', '.join(map(str, airsprings)))
     indices = [airsprings.index(str(s)) for s in sensors]
+    if c['hysteresis_m'] > c['dead_band_m']:
+        raise ConfigError(f'{prefix}.hysteresis_m = {c["hysteresis_m"]!r}: expected at most '
+                          f'dead_band_m {c["dead_band_m"]!r}')
     return LevellingValve(name, a, b, _port(prefix, 'vent', c['vent'], chambers), *iso,
                           c['dead_band_m'], c['span_m'], c['time_constant_s'], indices[0],
-                          indices[1] if len(indices) == 2 else -1, c['set_crushing_m'], **lam)
+                          indices[1] if len(indices) == 2 else -1, c['set_crushing_m'], **lam,
+                          hysteresis_m=c['hysteresis_m'])
 
 
 def _section(raw: Mapping, name: str) -> Mapping:

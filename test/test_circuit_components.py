@@ -19,6 +19,7 @@ from pneumatic_suspension.physics.connectors import (CheckValve, DifferentialPre
                                                      LevellingValve, Orifice)
 from pneumatic_suspension.physics.gas import PerfectGas
 from pneumatic_suspension.physics.orifice import (iso6358_flow, iso6358_forward_flow,
+                                                  levelling_command,
                                                   sonic_conductance_of_nozzle)
 from pneumatic_suspension.physics.steppers import FixedStepStepper
 
@@ -200,6 +201,28 @@ def test_three_point_levelling_senses_the_mean_of_two_bellows():
     assert rate == 0.0                                     # the mean is level: no command
     _, _, rate = valve.rates(0.0, [0.03, 0.0, 0.01, 0.0], 8e5, 293.0, 4e5, 293.0, 1e5)
     assert rate == pytest.approx(1.0 / 0.5)                # mean 20 mm low: full, over tau
+
+
+def test_hysteresis_keeps_an_open_valve_filling_until_well_inside_its_dead_band():
+    """Open at the 5 mm edge, closed again only 3 mm inside it; C1 in the opening."""
+    valve = LevellingValve('lv', 0, 1, 2, C, B, 0.005, 0.01, 0.5, sensor=0, hysteresis_m=0.003)
+    plain = LevellingValve('lv', 0, 1, 2, C, B, 0.005, 0.01, 0.5, sensor=0)
+
+    def opening_rate(v, crushing, opening):
+        return v.rates(opening, [crushing, 0.0], 8e5, 293.0, 4e5, 293.0, 1e5)[2]
+    # 4 mm low, inside the dead band: closed it stays closed, filling it goes on filling.
+    assert opening_rate(valve, 0.004, 0.0) == 0.0
+    assert opening_rate(valve, 0.004, 0.5) > opening_rate(plain, 0.004, 0.5)
+    assert opening_rate(valve, 0.0035, 0.5) == pytest.approx(
+        (levelling_command(0.0035, 0.002, 0.01) - 0.5) / 0.5)
+    # 1.5 mm low, inside the inner band too: the command is zero, the opening decays.
+    assert opening_rate(valve, 0.0015, 0.5) == opening_rate(plain, 0.0015, 0.5) == -1.0
+    # Venting side alike, and no jump anywhere in the opening (C1 engagement).
+    assert opening_rate(valve, -0.004, -0.5) < opening_rate(plain, -0.004, -0.5)
+    rates = [opening_rate(valve, 0.004, o) for o in np.linspace(0.0, 0.1, 201)]
+    assert np.max(np.abs(np.diff(rates))) < 0.05
+    with pytest.raises(ValueError, match='hysteresis_m'):
+        LevellingValve('lv', 0, 1, 2, C, B, 0.005, 0.01, 0.5, sensor=0, hysteresis_m=0.006)
 
 
 # -- tabulated bellows ----------------------------------------------------------

@@ -92,6 +92,8 @@ def test_table1_as_a_one_airspring_circuit_file_gives_the_same_numbers():
      'connectors.orifice_2L: give sonic_conductance_m3_sPa, or diameter_m'),
     ({'connectors.levelling_1L.sensors': ['3L']},
      "connectors.levelling_1L.sensors = ['3L']: expected a list of one or two airsprings"),
+    ({'connectors.levelling_1L.hysteresis_m': 0.006},
+     'connectors.levelling_1L.hysteresis_m = 0.006: expected at most dead_band_m 0.005'),
     ({'connectors.dpv_1.kind': 'magic'}, "connectors.dpv_1.kind = 'magic': expected one of"),
     ({'airsprings.2R': 'reservoir_2R'},
      "airsprings.2R: 'reservoir_2R' is not a bellow among the chambers"),

@@ -8,6 +8,7 @@ to write bags, so both fill the same fields with the same units.
 """
 import numpy as np
 
+from ..config import ConfigError
 from .ros_common import CONTRACT
 
 ZERO_CELSIUS_K = 273.15
@@ -51,7 +52,13 @@ class CircuitStateFiller:
 
     def __init__(self, vehicle):
         circuit = vehicle.circuit
-        self._class = CONTRACT.topics['circuit_state'].message_class()
+        try:
+            self._class = CONTRACT.topics['circuit_state'].message_class()
+        except ImportError as error:          # a pip install: the interface is not built
+            raise ConfigError(
+                f'a circuit is published as {CONTRACT.topics["circuit_state"].type}, which is '
+                f'not built here ({error}): build the package with colcon (a ROS 2 '
+                'workspace), or run make (msg_defs/build-into-venv.sh)') from None
         self.chambers = [c.name for c in circuit.chambers]
         self._pressure = [f'{name}_pressure_Pa' for name in self.chambers]
         self._mass, self._temperature = zip(*(c.state_names() for c in circuit.chambers))

@@ -18,6 +18,7 @@ both; a binding says what differs:
 """
 import copy
 
+from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 
 from ..circuit_config import CONNECTOR_KEYS, build_circuit
@@ -34,7 +35,6 @@ def _declare(node, name: str, value, description: str, value_range) -> None:
     """One configuration key as a parameter: typed without a value if derived (None)."""
     descriptor = parameter_descriptor(description, value_range)
     if value is None:
-        from rclpy.parameter import Parameter
         node.declare_parameter(name, Parameter.Type.DOUBLE, descriptor)
     else:
         node.declare_parameter(name, value, descriptor)
@@ -69,7 +69,6 @@ class AirspringBinding:
         return name in {key.path for key in SCHEMA}
 
     def _values(self, changes=()) -> dict:
-        from rclpy.parameter import Parameter
         values = {}
         for key in SCHEMA:
             parameter = self._node.get_parameter_or(key.path)

@@ -54,11 +54,12 @@ ORIFICE_ROW = ('sonic_conductance', 'critical_ratio', 'reference_density',
                'unused')
 #: A levelling valve's row: its ISO 6358 law at full opening, its dead band [m] and the
 #: span [m] over which it opens fully beyond it, the opening's time constant [s], the set
-#: crushing [m], and the input pairs of its sensing point (the second -1, or the mean of two).
+#: crushing [m], the input pairs of its sensing point (the second -1, or the mean of two),
+#: and its hysteresis [m] (how far inside the dead band an open valve closes).
 LEVELLING_ROW = ('sonic_conductance', 'critical_ratio', 'reference_density',
                  'reference_temperature', 'laminar_ratio', 'dead_band', 'span', 'time_constant',
-                 'set_crushing', 'sensor', 'second_sensor')
-DEAD_BAND, SPAN, TIME_CONSTANT, SET_CRUSHING, SENSOR, SECOND_SENSOR = range(5, 11)
+                 'set_crushing', 'sensor', 'second_sensor', 'hysteresis')
+DEAD_BAND, SPAN, TIME_CONSTANT, SET_CRUSHING, SENSOR, SECOND_SENSOR, HYSTERESIS = range(5, 12)
 #: Floats per connector row (the longest layout).
 ROW_SIZE = max(len(PIPE_ROW), len(ORIFICE_ROW), len(LEVELLING_ROW))
 
@@ -118,9 +119,11 @@ def levelling_valve_rates(row, opening, inputs, p_res, T_res, p_bel, T_bel, p_at
     The opening follows the command of the sensed height (its dead band,
     :func:`.orifice.levelling_command`) through a first-order lag, the
     valve's damping of ride motion: ``d opening/dt = (command - opening)/tau``.
+    With hysteresis the command depends on the opening too: an open valve
+    closes only well inside its dead band.
     """
     error = sensed_crushing(row, inputs) - row[SET_CRUSHING]
-    command = levelling_command(error, row[DEAD_BAND], row[SPAN])
+    command = levelling_command(error, row[DEAD_BAND], row[SPAN], row[HYSTERESIS], opening)
     fill, vent = levelling_valve_flows(row[0], row[1], row[2], row[3], row[4], opening,
                                        p_res, T_res, p_bel, T_bel, p_atm)
     return fill, vent, (command - opening) / row[TIME_CONSTANT]
@@ -285,8 +288,10 @@ class LevellingValve(Connector):
     ``dead_band_m`` it is closed, beyond it it opens smoothly to full over
     ``span_m``; its opening (its state, in [-1, 1], positive filling) lags
     that command by ``time_constant_s``, so that ride motions, faster than
-    the lag, do not open it. At full opening it is an ISO 6358 restriction
-    of ``sonic_conductance_m3_sPa`` and ``critical_ratio``.
+    the lag, do not open it; with ``hysteresis_m``, an open valve closes
+    that far inside the dead band (:func:`levelling_valve_rates`). At full
+    opening it is an ISO 6358 restriction of ``sonic_conductance_m3_sPa``
+    and ``critical_ratio``.
     """
 
     kind = LEVELLING_VALVE
@@ -297,18 +302,22 @@ class LevellingValve(Connector):
                  span_m: float, time_constant_s: float, sensor: int, second_sensor: int = -1,
                  set_crushing_m: float = 0.0, laminar_ratio: float = DEFAULT_LAMINAR_RATIO,
                  reference_density_kg_m3: float = ISO6358_REFERENCE_DENSITY,
-                 reference_temperature_K: float = ISO6358_REFERENCE_TEMPERATURE):
+                 reference_temperature_K: float = ISO6358_REFERENCE_TEMPERATURE,
+                 hysteresis_m: float = 0.0):
         super().__init__(name, upstream, downstream)
         if not (dead_band_m >= 0.0 and span_m > 0.0 and time_constant_s > 0.0):
             raise ValueError(f'{name}: dead_band_m {dead_band_m!r} >= 0, span_m {span_m!r} > 0 '
                              f'and time_constant_s {time_constant_s!r} > 0 expected')
+        if not 0.0 <= hysteresis_m <= dead_band_m:
+            raise ValueError(f'{name}: hysteresis_m {hysteresis_m!r} in [0, dead_band_m = '
+                             f'{dead_band_m!r}] expected')
         _check_iso6358(name, critical_ratio, laminar_ratio)
         self.vent = vent
         self.sensors = (sensor,) if second_sensor < 0 else (sensor, second_sensor)
         self.parameters[:len(LEVELLING_ROW)] = (
             sonic_conductance_m3_sPa, critical_ratio, reference_density_kg_m3,
             reference_temperature_K, laminar_ratio, dead_band_m, span_m, time_constant_s,
-            set_crushing_m, sensor, second_sensor)
+            set_crushing_m, sensor, second_sensor, hysteresis_m)
 
     def state_names(self) -> tuple[str, ...]:
         return (f'{self.name}_opening',)

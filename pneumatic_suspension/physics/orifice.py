@@ -148,13 +148,21 @@ def sonic_conductance_of_nozzle(diameter_m: float, discharge_coefficient: float,
         ISO6358_REFERENCE_DENSITY * math.sqrt(ISO6358_REFERENCE_TEMPERATURE))
 
 
+#: The opening [-] over which a levelling valve's hysteresis engages: C1, not a switch.
+HYSTERESIS_ENGAGED_AT = 0.05
+
+
 @kernel
-def levelling_command(height_error, dead_band, span):
+def levelling_command(height_error, dead_band, span, hysteresis=0.0, opening=0.0):
     """The signed opening a levelling valve asks for: +1 fill, -1 vent, 0 inside its dead band.
 
     ``height_error`` [m] is the crushing of its sensing point from its set
     height (positive: the car sits low). Beyond ``dead_band`` [m] the
-    command rises smoothly (:func:`ramp`) to full over ``span`` [m].
+    command rises smoothly (:func:`ramp`) to full over ``span`` [m]. With
+    ``hysteresis`` [m], the dead band of the side the valve is open on
+    (its ``opening``, [-1, 1]) narrows by that much as the opening grows to
+    :data:`HYSTERESIS_ENGAGED_AT`: the valve opens at the dead band's edge
+    and closes only ``hysteresis`` inside it.
 
     Examples
     --------
@@ -162,8 +170,18 @@ def levelling_command(height_error, dead_band, span):
     (0.0, 1.0)
     >>> levelling_command(-0.01, 0.005, 0.01)
     -0.5
+
+    4 mm low, inside a 5 mm dead band: a closed valve stays closed, one
+    filling with 3 mm of hysteresis keeps filling (until 2 mm):
+
+    >>> closed = levelling_command(0.004, 0.005, 0.01, 0.003, 0.0)
+    >>> filling = levelling_command(0.004, 0.005, 0.01, 0.003, 0.5)
+    >>> closed, round(filling, 3)
+    (0.0, 0.104)
     """
-    return ramp(height_error, dead_band, span) - ramp(-height_error, dead_band, span)
+    fill_band = dead_band - hysteresis * ramp(opening, 0.0, HYSTERESIS_ENGAGED_AT)
+    vent_band = dead_band - hysteresis * ramp(-opening, 0.0, HYSTERESIS_ENGAGED_AT)
+    return ramp(height_error, fill_band, span) - ramp(-height_error, vent_band, span)
 
 
 @kernel
