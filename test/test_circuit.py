@@ -139,13 +139,14 @@ def _car_with_a_burst_in_motion():
 
 
 def _jacobian_by_differences(model, t, x, inputs):
-    f0 = model.rhs(t, x, inputs)
+    """Central differences of the whole right-hand side: second order, one column at a time."""
     jacobian = np.empty((len(x), len(x)))
     for j in range(len(x)):
-        delta = 1e-7 * max(abs(x[j]), 1e-6)
-        moved = x.copy()
-        moved[j] += delta
-        jacobian[:, j] = (model.rhs(t, moved, inputs) - f0) / delta
+        delta = 1e-6 * max(abs(x[j]), 1e-6)
+        up, down = x.copy(), x.copy()
+        up[j] += delta
+        down[j] -= delta
+        jacobian[:, j] = (model.rhs(t, up, inputs) - model.rhs(t, down, inputs)) / (2 * delta)
     return jacobian
 
 
@@ -159,7 +160,8 @@ def test_circuit_jacobian_by_blocks_is_the_jacobian_of_the_rhs():
     blocks = np.empty_like(expected)
     circuit_jacobian(driver.t, x, inputs, circuit.parameters, blocks)
     row_scale = np.abs(expected).max(axis=1, keepdims=True) + 1e-300
-    assert np.max(np.abs(blocks - expected) / row_scale) < 3e-7     # forward differences
+    # The orifices' and valves' partials are exact, the pipes' forward differences.
+    assert np.max(np.abs(blocks - expected) / row_scale) < 3e-7
     assert np.count_nonzero(blocks) > 60                            # not trivially zero
     # Nothing outside the declared sparsity.
     assert not np.any(blocks[~circuit.jacobian_sparsity])

@@ -286,3 +286,61 @@ def test_a_table_interpolates_without_overshoot_and_refuses_what_is_not_a_bellow
         BellowTable((0.0, 0.0), (0.02, 0.01), (0.1, 0.1))
     with pytest.raises(ValueError, match='2 to 64 points'):
         BellowTable((0.0,), (0.02,), (0.1,))
+
+
+# -- exact partials for the stepper's Jacobian ---------------------------------------------
+def _central(function, values, k, relative=1e-6):
+    """Central difference of ``function(*values)`` in its ``k``-th argument."""
+    delta = relative * abs(values[k])
+    up, down = list(values), list(values)
+    up[k] += delta
+    down[k] -= delta
+    return (function(*up) - function(*down)) / (2 * delta)
+
+
+@pytest.mark.parametrize('p_b', [1e5, 3.5e5, 4.6e5, 4.999e5, 5.001e5, 6e5])  # choked..reversed
+@pytest.mark.parametrize('kind', ['orifice', 'check', 'differential', 'leak'])
+def test_orifice_law_partials_are_its_derivatives(kind, p_b):
+    from pneumatic_suspension.physics.connectors import (CHECK_VALVE, DIFFERENTIAL_VALVE, LEAK,
+                                                         ORIFICE, orifice_family_gradient)
+    from pneumatic_suspension.physics.connectors import connector_flow
+    code = {'orifice': ORIFICE, 'check': CHECK_VALVE, 'differential': DIFFERENTIAL_VALVE,
+            'leak': LEAK}[kind]
+    row = np.zeros(12)
+    # C, b, rho_ref, T_ref, r_lam, then the opening: from 0.5 bar over 2 bar (valves), or
+    # a leak half open at t = 0.5 s.
+    row[:7] = C, B, 1.185, 293.15, 0.999, (0.0 if kind == 'leak' else 0.5e5), \
+        (1.0 if kind == 'leak' else 2e5)
+    values = (5e5, 300.0, p_b, 280.0)
+    gradient = orifice_family_gradient(code, row, 0.5, *values)
+
+    def flow(p_a, T_a, p_b, T_b):
+        return connector_flow(code, row, np.zeros(1), np.zeros((1, 4)), 0.5, p_a, T_a, p_b, T_b,
+                              0.0)[0]
+    # The same flow (compiled in another context: it may differ in the last bit).
+    assert gradient[0] == pytest.approx(flow(*values), rel=1e-11)     # 1 - r near rest: 1e-4
+    for k in range(4):
+        assert gradient[1 + k] == pytest.approx(_central(flow, values, k), rel=1e-5,
+                                                abs=1e-14)
+
+
+@pytest.mark.parametrize('crushing, opening', [(0.004, 0.02), (0.012, 0.5), (-0.012, -0.5),
+                                               (0.001, 0.3)])
+def test_levelling_valve_partials_are_its_derivatives(crushing, opening):
+    from pneumatic_suspension.physics.connectors import levelling_valve_gradient
+    valve = LevellingValve('lv', 0, 1, 2, C, B, 0.005, 0.01, 0.5, sensor=0, hysteresis_m=0.003)
+    inputs = np.array([crushing, 0.0])
+    pressures = (8e5, 300.0, 6e5, 290.0)
+    (fill, f_pr, f_Tr, f_pb, f_o, vent, v_pb, v_Tb, v_o, rate,
+     r_o) = levelling_valve_gradient(valve.parameters, opening, inputs, *pressures, 101325.0)
+
+    def rates(opening, p_res, T_res, p_bel, T_bel):
+        return np.array(valve.rates(opening, inputs, p_res, T_res, p_bel, T_bel, 101325.0))
+    values = (opening, *pressures)
+    assert (fill, vent, rate) == pytest.approx(tuple(rates(*values)), rel=1e-14)
+    expected = {k: _central(rates, values, k) for k in range(5)}
+    assert (f_o, f_pr, f_Tr, f_pb) == pytest.approx(
+        (expected[0][0], expected[1][0], expected[2][0], expected[3][0]), rel=1e-5, abs=1e-14)
+    assert (v_o, v_pb, v_Tb) == pytest.approx(
+        (expected[0][1], expected[3][1], expected[4][1]), rel=1e-5, abs=1e-14)
+    assert r_o == pytest.approx(expected[0][2], rel=1e-5)

@@ -6,16 +6,36 @@ from conftest import _domain_id
 from pneumatic_suspension.config import load_model
 from pneumatic_suspension.excitation import Sine
 from pneumatic_suspension.graph import run_graph
-from pneumatic_suspension.realtime import RealTimeModel
+from pneumatic_suspension.physics.steppers import interpolate_inputs, solve_reference
+from pneumatic_suspension.realtime import RealTimeModel, monotone_rates
 from pneumatic_suspension.replay import replay
 from pneumatic_suspension.recording.reader import read_messages
-from pneumatic_suspension.simulation import simulate
 
 pytestmark = pytest.mark.ros   # real rclpy and DDS; also run on Kilted (make test-kilted)
 
 
 def _ns(stamp) -> int:
     return stamp.sec * 10**9 + stamp.nanosec
+
+
+def _motion_between_samples(times, positions, rates):
+    """The bellow motion the lockstep driver integrates: cubic Hermite between samples,
+    monotone across a gap over twice the interval before (realtime.py)."""
+    segments, previous_interval = [], np.inf
+    for k in range(len(times) - 1):
+        span = times[k + 1] - times[k]
+        v0, v1 = rates[k], rates[k + 1]
+        if span > 2.0 * previous_interval:
+            v0, v1 = (float(v) for v in monotone_rates(positions[k], v0, positions[k + 1], v1,
+                                                         span))
+        segments.append((np.array([positions[k], v0]), np.array([positions[k + 1], v1])))
+        previous_interval = span
+
+    def motion(t):
+        k = min(max(int(np.searchsorted(times, t, side='right')) - 1, 0), len(segments) - 1)
+        begin, end = segments[k]
+        return interpolate_inputs(begin, end, times[k + 1] - times[k], t - times[k])
+    return motion
 
 
 def test_recorded_graph_agrees_with_the_offline_simulation(tmp_path):
@@ -43,18 +63,23 @@ def test_recorded_graph_agrees_with_the_offline_simulation(tmp_path):
     recorded_force = np.array([m.wrench.force.z for m in by_topic['bellow_force']])
     assert recorded_force == pytest.approx(forces, rel=1e-12)
 
-    # The offline simulation of the excitation itself, at the recorded stamps.
+    # The samples are the excitation's sine at their stamps; the reference solution
+    # (solve_ivp, tight) of the motion the node integrated between them (a machine
+    # too busy to sample at 1 kHz leaves holes: the motion is then not the sine).
     signal = Sine(0.02, 10.0)
     for t, sample in zip(times, samples):
         assert sample.position[0] == pytest.approx(signal(t)[0], abs=1e-12)
-    reference = simulate(load_model(), signal, float(times[-1]), 1e-4, method='reference')
+    model = load_model()
+    motion = _motion_between_samples(times, [s.position[0] for s in samples],
+                                     [s.velocity[0] for s in samples])
+    states = solve_reference(model, motion, times)
+    reference = [model.outputs(t, x, motion(t)) for t, x in zip(times, states)]
     for name, key in (('bellow_pressure', 'bellow_pressure_Pa'),
-                      ('tank_pressure', 'tank_pressure_Pa')):
-        recorded = np.array([m.fluid_pressure for m in by_topic[name]])
-        expected = np.interp(times, reference.time_s, reference.outputs[key])
-        assert np.max(np.abs(recorded - expected)) < 0.005 * np.max(expected)
-    expected_force = np.interp(times, reference.time_s, reference.outputs['bellow_force_N'])
-    assert np.max(np.abs(recorded_force - expected_force)) < 0.005 * np.max(expected_force)
+                      ('tank_pressure', 'tank_pressure_Pa'), ('bellow_force', 'bellow_force_N')):
+        recorded = (recorded_force if name == 'bellow_force' else
+                    np.array([m.fluid_pressure for m in by_topic[name]]))
+        expected = np.array([out[key] for out in reference])
+        assert np.max(np.abs(recorded - expected)) < 0.005 * np.ptp(expected)     # of the swing
 
     # Replaying the bag reproduces its input, and the same model the same outputs.
     replayed = replay(tmp_path / 'bag', tmp_path / 'replayed', load_model())

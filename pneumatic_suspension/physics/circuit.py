@@ -25,8 +25,9 @@ from .chamber import (BOUNDARY_PRESSURE, ROW_LENGTH, WALL_CONDUCTANCE, WALL_TEMP
                       Chamber, chamber_rates, chamber_volume)
 from .gas import P_ATMOSPHERIC, PerfectGas
 from .model import Model
-from .connectors import (LEVELLING_VALVE, ROW_SIZE, TABLE_KNOTS, Connector, connector_flow,
-                         levelling_valve_rates)
+from .connectors import (LEVELLING_VALVE, ORIFICE, ROW_SIZE, TABLE_KNOTS, Connector,
+                         connector_flow, levelling_valve_gradient, levelling_valve_rates,
+                         orifice_family_gradient)
 
 
 #: A connector's ports in the compiled circuit: kind, chambers a, b and c (-1: none), the
@@ -128,6 +129,43 @@ def circuit_rhs(t, x, inputs, parameters):
     return derivative
 
 
+#: The variables of one connector whose partials :func:`connector_gradient` gives, in order.
+GRADIENT_VARIABLES = ('p_a', 'T_a', 'p_b', 'T_b', 'p_c', 'T_c', 'state')
+
+
+@kernel
+def connector_gradient(kind, a, b, c, offset, row, t, x, inputs, pressures, d_ab, d_bc,
+                       d_rate):
+    """``(q_ab, q_bc, rate)`` of an orifice-law connector (``kind >= ORIFICE``) and, into
+    ``d_ab``, ``d_bc``, ``d_rate``, their exact partials in :data:`GRADIENT_VARIABLES`."""
+    d_ab[:], d_bc[:], d_rate[:] = 0.0, 0.0, 0.0
+    state = x[offset] if offset >= 0 else 0.0
+    p_a, T_a, p_b, T_b = pressures[a], x[2 * a + 1], pressures[b], x[2 * b + 1]
+    if kind == LEVELLING_VALVE:
+        (fill, d_ab[0], d_ab[1], d_ab[2], d_ab[6], vent, d_bc[2], d_bc[3], d_bc[6], rate,
+         d_rate[6]) = levelling_valve_gradient(row, state, inputs, p_a, T_a, p_b, T_b,
+                                               pressures[c])
+        return fill, vent, rate
+    q, d_ab[0], d_ab[1], d_ab[2], d_ab[3] = orifice_family_gradient(kind, row, t, p_a, T_a,
+                                                                     p_b, T_b)
+    return q, 0.0, 0.0
+
+
+@kernel
+def flow_sensitivities(q, d_q, cp, T_from, T_to, from_temperature, to_temperature, column,
+                       i_from, i_to, d_mass, d_enthalpy):
+    """Book ``d q / d x_column`` of a flow from chamber ``i_from`` to ``i_to`` (-1: a
+    boundary's, left out) into the inflows' sensitivities, with its enthalpy's: that of the
+    chamber it leaves (``from_temperature``: whether ``x_column`` is that chamber's T)."""
+    upstream_T, moves_upstream_T = (T_from, from_temperature) if q >= 0.0 else (
+        T_to, to_temperature)
+    d_h = cp * upstream_T * d_q + (cp * q if moves_upstream_T else 0.0)
+    d_mass[i_from, column] -= d_q
+    d_enthalpy[i_from, column] -= d_h
+    d_mass[i_to, column] += d_q
+    d_enthalpy[i_to, column] += d_h
+
+
 @kernel
 def _relative_step(value):
     """The finite-difference step of a state [its unit]."""
@@ -159,10 +197,44 @@ def circuit_jacobian(t, x, inputs, parameters, jacobian):
     # One connector's flows into its ports a, b, c: at the state, and moved.
     base_mass, base_enthalpy = np.empty(3), np.empty(3)
     moved_mass, moved_enthalpy = np.empty(3), np.empty(3)
+    variables = len(GRADIENT_VARIABLES)
+    d_ab, d_bc, d_rate = np.empty(variables), np.empty(variables), np.empty(variables)
     for k in range(connectors.shape[0]):
         kind, a, b = connectors[k, KIND], connectors[k, PORT_A], connectors[k, PORT_B]
         c, offset = connectors[k, PORT_C], connectors[k, STATE]
         row, row_knots, row_coefficients = rows[k], knots[k], coefficients[k]
+        if kind >= ORIFICE:            # the orifice law's partials, exact: no differences
+            q_ab, q_bc, _ = connector_gradient(kind, a, b, c, offset, row, t, x, inputs,
+                                               pressures, d_ab, d_bc, d_rate)
+            book_flows(q_ab, q_bc, cp, x[2 * a + 1], x[2 * b + 1],
+                       x[2 * c + 1] if c >= 0 else 0.0, a, b, c, mass_in, enthalpy_in)
+            for port in range(3):
+                i = connectors[k, PORT_A + port]
+                if i < 0 or chambers[i, BOUNDARY_PRESSURE] > 0.0:
+                    continue
+                # p = M R T / V (Eq. 6): the partials in the chamber's mass and temperature.
+                dp_dm, dp_dT = R * x[2 * i + 1] / volumes[i], R * x[2 * i] / volumes[i]
+                for own in range(2):
+                    j = 2 * i + own
+                    moves_T = own == 1
+                    scale = dp_dT if moves_T else dp_dm
+                    d_q_ab = d_ab[2 * port] * scale + (d_ab[2 * port + 1] if moves_T else 0.0)
+                    d_q_bc = d_bc[2 * port] * scale + (d_bc[2 * port + 1] if moves_T else 0.0)
+                    flow_sensitivities(q_ab, d_q_ab, cp, x[2 * a + 1], x[2 * b + 1],
+                                       moves_T and i == a, moves_T and i == b, j, a, b,
+                                       d_mass, d_enthalpy)
+                    if c >= 0:
+                        flow_sensitivities(q_bc, d_q_bc, cp, x[2 * b + 1], x[2 * c + 1],
+                                           moves_T and i == b, moves_T and i == c, j, b, c,
+                                           d_mass, d_enthalpy)
+            if offset >= 0:            # the valve's opening: its flows, its own rate
+                flow_sensitivities(q_ab, d_ab[6], cp, x[2 * a + 1], x[2 * b + 1], False,
+                                   False, offset, a, b, d_mass, d_enthalpy)
+                if c >= 0:
+                    flow_sensitivities(q_bc, d_bc[6], cp, x[2 * b + 1], x[2 * c + 1], False,
+                                       False, offset, b, c, d_mass, d_enthalpy)
+                jacobian[offset, offset] = d_rate[6]
+            continue
         local_c = 2 if c >= 0 else -1
         base_mass[:], base_enthalpy[:] = 0.0, 0.0
         q_ab, q_bc, base_rate = connector_flows(kind, a, b, c, offset, row, row_knots,

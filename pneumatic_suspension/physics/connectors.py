@@ -27,8 +27,10 @@ import numpy as np
 from ._jit import kernel
 from .fanno import DEFAULT_KNOTS
 from .orifice import (DEFAULT_LAMINAR_RATIO, ISO6358_REFERENCE_DENSITY,
-                      ISO6358_REFERENCE_TEMPERATURE, check_valve_flow, differential_valve_flow,
-                      iso6358_flow, levelling_command, levelling_valve_flows, ramp)
+                      ISO6358_REFERENCE_TEMPERATURE, check_valve_flow, check_valve_gradient,
+                      differential_valve_flow, differential_valve_gradient, iso6358_flow,
+                      iso6358_forward_gradient, iso6358_gradient, levelling_command,
+                      levelling_command_slope, levelling_valve_flows, ramp)
 from .pipe import (fanno_algebraic_flow, fanno_differential_rate, incompressible_algebraic_flow,
                    incompressible_flow_rate)
 
@@ -127,6 +129,50 @@ def levelling_valve_rates(row, opening, inputs, p_res, T_res, p_bel, T_bel, p_at
     fill, vent = levelling_valve_flows(row[0], row[1], row[2], row[3], row[4], opening,
                                        p_res, T_res, p_bel, T_bel, p_atm)
     return fill, vent, (command - opening) / row[TIME_CONSTANT]
+
+
+@kernel
+def orifice_family_gradient(kind, row, t, p_a, T_a, p_b, T_b):
+    """``(q, dq/dp_a, dq/dT_a, dq/dp_b, dq/dT_b)`` of an orifice, check or differential
+    pressure valve or leak (``kind >= ORIFICE``, not a levelling valve): exact partials."""
+    C, b, rho_ref, T_ref, r_lam = row[0], row[1], row[2], row[3], row[4]
+    start, width = row[5], row[6]
+    if kind == CHECK_VALVE:
+        return check_valve_gradient(C, b, rho_ref, T_ref, r_lam, start, width, p_a, T_a, p_b,
+                                    T_b)
+    if kind == DIFFERENTIAL_VALVE:
+        return differential_valve_gradient(C, b, rho_ref, T_ref, r_lam, start, width, p_a, T_a,
+                                           p_b, T_b)
+    q, d_pa, d_Ta, d_pb, d_Tb = iso6358_gradient(C, b, rho_ref, T_ref, r_lam, p_a, T_a, p_b,
+                                                 T_b)
+    opening = 1.0 if kind == ORIFICE else ramp(t, start, width)          # LEAK
+    return opening * q, opening * d_pa, opening * d_Ta, opening * d_pb, opening * d_Tb
+
+
+@kernel
+def levelling_valve_gradient(row, opening, inputs, p_res, T_res, p_bel, T_bel, p_atm):
+    """:func:`levelling_valve_rates` and their exact partials: ``(fill, its partials in
+    (p_res, T_res, p_bel, opening), vent, its partials in (p_bel, T_bel, opening), rate,
+    d rate / d opening)``; the atmosphere's pressure is fixed."""
+    C, b, rho_ref, T_ref, r_lam = row[0], row[1], row[2], row[3], row[4]
+    fill = f_pr = f_Tr = f_pb = f_o = 0.0
+    vent = v_pb = v_Tb = v_o = 0.0
+    if opening > 0.0 and p_res > p_bel:
+        q, d_in, d_T, d_out = iso6358_forward_gradient(C, b, rho_ref, T_ref, r_lam, p_res,
+                                                       T_res, p_bel)
+        fill, f_pr, f_Tr, f_pb, f_o = opening * q, opening * d_in, opening * d_T, \
+            opening * d_out, q
+    elif opening < 0.0 and p_bel > p_atm:
+        q, d_in, d_T, _ = iso6358_forward_gradient(C, b, rho_ref, T_ref, r_lam, p_bel, T_bel,
+                                                   p_atm)
+        vent, v_pb, v_Tb, v_o = -opening * q, -opening * d_in, -opening * d_T, -q
+    error = sensed_crushing(row, inputs) - row[SET_CRUSHING]
+    tau = row[TIME_CONSTANT]
+    command = levelling_command(error, row[DEAD_BAND], row[SPAN], row[HYSTERESIS], opening)
+    command_slope = levelling_command_slope(error, row[DEAD_BAND], row[SPAN], row[HYSTERESIS],
+                                            opening)
+    return (fill, f_pr, f_Tr, f_pb, f_o, vent, v_pb, v_Tb, v_o, (command - opening) / tau,
+            (command_slope - 1.0) / tau)
 
 
 def _check_iso6358(name: str, critical_ratio: float, laminar_ratio: float) -> None:

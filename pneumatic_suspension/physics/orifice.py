@@ -200,3 +200,99 @@ def levelling_valve_flows(C, b, rho_ref, T_ref, r_lam, opening, p_res, T_res, p_
     elif opening < 0.0 and p_bel > p_atm:
         vent = -opening * iso6358_forward_flow(C, b, rho_ref, T_ref, r_lam, p_bel, T_bel, p_atm)
     return fill, vent
+
+
+# -- gradients, for the stepper's Jacobian (circuit_jacobian) ------------------------------
+# Each returns the flow and its partial derivatives, exactly (the laws above are
+# piecewise smooth; at a branch's edge the one-sided slope of the branch taken).
+
+@kernel
+def ramp_slope(x, start, width):
+    """``d ramp(x, start, width) / dx`` (:func:`ramp`), [1/unit of x]."""
+    if x <= start or width <= 0.0 or x >= start + width:
+        return 0.0
+    u = (x - start) / width
+    return 6.0 * u * (1.0 - u) / width
+
+
+@kernel
+def iso6358_forward_gradient(C, b, rho_ref, T_ref, r_lam, p_in, T_in, p_out):
+    """``(q, dq/dp_in, dq/dT_in, dq/dp_out)`` of :func:`iso6358_forward_flow`.
+
+    Examples
+    --------
+    Choked, the flow is proportional to ``p_in`` and to ``T_in^(-1/2)``:
+
+    >>> q, dp_in, dT_in, dp_out = iso6358_forward_gradient(2e-8, 0.5, 1.185, 293.15, 0.999,
+    ...                                                    7e5, 293.15, 1e5)
+    >>> round(dp_in * 7e5 / q, 12), dT_in == -0.5 * q / 293.15, dp_out
+    (1.0, True, 0.0)
+    """
+    if p_in <= 0.0:
+        return 0.0, 0.0, 0.0, 0.0
+    # The flow as iso6358_forward_flow computes it, to the last bit.
+    r = p_out / p_in
+    choked = C * rho_ref * p_in * math.sqrt(T_ref / T_in)
+    per_pascal = choked / p_in                               # d choked / d p_in
+    if r <= b:
+        q, d_in, d_out = choked, per_pascal, 0.0
+    elif r < r_lam:
+        u = (r - b) / (1.0 - b)
+        root = math.sqrt(1.0 - u * u)
+        d_root = -u / (root * (1.0 - b))                     # d root / d r
+        q = choked * root
+        d_in, d_out = per_pascal * (root - d_root * r), per_pascal * d_root
+    else:
+        u = (r_lam - b) / (1.0 - b)
+        q = choked * math.sqrt(1.0 - u * u) * (1.0 - r) / (1.0 - r_lam)
+        slope = per_pascal * math.sqrt(1.0 - u * u) / (1.0 - r_lam)
+        d_in, d_out = slope, -slope
+    return q, d_in, -0.5 * q / T_in, d_out
+
+
+@kernel
+def iso6358_gradient(C, b, rho_ref, T_ref, r_lam, p_a, T_a, p_b, T_b):
+    """``(q, dq/dp_a, dq/dT_a, dq/dp_b, dq/dT_b)`` of :func:`iso6358_flow`, a to b."""
+    if p_a >= p_b:
+        q, d_in, d_T, d_out = iso6358_forward_gradient(C, b, rho_ref, T_ref, r_lam, p_a, T_a,
+                                                       p_b)
+        return q, d_in, d_T, d_out, 0.0
+    q, d_in, d_T, d_out = iso6358_forward_gradient(C, b, rho_ref, T_ref, r_lam, p_b, T_b, p_a)
+    return -q, -d_out, 0.0, -d_in, -d_T
+
+
+@kernel
+def check_valve_gradient(C, b, rho_ref, T_ref, r_lam, cracking, band, p_a, T_a, p_b, T_b):
+    """``(q, dq/dp_a, dq/dT_a, dq/dp_b, dq/dT_b)`` of :func:`check_valve_flow`."""
+    opening = ramp(p_a - p_b, cracking, band)
+    slope = ramp_slope(p_a - p_b, cracking, band)
+    if opening == 0.0 and slope == 0.0:
+        return 0.0, 0.0, 0.0, 0.0, 0.0
+    f, d_in, d_T, d_out = iso6358_forward_gradient(C, b, rho_ref, T_ref, r_lam, p_a, T_a, p_b)
+    return (opening * f, slope * f + opening * d_in, opening * d_T,
+            -slope * f + opening * d_out, 0.0)
+
+
+@kernel
+def differential_valve_gradient(C, b, rho_ref, T_ref, r_lam, cracking, band, p_a, T_a, p_b,
+                                T_b):
+    """``(q, dq/dp_a, dq/dT_a, dq/dp_b, dq/dT_b)`` of :func:`differential_valve_flow`."""
+    q1, a1, ta1, b1, tb1 = check_valve_gradient(C, b, rho_ref, T_ref, r_lam, cracking, band,
+                                                p_a, T_a, p_b, T_b)
+    q2, b2, tb2, a2, ta2 = check_valve_gradient(C, b, rho_ref, T_ref, r_lam, cracking, band,
+                                                p_b, T_b, p_a, T_a)
+    return q1 - q2, a1 - a2, ta1 - ta2, b1 - b2, tb1 - tb2
+
+
+@kernel
+def levelling_command_slope(height_error, dead_band, span, hysteresis, opening):
+    """``d levelling_command / d opening`` (its hysteresis makes it depend on the opening)."""
+    if hysteresis == 0.0:
+        return 0.0
+    fill_band = dead_band - hysteresis * ramp(opening, 0.0, HYSTERESIS_ENGAGED_AT)
+    vent_band = dead_band - hysteresis * ramp(-opening, 0.0, HYSTERESIS_ENGAGED_AT)
+    return hysteresis * (
+        ramp_slope(height_error, fill_band, span) * ramp_slope(opening, 0.0,
+                                                               HYSTERESIS_ENGAGED_AT)
+        + ramp_slope(-height_error, vent_band, span) * ramp_slope(-opening, 0.0,
+                                                                  HYSTERESIS_ENGAGED_AT))
