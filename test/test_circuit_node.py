@@ -140,10 +140,29 @@ def test_a_valve_retuned_at_run_time_keeps_the_circuit_state(ros):
     assert len(harness.states) == 25
 
 
-def test_the_recorder_writes_the_circuit_state_definition(tmp_path):
-    """rosbags reads a circuit_state bag without this package (its definition in the schema)."""
-    from pneumatic_suspension.recording.definitions import full_definition
-    definition = full_definition('pneumatic_suspension/msg/CircuitState')
-    assert definition.startswith('# The whole pneumatic circuit')
-    assert 'MSG: std_msgs/Header' in definition and 'float64[] force_n' in definition
+def test_a_recorded_car_decodes_without_this_package(tmp_path):
+    """The recorder writes CircuitState's definition into the bag: mcap's ROS 2 decoder and
+    rosbags (an independent rosbag2 implementation) decode it from the bag alone."""
+    from rosbags.highlevel import AnyReader
+    from conftest import _domain_id
+    from pneumatic_suspension.graph import run_graph
+    from pneumatic_suspension.recording.reader import read_messages
+    result = run_graph(tmp_path / 'bag', 0.1, model_parameters={'config_file': str(CAR)},
+                       excitation_parameters={'airspring_names': list(AIRSPRINGS),
+                                              'gains': [1.0, -1.0, 1.0, -1.0]},
+                       namespace=f'/car_{_domain_id()}', domain_id=_domain_id())
+    assert result.samples > 20 and result.answers == result.samples
+    ours = [m for _, _, m in read_messages(tmp_path / 'bag') if hasattr(m, 'chamber_names')]
+    assert len(ours) == result.answers
+    with AnyReader([tmp_path / 'bag']) as reader:
+        connection = next(c for c in reader.connections if c.topic.endswith('/circuit_state'))
+        assert connection.msgtype == 'pneumatic_suspension/msg/CircuitState'
+        theirs = [reader.deserialize(raw, connection.msgtype)
+                  for _, _, raw in reader.messages(connections=[connection])]
+    assert [list(m.pressure_pa) for m in theirs] == [list(m.pressure_pa) for m in ours]
+    last = theirs[-1]
+    assert list(last.airspring_names) == list(AIRSPRINGS) and len(last.chamber_names) == 11
+    # Opposite gains: the left and right bellows move apart.
+    assert last.crushing_m[0] == pytest.approx(-last.crushing_m[1])
+    assert last.header.stamp.sec * 10**9 + last.header.stamp.nanosec > 0
     assert CircuitState().__class__.__module__.startswith('pneumatic_suspension.msg')
