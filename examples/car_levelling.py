@@ -44,9 +44,10 @@ import yaml
 from sensor_msgs.msg import JointState
 
 from pneumatic_suspension.circuit_config import load_circuit
-from pneumatic_suspension.config import find_config_file
+from pneumatic_suspension.config import ConfigError, find_config_file
 from pneumatic_suspension.nodes.pneumatic_model_node import PneumaticModelNode
 from pneumatic_suspension.nodes.ros_common import CONTRACT, qos_of
+from pneumatic_suspension.realtime import interleaved
 
 GRAVITY = 9.81                                  # [m/s^2]
 AIRSPRINGS = ('1L', '1R', '2L', '2R')
@@ -64,6 +65,10 @@ EMERGENCY_CLEARANCE_M, EMERGENCY_STIFFNESS_N_M = 0.035, 1.0e7
 BURST = {'kind': 'leak', 'from': 'bellow_1L', 'to': 'atmosphere', 'diameter_m': 0.03,
          'discharge_coefficient': 0.8, 'critical_ratio': 0.3, 'rise_time_s': 0.05}
 EVENT_S = 1.0                                   # when the load boards or the bellow bursts
+
+
+class BodyError(RuntimeError):
+    """The body moved where the airsprings are not defined (beyond a bellow's stroke)."""
 
 
 @dataclass
@@ -132,6 +137,9 @@ class LockstepModel:
 
     def exchange(self, k: int, t: float, z, z_dot):
         """Send the crushings at ``t``; the forces [N] and the circuit state at that stamp."""
+        problem = self.model.airspring.model.input_problem(interleaved(z, z_dot))
+        if problem is not None:            # the node would refuse it, and never answer
+            raise BodyError(f'at {t:.3f} s the body left the airsprings\' range: {problem}')
         sample = JointState(name=list(AIRSPRINGS), position=[float(v) for v in z],
                             velocity=[float(v) for v in z_dot])
         sample.header.stamp = Time(nanoseconds=int(round(t * 1e9))).to_msg()
@@ -284,15 +292,35 @@ def parse_args(argv=None):
                         help='the figure [path] (default out/car_levelling.png)')
     parser.add_argument('--quiet', action='store_true', help='no progress on stderr')
     args = parser.parse_args(argv)
-    for name in ('duration_s', 'step_s', 'rate_hz'):
-        value = getattr(args, name)
-        if not (math.isfinite(value) and value > 0.0):
-            parser.error(f'--{name.replace("_", "-")} {value!r}: expected a number > 0')
-    if not (math.isfinite(args.load_kg) and args.load_kg >= 0.0):
-        parser.error(f'--load-kg {args.load_kg!r}: expected a number >= 0 [kg]')
-    if args.duration_s <= EVENT_S:
-        parser.error(f'--duration-s {args.duration_s:g}: the event is at {EVENT_S:g} s')
+    for option, value, low, high, unit in (
+            ('--duration-s', args.duration_s, EVENT_S, 3600.0, 's'),
+            ('--step-s', args.step_s, 1e-4, 0.05, 's'),
+            ('--rate-hz', args.rate_hz, 1.0, 20000.0, 'Hz'),
+            ('--load-kg', args.load_kg, 0.0, 40000.0, 'kg'),
+            ('--load-offset-m', args.load_offset_m, -12.0, 12.0, 'm')):
+        if not (math.isfinite(value) and low <= value <= high):
+            parser.error(f'{option} {value!r}: expected a number in [{low:g}, {high:g}] {unit}'
+                         + (' (after the event at 1 s)' if option == '--duration-s' else ''))
     return args
+
+
+def report(summary: dict, args) -> None:
+    """The scenarios' results in a few lines, and the summary file."""
+    if 'load_step' in summary:
+        s = summary['load_step']
+        time_text = ('not within the run' if s['relevelling_time_s'] is None
+                     else f'{s["relevelling_time_s"]:.2f} s')
+        print(f'load step: {args.load_kg:g} kg; relevelled into the +-{1e3 * s["dead_band_m"]:g} '
+              f'mm dead band in {time_text}; air drawn {s["air_drawn_kg"]:.4f} kg')
+    if 'burst' in summary:
+        s = summary['burst']
+        print(f'burst of 1L: roll at most {1e3 * s["roll_max_rad"]:.1f} mrad; bellow 1L ends at '
+              f'{s["burst_bellow_final_pressure_Pa"] / 1e5:.3f} bar; '
+              f'{s["nonfinite_count"]} non-finite values')
+    if args.summary_json:
+        args.summary_json.parent.mkdir(parents=True, exist_ok=True)
+        args.summary_json.write_text(json.dumps(summary, indent=2, allow_nan=False))
+        print(f'wrote {args.summary_json}')
 
 
 def main(argv=None) -> int:
@@ -309,24 +337,13 @@ def main(argv=None) -> int:
                 results[name] = run(context, name, path, args)
                 summary[name] = (load_step_summary if name == 'load_step'
                                  else burst_summary)(results[name])
+        print(f'wrote {plot(results, args.png)}')
+        report(summary, args)
+    except (ConfigError, OSError, BodyError) as error:
+        print(f'car_levelling: {error}', file=sys.stderr)
+        return 2
     finally:
         rclpy.try_shutdown()
-    print(f'wrote {plot(results, args.png)}')
-    if 'load_step' in summary:
-        s = summary['load_step']
-        time_text = ('not within the run' if s['relevelling_time_s'] is None
-                     else f'{s["relevelling_time_s"]:.2f} s')
-        print(f'load step: {args.load_kg:g} kg; relevelled into the +-{1e3 * s["dead_band_m"]:g} '
-              f'mm dead band in {time_text}; air drawn {s["air_drawn_kg"]:.4f} kg')
-    if 'burst' in summary:
-        s = summary['burst']
-        print(f'burst of 1L: roll at most {1e3 * s["roll_max_rad"]:.1f} mrad; bellow 1L ends at '
-              f'{s["burst_bellow_final_pressure_Pa"] / 1e5:.3f} bar; '
-              f'{s["nonfinite_count"]} non-finite values')
-    if args.summary_json:
-        args.summary_json.parent.mkdir(parents=True, exist_ok=True)
-        args.summary_json.write_text(json.dumps(summary, indent=2, allow_nan=False))
-        print(f'wrote {args.summary_json}')
     return 0
 
 

@@ -166,3 +166,12 @@ def test_a_recorded_car_decodes_without_this_package(tmp_path):
     assert last.crushing_m[0] == pytest.approx(-last.crushing_m[1])
     assert last.header.stamp.sec * 10**9 + last.header.stamp.nanosec > 0
     assert CircuitState().__class__.__module__.startswith('pneumatic_suspension.msg')
+
+
+def test_connector_parameters_given_at_start_up_are_the_circuit_s(ros):
+    node = _circuit_node(ros, **{'connectors.levelling_2R.dead_band_m': 0.012,
+                                 'connectors.dpv_1.cracking_pressure_Pa': 2.0e5})
+    valve = next(c for c in node.airspring.model.connectors if c.name == 'levelling_2R')
+    assert valve.parameters[LEVELLING_ROW.index('dead_band')] == 0.012
+    dpv = next(c for c in node.airspring.model.connectors if c.name == 'dpv_1')
+    assert dpv.parameters[5] == 2.0e5                   # ORIFICE_ROW opening_start

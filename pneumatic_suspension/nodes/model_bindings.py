@@ -121,8 +121,7 @@ class CircuitBinding:
 
     def __init__(self, node, raw: dict):
         self._node, self._raw = node, raw
-        self.vehicle = build_circuit(raw['circuit'])
-        self.model = self.vehicle.circuit
+        build_circuit(raw['circuit'])        # the file's mistakes first, naming their keys
         self._tunable = {}                 # parameter name -> (connector, key)
         for name, values in raw['circuit']['connectors'].items():
             for key in CONNECTOR_KEYS[values['kind']]:
@@ -136,6 +135,10 @@ class CircuitBinding:
                 _declare(node, parameter, value,
                          f'{values["kind"]} {name}: {key.description}; accepted: '
                          f'{key.accepted()}', _range(key))
+        # With the values given at start-up (--ros-args -p, a parameter file).
+        given = [node.get_parameter_or(name) for name in self._tunable]
+        (self._raw, self.vehicle), self.model = self.rebuilt(
+            [p for p in given if p.type_ != Parameter.Type.NOT_SET])
         self._filler = CircuitStateFiller(self.vehicle)
 
     def owns(self, name: str) -> bool:
