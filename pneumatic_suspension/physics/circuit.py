@@ -129,6 +129,22 @@ def circuit_rhs(t, x, inputs, parameters):
     return derivative
 
 
+@kernel
+def circuit_flows(t, x, inputs, parameters):
+    """``(pressures, q_ab, q_bc)``: every chamber's pressure [Pa] (Eq. 6) and every
+    connector's :func:`connector_flows` [kg/s], in one call (the outputs' compiled part)."""
+    chambers, connectors, rows, knots, coefficients, gas = parameters
+    pressures, _, _ = chamber_pressures(chambers, x, inputs, gas[0])
+    m = connectors.shape[0]
+    q_ab, q_bc = np.empty(m), np.empty(m)
+    for k in range(m):
+        q_ab[k], q_bc[k], _ = connector_flows(
+            connectors[k, KIND], connectors[k, PORT_A], connectors[k, PORT_B],
+            connectors[k, PORT_C], connectors[k, STATE], rows[k], knots[k], coefficients[k], t,
+            x, inputs, pressures)
+    return pressures, q_ab, q_bc
+
+
 #: The variables of one connector whose partials :func:`connector_gradient` gives, in order.
 GRADIENT_VARIABLES = ('p_a', 'T_a', 'p_b', 'T_b', 'p_c', 'T_c', 'state')
 
@@ -389,23 +405,37 @@ class PneumaticCircuit(Model):
                       x[2 * i] * self.gas.R * x[2 * i + 1] / chamber.volume(inputs)[0])
                 for i, chamber in enumerate(self.chambers)]
 
+    @cached_property
+    def _output_names(self) -> tuple:
+        """Per chamber its outputs' names (the force's None but for a bellow); per connector
+        the prefix of its outputs' names: made once, not at every output."""
+        chambers = [(f'{c.name}_pressure_Pa', *c.state_names(),
+                     f'{c.name}_force_N' if isinstance(c, Bellow) else None)
+                    for c in self.chambers]
+        return chambers, [f'{c.name}_' for c in self.connectors]
+
     def outputs(self, t, x, inputs):
-        pressures = self.pressures(x, inputs)
+        x, inputs = np.asarray(x, dtype=float), np.asarray(inputs, dtype=float)
+        pressures, q_ab, q_bc = circuit_flows(t, x, inputs, self.parameters)
+        pressures, q_ab, q_bc, states = (pressures.tolist(), q_ab.tolist(), q_bc.tolist(),
+                                         x.tolist())
+        chamber_names, connector_prefixes = self._output_names
         values = {}
-        for i, chamber in enumerate(self.chambers):
-            values[f'{chamber.name}_pressure_Pa'] = pressures[i]
-            mass_name, temperature_name = chamber.state_names()
-            values[temperature_name] = float(x[2 * i + 1])
-            values[mass_name] = float(x[2 * i])
-            if isinstance(chamber, Bellow):
-                values[f'{chamber.name}_force_N'] = chamber.force(
-                    pressures[i], self.atmospheric_pressure_Pa, inputs[2 * chamber.input_index])
-        temperatures = [float(x[2 * i + 1]) for i in range(len(self.chambers))]
-        for connector, offset in zip(self.connectors, self._state_offsets):
-            state = float(x[offset]) if offset >= 0 else 0.0
-            for name, value in connector.circuit_outputs(pressures, temperatures, state,
-                                                         inputs, t).items():
-                values[f'{connector.name}_{name}'] = value
+        for i, (chamber, (pressure, mass, temperature, force)) in enumerate(
+                zip(self.chambers, chamber_names)):
+            values[pressure] = pressures[i]
+            values[temperature] = states[2 * i + 1]
+            values[mass] = states[2 * i]
+            if force is not None:
+                values[force] = float(chamber.force(pressures[i], self.atmospheric_pressure_Pa,
+                                                    float(inputs[2 * chamber.input_index])))
+        temperatures = states[1:2 * len(self.chambers):2]
+        for k, (connector, offset, prefix) in enumerate(zip(
+                self.connectors, self._state_offsets, connector_prefixes)):
+            state = states[offset] if offset >= 0 else 0.0
+            for name, value in connector.circuit_outputs(pressures, temperatures, state, t,
+                                                         q_ab[k], q_bc[k]).items():
+                values[prefix + name] = value
         return values
 
     @cached_property

@@ -224,12 +224,13 @@ class Connector:
         """Named outputs besides the mass flow (a pipe's exit Mach number, a valve's opening)."""
         return {}
 
-    def circuit_outputs(self, pressures, temperatures, state: float, inputs, t: float) -> dict:
-        """``{'mass_flow_kg_s': ..., ...}`` in the circuit: from its chambers' states."""
+    def circuit_outputs(self, pressures, temperatures, state: float, t: float, q_ab: float,
+                        q_bc: float = 0.0) -> dict:
+        """``{'mass_flow_kg_s': ..., ...}`` in the circuit, from its chambers' states and its
+        flows from port a to b and b to c (:func:`.circuit.circuit_flows`)."""
         a, b = self.upstream, self.downstream
         args = (pressures[a], temperatures[a], pressures[b], temperatures[b])
-        q, _ = self.flow(*args, state, t)
-        return {'mass_flow_kg_s': q, **self.outputs(*args, q, t)}
+        return {'mass_flow_kg_s': q_ab, **self.outputs(*args, q_ab, t)}
 
 
 class Orifice(Connector):
@@ -373,9 +374,7 @@ class LevellingValve(Connector):
         return levelling_valve_rates(self.parameters, opening, np.asarray(inputs, dtype=float),
                                      p_res, T_res, p_bel, T_bel, p_atm)
 
-    def circuit_outputs(self, pressures, temperatures, state, inputs, t):
-        a, b, c = self.upstream, self.downstream, self.vent
-        fill, vent, _ = self.rates(state, inputs, pressures[a], temperatures[a], pressures[b],
-                                   temperatures[b], pressures[c])
+    def circuit_outputs(self, pressures, temperatures, state, t, q_ab, q_bc=0.0):
+        fill, vent = q_ab, q_bc
         return {'mass_flow_kg_s': fill - vent, 'fill_mass_flow_kg_s': fill,
                 'vent_mass_flow_kg_s': vent, 'opening': state}
