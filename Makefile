@@ -50,6 +50,7 @@ bench: $(STAMP)
 	$(BIN)/python bench/bench_physics.py
 	$(BIN)/python bench/bench_nodes.py
 	$(BIN)/python bench/bench_circuit.py
+	$(BIN)/python bench/bench_scale.py
 
 clean:
 	rm -rf $(VENV) $(KILTED_VENV) out build install log *.egg-info

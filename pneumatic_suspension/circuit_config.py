@@ -351,3 +351,57 @@ def load_circuit(path) -> VehicleCircuit:
     if set(raw) != {'circuit'}:
         raise ConfigError(f'{path}: a circuit configuration has one top-level key, circuit')
     return build_circuit(raw['circuit'])
+
+
+def cars_in_one_circuit(cars: Mapping) -> dict:
+    """One ``circuit:`` mapping of several cars' circuits, side by side (a train's cars).
+
+    ``cars`` maps a car's name to its ``circuit:`` mapping. Every chamber,
+    connector and airspring is renamed ``<car>.<name>`` (``car2.bellow_1L``;
+    JointState names ``car2.1L``); what a car's circuit-level keys gave its
+    chambers (their initial pressure, their walls' temperature) they keep.
+    The cars share no chamber: coupling them (a train's main pipe) is a
+    connector between their chambers added to the result.
+
+    Examples
+    --------
+    >>> from pneumatic_suspension.config import find_config_file, read_config
+    >>> car = read_config(find_config_file('car.yaml'))['circuit']
+    >>> train = cars_in_one_circuit({'car1': car, 'car2': car})
+    >>> sorted(train['airsprings'])[:3], train['connectors']['car2.levelling_1L']['to']
+    (['car1.1L', 'car1.1R', 'car1.2L'], 'car2.bellow_1L')
+    """
+    joined = {'chambers': {}, 'connectors': {}, 'airsprings': {}}
+    shared = None
+    for car, raw in cars.items():
+        if not isinstance(raw, Mapping):
+            raise ConfigError(f'{car}: expected a circuit mapping')
+        defaults = _checked(_CIRCUIT_KEYS, f'{car}.circuit', {
+            k: v for k, v in raw.items() if k not in ('chambers', 'connectors', 'airsprings')})
+        gas = (defaults['gas_constant_J_kgK'], defaults['gamma'],
+               defaults['atmospheric_pressure_Pa'])
+        if shared is None:
+            shared = gas
+            joined.update(zip(('gas_constant_J_kgK', 'gamma', 'atmospheric_pressure_Pa'), gas))
+            joined['initial_temperature_K'] = defaults['initial_temperature_K']
+        elif gas != shared:
+            raise ConfigError(f'{car}: its gas and atmosphere must be the first car\'s '
+                              '(gas_constant_J_kgK, gamma, atmospheric_pressure_Pa)')
+        for name, values in _section(raw, 'chambers').items():
+            values = dict(values)
+            if values.get('kind') in ('tank', 'bellow'):
+                values.setdefault('initial_pressure_Pa', defaults['initial_pressure_Pa'])
+                values.setdefault('wall_temperature_K', defaults['initial_temperature_K'])
+            joined['chambers'][f'{car}.{name}'] = values
+        for name, values in _section(raw, 'connectors').items():
+            values = dict(values)
+            for port in ('from', 'to', 'vent'):
+                if port in values:
+                    values[port] = f'{car}.{values[port]}'
+            if 'sensors' in values and isinstance(values['sensors'], list):
+                values['sensors'] = [f'{car}.{s}' for s in values['sensors']]
+            joined['connectors'][f'{car}.{name}'] = values
+        for airspring, bellow in _section(raw, 'airsprings').items():
+            joined['airsprings'][f'{car}.{airspring}'] = f'{car}.{bellow}'
+    joined['initial_pressure_Pa'] = 5.0e5        # unused: every chamber has its own
+    return joined

@@ -73,11 +73,14 @@ def hold(inputs, dt):
 def _lu_factor(a):
     """In-place LU with partial pivoting of a small dense matrix; returns the pivots.
 
-    Rows with nothing to eliminate are skipped: a circuit's W is mostly zeros,
-    and its elimination costs what its non-zeros do, not n^3 / 3.
+    Rows with nothing to eliminate are skipped, and each elimination runs over
+    the pivot row's non-zeros only: a circuit's W is mostly zeros (a train's,
+    blocks of cars), and its elimination costs what its non-zeros do, not
+    n^3 / 3.
     """
     n = a.shape[0]
     pivots = np.arange(n)
+    nonzero = np.empty(n, dtype=np.int64)
     for k in range(n):
         p, largest = k, abs(a[k, k])
         for i in range(k + 1, n):
@@ -88,13 +91,18 @@ def _lu_factor(a):
                 a[k, j], a[p, j] = a[p, j], a[k, j]
             pivots[k], pivots[p] = pivots[p], pivots[k]
         inverse = 1.0 / a[k, k]
+        count = 0
+        for j in range(k + 1, n):
+            if a[k, j] != 0.0:
+                nonzero[count] = j
+                count += 1
         for i in range(k + 1, n):
             if a[i, k] == 0.0:
                 continue
             factor = a[i, k] * inverse
             a[i, k] = factor
-            for j in range(k + 1, n):
-                a[i, j] -= factor * a[k, j]
+            for c in range(count):
+                a[i, nonzero[c]] -= factor * a[k, nonzero[c]]
     return pivots
 
 

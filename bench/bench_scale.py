@@ -1,0 +1,127 @@
+"""Benchmark of scale: many airsprings in one compiled call, and a train's cost against its cars.
+
+* Batch: ``--instances`` Table 1 airsprings (Fanno differential pipe, pipe
+  lengths from 0.5 to 3 m, each its own 10 mm sine from 0.5 to 10 Hz) stepped
+  together by :class:`~pneumatic_suspension.physics.batch.BatchStepper` at
+  1 ms, beside the same instances each stepped by its own
+  ``FixedStepStepper`` in a Python loop: airspring-seconds simulated per wall
+  second.
+* Train: 1, 2, 4, 8 and 16 cars of config/car.yaml in one circuit
+  (``cars_in_one_circuit``, no coupling between the cars), one
+  ``FixedStepStepper`` at 1 ms under a 10 mm bounce of every airspring:
+  microseconds per step against the number of cars.
+
+    python bench/bench_scale.py [--instances 256] [--repeats 3] [--json out/bench_scale.json]
+
+The issue's keys: ``batch_airspring_s_per_s``, ``single_loop_airspring_s_per_s``,
+``train_cost_per_step_us`` (keys: number of cars).
+"""
+import argparse
+import json
+from pathlib import Path
+import sys
+import time
+
+import numpy as np
+
+from bench_physics import best_of, machine
+from pneumatic_suspension.circuit_config import build_circuit, cars_in_one_circuit
+from pneumatic_suspension.config import find_config_file, load_model, read_config
+from pneumatic_suspension.excitation import Sine
+from pneumatic_suspension.physics.batch import BatchStepper
+from pneumatic_suspension.physics.steppers import FixedStepStepper
+
+STEP_S = 1e-3
+CARS = (1, 2, 4, 8, 16)
+
+
+def airsprings(count: int):
+    """Table 1 airsprings of other pipe lengths, and their sines."""
+    models = [load_model(model='fanno_differential',
+                         overrides={'pipe.length_m': 0.5 + 2.5 * k / max(count - 1, 1)})
+              for k in range(count)]
+    signals = [Sine(0.01, 0.5 + 9.5 * k / max(count - 1, 1)) for k in range(count)]
+    return models, signals
+
+
+def input_table(signals, steps: int) -> np.ndarray:
+    """``(steps + 1) x instances x 2``: every instance's (z, z_dot) on the step grid."""
+    return np.array([[signal(k * STEP_S) for signal in signals] for k in range(steps + 1)])
+
+
+def bench_batch(count: int, seconds: float, repeats: int) -> dict:
+    models, signals = airsprings(count)
+    steps = int(round(seconds / STEP_S))
+    table = input_table(signals, steps)
+
+    def batch_run():
+        batch = BatchStepper(models)
+        started = time.perf_counter()
+        for k in range(steps):
+            batch.advance(STEP_S, table[k], table[k + 1])
+        return batch, time.perf_counter() - started
+
+    def single_run():
+        # The loop in Python over fewer steps: the same cost per step, measured shorter.
+        singles = [FixedStepStepper(m, m.initial_state((0.0, 0.0))) for m in models]
+        started = time.perf_counter()
+        for k in range(steps // 10):
+            for i, single in enumerate(singles):
+                single.advance(STEP_S, table[k, i], table[k + 1, i])
+        return singles, time.perf_counter() - started
+
+    batch_run()                                   # compile outside the timing
+    _, batch_wall = best_of(repeats, batch_run)
+    _, single_wall = best_of(repeats, single_run)
+    return {'instances': count, 'simulated_s': seconds,
+            'batch_airspring_s_per_s': count * seconds / batch_wall,
+            'single_loop_airspring_s_per_s': count * (steps // 10) * STEP_S / single_wall}
+
+
+def bench_train(repeats: int, steps: int = 500) -> dict:
+    car = read_config(find_config_file('car.yaml'))['circuit']
+    costs = {}
+    for cars in CARS:
+        circuit = build_circuit(cars_in_one_circuit(
+            {f'car{k + 1}': car for k in range(cars)})).circuit
+        signal = Sine(0.01, 2.0)
+        table = [np.tile(signal(k * STEP_S), circuit.input_size // 2) for k in range(steps + 1)]
+
+        def run():
+            stepper = FixedStepStepper(circuit, circuit.initial_state(table[0]))
+            started = time.perf_counter()
+            for k in range(steps):
+                stepper.advance(STEP_S, table[k], table[k + 1])
+            return stepper, time.perf_counter() - started
+        _, wall = best_of(repeats, run)
+        costs[str(cars)] = 1e6 * wall / steps
+        print(f'train of {cars:2d} cars ({len(circuit.state_names):3d} states): '
+              f'{costs[str(cars)]:8.1f} us/step, {costs[str(cars)] / cars:6.1f} us per car',
+              flush=True)
+    return costs
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
+    parser.add_argument('--instances', type=int, default=256, help='airsprings in the batch')
+    parser.add_argument('--seconds', type=float, default=1.0, help='simulated time [s]')
+    parser.add_argument('--repeats', type=int, default=3, help='runs per timing; the best kept')
+    parser.add_argument('--json', type=Path, default=Path('out/bench_scale.json'))
+    args = parser.parse_args(argv)
+    info = machine()
+    print(f"machine: {info['cpu']}, {info['cores']} cores, Python {info['python']}, "
+          f"numpy {info['numpy']}")
+    batch = bench_batch(args.instances, args.seconds, args.repeats)
+    print(f'batch of {batch["instances"]} airsprings at 1 ms: '
+          f'{batch["batch_airspring_s_per_s"]:.0f} airspring-s per s; the same stepped one by '
+          f'one in Python: {batch["single_loop_airspring_s_per_s"]:.0f}', flush=True)
+    train = bench_train(args.repeats)
+    result = {'machine': info, **batch, 'train_cost_per_step_us': train}
+    args.json.parent.mkdir(parents=True, exist_ok=True)
+    args.json.write_text(json.dumps(result, indent=2) + '\n')
+    print(f'wrote {args.json}')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

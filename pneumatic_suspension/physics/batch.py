@@ -1,0 +1,144 @@
+"""Many instances of one model stepped together: one compiled call, every core.
+
+A parameter study, a Monte Carlo over tolerances, a sweep of excitation
+frequencies: many airsprings (or circuits) of one topology, each with its own
+parameters and its own inputs, none coupled to another. :class:`BatchStepper`
+stacks their parameter arrays and states and advances them all by one step
+in one call into machine code, the instances spread over the cores (numba's
+``prange``); each instance's step is the very step of
+:class:`~.steppers.FixedStepStepper`, so the results are the single
+stepper's to round-off (``test/test_batch.py``). A step that leaves the
+physical domain is retried for that instance alone, in substeps, exactly as
+the single stepper does.
+"""
+from functools import lru_cache
+from typing import Optional, Sequence
+
+from numba import njit, prange
+import numpy as np
+
+from .model import Model
+from .steppers import FixedStepStepper, column_colours, compiled_methods
+
+
+@lru_cache(maxsize=None)
+def compiled_batch(rhs, jacobian, arity: int):
+    """ROS2 over a batch: ``(states, physical)`` of every instance after one step.
+
+    ``stacked`` holds the instances' parameter arrays (``arity`` of them), each
+    with the instance as its first axis. The loop is written out for this
+    arity (numba cannot build a tuple of another length in a loop).
+    """
+    step = compiled_methods(rhs, jacobian)['ros2']
+    arguments = ''.join(f'stacked[{k}][i], ' for k in range(arity))
+    source = f'''
+def batch(t, states, inputs, inputs_next, h, stacked, positive, colours, pattern):
+    count = states.shape[0]
+    out = np.empty_like(states)
+    physical = np.empty(count, dtype=np.bool_)
+    for i in prange(count):
+        x, ok = step(t, states[i], inputs[i], inputs_next[i], h, ({arguments}), positive,
+                     colours, pattern)
+        out[i] = x
+        physical[i] = ok
+    return out, physical
+'''
+    namespace = {'np': np, 'prange': prange, 'step': step}
+    exec(compile(source, f'<batch of {arity} parameter arrays>', 'exec'), namespace)
+    return njit(parallel=True)(namespace['batch'])
+
+
+def _stacked(models: Sequence[Model]) -> tuple:
+    """The models' parameter arrays stacked along a new first axis; ValueError if they differ
+    in layout (another topology)."""
+    first = models[0]
+    for model in models[1:]:
+        if (model.kernel is not first.kernel or len(model.parameters) != len(first.parameters)
+                or len(model.state_names) != len(first.state_names) or any(
+                    np.shape(a) != np.shape(b)
+                    for a, b in zip(model.parameters, first.parameters))):
+            raise ValueError(f'{model.name}: not of the first model\'s topology ({first.name}); '
+                             'a batch steps instances of one circuit with other values')
+    return tuple(np.ascontiguousarray(np.stack([m.parameters[k] for m in models]))
+                 for k in range(len(first.parameters)))
+
+
+class BatchStepper:
+    """Instances of one topology, each its own parameters, inputs and state, stepped together.
+
+    Parameters
+    ----------
+    models : sequence of Model
+        One per instance: the same kernel and array shapes (a circuit built
+        from one configuration with other values), stiff (ROS2).
+    states : array (instances x states), optional
+        Initial states; each model's rest state at zero inputs by default.
+    t0 : float
+        Initial time, [s].
+
+    Examples
+    --------
+    >>> from pneumatic_suspension.config import load_model
+    >>> models = [load_model(overrides={'pipe.length_m': L}) for L in (0.5, 1.0, 2.0)]
+    >>> batch = BatchStepper(models)
+    >>> inputs = np.array([[0.01, 0.0]] * 3)
+    >>> for _ in range(10):
+    ...     states = batch.advance(1e-3, inputs, inputs)
+    >>> states.shape, round(batch.t, 6)
+    ((3, 5), 0.01)
+    """
+
+    def __init__(self, models: Sequence[Model], states: Optional[np.ndarray] = None,
+                 t0: float = 0.0):
+        if not models:
+            raise ValueError('a batch needs at least one model')
+        self.models = tuple(models)
+        first = self.models[0]
+        if not first.stiff:
+            raise ValueError(f'{first.name}: a batch steps stiff models (ROS2) only')
+        self._stacked = _stacked(self.models)
+        rest = np.zeros(first.input_size)
+        self.states = (np.array([m.initial_state(rest) for m in self.models], dtype=float)
+                       if states is None else np.array(states, dtype=float))
+        if self.states.shape != (len(self.models), len(first.state_names)):
+            raise ValueError(f'states of shape {self.states.shape}, expected '
+                             f'{(len(self.models), len(first.state_names))}')
+        self.t = float(t0)
+        self.steps = 0
+        #: Instance steps retried in substeps.
+        self.substepped = 0
+        # The single stepper's Jacobian: the model's kernel, or coloured differences.
+        self._jacobian = first.jacobian_kernel
+        pattern = (np.ones((self.states.shape[1],) * 2, dtype=np.bool_)
+                   if self._jacobian is not None else first.jacobian_sparsity)
+        self._colours, self._pattern = column_colours(pattern), pattern
+        self._positive = first.positive_states
+        self._batch = compiled_batch(first.kernel, self._jacobian, len(self._stacked))
+
+    def advance(self, dt: float, inputs: np.ndarray,
+                inputs_next: Optional[np.ndarray] = None) -> np.ndarray:
+        """One step of ``dt`` [s] of every instance, inputs ``(instances x inputs)``, the
+        motion at the end of the step too if known; returns the states."""
+        if not dt > 0.0:
+            raise ValueError(f'step dt={dt!r} s must be > 0')
+        inputs = np.ascontiguousarray(inputs, dtype=float)
+        inputs_next = inputs if inputs_next is None else np.ascontiguousarray(inputs_next,
+                                                                              dtype=float)
+        expected = (len(self.models), self.models[0].input_size)
+        if inputs.shape != expected or inputs_next.shape != expected:
+            raise ValueError(f'inputs of shapes {inputs.shape} and {inputs_next.shape}, '
+                             f'expected {expected} (instances x inputs)')
+        states, physical = self._batch(self.t, self.states, inputs, inputs_next, dt,
+                                       self._stacked, self._positive, self._colours,
+                                       self._pattern)
+        for i in np.flatnonzero(~physical):       # that instance again, as the single stepper
+            states[i] = self._single(i).advance(dt, inputs[i], inputs_next[i])
+            self.substepped += 1
+        self.states = states
+        self.t += dt
+        self.steps += 1
+        return self.states
+
+    def _single(self, i: int) -> FixedStepStepper:
+        """Instance ``i`` as a single stepper at the batch's state (its retry, StepError)."""
+        return FixedStepStepper(self.models[i], self.states[i], t0=self.t)

@@ -1,0 +1,64 @@
+"""Batch stepping: many instances of one topology in one compiled call, equal to one at a time."""
+import numpy as np
+import pytest
+
+from pneumatic_suspension.circuit_config import load_circuit
+from pneumatic_suspension.config import find_config_file, load_model
+from pneumatic_suspension.excitation import Sine
+from pneumatic_suspension.physics.batch import BatchStepper
+from pneumatic_suspension.physics.steppers import FixedStepStepper
+
+
+def _inputs(signals, t):
+    return np.array([signal(t) for signal in signals])
+
+
+def test_a_batch_equals_its_instances_stepped_one_at_a_time():
+    """Six Table 1 airsprings, other pipes and tanks, other amplitudes and frequencies."""
+    values = [(0.5, 0.027), (1.0, 0.027), (2.0, 0.027), (1.0, 0.01), (1.0, 0.05), (3.0, 0.04)]
+    models = [load_model(model='fanno_differential',
+                         overrides={'pipe.length_m': L, 'tank.volume_m3': V}) for L, V in values]
+    signals = [Sine(0.005 * (k + 1), 1.0 + 3.0 * k) for k in range(len(models))]
+    batch = BatchStepper(models)
+    singles = [FixedStepStepper(m, m.initial_state((0.0, 0.0))) for m in models]
+    for k in range(300):
+        now, later = _inputs(signals, k * 1e-3), _inputs(signals, (k + 1) * 1e-3)
+        batch.advance(1e-3, now, later)
+        for i, single in enumerate(singles):
+            single.advance(1e-3, now[i], later[i])
+    expected = np.array([single.x for single in singles])
+    assert batch.states == pytest.approx(expected, rel=1e-12)
+    # Different instances, different answers: the batch did not step one six times.
+    assert len({round(float(x[0]), 9) for x in batch.states}) == len(models)
+    assert batch.t == pytest.approx(0.3) and batch.steps == 300 and batch.substepped == 0
+
+
+def test_a_batch_of_cars_with_other_valves():
+    path = find_config_file('car.yaml')
+    cars = [load_circuit(path).circuit for _ in range(3)]
+    import yaml
+    from pneumatic_suspension.circuit_config import build_circuit
+    raw = yaml.safe_load(path.read_text())
+    raw['circuit']['connectors']['levelling_1L']['dead_band_m'] = 0.001
+    cars[2] = build_circuit(raw['circuit']).circuit
+    inputs = np.tile([0.004, 0.0] * 4, (3, 1))           # 4 mm low: only car 2 relevels
+    batch = BatchStepper(cars)
+    singles = [FixedStepStepper(c, c.initial_state(inputs[0])) for c in cars]
+    batch.states = np.array([s.x for s in singles])
+    for _ in range(200):
+        batch.advance(1e-3, inputs, inputs)
+        for i, single in enumerate(singles):
+            single.advance(1e-3, inputs[i], inputs[i])
+    assert batch.states == pytest.approx(np.array([s.x for s in singles]), rel=1e-12)
+    opening = cars[0].state_names.index('levelling_1L_opening')
+    assert batch.states[0, opening] == 0.0 < batch.states[2, opening]
+
+
+def test_a_batch_refuses_mixed_topologies_and_wrong_inputs():
+    with pytest.raises(ValueError, match='topology'):
+        BatchStepper([load_model(), load_circuit(find_config_file('car.yaml')).circuit])
+    batch = BatchStepper([load_model(), load_model()])
+    with pytest.raises(ValueError, match='instances x inputs'):
+        batch.advance(1e-3, np.zeros((3, 2)))
+    with pytest.raises(ValueError, match='must be > 0'):
+        batch.advance(0.0, np.zeros((2, 2)))
