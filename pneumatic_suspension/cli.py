@@ -428,6 +428,87 @@ def command_graph(args) -> int:
     return 0
 
 
+def _number_list(text: str, option: str, low: float, high: float, unit: str) -> list:
+    """``0.1,0.3,1`` or ``0.1:10:9`` (nine log-spaced values): finite numbers in range."""
+    try:
+        if text.count(':') == 2:
+            first, last, count = text.split(':')
+            if int(count) < 1 or float(first) <= 0.0 or float(last) <= 0.0:
+                raise ValueError
+            first, last, count = float(first), float(last), int(count)
+            values = [first * (last / first) ** (k / max(count - 1, 1)) for k in range(count)]
+        else:
+            values = [float(v) for v in text.split(',') if v.strip()]
+    except ValueError:
+        values = []
+    if not values or not all(math.isfinite(v) and low <= v <= high for v in values):
+        raise ConfigError(f'{option} {text!r}: expected numbers in [{low:g}, {high:g}] {unit}, '
+                          'comma-separated (0.1,0.3,1) or first:last:count, log-spaced '
+                          '(0.1:10:9)')
+    return [float(v) for v in values]
+
+
+def _varied(assignments) -> dict:
+    """``--vary KEY=V1,V2`` -> ``{key: [values]}``, each key of the schema, each value number."""
+    varied = {}
+    known = {key.path for key in SCHEMA}
+    for text in assignments:
+        key, _, values = text.partition('=')
+        key = key.strip()
+        if key not in known or key == 'model':
+            raise ConfigError(f'--vary {text!r}: {key!r} is not a configuration key '
+                              '(pneumatic-suspension keys lists them; --model sweeps models)')
+        varied[key] = _number_list(values, f'--vary {key}', -math.inf, math.inf, '')
+    return varied
+
+
+def command_sweep(args) -> int:
+    from .sweep import grid, run_sweep, steps_per_period
+    raw, overrides, base = _configuration(args)
+    if 'circuit' in raw:
+        raise ConfigError('--config: sweep takes a one-airspring configuration (Table 1 '
+                          'style); a circuit\'s characterisation is not there yet')
+    names = _model_names(args.model) if args.model else [base['model']]
+    frequencies = _number_list(args.frequencies, '--frequencies', 1e-4, 1e3, 'Hz')
+    amplitudes = _number_list(args.amplitudes, '--amplitudes', 1e-6, 1.0, 'm')
+    varied = _varied(args.vary)
+    points = grid(names, frequencies, amplitudes, varied)
+    # Every point's configuration and excitation, checked before the first step.
+    for point in points:
+        model = build_model(validate(raw, {**overrides, 'model': point.model,
+                                           **dict(point.values)}))
+        _check_amplitude(model, point.amplitude_m)
+    steps = sum(args.cycles * steps_per_period(f, args.step) for f in frequencies) * len(names)
+    if steps > MAX_STEPS:
+        raise ConfigError(f'{steps:.3g} steps: more than {MAX_STEPS:.0e}; fewer --cycles or '
+                          'a higher lowest frequency')
+    _make_directory(args.out_dir, '--out-dir')
+    print(f'sweep: {len(points)} points, {steps:.3g} steps', file=sys.stderr)
+    results = run_sweep(raw, points, args.cycles, args.step, overrides,
+                        progress=_progress_printer('sweep', args.quiet))
+    csv_path = args.out_dir / 'sweep.csv'
+    columns = list(results[0].row)
+    with open(csv_path, 'w', newline='', encoding='utf-8') as stream:
+        writer = csv.DictWriter(stream, fieldnames=columns)
+        writer.writeheader()
+        for result in results:
+            writer.writerow({k: ('' if v is None else v) for k, v in result.row.items()})
+    written = [csv_path]
+    if not args.no_plots:
+        from .plotting import plot_sweep
+        written += plot_sweep(results, list(varied), args.out_dir)
+    print(f'{"model":28s} {"f [Hz]":>8s} {"A [mm]":>7s} {"k_dyn [kN/m]":>12s} '
+          f'{"loss [deg]":>10s}')
+    for result in results:
+        row = result.row
+        print(f'{row["model"]:28s} {row["frequency_Hz"]:8.3g} {row["amplitude_m"] * 1e3:7.3g} '
+              f'{_cell(row["dynamic_stiffness_N_m"], 1e3, 12, 1)} '
+              f'{_cell(row["loss_angle_deg"], 1.0, 10, 2)}'
+              + ''.join(f' {k}={row[k]:g}' for k in varied))
+    print('wrote ' + ', '.join(map(str, written)))
+    return 0
+
+
 def command_replay(args) -> int:
     from .replay import replay
     if args.out.exists():
@@ -525,6 +606,37 @@ def build_parser() -> argparse.ArgumentParser:
                      help='write the last-cycle summary per model as JSON')
     _add_output_options(sim, 'the PNG figures')
     sim.set_defaults(run=command_simulate)
+
+    sweep = commands.add_parser(
+        'sweep', help='frequency characterisation: dynamic stiffness and loss angle over a grid',
+        description='Drive the airspring with A sin(2 pi f t) at every frequency, amplitude '
+                    'and combination of --vary values, for --cycles periods, and report the '
+                    'last one: dynamic stiffness and loss angle (the first harmonic of the force '
+                    'over the crushing), force amplitude, peak pressures and flow, the '
+                    'force-displacement loop. The points of one frequency are stepped together '
+                    'on both cores. Writes sweep.csv, sweep.png and loops.png into --out-dir.')
+    _add_config_options(sweep)
+    sweep.add_argument('--model', metavar='NAME|all',
+                       help='model(s), comma-separated: ' + ', '.join(MODEL_NAMES)
+                            + '; all = the four pipe models (default: the configuration\'s)')
+    sweep.add_argument('--frequencies', default='0.1,0.3,1,3,10', metavar='HZ,...',
+                       help='excitation frequencies [Hz], comma-separated, or first:last:count '
+                            'log-spaced (default 0.1,0.3,1,3,10)')
+    sweep.add_argument('--amplitudes', default='0.005', metavar='M,...',
+                       help='crushing amplitudes [m], comma-separated (default 0.005)')
+    sweep.add_argument('--vary', action='append', default=[], metavar='KEY=V1,V2,...',
+                       help='a configuration key and its values, e.g. '
+                            '--vary pipe.diameter_m=0.012,0.018,0.025 (repeatable: the grid '
+                            'of all combinations); the key\'s unit is in its name')
+    sweep.add_argument('--cycles', type=_number(2, 10_000, integer=True), default=5,
+                       metavar='N', help='periods per point (default 5); the last is reported')
+    sweep.add_argument('--step', type=_number(0.0, 0.01, 's', low_open=True), default=1e-3,
+                       metavar='S', help='largest integration step [s] (default 0.001); a '
+                                         'period is at least 200 steps')
+    sweep.add_argument('--out-dir', type=Path, default=Path('out/sweep'), metavar='DIR',
+                       help='directory for sweep.csv and the figures (default out/sweep)')
+    _add_output_options(sweep, 'the figures')
+    sweep.set_defaults(run=command_sweep)
 
     steady = commands.add_parser(
         'steady', help='steady flow of one pipe against the pressure ratio (the paper\'s Fig. 6)',

@@ -142,3 +142,65 @@ def plot_bag(bag: Path, path: Path, title: str) -> Path:
     axes[1].legend(loc='upper right')
     labels = ('crushing [mm]', 'pressure [bar]', 'pipe mass flow [kg/s]', 'bellow force [kN]')
     return _finish(fig, axes, labels, 'time from the first message [s]', title, path)
+
+
+def _curve_label(row: dict, varied: Sequence[str], several_amplitudes: bool,
+                 several_models: bool) -> str:
+    parts = [row['model']] if several_models else []
+    if several_amplitudes:
+        parts.append(f'{row["amplitude_m"] * 1e3:g} mm')
+    parts += [f'{key} = {row[key]:g}' for key in varied]
+    return ', '.join(parts) or row['model']
+
+
+def plot_sweep(results, varied: Sequence[str], directory: Path) -> list:
+    """``sweep.png`` (stiffness and loss angle against frequency, a curve per model, amplitude
+    and varied value) and ``loops.png`` (the force-displacement loops, a panel per frequency)."""
+    plt = _pyplot()
+    rows = [r.row for r in results]
+    several_amplitudes = len({r['amplitude_m'] for r in rows}) > 1
+    several_models = len({r['model'] for r in rows}) > 1
+    curves = {}
+    for result in results:
+        label = _curve_label(result.row, varied, several_amplitudes, several_models)
+        curves.setdefault(label, []).append(result)
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(8, 7), sharex=True)
+    for label, members in curves.items():
+        members = sorted(members, key=lambda r: r.row['frequency_Hz'])
+        f = [m.row['frequency_Hz'] for m in members]
+        top.plot(f, [m.row['dynamic_stiffness_N_m'] / 1e3 for m in members], 'o-', label=label)
+        bottom.plot(f, [m.row['loss_angle_deg'] for m in members], 'o-', label=label)
+    top.set_ylabel('dynamic stiffness [kN/m]')
+    bottom.set_ylabel('loss angle [deg]')
+    bottom.set_xlabel('frequency [Hz]')
+    for ax in (top, bottom):
+        ax.set_xscale('log')
+        ax.grid(True, which='both', alpha=0.3)
+    top.legend(fontsize='small')
+    top.set_title('Frequency characterisation: first harmonic of the force over the crushing')
+    fig.tight_layout()
+    paths = [directory / 'sweep.png']
+    fig.savefig(paths[0], dpi=110)
+    plt.close(fig)
+    frequencies = sorted({r['frequency_Hz'] for r in rows})
+    columns = min(len(frequencies), 3)
+    lines = (len(frequencies) + columns - 1) // columns
+    fig, axes = plt.subplots(lines, columns, figsize=(4.5 * columns, 3.6 * lines),
+                             squeeze=False)
+    for ax, frequency in zip(axes.flat, frequencies):
+        for label, members in curves.items():
+            for m in members:
+                if m.row['frequency_Hz'] == frequency:
+                    ax.plot(m.crushing_m * 1e3, m.force_N / 1e3, label=label)
+        ax.set_title(f'{frequency:g} Hz', fontsize='medium')
+        ax.set_xlabel('crushing [mm]')
+        ax.set_ylabel('force [kN]')
+        ax.grid(True, alpha=0.3)
+    for ax in list(axes.flat)[len(frequencies):]:
+        ax.axis('off')
+    axes.flat[0].legend(fontsize='x-small')
+    fig.tight_layout()
+    paths.append(directory / 'loops.png')
+    fig.savefig(paths[1], dpi=110)
+    plt.close(fig)
+    return paths

@@ -1,0 +1,166 @@
+"""Frequency characterisation: a grid of excitations and configurations, as test benches report.
+
+A sweep is a grid over the excitation frequency, its amplitude and any
+configuration keys (``pipe.diameter_m = 0.012, 0.018, 0.025``), for one or
+several of the paper's models. Each point is the airspring driven by
+``z = A sin(2 pi f t)`` for some cycles; its last cycle gives the dynamic
+stiffness and the loss angle (the first harmonic of the force over the
+crushing, :func:`~.simulation.first_harmonic_ratio`), the force amplitude,
+the peak pressures and flow, and the force-displacement loop.
+
+The points of one model and one frequency share a duration and a step:
+they are stepped together (:class:`~.physics.batch.BatchStepper`, both
+cores), each with its own configuration and amplitude. The last cycle is
+sampled at :data:`LOOP_SAMPLES` points for the outputs.
+"""
+from dataclasses import dataclass, field
+import itertools
+import math
+from typing import Callable, Optional, Sequence
+
+import numpy as np
+
+from .config import build_model, validate
+from .physics.batch import BatchStepper
+from .simulation import first_harmonic_ratio
+
+#: Points of the last cycle at which the outputs are computed (the loop and its harmonic),
+#: evenly; a period is a whole multiple of them in steps.
+LOOP_SAMPLES = 200
+
+
+@dataclass(frozen=True)
+class SweepPoint:
+    """One point of the grid: a model, an excitation, the varied keys' values."""
+
+    model: str
+    frequency_Hz: float
+    amplitude_m: float
+    values: tuple = ()          # (key, value) of every varied key
+
+
+@dataclass
+class PointResult:
+    """A point's last cycle: the table's row and the loop."""
+
+    point: SweepPoint
+    row: dict
+    crushing_m: np.ndarray = field(repr=False)
+    force_N: np.ndarray = field(repr=False)
+
+
+def grid(models: Sequence[str], frequencies: Sequence[float], amplitudes: Sequence[float],
+         varied: Optional[dict] = None) -> list:
+    """Every combination, models outermost: a list of :class:`SweepPoint`."""
+    varied = varied or {}
+    keys = list(varied)
+    combinations = list(itertools.product(*(varied[k] for k in keys))) or [()]
+    return [SweepPoint(model, float(f), float(a), tuple(zip(keys, values)))
+            for model in models for f in frequencies for a in amplitudes
+            for values in combinations]
+
+
+def steps_per_period(frequency_Hz: float, step_s: float) -> int:
+    """Steps a period at ``frequency_Hz``: a multiple of :data:`LOOP_SAMPLES`, none longer
+    than ``step_s`` [s].
+
+    >>> steps_per_period(0.3, 1e-3), steps_per_period(10.0, 1e-3), steps_per_period(200.0, 1e-3)
+    (3400, 200, 200)
+    """
+    return LOOP_SAMPLES * max(math.ceil(1.0 / (frequency_Hz * step_s * LOOP_SAMPLES) - 1e-9), 1)
+
+
+def _groups(points: Sequence[SweepPoint]) -> dict:
+    """The points of one model and one frequency, which step together."""
+    groups = {}
+    for index, point in enumerate(points):
+        groups.setdefault((point.model, point.frequency_Hz), []).append(index)
+    return groups
+
+
+def run_sweep(raw: dict, points: Sequence[SweepPoint], cycles: int, step_s: float,
+              overrides: Optional[dict] = None,
+              progress: Optional[Callable[[float], None]] = None) -> list:
+    """Every point's :class:`PointResult`, in the order of ``points``.
+
+    ``raw`` is the configuration (Table 1 style) and ``overrides`` its flat
+    changes common to every point (``{'pipe.length_m': 2.0}``); each point's
+    values change them further.
+    """
+    results = [None] * len(points)
+    groups = _groups(points)
+    total_steps = sum(cycles * steps_per_period(f, step_s) for _, f in groups)
+    done = 0
+    for (model_name, frequency), indices in groups.items():
+        members = [points[i] for i in indices]
+        models = [build_model(validate(raw, {**(overrides or {}), 'model': model_name,
+                                             **dict(p.values)})) for p in members]
+        for i, result in zip(indices, _run_group(models, members, cycles, step_s)):
+            results[i] = result
+        done += cycles * steps_per_period(frequency, step_s)
+        if progress:
+            progress(done / total_steps)
+    return results
+
+
+def _run_group(models, points, cycles: int, step_s: float) -> list:
+    """Points of one frequency stepped together; their last cycles sampled and summarised."""
+    frequency = points[0].frequency_Hz
+    per_period = steps_per_period(frequency, step_s)
+    h = 1.0 / (frequency * per_period)
+    amplitudes = np.array([p.amplitude_m for p in points])
+    omega = 2.0 * math.pi * frequency
+
+    def motion(t):
+        inputs = np.empty((len(points), 2))
+        inputs[:, 0] = amplitudes * math.sin(omega * t)
+        inputs[:, 1] = amplitudes * omega * math.cos(omega * t)
+        return inputs
+
+    batch = BatchStepper(models)
+    total = cycles * per_period
+    last_cycle = total - per_period
+    every = per_period // LOOP_SAMPLES
+    samples = []                                     # (t, states) over the last cycle
+    for k in range(total):
+        batch.advance(h, motion(k * h), motion((k + 1) * h))
+        if k + 1 >= last_cycle and (k + 1 - last_cycle) % every == 0:
+            samples.append(((k + 1) * h, batch.states.copy()))
+    return [_summary(model, point, samples, i, motion, 1.0 / frequency, h)
+            for i, (model, point) in enumerate(zip(models, points))]
+
+
+def _summary(model, point: SweepPoint, samples, i: int, motion, period_s: float,
+             step_s: float) -> PointResult:
+    times = np.array([t for t, _ in samples])
+    outputs = [model.outputs(t, states[i], motion(t)[i]) for t, states in samples]
+    crushing = np.array([motion(t)[i, 0] for t in times])
+    force = np.array([out['bellow_force_N'] for out in outputs])
+    stiffness, loss_angle = first_harmonic_ratio(times, crushing, force, period_s)
+    flow_key = next((k for k in outputs[0] if k.endswith('mass_flow_kg_s')), None)
+    row = {'model': point.model, 'frequency_Hz': point.frequency_Hz,
+           'amplitude_m': point.amplitude_m, **dict(point.values),
+           'dynamic_stiffness_N_m': stiffness, 'loss_angle_deg': loss_angle,
+           'force_amplitude_N': float(0.5 * np.ptp(force)),
+           'p_bellow_max_Pa': float(max(out['bellow_pressure_Pa'] for out in outputs)),
+           'p_tank_max_Pa': (float(max(out['tank_pressure_Pa'] for out in outputs))
+                             if 'tank_pressure_Pa' in outputs[0] else None),
+           'peak_mass_flow_kg_s': (float(max(abs(out[flow_key]) for out in outputs))
+                                   if flow_key else None),
+           'step_s': step_s}
+    return PointResult(point, row, crushing, force)
+
+
+def static_stiffness_limits(c: dict) -> tuple:
+    """``(low, high)`` [N/m]: ``n p A_e dV_b/dz / (V_b + V_t)`` and ``n p A_e dV_b/dz / V_b``.
+
+    The small-amplitude stiffness of the airspring with the tank fully
+    connected (slow excitation) and cut off (fast), ``n = gamma`` for
+    adiabatic chambers; ``c`` is a validated configuration (:func:`validate`).
+    """
+    gamma = c['gas.gamma']
+    p0 = c['initial_pressure_Pa']
+    a_e, gradient = c['bellow.effective_area_m2'], c['bellow.volume_gradient_m2']
+    v_b, v_t = c['bellow.volume_m3'], c['tank.volume_m3']
+    product = gamma * p0 * a_e * gradient
+    return product / (v_b + v_t), product / v_b
