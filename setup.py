@@ -31,6 +31,8 @@ setup(
     ],
     extras_require={
         'plots': ['matplotlib>=3.7,<4'],
+        # Sweeps on a Dask cluster (pneumatic-suspension sweep --scheduler).
+        'dask': ['dask[distributed]>=2024.1'],
         # ROS 2 Jazzy from PyPI wheels, for machines without a ROS installation.
         # In a ROS 2 workspace these come from the distribution (package.xml).
         'ros': ['ros-jazzy-rclpy[fastrtps]>=7.1,<8', 'ros-jazzy-std-msgs>=5.3,<6',
@@ -56,6 +58,7 @@ setup(
                              'ros-kilted-ament-cmake-ros-core',
                              'colcon-core>=0.15,<1', 'colcon-ros>=0.4,<1'],
         'test': ['pytest>=7.4,<10', 'hypothesis>=6.80,<7', 'matplotlib>=3.7,<4',
+                 'dask[distributed]>=2024.1',
                  'colcon-core>=0.15,<1', 'colcon-ros>=0.4,<1', 'rosbags>=0.10,<1'],
     },
     zip_safe=True,

@@ -10,6 +10,7 @@ Every command reads the same YAML configuration (Table 1 by default) through
 :func:`pneumatic_suspension.config.load_model`.
 """
 import argparse
+import contextlib
 import csv
 import json
 import math
@@ -462,6 +463,33 @@ def _varied(assignments) -> dict:
     return varied
 
 
+@contextlib.contextmanager
+def _dask_client(args):
+    """A Dask client of --scheduler, of a local cluster of --dask-local-workers processes, or
+    None (the sweep runs here)."""
+    if not (args.scheduler or args.dask_local_workers):
+        yield None
+        return
+    try:
+        from distributed import Client, LocalCluster
+    except ImportError:
+        raise ConfigError('--scheduler and --dask-local-workers need Dask: pip install '
+                          '"pneumatic_suspension[dask]" (dask[distributed])') from None
+    if args.scheduler:
+        try:
+            client = Client(args.scheduler, timeout=30)
+        except (OSError, TimeoutError) as error:
+            raise ConfigError(f'--scheduler {args.scheduler}: no Dask scheduler there '
+                              f'({error})') from None
+        with client:
+            yield client
+        return
+    with LocalCluster(n_workers=args.dask_local_workers, threads_per_worker=1,
+                      processes=True, dashboard_address=None) as cluster, \
+            Client(cluster) as client:
+        yield client
+
+
 def command_sweep(args) -> int:
     from .sweep import grid, run_sweep, steps_per_period
     raw, overrides, base = _configuration(args)
@@ -484,8 +512,9 @@ def command_sweep(args) -> int:
                           'a higher lowest frequency')
     _make_directory(args.out_dir, '--out-dir')
     print(f'sweep: {len(points)} points, {steps:.3g} steps', file=sys.stderr)
-    results = run_sweep(raw, points, args.cycles, args.step, overrides,
-                        progress=_progress_printer('sweep', args.quiet))
+    with _dask_client(args) as client:
+        results = run_sweep(raw, points, args.cycles, args.step, overrides,
+                            progress=_progress_printer('sweep', args.quiet), client=client)
     csv_path = args.out_dir / 'sweep.csv'
     columns = list(results[0].row)
     with open(csv_path, 'w', newline='', encoding='utf-8') as stream:
@@ -633,6 +662,11 @@ def build_parser() -> argparse.ArgumentParser:
     sweep.add_argument('--step', type=_number(0.0, 0.01, 's', low_open=True), default=1e-3,
                        metavar='S', help='largest integration step [s] (default 0.001); a '
                                          'period is at least 200 steps')
+    sweep.add_argument('--scheduler', metavar='ADDRESS',
+                       help='run the points on this Dask scheduler (tcp://host:8786); '
+                            'the same numbers as here')
+    sweep.add_argument('--dask-local-workers', type=_number(1, 256, integer=True),
+                       metavar='N', help='start a local Dask cluster of N processes for it')
     sweep.add_argument('--out-dir', type=Path, default=Path('out/sweep'), metavar='DIR',
                        help='directory for sweep.csv and the figures (default out/sweep)')
     _add_output_options(sweep, 'the figures')

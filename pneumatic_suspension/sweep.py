@@ -80,27 +80,48 @@ def _groups(points: Sequence[SweepPoint]) -> dict:
 
 def run_sweep(raw: dict, points: Sequence[SweepPoint], cycles: int, step_s: float,
               overrides: Optional[dict] = None,
-              progress: Optional[Callable[[float], None]] = None) -> list:
+              progress: Optional[Callable[[float], None]] = None, client=None) -> list:
     """Every point's :class:`PointResult`, in the order of ``points``.
 
     ``raw`` is the configuration (Table 1 style) and ``overrides`` its flat
     changes common to every point (``{'pipe.length_m': 2.0}``); each point's
-    values change them further.
+    values change them further. With a Dask ``client``
+    (``distributed.Client``), each group of points (one model, one
+    frequency) is a task on its cluster; the numbers are the same.
     """
     results = [None] * len(points)
     groups = _groups(points)
     total_steps = sum(cycles * steps_per_period(f, step_s) for _, f in groups)
     done = 0
-    for (model_name, frequency), indices in groups.items():
-        members = [points[i] for i in indices]
-        models = [build_model(validate(raw, {**(overrides or {}), 'model': model_name,
-                                             **dict(p.values)})) for p in members]
-        for i, result in zip(indices, _run_group(models, members, cycles, step_s)):
+
+    def collect(indices, group_results):
+        nonlocal done
+        for i, result in zip(indices, group_results):
             results[i] = result
-        done += cycles * steps_per_period(frequency, step_s)
+        done += cycles * steps_per_period(points[indices[0]].frequency_Hz, step_s)
         if progress:
             progress(done / total_steps)
+
+    if client is None:
+        for indices in groups.values():
+            collect(indices, group_results(raw, overrides, [points[i] for i in indices],
+                                           cycles, step_s))
+        return results
+    from distributed import as_completed
+    futures = {client.submit(group_results, raw, overrides, [points[i] for i in indices],
+                             cycles, step_s, pure=False): indices
+               for indices in groups.values()}
+    for future in as_completed(futures):
+        collect(futures[future], future.result())
     return results
+
+
+def group_results(raw: dict, overrides: Optional[dict], points: Sequence[SweepPoint],
+                  cycles: int, step_s: float) -> list:
+    """The results of points of one model and one frequency (a task of the sweep)."""
+    models = [build_model(validate(raw, {**(overrides or {}), 'model': p.model,
+                                         **dict(p.values)})) for p in points]
+    return _run_group(models, points, cycles, step_s)
 
 
 def _run_group(models, points, cycles: int, step_s: float) -> list:

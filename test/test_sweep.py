@@ -69,3 +69,19 @@ def test_sweep_mistakes_are_one_line(arguments, message, tmp_path, capsys):
     err = capsys.readouterr().err
     assert status == 2 and message in err and 'Traceback' not in err
     assert len(err.strip().splitlines()) == 1
+
+
+def test_a_sweep_on_a_local_dask_cluster_gives_the_same_numbers():
+    """Two worker processes on this machine, the groups of points their tasks."""
+    from distributed import Client, LocalCluster
+    raw = read_config(find_config_file())
+    points = grid(['fanno_differential'], [0.5, 3.0], [0.002],
+                  {'pipe.diameter_m': [0.012, 0.025]})
+    here = run_sweep(raw, points, cycles=2, step_s=1e-3)
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                      dashboard_address=None) as cluster, Client(cluster) as client:
+        fractions = []
+        there = run_sweep(raw, points, cycles=2, step_s=1e-3, client=client,
+                          progress=fractions.append)
+    assert [r.row for r in there] == [r.row for r in here]
+    assert sorted(fractions) == fractions and fractions[-1] == 1.0
