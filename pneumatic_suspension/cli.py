@@ -538,6 +538,66 @@ def command_sweep(args) -> int:
     return 0
 
 
+def command_fit(args) -> int:
+    from .fit import fit_equivalent_mechanical
+    from .sweep import grid, run_sweep
+    raw, overrides, base = _configuration(args)
+    if 'circuit' in raw:
+        raise ConfigError('--config: fit takes a one-airspring configuration (Table 1 style)')
+    model = args.model or base['model']
+    if model not in MODEL_NAMES or model == 'equivalent_mechanical':
+        raise ConfigError(f'--model {model!r}: expected the nonlinear model to fit to, one of '
+                          + ', '.join(n for n in MODEL_NAMES if n != 'equivalent_mechanical'))
+    frequencies = _number_list(args.frequencies, '--frequencies', 1e-4, 1e3, 'Hz')
+    amplitudes = _number_list(args.amplitudes, '--amplitudes', 1e-6, 1.0, 'm')
+    points = grid([model], frequencies, amplitudes)
+    for point in points:
+        _check_amplitude(build_model(validate(raw, {**overrides, 'model': model})),
+                         point.amplitude_m)
+    if args.out.exists() and args.out.is_dir():
+        raise ConfigError(f'--out {args.out}: a directory; give the configuration file to write')
+    _make_directory(args.out.parent, '--out')
+    print(f'fit: the sweep of {model} ({len(points)} points)', file=sys.stderr)
+    sweep = run_sweep(raw, points, args.cycles, args.step, overrides,
+                      progress=_progress_printer('sweep', args.quiet))
+    targets = [(r.row['frequency_Hz'], r.row['amplitude_m'], r.row['dynamic_stiffness_N_m'],
+                r.row['loss_angle_deg']) for r in sweep]
+    if any(t[2] is None or t[3] is None for t in targets):
+        raise ConfigError('the sweep has points without a first harmonic: give amplitudes > 0')
+    print('fit: least squares of the equivalent mechanical model', file=sys.stderr)
+    fit = fit_equivalent_mechanical(raw, targets, args.cycles, args.step, overrides)
+    _write_fitted_configuration(args.out, raw, overrides, fit, model, args)
+    print(f'{"f [Hz]":>8s} {"A [mm]":>7s} {"k target":>10s} {"k fit":>10s} '
+          f'{"loss target":>11s} {"loss fit":>9s}   (kN/m, deg)')
+    for f, a, k, fk, loss, fl in fit.points:
+        print(f'{f:8.3g} {a * 1e3:7.3g} {k / 1e3:10.1f} {fk / 1e3:10.1f} {loss:11.2f} '
+              f'{fl:9.2f}')
+    print(f'fit error: stiffness {100 * fit.stiffness_rms_error:.2f} % rms, loss angle '
+          f'{fit.loss_angle_rms_error_deg:.2f} deg rms ({fit.evaluations} evaluations)')
+    print(f'wrote {args.out}')
+    return 0
+
+
+def _write_fitted_configuration(path: Path, raw: dict, overrides: dict, fit, model: str,
+                                args) -> None:
+    """The configuration with the fitted equivalent mechanical model, its fit error on top."""
+    import copy
+    fitted = copy.deepcopy(raw)
+    for key, value in overrides.items():          # --set and --pipe-length, kept
+        section, _, name = key.rpartition('.')
+        (fitted.setdefault(section, {}) if section else fitted)[name] = value
+    fitted['model'] = 'equivalent_mechanical'
+    section = fitted.setdefault('equivalent_mechanical', {})
+    for key, value in fit.parameters.items():
+        section[key.split('.', 1)[1]] = float(f'{value:.6g}')
+    header = (f'# The equivalent mechanical model fitted (pneumatic-suspension fit) to a sweep of\n'
+              f'# {model}: frequencies {args.frequencies} Hz, amplitudes {args.amplitudes} m,\n'
+              f'# {args.cycles} cycles each. Fit error: stiffness '
+              f'{100 * fit.stiffness_rms_error:.2f} % rms, loss angle '
+              f'{fit.loss_angle_rms_error_deg:.2f} deg rms.\n')
+    path.write_text(header + yaml.safe_dump(fitted, sort_keys=False), encoding='utf-8')
+
+
 def command_replay(args) -> int:
     from .replay import replay
     if args.out.exists():
@@ -671,6 +731,31 @@ def build_parser() -> argparse.ArgumentParser:
                        help='directory for sweep.csv and the figures (default out/sweep)')
     _add_output_options(sweep, 'the figures')
     sweep.set_defaults(run=command_sweep)
+
+    fit = commands.add_parser(
+        'fit', help='the equivalent mechanical model fitted to a sweep of a nonlinear one',
+        description='Sweep the nonlinear model (a pipe model and its chambers, or the '
+                    'oscillating air mass) over --frequencies and --amplitudes, then fit the '
+                    'Berg-type equivalent mechanical model (k1, k2, M, c; scipy least squares '
+                    'on the dynamic stiffness and loss angle, from its linearisation of the '
+                    'geometry) and write it as a configuration (model: equivalent_mechanical) '
+                    'with the fit error: the linear element a multibody code takes.')
+    _add_config_options(fit)
+    fit.add_argument('--model', metavar='NAME',
+                     help='the nonlinear model to fit to (default: the configuration\'s)')
+    fit.add_argument('--frequencies', default='0.3,1,3,10', metavar='HZ,...',
+                     help='sweep frequencies [Hz] (default 0.3,1,3,10; or first:last:count)')
+    fit.add_argument('--amplitudes', default='0.005', metavar='M,...',
+                     help='sweep amplitudes [m] (default 0.005)')
+    fit.add_argument('--cycles', type=_number(2, 10_000, integer=True), default=3, metavar='N',
+                     help='periods per point (default 3)')
+    fit.add_argument('--step', type=_number(0.0, 0.01, 's', low_open=True), default=1e-3,
+                     metavar='S', help='largest integration step [s] (default 0.001)')
+    fit.add_argument('--out', type=Path, default=Path('out/fit/equivalent_mechanical.yaml'),
+                     metavar='PATH', help='the fitted configuration to write '
+                                          '(default out/fit/equivalent_mechanical.yaml)')
+    fit.add_argument('--quiet', action='store_true', help='no progress output')
+    fit.set_defaults(run=command_fit)
 
     steady = commands.add_parser(
         'steady', help='steady flow of one pipe against the pressure ratio (the paper\'s Fig. 6)',
