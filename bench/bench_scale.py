@@ -6,6 +6,8 @@
   1 ms, beside the same instances each stepped by its own
   ``FixedStepStepper`` in a Python loop: airspring-seconds simulated per wall
   second.
+* Sweep: 200 points (``pneumatic-suspension sweep``'s engine) here and on a local
+  Dask cluster of two worker processes, wall time with compilation.
 * Train: 1, 2, 4, 8 and 16 cars of config/car.yaml in one circuit
   (``cars_in_one_circuit``, no coupling between the cars), one
   ``FixedStepStepper`` at 1 ms under a 10 mm bounce of every airspring:
@@ -101,6 +103,30 @@ def bench_train(repeats: int, steps: int = 500) -> dict:
     return costs
 
 
+def bench_sweep(points_wanted: int = 200) -> dict:
+    """A sweep of 200 points (10 frequencies x 4 amplitudes x 5 pipe diameters), here and on a
+    local Dask cluster of two worker processes: wall time, compilation included (each worker
+    compiles its steppers, as a fresh cluster's must)."""
+    from distributed import Client, LocalCluster
+    from pneumatic_suspension.sweep import grid, run_sweep
+    raw = read_config(find_config_file())
+    frequencies = list(np.geomspace(0.3, 30.0, 10))
+    points = grid(['fanno_differential'], frequencies, [0.002, 0.005, 0.01, 0.02],
+                  {'pipe.diameter_m': [0.012, 0.015, 0.018, 0.022, 0.025]})
+    assert len(points) == points_wanted
+    started = time.perf_counter()
+    here = run_sweep(raw, points, 3, STEP_S)
+    local_s = time.perf_counter() - started
+    started = time.perf_counter()
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                      dashboard_address=None) as cluster, Client(cluster) as client:
+        there = run_sweep(raw, points, 3, STEP_S, client=client)
+    dask_s = time.perf_counter() - started
+    same = [r.row for r in here] == [r.row for r in there]
+    return {'points': len(points), 'local_s': local_s, 'dask_local_2_workers_s': dask_s,
+            'same_results': same}
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     parser.add_argument('--instances', type=int, default=256, help='airsprings in the batch')
@@ -116,7 +142,11 @@ def main(argv=None) -> int:
           f'{batch["batch_airspring_s_per_s"]:.0f} airspring-s per s; the same stepped one by '
           f'one in Python: {batch["single_loop_airspring_s_per_s"]:.0f}', flush=True)
     train = bench_train(args.repeats)
-    result = {'machine': info, **batch, 'train_cost_per_step_us': train}
+    sweep = bench_sweep()
+    print(f'sweep of {sweep["points"]} points: {sweep["local_s"]:.1f} s here, '
+          f'{sweep["dask_local_2_workers_s"]:.1f} s on a local Dask cluster of 2 workers '
+          f'(the same results: {sweep["same_results"]})')
+    result = {'machine': info, **batch, 'train_cost_per_step_us': train, 'sweep': sweep}
     args.json.parent.mkdir(parents=True, exist_ok=True)
     args.json.write_text(json.dumps(result, indent=2) + '\n')
     print(f'wrote {args.json}')
