@@ -6,6 +6,8 @@
   1 ms, beside the same instances each stepped by its own
   ``FixedStepStepper`` in a Python loop: airspring-seconds simulated per wall
   second.
+* The train node: config/train.yaml (eight cars joined by the main pipe, 32
+  airsprings) in the model node at 1 kHz, timer mode, beside an empty timer.
 * Sweep: 200 points (``pneumatic-suspension sweep``'s engine) here and on a local
   Dask cluster of two worker processes, wall time with compilation.
 * Train: 1, 2, 4, 8 and 16 cars of config/car.yaml in one circuit
@@ -132,6 +134,8 @@ def main(argv=None) -> int:
     parser.add_argument('--instances', type=int, default=256, help='airsprings in the batch')
     parser.add_argument('--seconds', type=float, default=1.0, help='simulated time [s]')
     parser.add_argument('--repeats', type=int, default=3, help='runs per timing; the best kept')
+    parser.add_argument('--seconds-node', type=float, default=5.0,
+                        help='the train node\'s timer run [s]')
     parser.add_argument('--json', type=Path, default=Path('out/bench_scale.json'))
     args = parser.parse_args(argv)
     info = machine()
@@ -142,11 +146,21 @@ def main(argv=None) -> int:
           f'{batch["batch_airspring_s_per_s"]:.0f} airspring-s per s; the same stepped one by '
           f'one in Python: {batch["single_loop_airspring_s_per_s"]:.0f}', flush=True)
     train = bench_train(args.repeats)
+    from bench_nodes import bench_timers
+    node = bench_timers(args.seconds_node, {'config_file': str(find_config_file('train.yaml'))})
+    for name, r in node.items():
+        print(f'{name + (" (train.yaml)" if name == "model_node" else ""):24s} '
+              f'{r["ticks_per_s"]:7.1f} ticks/s'
+              + (f', {r["steps_per_s"]:.0f} steps/s' if r['steps_per_s'] else '')
+              + f', p50 {r["jitter_ms"]["p50"]:.3f} ms, p99 {r["jitter_ms"]["p99"]:.3f} ms, max '
+              f'{r["jitter_ms"]["max"]:.3f} ms, CPU {r["cpu_percent"]:.0f} %'
+              + (f', overruns {r["overruns"]}' if 'overruns' in r else ''), flush=True)
     sweep = bench_sweep()
     print(f'sweep of {sweep["points"]} points: {sweep["local_s"]:.1f} s here, '
           f'{sweep["dask_local_2_workers_s"]:.1f} s on a local Dask cluster of 2 workers '
           f'(the same results: {sweep["same_results"]})')
-    result = {'machine': info, **batch, 'train_cost_per_step_us': train, 'sweep': sweep}
+    result = {'machine': info, **batch, 'train_cost_per_step_us': train,
+              'train_node_1kHz': node, 'sweep': sweep}
     args.json.parent.mkdir(parents=True, exist_ok=True)
     args.json.write_text(json.dumps(result, indent=2) + '\n')
     print(f'wrote {args.json}')

@@ -25,6 +25,7 @@ order is the order of the input pairs ``(z, z_dot)``. Today's one-airspring
 files (Table 1) are the same circuit, built by :mod:`.config`.
 """
 from dataclasses import dataclass, replace
+from pathlib import Path
 from typing import Mapping
 
 from .config import (FRICTION_MODELS, ConfigError, Key, _between, _positive, read_config)
@@ -404,4 +405,59 @@ def cars_in_one_circuit(cars: Mapping) -> dict:
         for airspring, bellow in _section(raw, 'airsprings').items():
             joined['airsprings'][f'{car}.{airspring}'] = f'{car}.{bellow}'
     joined['initial_pressure_Pa'] = 5.0e5        # unused: every chamber has its own
+    return joined
+
+
+#: The keys of a train's main pipe besides those of its connector kind.
+_MAIN_PIPE_KEYS = ('chamber', 'kind')
+
+
+def train_circuit(train: Mapping, directory: Path) -> dict:
+    """The ``circuit:`` mapping of a ``train:`` configuration (a file's, relative to ``directory``).
+
+        train:
+          cars: {car1: car.yaml, car2: car.yaml}     # circuit files, relative to this one
+          main_pipe:                                 # optional: joins consecutive cars
+            chamber: main_reservoir                  # the chamber of each car it joins
+            kind: fanno_differential                 # a connector kind (default this one)
+            length_m: 25.0
+            diameter_m: 0.025
+
+    The cars side by side (:func:`cars_in_one_circuit`), and for each pair
+    of consecutive cars a connector ``main_pipe_<a>_<b>`` of the main
+    pipe's kind and keys from one car's ``chamber`` to the next's.
+    """
+    if not isinstance(train, Mapping):
+        raise ConfigError('train: expected a mapping (cars, main_pipe)')
+    unknown = sorted(set(train) - {'cars', 'main_pipe'})
+    if unknown:
+        raise ConfigError(f'train.{unknown[0]}: unknown key (cars, main_pipe)')
+    cars = train.get('cars')
+    if not isinstance(cars, Mapping) or not cars:
+        raise ConfigError('train.cars: expected a mapping of car names to circuit files')
+    circuits = {}
+    for name, file in cars.items():
+        if not isinstance(file, str):
+            raise ConfigError(f'train.cars.{name}: expected the path of a circuit file')
+        raw = read_config(Path(directory) / file)
+        if set(raw) != {'circuit'}:
+            raise ConfigError(f'train.cars.{name}: {file} is not a circuit configuration')
+        circuits[str(name)] = raw['circuit']
+    joined = cars_in_one_circuit(circuits)
+    pipe = train.get('main_pipe')
+    if pipe is None:
+        return joined
+    if not isinstance(pipe, Mapping) or 'chamber' not in pipe:
+        raise ConfigError('train.main_pipe: expected a mapping with chamber (the chamber of '
+                          'each car it joins), kind and the kind\'s keys')
+    names = list(circuits)
+    for first, second in zip(names, names[1:]):
+        for car in (first, second):
+            if f'{car}.{pipe["chamber"]}' not in joined['chambers']:
+                raise ConfigError(f'train.main_pipe.chamber: {pipe["chamber"]!r} is not a '
+                                  f'chamber of {car}')
+        joined['connectors'][f'main_pipe_{first}_{second}'] = {
+            'kind': pipe.get('kind', 'fanno_differential'),
+            **{k: v for k, v in pipe.items() if k not in _MAIN_PIPE_KEYS},
+            'from': f'{first}.{pipe["chamber"]}', 'to': f'{second}.{pipe["chamber"]}'}
     return joined

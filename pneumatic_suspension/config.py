@@ -271,6 +271,11 @@ def read_config(path: Optional[os.PathLike] = None) -> dict:
                           '--config takes a YAML file') from None
     if not isinstance(raw, Mapping):
         raise ConfigError(f'{path}: expected a mapping of keys, got {type(raw).__name__}')
+    if 'train' in raw:           # a train is the circuit of its cars (circuit_config.py)
+        from .circuit_config import train_circuit
+        if set(raw) != {'train'}:
+            raise ConfigError(f'{path}: a train configuration has one top-level key, train')
+        return {'circuit': train_circuit(raw['train'], path.parent)}
     return raw
 
 

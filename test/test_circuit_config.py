@@ -164,3 +164,46 @@ def test_commands_for_one_airspring_say_so_for_a_circuit(command, capsys):
     from pneumatic_suspension.cli import main
     assert main([*command, '--config', str(find_config_file('car.yaml'))]) == 2
     assert '`pneumatic-suspension simulate` runs it' in capsys.readouterr().err
+
+
+# -- a train: cars side by side, joined by the main pipe -----------------------------------
+def test_the_shipped_train_is_eight_cars_joined_by_the_main_pipe():
+    from pneumatic_suspension.config import find_config_file, read_config
+    vehicle = build_circuit(read_config(find_config_file('train.yaml'))['circuit'])
+    assert len(vehicle.airspring_names) == 32 and vehicle.airspring_names[4] == 'car2.1L'
+    names = [c.name for c in vehicle.circuit.connectors]
+    assert [n for n in names if n.startswith('main_pipe')] == [
+        f'main_pipe_car{k}_car{k + 1}' for k in range(1, 8)]
+    pipe = vehicle.circuit.connectors[names.index('main_pipe_car3_car4')]
+    chambers = [c.name for c in vehicle.circuit.chambers]
+    assert (chambers[pipe.upstream], chambers[pipe.downstream]) == (
+        'car3.main_reservoir', 'car4.main_reservoir')
+    # At rest as the car is: nothing moves.
+    circuit = vehicle.circuit
+    rest = np.zeros(circuit.input_size)
+    assert np.max(np.abs(circuit.rhs(0.0, circuit.initial_state(rest), rest))) == 0.0
+
+
+@pytest.mark.parametrize('train, message', [
+    ({'cars': {}}, 'train.cars: expected a mapping of car names to circuit files'),
+    ({'cars': {'car1': 'car.yaml'}, 'locomotive': 1}, 'train.locomotive: unknown key'),
+    ({'cars': {'car1': 'nowhere.yaml'}}, 'nowhere.yaml: cannot read it'),
+    ({'cars': {'car1': 'paper_table1.yaml'}}, 'is not a circuit configuration'),
+    ({'cars': {'car1': 'car.yaml', 'car2': 'car.yaml'},
+      'main_pipe': {'chamber': 'boiler', 'length_m': 1.0, 'diameter_m': 0.02}},
+     "train.main_pipe.chamber: 'boiler' is not a chamber of car1"),
+    ({'cars': {'car1': 'car.yaml', 'car2': 'car.yaml'},
+      'main_pipe': {'chamber': 'main_reservoir', 'length_m': -1.0, 'diameter_m': 0.02}},
+     'connectors.main_pipe_car1_car2.length_m = -1.0'),
+])
+def test_every_train_mistake_names_its_key(tmp_path, train, message):
+    import shutil
+    import yaml
+    from pneumatic_suspension.config import find_config_file, read_config
+    for name in ('car.yaml', 'paper_table1.yaml'):
+        shutil.copy(find_config_file(name), tmp_path / name)
+    path = tmp_path / 'train.yaml'
+    path.write_text(yaml.safe_dump({'train': train}))
+    with pytest.raises(ConfigError) as error:
+        build_circuit(read_config(path)['circuit'])
+    assert message in str(error.value)

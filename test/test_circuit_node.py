@@ -175,3 +175,22 @@ def test_connector_parameters_given_at_start_up_are_the_circuit_s(ros):
     assert valve.parameters[LEVELLING_ROW.index('dead_band')] == 0.012
     dpv = next(c for c in node.airspring.model.connectors if c.name == 'dpv_1')
     assert dpv.parameters[5] == 2.0e5                   # ORIFICE_ROW opening_start
+
+
+def test_the_train_in_one_node(ros):
+    """config/train.yaml: eight cars, 32 airsprings in one JointState, one message out a step."""
+    train = find_config_file('train.yaml')
+    node = ros.add(PneumaticModelNode, parameter_overrides=[
+        Parameter('lockstep', value=True), Parameter('config_file', value=str(train))])
+    harness = CircuitHarness(ros, node)
+    names = [f'car{car}.{a}' for car in range(1, 9) for a in AIRSPRINGS]
+    for k in range(3):
+        z = [0.002 * (k + 1) * (1 if i % 2 else -1) for i in range(32)]
+        harness.send(k * 1e-3, names=names, motion=(z, [0.0] * 32))
+        ros.spin_until(lambda: len(harness.states) == k + 1 and len(harness.forces) == k + 1,
+                       f'the answer to sample {k}')
+    last = harness.states[-1]
+    assert list(last.airspring_names) == names and len(last.force_n) == 32
+    assert 'main_pipe_car4_car5' in last.connector_names
+    assert list(harness.forces[-1].effort) == list(last.force_n)
+    assert node.has_parameter('connectors.car5.levelling_2R.dead_band_m')
