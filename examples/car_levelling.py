@@ -47,6 +47,7 @@ from pneumatic_suspension.circuit_config import load_circuit
 from pneumatic_suspension.config import ConfigError, find_config_file
 from pneumatic_suspension.nodes.pneumatic_model_node import PneumaticModelNode
 from pneumatic_suspension.nodes.ros_common import CONTRACT, qos_of
+from pneumatic_suspension.physics.connectors import DEAD_BAND, LevellingValve
 from pneumatic_suspension.realtime import interleaved
 
 GRAVITY = 9.81                                  # [m/s^2]
@@ -110,11 +111,15 @@ class LockstepModel:
 
     def __init__(self, context, namespace: str, config: Path, rate_hz: float):
         self.executor = SingleThreadedExecutor(context=context)
-        self.model = PneumaticModelNode(namespace=namespace, context=context,
-                                        parameter_overrides=[
-                                            Parameter('lockstep', value=True),
-                                            Parameter('config_file', value=str(config)),
-                                            Parameter('rate_hz', value=rate_hz)])
+        try:
+            self.model = PneumaticModelNode(namespace=namespace, context=context,
+                                            parameter_overrides=[
+                                                Parameter('lockstep', value=True),
+                                                Parameter('config_file', value=str(config)),
+                                                Parameter('rate_hz', value=rate_hz)])
+        except BaseException:
+            self.executor.shutdown()
+            raise
         self.master = rclpy.create_node('car_body', namespace=namespace, context=context)
         qos = qos_of(CONTRACT.topics['bellow_displacement'])
         self.displacement = self.master.create_publisher(JointState, 'bellow_displacement', qos)
@@ -163,9 +168,20 @@ def burst_config(directory: Path, base: Path) -> Path:
     return path
 
 
+def checked_vehicle(config: Path):
+    """The car of ``config``: four airsprings named as this body's, levelling valves."""
+    vehicle = load_circuit(config)
+    if tuple(vehicle.airspring_names) != AIRSPRINGS:
+        raise ConfigError(f'{config}: airsprings {list(vehicle.airspring_names)}; this body '
+                          f'stands on {list(AIRSPRINGS)} (config/car.yaml\'s)')
+    if not any(isinstance(c, LevellingValve) for c in vehicle.circuit.connectors):
+        raise ConfigError(f'{config}: no levelling valve to relevel the car')
+    return vehicle
+
+
 def run(context, name: str, config: Path, args) -> dict:
     """One scenario: the body and the circuit over ``args.duration_s``; the time series."""
-    vehicle = load_circuit(config)
+    vehicle = checked_vehicle(config)
     circuit = vehicle.circuit
     static_N = sum(bellow.force(bellow.initial_pressure_Pa or circuit.initial_pressure_Pa,
                                 circuit.atmospheric_pressure_Pa, 0.0)
@@ -212,8 +228,8 @@ def nonfinite_count(series) -> int:
 
 
 def load_step_summary(series) -> dict:
-    valves = [c for c in series['vehicle'].circuit.connectors if c.name.startswith('level')]
-    dead_band = max(float(v.parameters[5]) for v in valves)      # LEVELLING_ROW dead_band
+    valves = [c for c in series['vehicle'].circuit.connectors if isinstance(c, LevellingValve)]
+    dead_band = max(float(v.parameters[DEAD_BAND]) for v in valves)
     last = series['last']
     return {'relevelling_time_s': relevelling_time(series['t'], series['height'], dead_band),
             'dead_band_m': dead_band,

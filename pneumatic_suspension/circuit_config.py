@@ -354,13 +354,19 @@ def load_circuit(path) -> VehicleCircuit:
     return build_circuit(raw['circuit'])
 
 
+#: What the cars of one circuit share: one gas, one atmosphere, one initial temperature.
+_SHARED_KEYS = ('gas_constant_J_kgK', 'gamma', 'atmospheric_pressure_Pa', 'initial_temperature_K')
+
+
 def cars_in_one_circuit(cars: Mapping) -> dict:
     """One ``circuit:`` mapping of several cars' circuits, side by side (a train's cars).
 
     ``cars`` maps a car's name to its ``circuit:`` mapping. Every chamber,
     connector and airspring is renamed ``<car>.<name>`` (``car2.bellow_1L``;
     JointState names ``car2.1L``); what a car's circuit-level keys gave its
-    chambers (their initial pressure, their walls' temperature) they keep.
+    chambers (their initial pressure, their walls' temperature) they keep. The
+    cars must share :data:`_SHARED_KEYS` (one gas, one atmosphere, one initial
+    temperature).
     The cars share no chamber: coupling them (a train's main pipe) is a
     connector between their chambers added to the result.
 
@@ -379,22 +385,26 @@ def cars_in_one_circuit(cars: Mapping) -> dict:
             raise ConfigError(f'{car}: expected a circuit mapping')
         defaults = _checked(_CIRCUIT_KEYS, f'{car}.circuit', {
             k: v for k, v in raw.items() if k not in ('chambers', 'connectors', 'airsprings')})
-        gas = (defaults['gas_constant_J_kgK'], defaults['gamma'],
-               defaults['atmospheric_pressure_Pa'])
+        common = {k: defaults[k] for k in _SHARED_KEYS}
         if shared is None:
-            shared = gas
-            joined.update(zip(('gas_constant_J_kgK', 'gamma', 'atmospheric_pressure_Pa'), gas))
-            joined['initial_temperature_K'] = defaults['initial_temperature_K']
-        elif gas != shared:
-            raise ConfigError(f'{car}: its gas and atmosphere must be the first car\'s '
-                              '(gas_constant_J_kgK, gamma, atmospheric_pressure_Pa)')
+            shared = common
+            joined.update(common)
+        elif common != shared:
+            raise ConfigError(f'{car}: its ' + ', '.join(_SHARED_KEYS) + ' must be the first '
+                              f'car\'s ({shared})')
         for name, values in _section(raw, 'chambers').items():
+            if not isinstance(values, Mapping):
+                raise ConfigError(f'{car}.chambers.{name}: expected a mapping of keys (kind, '
+                                  f'...), got {values!r}')
             values = dict(values)
             if values.get('kind') in ('tank', 'bellow'):
                 values.setdefault('initial_pressure_Pa', defaults['initial_pressure_Pa'])
                 values.setdefault('wall_temperature_K', defaults['initial_temperature_K'])
             joined['chambers'][f'{car}.{name}'] = values
         for name, values in _section(raw, 'connectors').items():
+            if not isinstance(values, Mapping):
+                raise ConfigError(f'{car}.connectors.{name}: expected a mapping of keys (kind, '
+                                  f'from, to, ...), got {values!r}')
             values = dict(values)
             for port in ('from', 'to', 'vent'):
                 if port in values:
@@ -439,9 +449,10 @@ def train_circuit(train: Mapping, directory: Path) -> dict:
     for name, file in cars.items():
         if not isinstance(file, str):
             raise ConfigError(f'train.cars.{name}: expected the path of a circuit file')
-        raw = read_config(Path(directory) / file)
+        raw = read_config(Path(directory) / file, expand_train=False)
         if set(raw) != {'circuit'}:
-            raise ConfigError(f'train.cars.{name}: {file} is not a circuit configuration')
+            raise ConfigError(f'train.cars.{name}: {file} is not a circuit configuration'
+                              + (' (a car cannot be a train)' if 'train' in raw else ''))
         circuits[str(name)] = raw['circuit']
     joined = cars_in_one_circuit(circuits)
     pipe = train.get('main_pipe')

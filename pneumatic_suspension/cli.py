@@ -562,7 +562,7 @@ def command_fit(args) -> int:
                       progress=_progress_printer('sweep', args.quiet))
     targets = [(r.row['frequency_Hz'], r.row['amplitude_m'], r.row['dynamic_stiffness_N_m'],
                 r.row['loss_angle_deg']) for r in sweep]
-    if any(t[2] is None or t[3] is None for t in targets):
+    if not all(math.isfinite(t[2]) and math.isfinite(t[3]) for t in targets):
         raise ConfigError('the sweep has points without a first harmonic: give amplitudes > 0')
     print('fit: least squares of the equivalent mechanical model', file=sys.stderr)
     fit = fit_equivalent_mechanical(raw, targets, args.cycles, args.step, overrides)

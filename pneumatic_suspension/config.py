@@ -256,8 +256,12 @@ def find_config_file(name: str = DEFAULT_CONFIG) -> Path:
     raise FileNotFoundError(f'{name} not found in ' + ', '.join(map(str, candidates)))
 
 
-def read_config(path: Optional[os.PathLike] = None) -> dict:
-    """The nested mapping of a YAML file (Table 1 when ``path`` is None)."""
+def read_config(path: Optional[os.PathLike] = None, expand_train: bool = True) -> dict:
+    """The nested mapping of a YAML file (Table 1 when ``path`` is None).
+
+    A train's file (``train:``) is read as the circuit of its cars
+    (:func:`.circuit_config.train_circuit`), unless ``expand_train`` is false.
+    """
     path = Path(path) if path is not None else find_config_file()
     try:
         with open(path, encoding='utf-8') as stream:
@@ -271,7 +275,7 @@ def read_config(path: Optional[os.PathLike] = None) -> dict:
                           '--config takes a YAML file') from None
     if not isinstance(raw, Mapping):
         raise ConfigError(f'{path}: expected a mapping of keys, got {type(raw).__name__}')
-    if 'train' in raw:           # a train is the circuit of its cars (circuit_config.py)
+    if 'train' in raw and expand_train:     # the circuit of its cars (circuit_config.py)
         from .circuit_config import train_circuit
         if set(raw) != {'train'}:
             raise ConfigError(f'{path}: a train configuration has one top-level key, train')

@@ -82,7 +82,7 @@ def _residuals(curves: np.ndarray, targets) -> np.ndarray:
 
 def fit_equivalent_mechanical(raw: dict, targets: Sequence[tuple], cycles: int = 3,
                               step_s: float = 1e-3, overrides: Optional[dict] = None,
-                              max_iterations: int = 30) -> FitResult:
+                              max_evaluations: int = 30) -> FitResult:
     """Fit :data:`FITTED` to ``targets``: ``(frequency [Hz], amplitude [m], stiffness [N/m],
     loss angle [deg])`` of a sweep of the nonlinear model (:func:`.sweep.run_sweep`)."""
     overrides = dict(overrides or {})
@@ -110,7 +110,7 @@ def fit_equivalent_mechanical(raw: dict, targets: Sequence[tuple], cycles: int =
                                 for j in range(len(x))])
 
     solution = least_squares(residuals, x0, jac=jacobian, bounds=(low, high),
-                             max_nfev=max_iterations, x_scale='jac')
+                             max_nfev=max_evaluations, x_scale='jac')
     fitted = dict(zip(FITTED, np.exp(solution.x).tolist()))
     curves = _curves(raw, overrides, [solution.x], targets, cycles, step_s)[0]
     k_error = (curves[:, 0] - [t[2] for t in targets]) / [t[2] for t in targets]

@@ -118,7 +118,9 @@ def test_connector_must_name_existing_chambers():
 
 # -- the Jacobian ROS2 steps with ----------------------------------------------
 def _car_with_a_burst_in_motion():
-    """config/car.yaml plus an open leak, after 0.2 s of a 20 mm roll-and-pitch motion."""
+    """config/car.yaml plus an open leak, after 0.2 s of a 20 mm roll-and-pitch motion; one
+    levelling valve vents into a reservoir (not a boundary), and the main reservoir is 10 %
+    short of air: the supply feeds it (a boundary's temperature moves the flows)."""
     import yaml
     from pneumatic_suspension.circuit_config import build_circuit
     from pneumatic_suspension.config import find_config_file
@@ -127,6 +129,8 @@ def _car_with_a_burst_in_motion():
     raw['circuit']['connectors']['burst'] = {'kind': 'leak', 'from': 'bellow_1L',
                                              'to': 'atmosphere', 'diameter_m': 0.01,
                                              'open_time_s': 0.0}
+    raw['circuit']['connectors']['levelling_2L']['vent'] = 'reservoir_1R'
+    raw['circuit']['chambers']['main_reservoir']['initial_pressure_Pa'] = 0.9 * 801325.0
     circuit = build_circuit(raw['circuit']).circuit
     signals = [Sine(0.02 * g, 2.0, phase_rad=p) for g, p in zip((1, .5, -.5, .8), (0, .3, 1, 2))]
 

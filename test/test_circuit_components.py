@@ -331,16 +331,17 @@ def test_levelling_valve_partials_are_its_derivatives(crushing, opening):
     valve = LevellingValve('lv', 0, 1, 2, C, B, 0.005, 0.01, 0.5, sensor=0, hysteresis_m=0.003)
     inputs = np.array([crushing, 0.0])
     pressures = (8e5, 300.0, 6e5, 290.0)
-    (fill, f_pr, f_Tr, f_pb, f_o, vent, v_pb, v_Tb, v_o, rate,
-     r_o) = levelling_valve_gradient(valve.parameters, opening, inputs, *pressures, 101325.0)
+    # Venting into a tank (4 bar) rather than the atmosphere: its pressure matters too.
+    (fill, f_pr, f_Tr, f_pb, f_o, vent, v_pb, v_Tb, v_pa, v_o, rate,
+     r_o) = levelling_valve_gradient(valve.parameters, opening, inputs, *pressures, 4e5)
 
-    def rates(opening, p_res, T_res, p_bel, T_bel):
-        return np.array(valve.rates(opening, inputs, p_res, T_res, p_bel, T_bel, 101325.0))
-    values = (opening, *pressures)
+    def rates(opening, p_res, T_res, p_bel, T_bel, p_vent):
+        return np.array(valve.rates(opening, inputs, p_res, T_res, p_bel, T_bel, p_vent))
+    values = (opening, *pressures, 4e5)
     assert (fill, vent, rate) == pytest.approx(tuple(rates(*values)), rel=1e-14)
-    expected = {k: _central(rates, values, k) for k in range(5)}
+    expected = {k: _central(rates, values, k) for k in range(6)}
     assert (f_o, f_pr, f_Tr, f_pb) == pytest.approx(
         (expected[0][0], expected[1][0], expected[2][0], expected[3][0]), rel=1e-5, abs=1e-14)
-    assert (v_o, v_pb, v_Tb) == pytest.approx(
-        (expected[0][1], expected[3][1], expected[4][1]), rel=1e-5, abs=1e-14)
+    assert (v_o, v_pb, v_Tb, v_pa) == pytest.approx(
+        (expected[0][1], expected[3][1], expected[4][1], expected[5][1]), rel=1e-5, abs=1e-14)
     assert r_o == pytest.approx(expected[0][2], rel=1e-5)

@@ -207,3 +207,17 @@ def test_every_train_mistake_names_its_key(tmp_path, train, message):
     with pytest.raises(ConfigError) as error:
         build_circuit(read_config(path)['circuit'])
     assert message in str(error.value)
+
+
+def test_a_train_of_trains_and_a_car_of_nothing_are_one_line(tmp_path):
+    import yaml
+    from pneumatic_suspension.config import read_config
+    (tmp_path / 'self.yaml').write_text(yaml.safe_dump({'train': {'cars': {'a': 'self.yaml'}}}))
+    with pytest.raises(ConfigError, match='a car cannot be a train'):
+        read_config(tmp_path / 'self.yaml')
+    (tmp_path / 'odd.yaml').write_text(yaml.safe_dump({'circuit': {
+        'initial_pressure_Pa': 5.0e5, 'initial_temperature_K': 293.0,
+        'chambers': {'tank_1': 5}, 'connectors': {}}}))
+    (tmp_path / 'train.yaml').write_text(yaml.safe_dump({'train': {'cars': {'a': 'odd.yaml'}}}))
+    with pytest.raises(ConfigError, match='a.chambers.tank_1: expected a mapping'):
+        read_config(tmp_path / 'train.yaml')

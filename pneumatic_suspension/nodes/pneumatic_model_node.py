@@ -169,7 +169,7 @@ class PneumaticModelNode(Node):
         model.check_inputs(position)
         state = (self.airspring.stepper.x if self.binding.keeps_state
                  else model.initial_state(position))
-        trial = FixedStepStepper(model, state)
+        trial = FixedStepStepper(model, state, t0=self.airspring.t)
         trial.advance(self.airspring.step_s, position, position)   # StepError if it cannot
         problem = model.output_problem(model.outputs(trial.t, trial.x, position))
         if problem is not None:

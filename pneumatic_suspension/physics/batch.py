@@ -18,7 +18,7 @@ from numba import njit, prange
 import numpy as np
 
 from .model import Model
-from .steppers import FixedStepStepper, column_colours, compiled_methods
+from .steppers import FixedStepStepper, compiled_methods, jacobian_pattern
 
 
 @lru_cache(maxsize=None)
@@ -109,9 +109,8 @@ class BatchStepper:
         self.substepped = 0
         # The single stepper's Jacobian: the model's kernel, or coloured differences.
         self._jacobian = first.jacobian_kernel
-        pattern = (np.ones((self.states.shape[1],) * 2, dtype=np.bool_)
-                   if self._jacobian is not None else first.jacobian_sparsity)
-        self._colours, self._pattern = column_colours(pattern), pattern
+        self._pattern, self._colours = jacobian_pattern(
+            first, 'model' if self._jacobian is not None else 'sparse')
         self._positive = first.positive_states
         self._batch = compiled_batch(first.kernel, self._jacobian, len(self._stacked))
 
@@ -122,8 +121,10 @@ class BatchStepper:
         if not dt > 0.0:
             raise ValueError(f'step dt={dt!r} s must be > 0')
         inputs = np.ascontiguousarray(inputs, dtype=float)
-        inputs_next = inputs if inputs_next is None else np.ascontiguousarray(inputs_next,
-                                                                              dtype=float)
+        if inputs_next is None:           # the single stepper's first-order hold, every row
+            inputs_next = inputs.copy()
+            inputs_next[:, 0::2] += inputs[:, 1::2] * dt
+        inputs_next = np.ascontiguousarray(inputs_next, dtype=float)
         expected = (len(self.models), self.models[0].input_size)
         if inputs.shape != expected or inputs_next.shape != expected:
             raise ValueError(f'inputs of shapes {inputs.shape} and {inputs_next.shape}, '

@@ -25,6 +25,7 @@ from .chamber import (BOUNDARY_PRESSURE, ROW_LENGTH, WALL_CONDUCTANCE, WALL_TEMP
                       Chamber, chamber_rates, chamber_volume)
 from .gas import P_ATMOSPHERIC, PerfectGas
 from .model import Model
+from .steppers import difference_step
 from .connectors import (LEVELLING_VALVE, ORIFICE, ROW_SIZE, TABLE_KNOTS, Connector,
                          connector_flow, levelling_valve_gradient, levelling_valve_rates,
                          orifice_family_gradient)
@@ -158,9 +159,9 @@ def connector_gradient(kind, a, b, c, offset, row, t, x, inputs, pressures, d_ab
     state = x[offset] if offset >= 0 else 0.0
     p_a, T_a, p_b, T_b = pressures[a], x[2 * a + 1], pressures[b], x[2 * b + 1]
     if kind == LEVELLING_VALVE:
-        (fill, d_ab[0], d_ab[1], d_ab[2], d_ab[6], vent, d_bc[2], d_bc[3], d_bc[6], rate,
-         d_rate[6]) = levelling_valve_gradient(row, state, inputs, p_a, T_a, p_b, T_b,
-                                               pressures[c])
+        (fill, d_ab[0], d_ab[1], d_ab[2], d_ab[6], vent, d_bc[2], d_bc[3], d_bc[4], d_bc[6],
+         rate, d_rate[6]) = levelling_valve_gradient(row, state, inputs, p_a, T_a, p_b, T_b,
+                                                     pressures[c])
         return fill, vent, rate
     q, d_ab[0], d_ab[1], d_ab[2], d_ab[3] = orifice_family_gradient(kind, row, t, p_a, T_a,
                                                                      p_b, T_b)
@@ -170,9 +171,9 @@ def connector_gradient(kind, a, b, c, offset, row, t, x, inputs, pressures, d_ab
 @kernel
 def flow_sensitivities(q, d_q, cp, T_from, T_to, from_temperature, to_temperature, column,
                        i_from, i_to, d_mass, d_enthalpy):
-    """Book ``d q / d x_column`` of a flow from chamber ``i_from`` to ``i_to`` (-1: a
-    boundary's, left out) into the inflows' sensitivities, with its enthalpy's: that of the
-    chamber it leaves (``from_temperature``: whether ``x_column`` is that chamber's T)."""
+    """Book ``d q / d x_column`` of a flow from chamber ``i_from`` to ``i_to`` into the
+    inflows' sensitivities, with its enthalpy's: that of the chamber it leaves
+    (``from_temperature``, ``to_temperature``: whether ``x_column`` is that chamber's T)."""
     upstream_T, moves_upstream_T = (T_from, from_temperature) if q >= 0.0 else (
         T_to, to_temperature)
     d_h = cp * upstream_T * d_q + (cp * q if moves_upstream_T else 0.0)
@@ -180,12 +181,6 @@ def flow_sensitivities(q, d_q, cp, T_from, T_to, from_temperature, to_temperatur
     d_enthalpy[i_from, column] -= d_h
     d_mass[i_to, column] += d_q
     d_enthalpy[i_to, column] += d_h
-
-
-@kernel
-def _relative_step(value):
-    """The finite-difference step of a state [its unit]."""
-    return 1e-7 * max(abs(value), 1e-6)
 
 
 @kernel
@@ -271,7 +266,7 @@ def circuit_jacobian(t, x, inputs, parameters, jacobian):
             count += 1
         for column in range(count):
             j = columns[column]
-            delta = _relative_step(x[j])
+            delta = difference_step(x[j])
             y[j] = x[j] + delta
             chamber = j // 2 if j < 2 * n else -1
             if chamber >= 0:
@@ -308,7 +303,7 @@ def circuit_jacobian(t, x, inputs, parameters, jacobian):
                                    volume_rates[i], mass_in[i], enthalpy_in[i])
         for own in range(2):
             j = 2 * i + own
-            delta = _relative_step(x[j])
+            delta = difference_step(x[j])
             y[j] = x[j] + delta
             pressure = y[2 * i] * R * y[2 * i + 1] / volumes[i]
             moved = chamber_derivative(chambers, i, cv, y[2 * i], y[2 * i + 1], pressure,
@@ -444,8 +439,10 @@ class PneumaticCircuit(Model):
         connector the states of the chambers at its ports and the connector's own state.
 
         A boundary's states (the net mass it gave, its fixed temperature) are no
-        column: its temperature never changes (its rate is 0, and so is its
-        increment in any step), and nothing depends on its net mass.
+        column: nothing depends on its net mass, and its temperature, which the
+        flows do depend on, never changes (its rate is 0, its row of W the
+        identity's, so its increment is 0 in any step, and its column of W
+        multiplies that zero): the column is irrelevant to the step.
         """
         n = len(self.state_names)
         pattern = np.zeros((n, n), dtype=np.bool_)

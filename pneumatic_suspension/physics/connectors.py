@@ -152,27 +152,28 @@ def orifice_family_gradient(kind, row, t, p_a, T_a, p_b, T_b):
 @kernel
 def levelling_valve_gradient(row, opening, inputs, p_res, T_res, p_bel, T_bel, p_atm):
     """:func:`levelling_valve_rates` and their exact partials: ``(fill, its partials in
-    (p_res, T_res, p_bel, opening), vent, its partials in (p_bel, T_bel, opening), rate,
-    d rate / d opening)``; the atmosphere's pressure is fixed."""
+    (p_res, T_res, p_bel, opening), vent, its partials in (p_bel, T_bel, p_atm, opening),
+    rate, d rate / d opening)``."""
     C, b, rho_ref, T_ref, r_lam = row[0], row[1], row[2], row[3], row[4]
     fill = f_pr = f_Tr = f_pb = f_o = 0.0
-    vent = v_pb = v_Tb = v_o = 0.0
+    vent = v_pb = v_Tb = v_pa = v_o = 0.0
     if opening > 0.0 and p_res > p_bel:
         q, d_in, d_T, d_out = iso6358_forward_gradient(C, b, rho_ref, T_ref, r_lam, p_res,
                                                        T_res, p_bel)
         fill, f_pr, f_Tr, f_pb, f_o = opening * q, opening * d_in, opening * d_T, \
             opening * d_out, q
     elif opening < 0.0 and p_bel > p_atm:
-        q, d_in, d_T, _ = iso6358_forward_gradient(C, b, rho_ref, T_ref, r_lam, p_bel, T_bel,
-                                                   p_atm)
-        vent, v_pb, v_Tb, v_o = -opening * q, -opening * d_in, -opening * d_T, -q
+        q, d_in, d_T, d_out = iso6358_forward_gradient(C, b, rho_ref, T_ref, r_lam, p_bel,
+                                                       T_bel, p_atm)
+        vent, v_pb, v_Tb, v_pa, v_o = (-opening * q, -opening * d_in, -opening * d_T,
+                                       -opening * d_out, -q)
     error = sensed_crushing(row, inputs) - row[SET_CRUSHING]
     tau = row[TIME_CONSTANT]
     command = levelling_command(error, row[DEAD_BAND], row[SPAN], row[HYSTERESIS], opening)
     command_slope = levelling_command_slope(error, row[DEAD_BAND], row[SPAN], row[HYSTERESIS],
                                             opening)
-    return (fill, f_pr, f_Tr, f_pb, f_o, vent, v_pb, v_Tb, v_o, (command - opening) / tau,
-            (command_slope - 1.0) / tau)
+    return (fill, f_pr, f_Tr, f_pb, f_o, vent, v_pb, v_Tb, v_pa, v_o,
+            (command - opening) / tau, (command_slope - 1.0) / tau)
 
 
 def _check_iso6358(name: str, critical_ratio: float, laminar_ratio: float) -> None:

@@ -125,7 +125,9 @@ def _lu_solve(lu, pivots, b):
 def column_colours(pattern: np.ndarray) -> np.ndarray:
     """A colour per column of a sparsity ``pattern`` (rows x columns, booleans), greedily:
     columns of one colour share no row, so one right-hand side perturbed along all of
-    them gives each its Jacobian column (Curtis, Powell & Reid, 1974).
+    them gives each its Jacobian column (Curtis, Powell & Reid, 1974). An empty column
+    (a state left out of the Jacobian) has colour -1: it is never perturbed, for it may
+    still move the others' rows.
 
     Examples
     --------
@@ -134,11 +136,16 @@ def column_colours(pattern: np.ndarray) -> np.ndarray:
     >>> chain = np.eye(4, dtype=bool) | np.eye(4, k=1, dtype=bool) | np.eye(4, k=-1, dtype=bool)
     >>> column_colours(chain)
     array([0, 1, 2, 0])
+    >>> chain[:, 3] = False
+    >>> column_colours(chain)
+    array([ 0,  1,  2, -1])
     """
     pattern = np.asarray(pattern, dtype=bool)
     colours = np.full(pattern.shape[1], -1, dtype=np.int64)
     rows_taken = []                      # per colour, the rows its columns reach
     for j in range(pattern.shape[1]):
+        if not pattern[:, j].any():
+            continue
         for colour, taken in enumerate(rows_taken):
             if not np.any(taken & pattern[:, j]):
                 break
@@ -148,6 +155,12 @@ def column_colours(pattern: np.ndarray) -> np.ndarray:
         colours[j] = colour
         rows_taken[colour] |= pattern[:, j]
     return colours
+
+
+@kernel
+def difference_step(value):
+    """The forward-difference step of a state of this magnitude [its unit]."""
+    return 1e-7 * max(abs(value), 1e-6)
 
 
 def _w_by_differences(rhs):
@@ -160,7 +173,7 @@ def _w_by_differences(rhs):
         n = x.shape[0]
         deltas = np.empty(n)
         for j in range(n):
-            deltas[j] = 1e-7 * max(abs(x[j]), 1e-6)
+            deltas[j] = difference_step(x[j])
         for colour in range(colours.max() + 1):
             shifted = x.copy()
             for j in range(n):
@@ -249,6 +262,16 @@ def compiled_methods(rhs, jacobian=None) -> dict:
     return {'rk4': checked(rk4), 'ros2': checked(ros2)}
 
 
+def jacobian_pattern(model: Model, jacobian: str) -> tuple:
+    """``(pattern, colours)`` a step passes its Jacobian's finite differences: the model's
+    sparsity for ``'sparse'``, dense otherwise (unused by ``'model'``: one colour a column)."""
+    n = len(model.state_names)
+    if jacobian == 'sparse':
+        pattern = model.jacobian_sparsity
+        return pattern, column_colours(pattern)
+    return np.ones((n, n), dtype=np.bool_), np.arange(n, dtype=np.int64)
+
+
 #: Substeps a failed step is retried with, in turn, before it is given up.
 RETRY_SUBSTEPS = (4, 32)
 
@@ -312,12 +335,12 @@ class FixedStepStepper:
         if jacobian not in JACOBIANS:
             raise ValueError(f'jacobian {jacobian!r}: choose one of {", ".join(JACOBIANS)} '
                              'or auto')
+        if jacobian == 'model' and model.jacobian_kernel is None:
+            raise ValueError(f'jacobian \'model\': {model.name} has no Jacobian kernel')
         self.jacobian = jacobian
         compiled = compiled_methods(model.kernel, model.jacobian_kernel
                                     if jacobian == 'model' else None)[method]
-        pattern = model.jacobian_sparsity if jacobian == 'sparse' else np.ones(
-            (len(self.x), len(self.x)), dtype=np.bool_)
-        colours = column_colours(pattern)
+        pattern, colours = jacobian_pattern(model, jacobian)
         positive = model.positive_states
 
         def advance(t, x, inputs, inputs_next, h):
