@@ -194,6 +194,11 @@ def circuit_jacobian(t, x, inputs, parameters, jacobian):
     grows with the number of connectors, not with the square of the
     states. A boundary's states are no column (see
     :attr:`PneumaticCircuit.jacobian_sparsity`).
+
+    One function on purpose: split into a kernel for the exact partials, one
+    for the differenced ones and one for the chambers' rows, the car's step
+    cost 21.3 us instead of 17.5 (numba's calls with many array arguments,
+    measured), and the speed is this function's reason to be.
     """
     chambers, connectors, rows, knots, coefficients, gas = parameters
     R, cp, cv = gas[0], gas[1], gas[2]
