@@ -122,35 +122,45 @@ def echo_main():
         pass
 
 
-def bench_round_trips(count: int) -> dict:
-    """Lockstep model node vs echo node, each in its own process; this process sends and waits."""
+def bench_round_trips(count: int, config_file=None, names=('airspring',)) -> dict:
+    """Lockstep model node vs echo node, each in its own process; this process sends and waits.
+
+    With a circuit's ``config_file``, the displacement carries ``names`` and the model
+    node's answer is its ``airspring_forces``; the echo answers as for one airspring.
+    """
     from geometry_msgs.msg import WrenchStamped
     from sensor_msgs.msg import JointState
     from pneumatic_suspension.nodes.ros_common import CONTRACT, qos_of, seconds_to_stamp
+    model = [sys.executable, '-m', 'pneumatic_suspension.nodes.pneumatic_model_node',
+             '--ros-args', '-r', '__ns:=/lockstep', '-p', 'lockstep:=true']
+    model_answer = ('bellow_force', WrenchStamped)
+    if config_file:
+        model += ['-p', f'config_file:={config_file}']
+        model_answer = ('airspring_forces', JointState)
     servers = {
-        'echo_node': ([sys.executable, __file__, '--echo'], '/echo'),
-        'model_node_lockstep': ([sys.executable, '-m',
-                                 'pneumatic_suspension.nodes.pneumatic_model_node', '--ros-args',
-                                 '-r', '__ns:=/lockstep', '-p', 'lockstep:=true'], '/lockstep'),
+        'echo_node': ([sys.executable, __file__, '--echo'], '/echo',
+                      ('bellow_force', WrenchStamped)),
+        'model_node_lockstep': (model, '/lockstep', model_answer),
     }
     results = {}
-    for name, (command, namespace) in servers.items():
+    for name, (command, namespace, (answer_topic, answer_type)) in servers.items():
         process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         rclpy.init()
         node = Node('client')
         qos = qos_of(CONTRACT.topics['bellow_displacement'])
         publisher = node.create_publisher(JointState, f'{namespace}/bellow_displacement', qos)
         answers = []
-        node.create_subscription(WrenchStamped, f'{namespace}/bellow_force',
+        node.create_subscription(answer_type, f'{namespace}/{answer_topic}',
                                  lambda m: answers.append(time.perf_counter()), qos)
         executor = SingleThreadedExecutor()
         executor.add_node(node)
         while publisher.get_subscription_count() == 0 or node.count_publishers(
-                f'{namespace}/bellow_force') == 0:
+                f'{namespace}/{answer_topic}') == 0:
             executor.spin_once(timeout_sec=0.05)
         latencies = []
         for k in range(count + 50):
-            message = JointState(name=['airspring'], position=[0.0], velocity=[0.0])
+            message = JointState(name=list(names), position=[0.0] * len(names),
+                                 velocity=[0.0] * len(names))
             message.header.stamp = seconds_to_stamp(1.0 + k * 1e-3)
             sent = time.perf_counter()
             publisher.publish(message)

@@ -7,7 +7,9 @@
   ``FixedStepStepper`` in a Python loop: airspring-seconds simulated per wall
   second.
 * The train node: config/train.yaml (eight cars joined by the main pipe, 32
-  airsprings) in the model node at 1 kHz, timer mode, beside an empty timer.
+  airsprings) in the model node at 1 kHz, timer mode, beside an empty timer;
+  its lockstep round trip (32 crushings in, the forces out, the node in its
+  own process) beside a bare echo node.
 * Sweep: 200 points (``pneumatic-suspension sweep``'s engine) here and on a local
   Dask cluster of two worker processes, wall time with compilation.
 * Train: 1, 2, 4, 8 and 16 cars of config/car.yaml in one circuit
@@ -134,6 +136,8 @@ def main(argv=None) -> int:
     parser.add_argument('--instances', type=int, default=256, help='airsprings in the batch')
     parser.add_argument('--seconds', type=float, default=1.0, help='simulated time [s]')
     parser.add_argument('--repeats', type=int, default=3, help='runs per timing; the best kept')
+    parser.add_argument('--round-trips', type=int, default=1000,
+                        help='lockstep round trips of the train node')
     parser.add_argument('--seconds-node', type=float, default=5.0,
                         help='the train node\'s timer run [s]')
     parser.add_argument('--json', type=Path, default=Path('out/bench_scale.json'))
@@ -155,12 +159,20 @@ def main(argv=None) -> int:
               + f', p50 {r["jitter_ms"]["p50"]:.3f} ms, p99 {r["jitter_ms"]["p99"]:.3f} ms, max '
               f'{r["jitter_ms"]["max"]:.3f} ms, CPU {r["cpu_percent"]:.0f} %'
               + (f', overruns {r["overruns"]}' if 'overruns' in r else ''), flush=True)
+    from bench_nodes import bench_round_trips
+    names = [f'car{car}.{a}' for car in range(1, 9) for a in ('1L', '1R', '2L', '2R')]
+    trips = bench_round_trips(args.round_trips, find_config_file('train.yaml'), names)
+    for name, r in trips.items():
+        rt = r['round_trip_us']
+        print(f'{name + (" (train.yaml)" if name.startswith("model") else ""):24s} round trip '
+              f'p50 {rt["p50"]:.0f} us, p99 {rt["p99"]:.0f} us, max {rt["max"]:.0f} us',
+              flush=True)
     sweep = bench_sweep()
     print(f'sweep of {sweep["points"]} points: {sweep["local_s"]:.1f} s here, '
           f'{sweep["dask_local_2_workers_s"]:.1f} s on a local Dask cluster of 2 workers '
           f'(the same results: {sweep["same_results"]})')
     result = {'machine': info, **batch, 'train_cost_per_step_us': train,
-              'train_node_1kHz': node, 'sweep': sweep}
+              'train_node_1kHz': node, 'train_round_trips': trips, 'sweep': sweep}
     args.json.parent.mkdir(parents=True, exist_ok=True)
     args.json.write_text(json.dumps(result, indent=2) + '\n')
     print(f'wrote {args.json}')
