@@ -104,6 +104,21 @@ def _add_sine_options(parser, default_frequency: float = 1.0):
                              'crushing must stay inside the bellow\'s stroke')
 
 
+def _add_grid_options(parser, frequencies: str, cycles: int):
+    """A sweep's excitations: --frequencies, --amplitudes, --cycles, --step."""
+    parser.add_argument('--frequencies', default=frequencies, metavar='HZ,...',
+                        help='excitation frequencies [Hz], comma-separated, or first:last:count '
+                             f'log-spaced (default {frequencies})')
+    parser.add_argument('--amplitudes', default='0.005', metavar='M,...',
+                        help='crushing amplitudes [m], comma-separated (default 0.005)')
+    parser.add_argument('--cycles', type=_number(2, 10_000, integer=True), default=cycles,
+                        metavar='N', help=f'periods per point (default {cycles}); the last is '
+                                          'reported')
+    parser.add_argument('--step', type=_number(0.0, 0.01, 's', low_open=True), default=1e-3,
+                        metavar='S', help='largest integration step [s] (default 0.001); a '
+                                          'period is at least 200 steps')
+
+
 def _add_output_options(parser, what: str):
     parser.add_argument('--no-plots', action='store_true', help=f'skip {what}')
     parser.add_argument('--quiet', action='store_true', help='no progress output')
@@ -708,20 +723,11 @@ def build_parser() -> argparse.ArgumentParser:
     sweep.add_argument('--model', metavar='NAME|all',
                        help='model(s), comma-separated: ' + ', '.join(MODEL_NAMES)
                             + '; all = the four pipe models (default: the configuration\'s)')
-    sweep.add_argument('--frequencies', default='0.1,0.3,1,3,10', metavar='HZ,...',
-                       help='excitation frequencies [Hz], comma-separated, or first:last:count '
-                            'log-spaced (default 0.1,0.3,1,3,10)')
-    sweep.add_argument('--amplitudes', default='0.005', metavar='M,...',
-                       help='crushing amplitudes [m], comma-separated (default 0.005)')
+    _add_grid_options(sweep, '0.1,0.3,1,3,10', cycles=5)
     sweep.add_argument('--vary', action='append', default=[], metavar='KEY=V1,V2,...',
                        help='a configuration key and its values, e.g. '
                             '--vary pipe.diameter_m=0.012,0.018,0.025 (repeatable: the grid '
                             'of all combinations); the key\'s unit is in its name')
-    sweep.add_argument('--cycles', type=_number(2, 10_000, integer=True), default=5,
-                       metavar='N', help='periods per point (default 5); the last is reported')
-    sweep.add_argument('--step', type=_number(0.0, 0.01, 's', low_open=True), default=1e-3,
-                       metavar='S', help='largest integration step [s] (default 0.001); a '
-                                         'period is at least 200 steps')
     sweep.add_argument('--scheduler', metavar='ADDRESS',
                        help='run the points on this Dask scheduler (tcp://host:8786); '
                             'the same numbers as here')
@@ -743,14 +749,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_config_options(fit)
     fit.add_argument('--model', metavar='NAME',
                      help='the nonlinear model to fit to (default: the configuration\'s)')
-    fit.add_argument('--frequencies', default='0.3,1,3,10', metavar='HZ,...',
-                     help='sweep frequencies [Hz] (default 0.3,1,3,10; or first:last:count)')
-    fit.add_argument('--amplitudes', default='0.005', metavar='M,...',
-                     help='sweep amplitudes [m] (default 0.005)')
-    fit.add_argument('--cycles', type=_number(2, 10_000, integer=True), default=3, metavar='N',
-                     help='periods per point (default 3)')
-    fit.add_argument('--step', type=_number(0.0, 0.01, 's', low_open=True), default=1e-3,
-                     metavar='S', help='largest integration step [s] (default 0.001)')
+    _add_grid_options(fit, '0.3,1,3,10', cycles=3)
     fit.add_argument('--out', type=Path, default=Path('out/fit/equivalent_mechanical.yaml'),
                      metavar='PATH', help='the fitted configuration to write '
                                           '(default out/fit/equivalent_mechanical.yaml)')
