@@ -194,3 +194,27 @@ def test_the_train_in_one_node(ros):
     assert 'main_pipe_car4_car5' in last.connector_names
     assert list(harness.forces[-1].effort) == list(last.force_n)
     assert node.has_parameter('connectors.car5.levelling_2R.dead_band_m')
+
+
+def test_the_node_s_array_path_gives_the_message_of_the_named_outputs():
+    """state_arrays + message_of_arrays (every step) against outputs + message (offline)."""
+    from pneumatic_suspension.nodes.messages import CircuitStateFiller
+    vehicle = load_circuit(CAR)
+    circuit = vehicle.circuit
+    driver = RealTimeModel(circuit, 1e-3)
+    for k in range(300):                     # 20 mm: the levelling valves move
+        driver.lockstep(k * 1e-3, *[[2.0 * z for z in zs] for zs in _motion(k * 1e-3)])
+    filler = CircuitStateFiller(vehicle)
+    arrays = circuit.state_arrays(driver.t, driver.stepper.x, driver.inputs)
+    assert circuit.arrays_problem(arrays) is None
+    named = filler.message(driver.outputs(), driver.inputs)
+    fast = filler.message_of_arrays(arrays)
+    assert any(o != 0.0 for o in fast.valve_opening)
+    for field in ('pressure_pa', 'temperature_k', 'mass_kg', 'mass_flow_kg_s', 'valve_opening',
+                  'crushing_m', 'force_n', 'air_drawn_kg', 'air_vented_kg'):
+        assert getattr(fast, field) == pytest.approx(getattr(named, field), rel=1e-14,
+                                                     abs=1e-300), field
+    arrays.temperatures[3] = float('nan')
+    assert 'temperature is not finite' in circuit.arrays_problem(arrays)
+    arrays.temperatures[3] = -1.0
+    assert circuit.arrays_problem(arrays) == "bellow_1L's temperature -1.0, expected > 0"

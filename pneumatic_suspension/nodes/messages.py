@@ -73,6 +73,31 @@ class CircuitStateFiller:
         self._force = [f'{vehicle.bellows[name].name}_force_N' for name in self.airsprings]
         self._drawn = [f'{name}_net_inflow_kg' for name in vehicle.supplies]
         self._vented = [f'{name}_net_inflow_kg' for name in vehicle.atmospheres]
+        # For message_of_arrays: indices into the circuit's arrays.
+        self._valve_index = np.array([self.connectors.index(v) for v in self.valves],
+                                     dtype=np.int64)
+        bellows = [c.name for c in circuit.chambers if c.name in
+                   {vehicle.bellows[a].name for a in self.airsprings}]
+        self._bellow_index = np.array([bellows.index(vehicle.bellows[a].name)
+                                       for a in self.airsprings], dtype=np.int64)
+        self._supplies = np.array([self.chambers.index(n) for n in vehicle.supplies],
+                                  dtype=np.int64)
+        self._atmospheres = np.array([self.chambers.index(n) for n in vehicle.atmospheres],
+                                     dtype=np.int64)
+
+    def message_of_arrays(self, arrays):
+        """The message of a circuit's :class:`~pneumatic_suspension.physics.circuit.CircuitArrays`
+        (the node's path: no names looked up)."""
+        flows = arrays.q_ab - arrays.q_bc        # a levelling valve's: fill less vent
+        return self._class(
+            chamber_names=self.chambers, pressure_pa=arrays.pressures.tolist(),
+            temperature_k=arrays.temperatures.tolist(), mass_kg=arrays.masses.tolist(),
+            connector_names=self.connectors, mass_flow_kg_s=flows.tolist(),
+            valve_names=self.valves, valve_opening=arrays.openings[self._valve_index].tolist(),
+            airspring_names=self.airsprings, crushing_m=arrays.crushings.tolist(),
+            force_n=arrays.forces[self._bellow_index].tolist(),
+            air_drawn_kg=-float(arrays.masses[self._supplies].sum()),
+            air_vented_kg=float(arrays.masses[self._atmospheres].sum()))
 
     def message(self, outputs: dict, inputs):
         """The message of ``outputs`` at the bellows' motion ``inputs`` (z, z_dot pairs)."""

@@ -104,6 +104,10 @@ class AirspringBinding:
         """``(z, z_dot)`` of this airspring; SelectionError if the message lacks it."""
         return joint_state_sample(message, airspring_name)
 
+    def checked_outputs(self, realtime) -> tuple:
+        """``(outputs, None)``, or ``(None, why)``: the model's named outputs."""
+        return realtime.checked_outputs()
+
     def messages(self, outputs: dict, inputs, stamp, frame_id: str) -> dict:
         return output_messages(outputs, stamp, frame_id)
 
@@ -140,6 +144,10 @@ class CircuitBinding:
         (self._raw, self.vehicle), self.model = self.rebuilt(
             [p for p in given if p.type_ != Parameter.Type.NOT_SET])
         self._filler = CircuitStateFiller(self.vehicle)
+        # The chambers the thermal monitor watches (supplies and atmospheres are fixed).
+        self._chamber_names = [c.name for c in self.model.chambers]
+        self._chambers = [i for i, c in enumerate(self.model.chambers)
+                          if not c.boundary_pressure_Pa]
 
     def owns(self, name: str) -> bool:
         return name in self._tunable
@@ -178,8 +186,21 @@ class CircuitBinding:
         pairs = [joint_state_sample(message, name) for name in self.vehicle.airspring_names]
         return [z for z, _ in pairs], [z_dot for _, z_dot in pairs]
 
-    def messages(self, outputs: dict, inputs, stamp, frame_id: str) -> dict:
-        state = self._filler.message(outputs, inputs)
+    def checked_outputs(self, realtime) -> tuple:
+        """``(arrays, None)``, or ``(None, why)``: the circuit's outputs as arrays
+        (:meth:`~..physics.circuit.PneumaticCircuit.state_arrays`), checked as named ones are."""
+        try:
+            arrays = self.model.state_arrays(realtime.t, realtime.stepper.x, realtime.inputs)
+            problem = self.model.arrays_problem(arrays)
+        except (ValueError, ArithmeticError) as error:
+            problem = f'outputs not computed: {error}'
+        if problem is not None:
+            realtime.last_problem = f'at {realtime.t:.6f} s: {problem}'
+            return None, realtime.last_problem
+        return arrays, None
+
+    def messages(self, outputs, inputs, stamp, frame_id: str) -> dict:
+        state = self._filler.message_of_arrays(outputs)
         forces = JointState(name=list(self.vehicle.airspring_names),
                             position=list(state.crushing_m),
                             velocity=[float(v) for v in inputs[1::2]],
@@ -189,10 +210,9 @@ class CircuitBinding:
             message.header.frame_id = frame_id
         return {'circuit_state': state, 'airspring_forces': forces}
 
-    def temperatures(self, outputs: dict) -> dict:
-        return {chamber.name: outputs[chamber.state_names()[1]]
-                for chamber in self.model.chambers
-                if not chamber.boundary_pressure_Pa}     # supplies and atmospheres are fixed
+    def temperatures(self, outputs) -> dict:
+        temperatures = outputs.temperatures.tolist()
+        return {self._chamber_names[i]: temperatures[i] for i in self._chambers}
 
 
 def binding_for(node, raw: dict):

@@ -257,7 +257,7 @@ class PneumaticModelNode(Node):
         return response
 
     def _publish(self):
-        outputs, problem = self.airspring.checked_outputs()
+        outputs, problem = self.binding.checked_outputs(self.airspring)
         if problem is not None:
             self.withheld_outputs += 1
             self._warn(DiagnosticStatus.ERROR, f'outputs withheld: {problem}', 'withheld')

@@ -14,9 +14,10 @@ The components are described by the Python classes of :mod:`.chamber` and
 (:attr:`PneumaticCircuit.parameters`) for the compiled right-hand side
 :func:`circuit_rhs`, which the steppers call.
 """
+from dataclasses import dataclass
 from functools import cached_property
 import math
-from typing import Sequence
+from typing import Optional, Sequence
 
 import numpy as np
 
@@ -26,9 +27,11 @@ from .chamber import (BOUNDARY_PRESSURE, ROW_LENGTH, WALL_CONDUCTANCE, WALL_TEMP
 from .gas import P_ATMOSPHERIC, PerfectGas
 from .model import Model
 from .steppers import difference_step
-from .connectors import (LEVELLING_VALVE, ORIFICE, ROW_SIZE, TABLE_KNOTS, Connector,
-                         connector_flow, levelling_valve_gradient, levelling_valve_rates,
+from .connectors import (CHECK_VALVE, DIFFERENTIAL_VALVE, LEAK, LEVELLING_VALVE, ORIFICE,
+                         ROW_SIZE, TABLE_KNOTS, Connector, connector_flow,
+                         levelling_valve_gradient, levelling_valve_rates,
                          orifice_family_gradient)
+from .orifice import ramp
 
 
 #: A connector's ports in the compiled circuit: kind, chambers a, b and c (-1: none), the
@@ -144,6 +147,28 @@ def circuit_flows(t, x, inputs, parameters):
             connectors[k, PORT_C], connectors[k, STATE], rows[k], knots[k], coefficients[k], t,
             x, inputs, pressures)
     return pressures, q_ab, q_bc
+
+
+@kernel
+def connector_openings(t, x, pressures, parameters):
+    """Every connector's opening [-]: a valve's (its ramp of the pressure difference, a
+    leak's of time, a levelling valve's state), 1 for a pipe or an orifice."""
+    _, connectors, rows, _, _, _ = parameters
+    m = connectors.shape[0]
+    openings = np.ones(m)
+    for k in range(m):
+        kind, row = connectors[k, KIND], rows[k]
+        difference = pressures[connectors[k, PORT_A]] - pressures[connectors[k, PORT_B]]
+        if kind == CHECK_VALVE:
+            openings[k] = ramp(difference, row[5], row[6])
+        elif kind == DIFFERENTIAL_VALVE:
+            openings[k] = max(ramp(difference, row[5], row[6]),
+                              ramp(-difference, row[5], row[6]))
+        elif kind == LEAK:
+            openings[k] = ramp(t, row[5], row[6])
+        elif kind == LEVELLING_VALVE:
+            openings[k] = x[connectors[k, STATE]]
+    return openings
 
 
 #: The variables of one connector whose partials :func:`connector_gradient` gives, in order.
@@ -318,6 +343,21 @@ def circuit_jacobian(t, x, inputs, parameters, jacobian):
             jacobian[2 * i + 1, j] += (moved[1] - rates[1]) / delta
 
 
+@dataclass
+class CircuitArrays:
+    """A circuit's outputs at one time, as arrays in the order of its chambers, its
+    connectors (flows a to b and b to c, the state: a valve's opening) and its bellows."""
+
+    pressures: np.ndarray        # [Pa]
+    temperatures: np.ndarray     # [K]
+    masses: np.ndarray           # [kg]; a boundary's: the net mass it took in
+    q_ab: np.ndarray             # [kg/s]
+    q_bc: np.ndarray             # [kg/s]
+    openings: np.ndarray         # [-] per connector (connector_openings)
+    forces: np.ndarray           # [N], per bellow
+    crushings: np.ndarray        # [m], per input pair
+
+
 class PneumaticCircuit(Model):
     """Chambers and connectors, integrated together.
 
@@ -404,6 +444,46 @@ class PneumaticCircuit(Model):
         return [float(chamber.boundary_pressure_Pa or
                       x[2 * i] * self.gas.R * x[2 * i + 1] / chamber.volume(inputs)[0])
                 for i, chamber in enumerate(self.chambers)]
+
+    @cached_property
+    def _bellows(self) -> tuple:
+        """``(chamber index, input pair, area [m^2] or 0 if tabulated, bellow)`` per bellow."""
+        return tuple((i, c.input_index, c.effective_area_m2 if c.table is None else 0.0, c)
+                     for i, c in enumerate(self.chambers) if isinstance(c, Bellow))
+
+    def state_arrays(self, t, x, inputs) -> 'CircuitArrays':
+        """The circuit's outputs as arrays (:class:`CircuitArrays`), for a message at every
+        step: one compiled call, no names."""
+        x, inputs = np.asarray(x, dtype=float), np.asarray(inputs, dtype=float)
+        pressures, q_ab, q_bc = circuit_flows(t, x, inputs, self.parameters)
+        n = len(self.chambers)
+        forces = np.empty(len(self._bellows))
+        for k, (i, pair, area, bellow) in enumerate(self._bellows):
+            gauge = pressures[i] - self.atmospheric_pressure_Pa
+            forces[k] = area * gauge if area else bellow.force(
+                pressures[i], self.atmospheric_pressure_Pa, float(inputs[2 * pair]))
+        return CircuitArrays(pressures, x[1:2 * n:2].copy(), x[0:2 * n:2].copy(), q_ab, q_bc,
+                             connector_openings(t, x, pressures, self.parameters), forces,
+                             inputs[0::2].copy())
+
+    def arrays_problem(self, arrays: 'CircuitArrays') -> Optional[str]:
+        """What :meth:`~.model.Model.output_problem` would say of the same outputs, or None."""
+        for name, values in (('pressure', arrays.pressures), ('temperature', arrays.temperatures),
+                             ('flow', arrays.q_ab), ('flow', arrays.q_bc),
+                             ('force', arrays.forces), ('mass', arrays.masses)):
+            if not np.all(np.isfinite(values)):
+                return f'a {name} is not finite'
+        chambers = ~self._boundaries
+        for name, values in (('pressure', arrays.pressures), ('temperature', arrays.temperatures),
+                             ('mass', arrays.masses)):
+            if np.any(values[chambers] <= 0.0):
+                i = int(np.flatnonzero(chambers & (values <= 0.0))[0])
+                return f'{self.chambers[i].name}\'s {name} {float(values[i])!r}, expected > 0'
+        return None
+
+    @cached_property
+    def _boundaries(self) -> np.ndarray:
+        return np.array([bool(c.boundary_pressure_Pa) for c in self.chambers])
 
     @cached_property
     def _output_names(self) -> tuple:
