@@ -204,6 +204,11 @@ def _check_amplitude(model, amplitude: float) -> None:
 
 #: The longest offline run, in steps (about a minute of computing).
 MAX_STEPS = 10_000_000
+#: The most steps of all a sweep's points together (a quarter of an hour on two cores),
+#: the most points, and the most values of one list option.
+MAX_SWEEP_STEPS = 1_000_000_000
+MAX_SWEEP_POINTS = 100_000
+MAX_LIST_VALUES = 10_000
 
 
 def _make_directory(path: Path, option: str) -> None:
@@ -452,15 +457,18 @@ def _number_list(text: str, option: str, low: float, high: float, unit: str) -> 
             if int(count) < 1 or float(first) <= 0.0 or float(last) <= 0.0:
                 raise ValueError
             first, last, count = float(first), float(last), int(count)
+            if count > MAX_LIST_VALUES:
+                raise ValueError
             values = [first * (last / first) ** (k / max(count - 1, 1)) for k in range(count)]
         else:
             values = [float(v) for v in text.split(',') if v.strip()]
     except ValueError:
         values = []
-    if not values or not all(math.isfinite(v) and low <= v <= high for v in values):
+    if (not values or len(values) > MAX_LIST_VALUES
+            or not all(math.isfinite(v) and low <= v <= high for v in values)):
         raise ConfigError(f'{option} {text!r}: expected numbers in [{low:g}, {high:g}] {unit}, '
                           'comma-separated (0.1,0.3,1) or first:last:count, log-spaced '
-                          '(0.1:10:9)')
+                          f'(0.1:10:9), at most {MAX_LIST_VALUES}')
     return [float(v) for v in values]
 
 
@@ -515,16 +523,25 @@ def command_sweep(args) -> int:
     frequencies = _number_list(args.frequencies, '--frequencies', 1e-4, 1e3, 'Hz')
     amplitudes = _number_list(args.amplitudes, '--amplitudes', 1e-6, 1.0, 'm')
     varied = _varied(args.vary)
+    count = len(names) * len(frequencies) * len(amplitudes) * math.prod(
+        len(v) for v in varied.values())
+    if count > MAX_SWEEP_POINTS:
+        raise ConfigError(f'{count} points: more than {MAX_SWEEP_POINTS}; fewer values')
     points = grid(names, frequencies, amplitudes, varied)
+    steps = sum(args.cycles * steps_per_period(f, args.step) for f in frequencies) * len(names)
+    if steps > MAX_STEPS:
+        raise ConfigError(f'{steps:.3g} steps: more than {MAX_STEPS:.0e}; fewer --cycles or '
+                          'a higher lowest frequency')
+    work = sum(args.cycles * steps_per_period(p.frequency_Hz, args.step) for p in points)
+    if work > MAX_SWEEP_STEPS:
+        raise ConfigError(f'{len(points)} points, {work:.3g} steps in all: more than '
+                          f'{MAX_SWEEP_STEPS:.0e} (hours of computing); fewer values, cycles '
+                          'or points, or --scheduler a cluster and split the sweep')
     # Every point's configuration and excitation, checked before the first step.
     for point in points:
         model = build_model(validate(raw, {**overrides, 'model': point.model,
                                            **dict(point.values)}))
         _check_amplitude(model, point.amplitude_m)
-    steps = sum(args.cycles * steps_per_period(f, args.step) for f in frequencies) * len(names)
-    if steps > MAX_STEPS:
-        raise ConfigError(f'{steps:.3g} steps: more than {MAX_STEPS:.0e}; fewer --cycles or '
-                          'a higher lowest frequency')
     _make_directory(args.out_dir, '--out-dir')
     print(f'sweep: {len(points)} points, {steps:.3g} steps', file=sys.stderr)
     with _dask_client(args) as client:

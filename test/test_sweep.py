@@ -63,6 +63,11 @@ def test_sweep_writes_a_row_per_point_and_the_figures(tmp_path, capsys):
     (['--amplitudes', '0.5'], '--amplitude 0.5 m: the crushing must stay inside'),
     (['--vary', 'pipe.diameter_m=-1'], 'pipe.diameter_m = -1.0'),
     (['--frequencies', '1e-4'], 'steps: more than'),
+    (['--frequencies', '0.01', '--vary', 'pipe.diameter_m=0.01:0.03:300',
+      '--vary', 'tank.volume_m3=0.01:0.05:100'], '30000 points'),
+    (['--vary', 'pipe.diameter_m=0.01:0.03:5000', '--vary', 'tank.volume_m3=0.01:0.05:5000'],
+     '25000000 points: more than 100000'),
+    (['--frequencies', '1:10:1000000000'], 'at most 10000'),
 ])
 def test_sweep_mistakes_are_one_line(arguments, message, tmp_path, capsys):
     status = cli(['sweep', '--quiet', '--out-dir', str(tmp_path), *arguments])
