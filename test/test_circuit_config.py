@@ -221,3 +221,41 @@ def test_a_train_of_trains_and_a_car_of_nothing_are_one_line(tmp_path):
     (tmp_path / 'train.yaml').write_text(yaml.safe_dump({'train': {'cars': {'a': 'odd.yaml'}}}))
     with pytest.raises(ConfigError, match='a.chambers.tank_1: expected a mapping'):
         read_config(tmp_path / 'train.yaml')
+
+
+def test_the_car_s_energy_changes_by_its_work_and_the_enthalpy_it_exchanges():
+    """Adiabatic car in motion, supply feeding, valves venting: Eq. 5 summed over the chambers,
+    d(sum c_v M T)/dt + sum p dV/dt = the supply's enthalpy in - the vented air's out."""
+    import yaml
+    from pneumatic_suspension.config import find_config_file
+    from pneumatic_suspension.physics.chamber import chamber_volume
+    from pneumatic_suspension.realtime import RealTimeModel
+    raw = yaml.safe_load(find_config_file('car.yaml').read_text())
+    for values in raw['circuit']['chambers'].values():
+        if values['kind'] in ('tank', 'bellow'):
+            values['heat_transfer_coefficient_W_m2K'] = 0.0
+    raw['circuit']['chambers']['main_reservoir']['initial_pressure_Pa'] = 7.0e5   # feeding
+    circuit = build_circuit(raw['circuit']).circuit
+    driver = RealTimeModel(circuit, 1e-3)
+    for k in range(400):                   # 40 mm of roll and pitch: the valves open
+        t = k * 1e-3
+        driver.lockstep(t, [0.04 * np.sin(3 * t + i) for i in range(4)],
+                        [0.12 * np.cos(3 * t + i) for i in range(4)])
+    x, inputs = driver.stepper.x, driver.inputs
+    rates = circuit.rhs(driver.t, x, inputs)
+    out = circuit.outputs(driver.t, x, inputs)
+    gas = circuit.gas
+    energy_rate = work = 0.0
+    for i, chamber in enumerate(circuit.chambers):
+        if chamber.boundary_pressure_Pa:
+            continue
+        energy_rate += gas.cv * (rates[2 * i] * x[2 * i + 1] + x[2 * i] * rates[2 * i + 1])
+        work += out[f'{chamber.name}_pressure_Pa'] * chamber_volume(chamber.row, inputs)[1]
+    supply_T = out['supply_temperature_K']
+    exchanged = gas.cp * supply_T * out['feed_mass_flow_kg_s']
+    for side in ('1L', '1R', '2L', '2R'):
+        exchanged -= (gas.cp * out[f'bellow_{side}_temperature_K']
+                      * out[f'levelling_{side}_vent_mass_flow_kg_s'])
+    assert out['feed_mass_flow_kg_s'] > 0.0
+    assert any(out[f'levelling_{s}_vent_mass_flow_kg_s'] > 0.0 for s in ('1L', '1R', '2L', '2R'))
+    assert energy_rate + work == pytest.approx(exchanged, rel=1e-9, abs=1e-6)
