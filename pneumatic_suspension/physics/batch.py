@@ -32,13 +32,13 @@ def compiled_batch(rhs, jacobian, arity: int):
     step = compiled_methods(rhs, jacobian)['ros2']
     arguments = ''.join(f'stacked[{k}][i], ' for k in range(arity))
     source = f'''
-def batch(t, states, inputs, inputs_next, h, stacked, positive, colours, pattern):
+def batch(t, states, inputs, inputs_next, h, stacked, positive, colours, pattern, blocks):
     count = states.shape[0]
     out = np.empty_like(states)
     physical = np.empty(count, dtype=np.bool_)
     for i in prange(count):
         x, ok = step(t, states[i], inputs[i], inputs_next[i], h, ({arguments}), positive,
-                     colours, pattern)
+                     colours, pattern, blocks)
         out[i] = x
         physical[i] = ok
     return out, physical
@@ -112,6 +112,7 @@ class BatchStepper:
         self._pattern, self._colours = jacobian_pattern(
             first, 'model' if self._jacobian is not None else 'sparse')
         self._positive = first.positive_states
+        self._blocks = first.jacobian_blocks
         self._batch = compiled_batch(first.kernel, self._jacobian, len(self._stacked))
 
     def advance(self, dt: float, inputs: np.ndarray,
@@ -131,7 +132,7 @@ class BatchStepper:
                              f'expected {expected} (instances x inputs)')
         states, physical = self._batch(self.t, self.states, inputs, inputs_next, dt,
                                        self._stacked, self._positive, self._colours,
-                                       self._pattern)
+                                       self._pattern, self._blocks)
         for i in np.flatnonzero(~physical):       # that instance again, as the single stepper
             states[i] = self._single(i).advance(dt, inputs[i], inputs_next[i])
             self.substepped += 1

@@ -85,6 +85,17 @@ class Model(ABC):
         n = len(self.state_names)
         return np.ones((n, n), dtype=np.bool_)
 
+    @property
+    def jacobian_blocks(self) -> np.ndarray:
+        """Per state, the diagonal block of ROS2's W it belongs to, or an empty array: one.
+
+        States of different blocks are factorised apart: W keeps only its
+        diagonal blocks (ROS2 is a W-method, second order whatever its W);
+        a model that knows it is several loosely joined systems (a train's
+        cars) says so here.
+        """
+        return np.zeros(0, dtype=np.int64)
+
     @abstractmethod
     def initial_state(self, inputs: Sequence[float] = (0.0, 0.0)) -> list[float]:
         """The state at rest for the bellow position of ``inputs``.

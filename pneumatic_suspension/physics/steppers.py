@@ -203,6 +203,30 @@ def _w_by_model(jacobian):
     return subtract_jacobian
 
 
+@kernel
+def _block_factors(w, blocks):
+    """The LU of each diagonal block of ``w`` (``blocks``: per state its block, in order of
+    the blocks' first states): a list of (states, factors, pivots)."""
+    factors = []
+    for block in range(blocks.max() + 1):
+        states = np.flatnonzero(blocks == block)
+        sub = np.empty((states.shape[0], states.shape[0]))
+        for i in range(states.shape[0]):
+            for j in range(states.shape[0]):
+                sub[i, j] = w[states[i], states[j]]
+        factors.append((states, sub, _lu_factor(sub)))
+    return factors
+
+
+@kernel
+def _block_solve(factors, blocks, b):
+    """Solve with :func:`_block_factors`, block by block."""
+    x = np.empty(b.shape[0])
+    for states, sub, pivots in factors:
+        x[states] = _lu_solve(sub, pivots, b[states])
+    return x
+
+
 @lru_cache(maxsize=None)
 def compiled_methods(rhs, jacobian=None) -> dict:
     """RK4 and ROS2 compiled around one model kernel ``rhs(t, x, inputs, parameters)``.
@@ -220,7 +244,7 @@ def compiled_methods(rhs, jacobian=None) -> dict:
     subtract_jacobian = _w_by_differences(rhs) if jacobian is None else _w_by_model(jacobian)
 
     @njit
-    def rk4(t, x, inputs, inputs_next, h, parameters, colours, pattern):
+    def rk4(t, x, inputs, inputs_next, h, parameters, colours, pattern, blocks):
         u_mid = interpolate_inputs(inputs, inputs_next, h, 0.5 * h)
         k1 = rhs(t, x, inputs, parameters)
         k2 = rhs(t + 0.5 * h, x + 0.5 * h * k1, u_mid, parameters)
@@ -229,7 +253,7 @@ def compiled_methods(rhs, jacobian=None) -> dict:
         return x + (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
 
     @njit
-    def ros2(t, x, inputs, inputs_next, h, parameters, colours, pattern):
+    def ros2(t, x, inputs, inputs_next, h, parameters, colours, pattern, blocks):
         # W k1 = f(t, x) + gamma h f_t
         # W k2 = f(t + h, x + h k1) - 2 k1 - gamma h f_t,   x' = x + h (3 k1 + k2) / 2
         # with W = I - gamma h J. The time derivative f_t (through the moving
@@ -245,17 +269,26 @@ def compiled_methods(rhs, jacobian=None) -> dict:
                    parameters) - f0) / delta_t
         w = np.eye(n)
         subtract_jacobian(t, x, inputs, parameters, f0, gamma_h, colours, pattern, w)
-        pivots = _lu_factor(w)
-        k1 = _lu_solve(w, pivots, f0 + gamma_h * f_t)
+        if blocks.shape[0] == 0:                # one block: W whole
+            pivots = _lu_factor(w)
+            k1 = _lu_solve(w, pivots, f0 + gamma_h * f_t)
+            f1 = rhs(t + h, x + h * k1, inputs_next, parameters)
+            k2 = _lu_solve(w, pivots, f1 - 2.0 * k1 - gamma_h * f_t)
+            return x + h * (1.5 * k1 + 0.5 * k2)
+        # W's diagonal blocks only, each factorised alone: what joins them is left
+        # out of W (the W-method's freedom), kept in f.
+        factors = _block_factors(w, blocks)
+        k1 = _block_solve(factors, blocks, f0 + gamma_h * f_t)
         f1 = rhs(t + h, x + h * k1, inputs_next, parameters)
-        k2 = _lu_solve(w, pivots, f1 - 2.0 * k1 - gamma_h * f_t)
+        k2 = _block_solve(factors, blocks, f1 - 2.0 * k1 - gamma_h * f_t)
         return x + h * (1.5 * k1 + 0.5 * k2)
 
     def checked(method):
         """The step, and whether its result is physical (one call from Python, not two)."""
         @njit
-        def step(t, x, inputs, inputs_next, h, parameters, positive, colours, pattern):
-            x_new = method(t, x, inputs, inputs_next, h, parameters, colours, pattern)
+        def step(t, x, inputs, inputs_next, h, parameters, positive, colours, pattern,
+                 blocks):
+            x_new = method(t, x, inputs, inputs_next, h, parameters, colours, pattern, blocks)
             return x_new, is_physical(x_new, positive)
         return step
 
@@ -343,9 +376,13 @@ class FixedStepStepper:
         pattern, colours = jacobian_pattern(model, jacobian)
         positive = model.positive_states
 
+        blocks = model.jacobian_blocks
+        #: Diagonal blocks of W factorised apart (model.jacobian_blocks), or 1.
+        self.blocks = int(blocks.max()) + 1 if blocks.shape[0] else 1
+
         def advance(t, x, inputs, inputs_next, h):
             return compiled(t, x, inputs, inputs_next, h, model.parameters, positive, colours,
-                            pattern)
+                            pattern, blocks)
         self._advance = advance
         self._compile()
 
