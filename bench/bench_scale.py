@@ -13,7 +13,8 @@
 * Sweep: 200 points (``pneumatic-suspension sweep``'s engine) here and on a local
   Dask cluster of two worker processes, wall time with compilation.
 * Train: 1, 2, 4, 8 and 16 cars of config/car.yaml in one circuit
-  (``cars_in_one_circuit``, no coupling between the cars), one
+  (``cars_in_one_circuit``, consecutive cars joined by config/train.yaml's
+  main pipe, a weak coupling: each car's block of W factorised alone), one
   ``FixedStepStepper`` at 1 ms under a 10 mm bounce of every airspring:
   microseconds per step against the number of cars.
 
@@ -31,7 +32,7 @@ import time
 import numpy as np
 
 from bench_physics import best_of, machine
-from pneumatic_suspension.circuit_config import build_circuit, cars_in_one_circuit
+from pneumatic_suspension.circuit_config import build_circuit, cars_in_one_circuit, with_main_pipe
 from pneumatic_suspension.config import find_config_file, load_model, read_config
 from pneumatic_suspension.excitation import Sine
 from pneumatic_suspension.physics.batch import BatchStepper
@@ -39,6 +40,9 @@ from pneumatic_suspension.physics.steppers import FixedStepStepper
 
 STEP_S = 1e-3
 CARS = (1, 2, 4, 8, 16)
+#: config/train.yaml's main pipe: consecutive cars' main reservoirs joined, a weak coupling.
+MAIN_PIPE = {'chamber': 'main_reservoir', 'kind': 'fanno_differential', 'length_m': 26.0,
+             'diameter_m': 0.025}
 
 
 def airsprings(count: int):
@@ -88,8 +92,9 @@ def bench_train(repeats: int, steps: int = 500) -> dict:
     car = read_config(find_config_file('car.yaml'))['circuit']
     costs = {}
     for cars in CARS:
-        circuit = build_circuit(cars_in_one_circuit(
-            {f'car{k + 1}': car for k in range(cars)})).circuit
+        names = [f'car{k + 1}' for k in range(cars)]
+        circuit = build_circuit(with_main_pipe(
+            cars_in_one_circuit({name: car for name in names}), names, MAIN_PIPE)).circuit
         signal = Sine(0.01, 2.0)
         table = [np.tile(signal(k * STEP_S), circuit.input_size // 2) for k in range(steps + 1)]
 

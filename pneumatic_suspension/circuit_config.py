@@ -98,7 +98,10 @@ _PIPE = [
     _between('fanno_delay_per_kg', 'delay parameter alpha of Eq. 17 [1/kg]', 1e-3, 1e9, 1250.0),
 ]
 _PORTS = [Key('from', 'the chamber at port a (flow positive from a to b)'),
-          Key('to', 'the chamber at port b')]
+          Key('to', 'the chamber at port b'),
+          Key('weak_coupling', 'true: a slow link between two systems (a train\'s main pipe '
+              'between cars), left out of the stepper\'s Jacobian so that each side is '
+              'factorised alone; its flows stay exact', False, choices=(False, True))]
 _CRACKING = [
     _between('cracking_pressure_Pa', 'pressure difference where it starts to open [Pa]',
              0.0, 1e8),
@@ -266,6 +269,13 @@ def _pipe(prefix: str, c: dict) -> PipeGeometry:
 
 
 def _connector(name: str, values, chambers: dict, airsprings: list, gas: PerfectGas):
+    """The connector of a configuration's entry, its coupling weak if the entry says so."""
+    connector = _connector_of_kind(name, values, chambers, airsprings, gas)
+    connector.weak_coupling = bool(values.get('weak_coupling', False))
+    return connector
+
+
+def _connector_of_kind(name: str, values, chambers: dict, airsprings: list, gas: PerfectGas):
     prefix = f'connectors.{name}'
     kind = _kind(prefix, values, CONNECTOR_KEYS)
     c = _checked(CONNECTOR_KEYS[kind], prefix, values)
@@ -435,7 +445,9 @@ def train_circuit(train: Mapping, directory: Path) -> dict:
 
     The cars side by side (:func:`cars_in_one_circuit`), and for each pair
     of consecutive cars a connector ``main_pipe_<a>_<b>`` of the main
-    pipe's kind and keys from one car's ``chamber`` to the next's.
+    pipe's kind and keys from one car's ``chamber`` to the next's, a weak
+    coupling unless the main pipe says ``weak_coupling: false`` (each car's
+    block of the stepper's W then factorised alone: the cost linear in cars).
     """
     if not isinstance(train, Mapping):
         raise ConfigError('train: expected a mapping (cars, main_pipe)')
@@ -458,17 +470,22 @@ def train_circuit(train: Mapping, directory: Path) -> dict:
     pipe = train.get('main_pipe')
     if pipe is None:
         return joined
+    return with_main_pipe(joined, list(circuits), pipe)
+
+
+def with_main_pipe(joined: dict, names: list, pipe) -> dict:
+    """``joined`` (:func:`cars_in_one_circuit` of the cars ``names``, in order) with a
+    ``main_pipe_<a>_<b>`` connector from each car's ``pipe['chamber']`` to the next's."""
     if not isinstance(pipe, Mapping) or 'chamber' not in pipe:
         raise ConfigError('train.main_pipe: expected a mapping with chamber (the chamber of '
                           'each car it joins), kind and the kind\'s keys')
-    names = list(circuits)
     for first, second in zip(names, names[1:]):
         for car in (first, second):
             if f'{car}.{pipe["chamber"]}' not in joined['chambers']:
                 raise ConfigError(f'train.main_pipe.chamber: {pipe["chamber"]!r} is not a '
                                   f'chamber of {car}')
         joined['connectors'][f'main_pipe_{first}_{second}'] = {
-            'kind': pipe.get('kind', 'fanno_differential'),
+            'kind': pipe.get('kind', 'fanno_differential'), 'weak_coupling': True,
             **{k: v for k, v in pipe.items() if k not in _MAIN_PIPE_KEYS},
             'from': f'{first}.{pipe["chamber"]}', 'to': f'{second}.{pipe["chamber"]}'}
     return joined

@@ -259,3 +259,46 @@ def test_the_car_s_energy_changes_by_its_work_and_the_enthalpy_it_exchanges():
     assert out['feed_mass_flow_kg_s'] > 0.0
     assert any(out[f'levelling_{s}_vent_mass_flow_kg_s'] > 0.0 for s in ('1L', '1R', '2L', '2R'))
     assert energy_rate + work == pytest.approx(exchanged, rel=1e-9, abs=1e-6)
+
+
+def _two_cars(weak: bool):
+    """Two cars of car.yaml, car 2's main reservoir 1.5 bar lower, joined by a main pipe."""
+    import copy
+    from pneumatic_suspension.circuit_config import cars_in_one_circuit
+    from pneumatic_suspension.config import find_config_file, read_config
+    car = read_config(find_config_file('car.yaml'))['circuit']
+    low = copy.deepcopy(car)
+    low['chambers']['main_reservoir']['initial_pressure_Pa'] = 6.5e5
+    raw = cars_in_one_circuit({'car1': car, 'car2': low})
+    raw['connectors']['main_pipe'] = {
+        'kind': 'fanno_differential', 'from': 'car1.main_reservoir',
+        'to': 'car2.main_reservoir', 'length_m': 26.0, 'diameter_m': 0.025,
+        'weak_coupling': weak}
+    return build_circuit(raw).circuit
+
+
+def test_a_train_s_cars_are_factorised_apart_and_keep_every_gram():
+    """The main pipe a weak coupling: two blocks of W; the air balance to round-off, and
+    the same motion as with the whole W to far below the method's error."""
+    from pneumatic_suspension.realtime import RealTimeModel
+    runs = {}
+    for weak in (True, False):
+        circuit = _two_cars(weak)
+        driver = RealTimeModel(circuit, 1e-3)
+        assert driver.stepper.blocks == (2 if weak else 1)
+        masses = []
+        for k in range(1500):
+            t = k * 1e-3
+            driver.lockstep(t, [0.01 * np.sin(4 * t + i) for i in range(8)],
+                            [0.04 * np.cos(4 * t + i) for i in range(8)])
+            x = driver.stepper.x
+            masses.append(sum(x[2 * i] for i in range(len(circuit.chambers))))
+        runs[weak] = (circuit, driver.outputs(), np.array(masses))
+    circuit, weak, masses = runs[True]
+    _, whole, _ = runs[False]
+    assert weak['main_pipe_mass_flow_kg_s'] > 1e-3          # car 1 still feeds car 2
+    # Every gram: the chambers' air plus what the boundaries took in (a supply's < 0).
+    assert np.ptp(masses) < 1e-12 * masses[0]
+    for chamber in circuit.chambers:
+        key = f'{chamber.name}_pressure_Pa'
+        assert weak[key] == pytest.approx(whole[key], rel=1e-6)

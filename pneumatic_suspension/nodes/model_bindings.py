@@ -28,7 +28,7 @@ from .messages import OUTPUT_TOPICS, CircuitStateFiller, output_messages
 from .ros_common import parameter_descriptor
 
 #: The keys of a circuit's connectors that are not numbers to tune at run time.
-_STRUCTURE_KEYS = {'from', 'to', 'vent', 'sensors', 'friction'}
+_STRUCTURE_KEYS = {'from', 'to', 'vent', 'sensors', 'friction', 'weak_coupling'}
 
 
 def _declare(node, name: str, value, description: str, value_range) -> None:

@@ -112,7 +112,8 @@ class BatchStepper:
         self._pattern, self._colours = jacobian_pattern(
             first, 'model' if self._jacobian is not None else 'sparse')
         self._positive = first.positive_states
-        self._blocks = first.jacobian_blocks
+        self._blocks = (first.jacobian_blocks if self._jacobian is not None
+                        else np.zeros(0, dtype=np.int64))
         self._batch = compiled_batch(first.kernel, self._jacobian, len(self._stacked))
 
     def advance(self, dt: float, inputs: np.ndarray,

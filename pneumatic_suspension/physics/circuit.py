@@ -36,8 +36,8 @@ from .orifice import ramp
 
 #: A connector's ports in the compiled circuit: kind, chambers a, b and c (-1: none), the
 #: offset of its state in x (-1: none).
-PORTS = ('kind', 'port_a', 'port_b', 'port_c', 'state')
-KIND, PORT_A, PORT_B, PORT_C, STATE = range(len(PORTS))
+PORTS = ('kind', 'port_a', 'port_b', 'port_c', 'state', 'weak_coupling')
+KIND, PORT_A, PORT_B, PORT_C, STATE, WEAK = range(len(PORTS))
 
 
 @kernel
@@ -244,6 +244,19 @@ def circuit_jacobian(t, x, inputs, parameters, jacobian):
         kind, a, b = connectors[k, KIND], connectors[k, PORT_A], connectors[k, PORT_B]
         c, offset = connectors[k, PORT_C], connectors[k, STATE]
         row, row_knots, row_coefficients = rows[k], knots[k], coefficients[k]
+        if connectors[k, WEAK]:        # its flows, not its partials; its state's own only
+            q_ab, q_bc, rate = connector_flows(kind, a, b, c, offset, row, row_knots,
+                                               row_coefficients, t, x, inputs, pressures)
+            book_flows(q_ab, q_bc, cp, x[2 * a + 1], x[2 * b + 1],
+                       x[2 * c + 1] if c >= 0 else 0.0, a, b, c, mass_in, enthalpy_in)
+            if offset >= 0:
+                delta = difference_step(x[offset])
+                y[offset] = x[offset] + delta
+                moved = connector_flows(kind, a, b, c, offset, row, row_knots,
+                                        row_coefficients, t, y, inputs, pressures)[2]
+                y[offset] = x[offset]
+                jacobian[offset, offset] = (moved - rate) / delta
+            continue
         if kind >= ORIFICE:            # the orifice law's partials, exact: no differences
             q_ab, q_bc, _ = connector_gradient(kind, a, b, c, offset, row, t, x, inputs,
                                                pressures, d_ab, d_bc, d_rate)
@@ -410,7 +423,8 @@ class PneumaticCircuit(Model):
         m = len(self.connectors)
         chambers = np.array([c.row for c in self.chambers]).reshape(len(self.chambers),
                                                                     ROW_LENGTH)
-        connectors = np.array([[c.kind, c.upstream, c.downstream, c.vent, offset]
+        connectors = np.array([[c.kind, c.upstream, c.downstream, c.vent, offset,
+                                int(c.weak_coupling)]
                                for c, offset in zip(self.connectors, self._state_offsets)],
                               dtype=np.int64).reshape(m, len(PORTS))
         rows = np.array([c.parameters for c in self.connectors]).reshape(m, ROW_SIZE)
@@ -543,6 +557,41 @@ class PneumaticCircuit(Model):
             if chamber.boundary_pressure_Pa:
                 pattern[:, 2 * i:2 * i + 2] = False
         return pattern
+
+    @cached_property
+    def jacobian_blocks(self) -> np.ndarray:
+        """Per state, its block of W: the chambers joined by connectors that are not weak
+        couplings (:attr:`~.connectors.Connector.weak_coupling`), each with the states of
+        its connectors and boundaries; empty if that is one block.
+
+        A weak connector is left out of :func:`circuit_jacobian` entirely (but for its own
+        state's diagonal), on both sides: the dropped part of J has the column sums of a
+        flow, zero, so the blocks' W keeps every linear invariant (the total air mass,
+        the supplies' and atmospheres' accounts) to round-off.
+        """
+        n = len(self.chambers)
+        parent = list(range(n))
+
+        def root(i):
+            while parent[i] != i:
+                parent[i] = parent[parent[i]]
+                i = parent[i]
+            return i
+        for connector in self.connectors:
+            if connector.weak_coupling:
+                continue
+            ports = [connector.upstream, connector.downstream] + (
+                [connector.vent] if connector.vent >= 0 else [])
+            for other in ports[1:]:
+                parent[root(other)] = root(ports[0])
+        numbers = {}
+        chamber_block = [numbers.setdefault(root(i), len(numbers)) for i in range(n)]
+        if len(numbers) == 1:
+            return np.zeros(0, dtype=np.int64)
+        blocks = np.repeat(chamber_block, 2)
+        states = [chamber_block[c.upstream] for c, offset in
+                  zip(self.connectors, self._state_offsets) if offset >= 0]
+        return np.concatenate([blocks, np.array(states, dtype=np.int64)]).astype(np.int64)
 
     @cached_property
     def crushing_ranges(self) -> tuple:

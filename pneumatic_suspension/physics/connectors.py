@@ -195,6 +195,9 @@ class Connector:
 
     #: Kind code in the compiled circuit.
     kind = -1
+    #: Whether ROS2's Jacobian leaves this connector out (a slow link between two systems,
+    #: a train's main pipe between cars): each side's block of W is then factorised alone.
+    weak_coupling = False
     #: Number of state variables the connector adds.
     state_size = 0
     #: A third port (a levelling valve's vent), -1: none.

@@ -376,7 +376,8 @@ class FixedStepStepper:
         pattern, colours = jacobian_pattern(model, jacobian)
         positive = model.positive_states
 
-        blocks = model.jacobian_blocks
+        # Blocks with the model's own Jacobian only (it leaves the weak couplings out).
+        blocks = model.jacobian_blocks if jacobian == 'model' else np.zeros(0, dtype=np.int64)
         #: Diagonal blocks of W factorised apart (model.jacobian_blocks), or 1.
         self.blocks = int(blocks.max()) + 1 if blocks.shape[0] else 1
 
