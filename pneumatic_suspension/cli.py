@@ -202,8 +202,9 @@ def _check_amplitude(model, amplitude: float) -> None:
                           'bellow\'s stroke: bellow.crushing_min_m and bellow.crushing_max_m)')
 
 
-#: The longest offline run, in steps (about a minute of computing).
-MAX_STEPS = 10_000_000
+#: The longest offline run, in steps (about half a minute of computing; its outputs, kept
+#: per step, about 2 GB: ten times more exhausted this machine in a fuzz run).
+MAX_STEPS = 1_000_000
 #: The most steps of all a sweep's points together (a quarter of an hour on two cores),
 #: the most points, and the most values of one list option.
 MAX_SWEEP_STEPS = 1_000_000_000
