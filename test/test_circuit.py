@@ -162,7 +162,7 @@ def test_circuit_jacobian_by_blocks_is_the_jacobian_of_the_rhs():
     # A boundary's columns are left out (they change nothing): see jacobian_sparsity.
     expected[:, ~circuit.jacobian_sparsity.any(axis=0)] = 0.0
     blocks = np.empty_like(expected)
-    circuit_jacobian(driver.t, x, inputs, circuit.parameters, blocks)
+    circuit_jacobian(driver.t, x, inputs, circuit.parameters, np.arange(len(x)), blocks)
     row_scale = np.abs(expected).max(axis=1, keepdims=True) + 1e-300
     # The orifices' and valves' partials are exact, the pipes' forward differences.
     assert np.max(np.abs(blocks - expected) / row_scale) < 3e-7

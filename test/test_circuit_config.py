@@ -302,3 +302,29 @@ def test_a_train_s_cars_are_factorised_apart_and_keep_every_gram():
     for chamber in circuit.chambers:
         key = f'{chamber.name}_pressure_Pa'
         assert weak[key] == pytest.approx(whole[key], rel=1e-6)
+
+
+def test_a_train_s_jacobian_stored_by_blocks_holds_the_blocks_of_the_whole():
+    """Each row of the storage by blocks (n x the largest block, not n x n) holds its
+    block's columns of the whole Jacobian, and nothing of the weak main pipe is lost
+    but its partials between the cars."""
+    from pneumatic_suspension.physics.circuit import circuit_jacobian
+    from pneumatic_suspension.physics.steppers import block_layout
+    circuit = _two_cars(weak=True)
+    x = np.array(circuit.initial_state(np.zeros(circuit.input_size)))
+    inputs = np.tile([0.004, 0.03], circuit.input_size // 2)
+    n = len(x)
+    whole = np.empty((n, n))
+    circuit_jacobian(0.0, x, inputs, circuit.parameters, np.arange(n), whole)
+    blocks = circuit.jacobian_blocks
+    order, starts, columns = block_layout(blocks)
+    assert sorted(order) == list(range(n)) and list(starts) == [0, 29, n]
+    stored = np.full((n, np.max(np.diff(starts))), np.nan)
+    circuit_jacobian(0.0, x, inputs, circuit.parameters, columns, stored)
+    for block in range(2):
+        states = order[starts[block]:starts[block + 1]]
+        assert list(columns[states]) == list(range(len(states)))
+        assert np.array_equal(stored[states][:, :len(states)], whole[np.ix_(states, states)])
+    # Nothing of the whole joins the cars: the main pipe's partials are left out.
+    assert not np.any(whole[blocks[:, None] != blocks[None, :]])
+    assert np.count_nonzero(whole) > 100

@@ -209,8 +209,13 @@ def flow_sensitivities(q, d_q, cp, T_from, T_to, from_temperature, to_temperatur
 
 
 @kernel
-def circuit_jacobian(t, x, inputs, parameters, jacobian):
+def circuit_jacobian(t, x, inputs, parameters, columns, jacobian):
     """``d(dx/dt)/dx`` of :func:`circuit_rhs` into ``jacobian``, by blocks.
+
+    ``jacobian[i, columns[j]]`` is ``d(dx_i/dt)/dx_j`` (the stepper's storage by
+    blocks, :func:`~.steppers.block_layout`: ``columns`` is ``arange(n)`` for an
+    n x n matrix); only states of one block of :attr:`PneumaticCircuit.jacobian_blocks`
+    meet, so every entry has its place.
 
     Each connector's transfers are differenced in the states at its ports
     and its own (a few evaluations of one connector, not of the circuit),
@@ -227,14 +232,14 @@ def circuit_jacobian(t, x, inputs, parameters, jacobian):
     """
     chambers, connectors, rows, knots, coefficients, gas = parameters
     R, cp, cv = gas[0], gas[1], gas[2]
-    n, N = chambers.shape[0], x.shape[0]
+    n, width = chambers.shape[0], jacobian.shape[1]
     pressures, volumes, volume_rates = chamber_pressures(chambers, x, inputs, R)
     y = x.copy()
     # The sensitivities of every chamber's mass and enthalpy inflows to every state.
     mass_in, enthalpy_in = np.zeros(n), np.zeros(n)
-    d_mass, d_enthalpy = np.zeros((n, N)), np.zeros((n, N))
+    d_mass, d_enthalpy = np.zeros((n, width)), np.zeros((n, width))
     jacobian[:, :] = 0.0
-    columns = np.empty(7, dtype=np.int64)
+    differenced = np.empty(7, dtype=np.int64)
     # One connector's flows into its ports a, b, c: at the state, and moved.
     base_mass, base_enthalpy = np.empty(3), np.empty(3)
     moved_mass, moved_enthalpy = np.empty(3), np.empty(3)
@@ -255,7 +260,7 @@ def circuit_jacobian(t, x, inputs, parameters, jacobian):
                 moved = connector_flows(kind, a, b, c, offset, row, row_knots,
                                         row_coefficients, t, y, inputs, pressures)[2]
                 y[offset] = x[offset]
-                jacobian[offset, offset] = (moved - rate) / delta
+                jacobian[offset, columns[offset]] = (moved - rate) / delta
             continue
         if kind >= ORIFICE:            # the orifice law's partials, exact: no differences
             q_ab, q_bc, _ = connector_gradient(kind, a, b, c, offset, row, t, x, inputs,
@@ -275,19 +280,19 @@ def circuit_jacobian(t, x, inputs, parameters, jacobian):
                     d_q_ab = d_ab[2 * port] * scale + (d_ab[2 * port + 1] if moves_T else 0.0)
                     d_q_bc = d_bc[2 * port] * scale + (d_bc[2 * port + 1] if moves_T else 0.0)
                     flow_sensitivities(q_ab, d_q_ab, cp, x[2 * a + 1], x[2 * b + 1],
-                                       moves_T and i == a, moves_T and i == b, j, a, b,
-                                       d_mass, d_enthalpy)
+                                       moves_T and i == a, moves_T and i == b, columns[j],
+                                       a, b, d_mass, d_enthalpy)
                     if c >= 0:
                         flow_sensitivities(q_bc, d_q_bc, cp, x[2 * b + 1], x[2 * c + 1],
-                                           moves_T and i == b, moves_T and i == c, j, b, c,
-                                           d_mass, d_enthalpy)
+                                           moves_T and i == b, moves_T and i == c,
+                                           columns[j], b, c, d_mass, d_enthalpy)
             if offset >= 0:            # the valve's opening: its flows, its own rate
                 flow_sensitivities(q_ab, d_ab[6], cp, x[2 * a + 1], x[2 * b + 1], False,
-                                   False, offset, a, b, d_mass, d_enthalpy)
+                                   False, columns[offset], a, b, d_mass, d_enthalpy)
                 if c >= 0:
                     flow_sensitivities(q_bc, d_bc[6], cp, x[2 * b + 1], x[2 * c + 1], False,
-                                       False, offset, b, c, d_mass, d_enthalpy)
-                jacobian[offset, offset] = d_rate[6]
+                                       False, columns[offset], b, c, d_mass, d_enthalpy)
+                jacobian[offset, columns[offset]] = d_rate[6]
             continue
         local_c = 2 if c >= 0 else -1
         base_mass[:], base_enthalpy[:] = 0.0, 0.0
@@ -302,13 +307,13 @@ def circuit_jacobian(t, x, inputs, parameters, jacobian):
                 mass_in[i] += base_mass[port]
                 enthalpy_in[i] += base_enthalpy[port]
                 if chambers[i, BOUNDARY_PRESSURE] == 0.0:
-                    columns[count], columns[count + 1] = 2 * i, 2 * i + 1
+                    differenced[count], differenced[count + 1] = 2 * i, 2 * i + 1
                     count += 2
         if offset >= 0:
-            columns[count] = offset
+            differenced[count] = offset
             count += 1
         for column in range(count):
-            j = columns[column]
+            j = differenced[column]
             delta = difference_step(x[j])
             y[j] = x[j] + delta
             chamber = j // 2 if j < 2 * n else -1
@@ -326,10 +331,11 @@ def circuit_jacobian(t, x, inputs, parameters, jacobian):
             for port in range(3):
                 i = connectors[k, PORT_A + port]
                 if i >= 0:
-                    d_mass[i, j] += (moved_mass[port] - base_mass[port]) / delta
-                    d_enthalpy[i, j] += (moved_enthalpy[port] - base_enthalpy[port]) / delta
+                    d_mass[i, columns[j]] += (moved_mass[port] - base_mass[port]) / delta
+                    d_enthalpy[i, columns[j]] += (
+                        moved_enthalpy[port] - base_enthalpy[port]) / delta
             if offset >= 0:
-                jacobian[offset, j] = (moved_rate - base_rate) / delta
+                jacobian[offset, columns[j]] = (moved_rate - base_rate) / delta
     for i in range(n):
         if chambers[i, BOUNDARY_PRESSURE] > 0.0:      # its net inflow; its T is fixed
             jacobian[2 * i, :] = d_mass[i, :]
@@ -337,10 +343,10 @@ def circuit_jacobian(t, x, inputs, parameters, jacobian):
         mass, temperature = x[2 * i], x[2 * i + 1]
         # Eq. 5 is linear in the inflows: dT/dt = (H_in - c_v T M_in + ...) / (M c_v).
         per_heat_capacity, cv_temperature = 1.0 / (mass * cv), cv * temperature
-        for j in range(N):
-            jacobian[2 * i, j] = d_mass[i, j]
-            jacobian[2 * i + 1, j] = (d_enthalpy[i, j] - cv_temperature * d_mass[i, j]) * (
-                per_heat_capacity)
+        for column in range(width):
+            jacobian[2 * i, column] = d_mass[i, column]
+            jacobian[2 * i + 1, column] = (
+                d_enthalpy[i, column] - cv_temperature * d_mass[i, column]) * per_heat_capacity
         # The chamber's own state, at fixed inflows (through Eq. 6 and the wall too).
         rates = chamber_derivative(chambers, i, cv, mass, temperature, pressures[i],
                                    volume_rates[i], mass_in[i], enthalpy_in[i])
@@ -352,8 +358,8 @@ def circuit_jacobian(t, x, inputs, parameters, jacobian):
             moved = chamber_derivative(chambers, i, cv, y[2 * i], y[2 * i + 1], pressure,
                                        volume_rates[i], mass_in[i], enthalpy_in[i])
             y[j] = x[j]
-            jacobian[2 * i, j] += (moved[0] - rates[0]) / delta
-            jacobian[2 * i + 1, j] += (moved[1] - rates[1]) / delta
+            jacobian[2 * i, columns[j]] += (moved[0] - rates[0]) / delta
+            jacobian[2 * i + 1, columns[j]] += (moved[1] - rates[1]) / delta
 
 
 @dataclass

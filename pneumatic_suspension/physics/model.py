@@ -106,8 +106,10 @@ class Model(ABC):
     #: The compiled right-hand side ``kernel(t, x, inputs, parameters)`` (module _jit),
     #: arrays in and out; the steppers call it directly.
     kernel = None
-    #: Optionally, ``jacobian_kernel(t, x, inputs, parameters, out)``: ``d(dx/dt)/dx`` into
-    #: ``out`` (n x n), cheaper than finite differences of the whole :attr:`kernel`.
+    #: Optionally, ``jacobian_kernel(t, x, inputs, parameters, columns, out)``:
+    #: ``d(dx_i/dt)/dx_j`` into ``out[i, columns[j]]`` (n x n with ``columns = arange(n)``;
+    #: by :attr:`jacobian_blocks`, n x the largest block, :func:`~.steppers.block_layout`),
+    #: cheaper than finite differences of the whole :attr:`kernel`.
     jacobian_kernel = None
     #: The model's data for :attr:`kernel`: a tuple of arrays.
     parameters: tuple = ()

@@ -164,13 +164,17 @@ def difference_step(value):
 
 
 def _w_by_differences(rhs):
-    """``W -= gamma h J`` with J by forward differences of ``rhs``, coloured columns."""
+    """``W = I - gamma h J`` with J by forward differences of ``rhs``, coloured columns."""
     @njit
-    def subtract_jacobian(t, x, inputs, parameters, f0, gamma_h, colours, pattern, w):
+    def w_matrix(t, x, inputs, parameters, f0, gamma_h, colours, pattern, blocks, columns,
+                 width):
         # The columns of one colour (column_colours) share no row: perturbed
         # together, one evaluation gives them all (the same numbers as one
         # column at a time, where the sparsity pattern holds).
         n = x.shape[0]
+        w = np.zeros((n, width))
+        for i in range(n):
+            w[i, columns[i]] = 1.0
         deltas = np.empty(n)
         for j in range(n):
             deltas[j] = difference_step(x[j])
@@ -184,42 +188,72 @@ def _w_by_differences(rhs):
                 if colours[j] == colour:
                     scale = gamma_h / deltas[j]
                     for i in range(n):
-                        if pattern[i, j]:
-                            w[i, j] -= change[i] * scale
-    return subtract_jacobian
+                        if pattern[i, j] and (blocks.shape[0] == 0 or blocks[i] == blocks[j]):
+                            w[i, columns[j]] -= change[i] * scale
+        return w
+    return w_matrix
 
 
 def _w_by_model(jacobian):
-    """``W -= gamma h J`` with the model's own Jacobian kernel."""
+    """``W = I - gamma h J`` with the model's own Jacobian kernel, written in place."""
     @njit
-    def subtract_jacobian(t, x, inputs, parameters, f0, gamma_h, colours, pattern, w):
+    def w_matrix(t, x, inputs, parameters, f0, gamma_h, colours, pattern, blocks, columns,
+                 width):
         n = x.shape[0]
-        j = np.empty((n, n))
-        jacobian(t, x, inputs, parameters, j)
-        for row in range(n):
-            for column in range(n):
-                if j[row, column] != 0.0:
-                    w[row, column] -= gamma_h * j[row, column]
-    return subtract_jacobian
+        w = np.empty((n, width))
+        jacobian(t, x, inputs, parameters, columns, w)
+        for i in range(n):
+            for c in range(width):
+                w[i, c] *= -gamma_h
+            w[i, columns[i]] += 1.0
+        return w
+    return w_matrix
 
 
 @kernel
-def _block_factors(w, blocks):
-    """The LU of each diagonal block of ``w`` (``blocks``: per state its block, in order of
-    the blocks' first states): a list of (states, factors, pivots)."""
+def block_layout(blocks):
+    """W's storage by blocks, from each state's block number (:attr:`~.model.Model.jacobian_blocks`).
+
+    Returns the states in block order, where each block starts in that order
+    (one entry more than blocks), and each state's column: its place among
+    its block's states. A block's rows of W hold its own columns only, so W
+    takes n times the largest block, not n^2: a train's cost stays linear in
+    its cars.
+    """
+    n = blocks.shape[0]
+    starts = np.zeros(blocks.max() + 2, dtype=np.int64)
+    for state in range(n):
+        starts[blocks[state] + 1] += 1
+    for block in range(1, starts.shape[0]):
+        starts[block] += starts[block - 1]
+    placed = starts[:-1].copy()
+    order, columns = np.empty(n, dtype=np.int64), np.empty(n, dtype=np.int64)
+    for state in range(n):
+        block = blocks[state]
+        order[placed[block]] = state
+        columns[state] = placed[block] - starts[block]
+        placed[block] += 1
+    return order, starts, columns
+
+
+@kernel
+def _block_factors(w, order, starts):
+    """The LU of each diagonal block of ``w`` (stored by :func:`block_layout`): a list of
+    (states, factors, pivots)."""
     factors = []
-    for block in range(blocks.max() + 1):
-        states = np.flatnonzero(blocks == block)
-        sub = np.empty((states.shape[0], states.shape[0]))
-        for i in range(states.shape[0]):
-            for j in range(states.shape[0]):
-                sub[i, j] = w[states[i], states[j]]
+    for block in range(starts.shape[0] - 1):
+        states = order[starts[block]:starts[block + 1]]
+        size = states.shape[0]
+        sub = np.empty((size, size))
+        for i in range(size):
+            for j in range(size):
+                sub[i, j] = w[states[i], j]
         factors.append((states, sub, _lu_factor(sub)))
     return factors
 
 
 @kernel
-def _block_solve(factors, blocks, b):
+def _block_solve(factors, b):
     """Solve with :func:`_block_factors`, block by block."""
     x = np.empty(b.shape[0])
     for states, sub, pivots in factors:
@@ -241,7 +275,7 @@ def compiled_methods(rhs, jacobian=None) -> dict:
     disk; the kernels it calls are), on the first step.
     """
     gamma = _ROS2_GAMMA
-    subtract_jacobian = _w_by_differences(rhs) if jacobian is None else _w_by_model(jacobian)
+    w_matrix = _w_by_differences(rhs) if jacobian is None else _w_by_model(jacobian)
 
     @njit
     def rk4(t, x, inputs, inputs_next, h, parameters, colours, pattern, blocks):
@@ -267,9 +301,10 @@ def compiled_methods(rhs, jacobian=None) -> dict:
         delta_t = 1e-7 * h
         f_t = (rhs(t + delta_t, x, interpolate_inputs(inputs, inputs_next, h, delta_t),
                    parameters) - f0) / delta_t
-        w = np.eye(n)
-        subtract_jacobian(t, x, inputs, parameters, f0, gamma_h, colours, pattern, w)
         if blocks.shape[0] == 0:                # one block: W whole
+            columns = np.arange(n)
+            w = w_matrix(t, x, inputs, parameters, f0, gamma_h, colours, pattern, blocks,
+                         columns, n)
             pivots = _lu_factor(w)
             k1 = _lu_solve(w, pivots, f0 + gamma_h * f_t)
             f1 = rhs(t + h, x + h * k1, inputs_next, parameters)
@@ -277,10 +312,14 @@ def compiled_methods(rhs, jacobian=None) -> dict:
             return x + h * (1.5 * k1 + 0.5 * k2)
         # W's diagonal blocks only, each factorised alone: what joins them is left
         # out of W (the W-method's freedom), kept in f.
-        factors = _block_factors(w, blocks)
-        k1 = _block_solve(factors, blocks, f0 + gamma_h * f_t)
+        order, starts, columns = block_layout(blocks)
+        width = np.max(starts[1:] - starts[:-1])
+        w = w_matrix(t, x, inputs, parameters, f0, gamma_h, colours, pattern, blocks,
+                     columns, width)
+        factors = _block_factors(w, order, starts)
+        k1 = _block_solve(factors, f0 + gamma_h * f_t)
         f1 = rhs(t + h, x + h * k1, inputs_next, parameters)
-        k2 = _block_solve(factors, blocks, f1 - 2.0 * k1 - gamma_h * f_t)
+        k2 = _block_solve(factors, f1 - 2.0 * k1 - gamma_h * f_t)
         return x + h * (1.5 * k1 + 0.5 * k2)
 
     def checked(method):
