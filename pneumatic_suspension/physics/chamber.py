@@ -143,7 +143,7 @@ TABLE_START = len(CHAMBER_ROW)
 ROW_LENGTH = TABLE_START + 5 * MAX_TABLE_POINTS
 
 
-@kernel
+@kernel(inline=True)
 def table_volume(table, start, points, z):
     """``(V, dV/dz)`` [m^3, m^2] at crushing ``z`` [m] of a volume table (:class:`BellowTable`).
 
@@ -162,7 +162,7 @@ def table_volume(table, start, points, z):
     return c0 + u * (c1 + u * (c2 + u * c3)), c1 + u * (2.0 * c2 + 3.0 * u * c3)
 
 
-@kernel
+@kernel(inline=True)
 def chamber_volume(row, inputs):
     """``(V, dV/dt)`` [m^3, m^3/s] of a chamber row (:data:`CHAMBER_ROW`, then its table)
     under the inputs.

@@ -40,7 +40,7 @@ PORTS = ('kind', 'port_a', 'port_b', 'port_c', 'state', 'weak_coupling')
 KIND, PORT_A, PORT_B, PORT_C, STATE, WEAK = range(len(PORTS))
 
 
-@kernel
+@kernel(inline=True)
 def transfer(q, cp, a, b, T_a, T_b, mass_in, enthalpy_in):
     """Book a flow ``q`` [kg/s] from chamber a to b, with the total enthalpy of the one it leaves."""
     enthalpy = q * cp * (T_a if q >= 0.0 else T_b)
@@ -50,7 +50,7 @@ def transfer(q, cp, a, b, T_a, T_b, mass_in, enthalpy_in):
     enthalpy_in[b] += enthalpy
 
 
-@kernel
+@kernel(inline=True)
 def connector_flows(kind, a, b, c, offset, row, knots, coefficients, t, x, inputs, pressures):
     """A connector's ``(q_ab, q_bc, rate)``: its flow from port a to b [kg/s], from b to c
     [kg/s] (a levelling valve's vent; 0 for two ports) and the rate of its own state.
@@ -68,7 +68,7 @@ def connector_flows(kind, a, b, c, offset, row, knots, coefficients, t, x, input
     return q, 0.0, rate
 
 
-@kernel
+@kernel(inline=True)
 def book_flows(q_ab, q_bc, cp, T_a, T_b, T_c, a, b, c, mass_in, enthalpy_in):
     """Book a connector's :func:`connector_flows` into the inflows of its ports ``a, b, c``."""
     transfer(q_ab, cp, a, b, T_a, T_b, mass_in, enthalpy_in)
@@ -76,11 +76,16 @@ def book_flows(q_ab, q_bc, cp, T_a, T_b, T_c, a, b, c, mass_in, enthalpy_in):
         transfer(q_bc, cp, b, c, T_b, T_c, mass_in, enthalpy_in)
 
 
-@kernel
+@kernel(inline=True)
 def chamber_pressures(chambers, x, inputs, R):
-    """``(p, V, dV/dt)`` per chamber [Pa, m^3, m^3/s] (Eq. 6; a boundary's own pressure)."""
+    """``(p, V, dV/dt)`` per chamber [Pa, m^3, m^3/s] (Eq. 6; a boundary's own pressure).
+
+    Rows of one array: one allocation, not three (a five-state step makes dozens of
+    these calls, and an allocation costs as much as a chamber's Eqs. 4-5).
+    """
     n = chambers.shape[0]
-    pressures, volumes, volume_rates = np.empty(n), np.empty(n), np.empty(n)
+    table = np.empty((3, n))
+    pressures, volumes, volume_rates = table[0], table[1], table[2]
     for i in range(n):
         if chambers[i, BOUNDARY_PRESSURE] > 0.0:      # supply, atmosphere: fixed
             pressures[i], volumes[i], volume_rates[i] = chambers[i, BOUNDARY_PRESSURE], 1.0, 0.0
@@ -90,7 +95,7 @@ def chamber_pressures(chambers, x, inputs, R):
     return pressures, volumes, volume_rates
 
 
-@kernel
+@kernel(inline=True)
 def chamber_derivative(chambers, i, cv, mass, temperature, pressure, volume_rate, mass_in,
                        enthalpy_in):
     """Eqs. 4 and 5 of chamber ``i`` with its wall's heat exchange."""
@@ -111,8 +116,8 @@ def circuit_rhs(t, x, inputs, parameters):
     R, cp, cv = gas[0], gas[1], gas[2]
     n = chambers.shape[0]
     pressures, _, volume_rates = chamber_pressures(chambers, x, inputs, R)
-    mass_in = np.zeros(n)
-    enthalpy_in = np.zeros(n)
+    inflows = np.zeros((2, n))
+    mass_in, enthalpy_in = inflows[0], inflows[1]
     derivative = np.zeros(x.shape[0])
     for k in range(connectors.shape[0]):
         kind, a, b = connectors[k, KIND], connectors[k, PORT_A], connectors[k, PORT_B]
@@ -175,7 +180,7 @@ def connector_openings(t, x, pressures, parameters):
 GRADIENT_VARIABLES = ('p_a', 'T_a', 'p_b', 'T_b', 'p_c', 'T_c', 'state')
 
 
-@kernel
+@kernel(inline=True)
 def connector_gradient(kind, a, b, c, offset, row, t, x, inputs, pressures, d_ab, d_bc,
                        d_rate):
     """``(q_ab, q_bc, rate)`` of an orifice-law connector (``kind >= ORIFICE``) and, into
@@ -193,7 +198,7 @@ def connector_gradient(kind, a, b, c, offset, row, t, x, inputs, pressures, d_ab
     return q, 0.0, 0.0
 
 
-@kernel
+@kernel(inline=True)
 def flow_sensitivities(q, d_q, cp, T_from, T_to, from_temperature, to_temperature, column,
                        i_from, i_to, d_mass, d_enthalpy):
     """Book ``d q / d x_column`` of a flow from chamber ``i_from`` to ``i_to`` into the

@@ -69,7 +69,7 @@ ROW_SIZE = max(len(PIPE_ROW), len(ORIFICE_ROW), len(LEVELLING_ROW))
 TABLE_KNOTS = DEFAULT_KNOTS
 
 
-@kernel
+@kernel(inline=True)
 def connector_flow(kind, row, knots, coefficients, t, p_a, T_a, p_b, T_b, q):
     """``(flow a to b [kg/s], dq/dt [kg/s^2])`` of a connector of any kind at time ``t`` [s].
 
@@ -106,7 +106,7 @@ def connector_flow(kind, row, knots, coefficients, t, p_a, T_a, p_b, T_b, q):
     return q, fanno_differential_rate(delay, q_fanno, q)
 
 
-@kernel
+@kernel(inline=True)
 def sensed_crushing(row, inputs):
     """The crushing [m] a levelling valve senses: one bellow's, or the mean of two."""
     first = inputs[2 * int(row[SENSOR])]
@@ -114,7 +114,7 @@ def sensed_crushing(row, inputs):
     return first if second < 0 else 0.5 * (first + inputs[2 * second])
 
 
-@kernel
+@kernel(inline=True)
 def levelling_valve_rates(row, opening, inputs, p_res, T_res, p_bel, T_bel, p_atm):
     """``(fill [kg/s], vent [kg/s], d opening/dt [1/s])`` of a levelling valve.
 
@@ -131,7 +131,7 @@ def levelling_valve_rates(row, opening, inputs, p_res, T_res, p_bel, T_bel, p_at
     return fill, vent, (command - opening) / row[TIME_CONSTANT]
 
 
-@kernel
+@kernel(inline=True)
 def orifice_family_gradient(kind, row, t, p_a, T_a, p_b, T_b):
     """``(q, dq/dp_a, dq/dT_a, dq/dp_b, dq/dT_b)`` of an orifice, check or differential
     pressure valve or leak (``kind >= ORIFICE``, not a levelling valve): exact partials."""
@@ -149,7 +149,7 @@ def orifice_family_gradient(kind, row, t, p_a, T_a, p_b, T_b):
     return opening * q, opening * d_pa, opening * d_Ta, opening * d_pb, opening * d_Tb
 
 
-@kernel
+@kernel(inline=True)
 def levelling_valve_gradient(row, opening, inputs, p_res, T_res, p_bel, T_bel, p_atm):
     """:func:`levelling_valve_rates` and their exact partials: ``(fill, its partials in
     (p_res, T_res, p_bel, opening), vent, its partials in (p_bel, T_bel, p_atm, opening),

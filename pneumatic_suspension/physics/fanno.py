@@ -335,7 +335,7 @@ def _with_constant_tail(spline_coefficients, end_value):
     return np.ascontiguousarray(np.vstack([rows, [end_value, 0.0, 0.0, 0.0]]))
 
 
-@kernel
+@kernel(inline=True)
 def table_value(knots, coefficients, s):
     """A tabulated function of :class:`FannoFlowTable` at ``s`` >= 0.
 

@@ -163,7 +163,7 @@ def incompressible_flow_rate(gas_constant, laminar, distributed, lumped, area_ov
         mass_flow, rho, mu, laminar, distributed, lumped))
 
 
-@kernel
+@kernel(inline=True)
 def fanno_forward_flow(gas_constant, area, laminar, distributed, exit_loss, knots,
                        coefficients, p_up, T_up, pressure_difference):
     """Eqs. 10-16 from the reservoir at ``p_up`` [Pa], ``T_up`` [K] under ``dp`` [Pa] >= 0, [kg/s].
@@ -181,7 +181,7 @@ def fanno_forward_flow(gas_constant, area, laminar, distributed, exit_loss, knot
     return phi * area * p_up / math.sqrt(gas_constant * T_up)
 
 
-@kernel
+@kernel(inline=True)
 def fanno_algebraic_flow(gas_constant, area, laminar, distributed, exit_loss, knots,
                          coefficients, p_a, T_a, p_b, T_b):
     """Eqs. 10-16: the steady flow [kg/s] from a to b, the higher pressure upstream."""
