@@ -197,7 +197,7 @@ def test_the_train_in_one_node(ros):
 
 
 def test_the_node_s_array_path_gives_the_message_of_the_named_outputs():
-    """state_arrays + message_of_arrays (every step) against outputs + message (offline)."""
+    """state_arrays + message_of_arrays (every step) against the named outputs (offline)."""
     from pneumatic_suspension.nodes.messages import CircuitStateFiller
     vehicle = load_circuit(CAR)
     circuit = vehicle.circuit
@@ -207,13 +207,22 @@ def test_the_node_s_array_path_gives_the_message_of_the_named_outputs():
     filler = CircuitStateFiller(vehicle)
     arrays = circuit.state_arrays(driver.t, driver.stepper.x, driver.inputs)
     assert circuit.arrays_problem(arrays) is None
-    named = filler.message(driver.outputs(), driver.inputs)
+    outputs = driver.outputs()
+    masses, temperatures = zip(*(c.state_names() for c in circuit.chambers))
+    named = {
+        'pressure_pa': [outputs[f'{name}_pressure_Pa'] for name in filler.chambers],
+        'temperature_k': [outputs[key] for key in temperatures],
+        'mass_kg': [outputs[key] for key in masses],
+        'mass_flow_kg_s': [outputs[f'{name}_mass_flow_kg_s'] for name in filler.connectors],
+        'valve_opening': [outputs[f'{name}_opening'] for name in filler.valves],
+        'crushing_m': list(driver.inputs[0::2]),
+        'force_n': [outputs[f'{vehicle.bellows[a].name}_force_N'] for a in filler.airsprings],
+        'air_drawn_kg': -sum(outputs[f'{n}_net_inflow_kg'] for n in vehicle.supplies),
+        'air_vented_kg': sum(outputs[f'{n}_net_inflow_kg'] for n in vehicle.atmospheres)}
     fast = filler.message_of_arrays(arrays)
-    assert any(o != 0.0 for o in fast.valve_opening)
-    for field in ('pressure_pa', 'temperature_k', 'mass_kg', 'mass_flow_kg_s', 'valve_opening',
-                  'crushing_m', 'force_n', 'air_drawn_kg', 'air_vented_kg'):
-        assert getattr(fast, field) == pytest.approx(getattr(named, field), rel=1e-14,
-                                                     abs=1e-300), field
+    assert any(o != 0.0 for o in fast.valve_opening) and fast.air_vented_kg > 0.0
+    for field, expected in named.items():
+        assert getattr(fast, field) == pytest.approx(expected, rel=1e-14, abs=1e-300), field
     arrays.temperatures[3] = float('nan')
     assert 'temperature is not finite' in circuit.arrays_problem(arrays)
     arrays.temperatures[3] = -1.0

@@ -46,7 +46,7 @@ def output_messages(outputs: dict, stamp, frame_id: str) -> dict:
 class CircuitStateFiller:
     """A circuit's outputs (:meth:`PneumaticCircuit.outputs`) as one ``CircuitState``.
 
-    The names and the output keys are looked up once, for a message at every step.
+    The names and their indices are looked up once, for a message at every step.
     ``vehicle`` is a :class:`~pneumatic_suspension.circuit_config.VehicleCircuit`.
     """
 
@@ -60,20 +60,13 @@ class CircuitStateFiller:
                 f'not built here ({error}): build the package with colcon (a ROS 2 '
                 'workspace), or run make (msg_defs/build-into-venv.sh)') from None
         self.chambers = [c.name for c in circuit.chambers]
-        self._pressure = [f'{name}_pressure_Pa' for name in self.chambers]
-        self._mass, self._temperature = zip(*(c.state_names() for c in circuit.chambers))
         self.connectors = [c.name for c in circuit.connectors]
-        self._flow = [f'{name}_mass_flow_kg_s' for name in self.connectors]
         # Which connectors open and close: those with an opening among their outputs.
         at_rest = np.zeros(circuit.input_size)
         outputs = circuit.outputs(0.0, np.array(circuit.initial_state(at_rest)), at_rest)
         self.valves = [name for name in self.connectors if f'{name}_opening' in outputs]
-        self._opening = [f'{name}_opening' for name in self.valves]
         self.airsprings = list(vehicle.airspring_names)
-        self._force = [f'{vehicle.bellows[name].name}_force_N' for name in self.airsprings]
-        self._drawn = [f'{name}_net_inflow_kg' for name in vehicle.supplies]
-        self._vented = [f'{name}_net_inflow_kg' for name in vehicle.atmospheres]
-        # For message_of_arrays: indices into the circuit's arrays.
+        # Indices into the circuit's arrays (CircuitArrays).
         self._valve_index = np.array([self.connectors.index(v) for v in self.valves],
                                      dtype=np.int64)
         bellows = [c.name for c in circuit.chambers if c.name in
@@ -86,8 +79,8 @@ class CircuitStateFiller:
                                      dtype=np.int64)
 
     def message_of_arrays(self, arrays):
-        """The message of a circuit's :class:`~pneumatic_suspension.physics.circuit.CircuitArrays`
-        (the node's path: no names looked up)."""
+        """The message of a circuit's
+        :class:`~pneumatic_suspension.physics.circuit.CircuitArrays` (no names looked up)."""
         flows = arrays.q_ab - arrays.q_bc        # a levelling valve's: fill less vent
         return self._class(
             chamber_names=self.chambers, pressure_pa=arrays.pressures.tolist(),
@@ -98,17 +91,4 @@ class CircuitStateFiller:
             force_n=arrays.forces[self._bellow_index].tolist(),
             air_drawn_kg=-float(arrays.masses[self._supplies].sum()),
             air_vented_kg=float(arrays.masses[self._atmospheres].sum()))
-
-    def message(self, outputs: dict, inputs):
-        """The message of ``outputs`` at the bellows' motion ``inputs`` (z, z_dot pairs)."""
-        def values(keys):
-            return [float(outputs[key]) for key in keys]
-        return self._class(
-            chamber_names=self.chambers, pressure_pa=values(self._pressure),
-            temperature_k=values(self._temperature), mass_kg=values(self._mass),
-            connector_names=self.connectors, mass_flow_kg_s=values(self._flow),
-            valve_names=self.valves, valve_opening=values(self._opening),
-            airspring_names=self.airsprings, crushing_m=[float(z) for z in inputs[0::2]],
-            force_n=values(self._force),
-            air_drawn_kg=-sum(values(self._drawn)), air_vented_kg=sum(values(self._vented)))
 
