@@ -114,8 +114,9 @@ def bench_train(repeats: int, steps: int = 500) -> dict:
 
 def bench_sweep(points_wanted: int = 200) -> dict:
     """A sweep of 200 points (10 frequencies x 4 amplitudes x 5 pipe diameters), here and on a
-    local Dask cluster of two worker processes: wall time, compilation included (each worker
-    compiles its steppers, as a fresh cluster's must)."""
+    local Dask cluster of two worker processes: wall time. Here, this process's steppers
+    are compiled already (by the batch benchmark); a fresh cluster's workers compile their
+    own, so the cluster runs the sweep twice: fresh, then warm."""
     from distributed import Client, LocalCluster
     from pneumatic_suspension.sweep import grid, run_sweep
     raw = read_config(find_config_file())
@@ -130,10 +131,13 @@ def bench_sweep(points_wanted: int = 200) -> dict:
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                       dashboard_address=None) as cluster, Client(cluster) as client:
         there = run_sweep(raw, points, 3, STEP_S, client=client)
-    dask_s = time.perf_counter() - started
+        dask_s = time.perf_counter() - started
+        started = time.perf_counter()
+        run_sweep(raw, points, 3, STEP_S, client=client)
+        warm_s = time.perf_counter() - started
     same = [r.row for r in here] == [r.row for r in there]
     return {'points': len(points), 'local_s': local_s, 'dask_local_2_workers_s': dask_s,
-            'same_results': same}
+            'dask_local_2_workers_warm_s': warm_s, 'same_results': same}
 
 
 def main(argv=None) -> int:
@@ -173,8 +177,9 @@ def main(argv=None) -> int:
               f'p50 {rt["p50"]:.0f} us, p99 {rt["p99"]:.0f} us, max {rt["max"]:.0f} us',
               flush=True)
     sweep = bench_sweep()
-    print(f'sweep of {sweep["points"]} points: {sweep["local_s"]:.1f} s here, '
-          f'{sweep["dask_local_2_workers_s"]:.1f} s on a local Dask cluster of 2 workers '
+    print(f'sweep of {sweep["points"]} points: {sweep["local_s"]:.1f} s here (compiled), '
+          f'{sweep["dask_local_2_workers_s"]:.1f} s on a fresh local Dask cluster of 2 workers, '
+          f'{sweep["dask_local_2_workers_warm_s"]:.1f} s on it again '
           f'(the same results: {sweep["same_results"]})')
     result = {'machine': info, **batch, 'train_cost_per_step_us': train,
               'train_node_1kHz': node, 'train_round_trips': trips, 'sweep': sweep}
