@@ -108,7 +108,7 @@ def run_sweep(raw: dict, points: Sequence[SweepPoint], cycles: int, step_s: floa
                                            cycles, step_s))
         return results
     from distributed import as_completed
-    futures = {client.submit(group_results, raw, overrides, [points[i] for i in indices],
+    futures = {client.submit(_group_on_worker, raw, overrides, [points[i] for i in indices],
                              cycles, step_s, pure=False): indices
                for indices in groups.values()}
     for future in as_completed(futures):
@@ -122,6 +122,16 @@ def group_results(raw: dict, overrides: Optional[dict], points: Sequence[SweepPo
     models = [build_model(validate(raw, {**(overrides or {}), 'model': p.model,
                                          **dict(p.values)})) for p in points]
     return _run_group(models, points, cycles, step_s)
+
+
+def _group_on_worker(raw: dict, overrides: Optional[dict], points: Sequence[SweepPoint],
+                     cycles: int, step_s: float) -> list:
+    """:func:`group_results` as a Dask task: on one numba thread, the cluster's workers being
+    the parallelism. (Measured here: two workers each spreading their batch over the
+    machine's two cores ran a warm 200-point sweep in 16.5 s, on one thread each in 1.2.)"""
+    import numba
+    numba.set_num_threads(1)          # this task's thread only
+    return group_results(raw, overrides, points, cycles, step_s)
 
 
 def _run_group(models, points, cycles: int, step_s: float) -> list:
