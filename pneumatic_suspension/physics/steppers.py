@@ -265,9 +265,10 @@ def _block_solve(factors, b):
 def compiled_methods(rhs, jacobian=None) -> dict:
     """RK4 and ROS2 compiled around one model kernel ``rhs(t, x, inputs, parameters)``.
 
-    ROS2's Jacobian comes from ``jacobian(t, x, inputs, parameters, out)`` if
-    given (:attr:`~.model.Model.jacobian_kernel`), else from finite
-    differences of ``rhs`` (coloured by the ``pattern`` passed to each step).
+    ROS2's Jacobian comes from ``jacobian(t, x, inputs, parameters, columns, out)``
+    if given (:attr:`~.model.Model.jacobian_kernel`), else from finite
+    differences of ``rhs`` (coloured by the ``pattern`` passed to each step); W
+    is stored whole, or by the ``blocks`` passed to each step (:func:`block_layout`).
     Each method returns the new state and whether it is physical
     (:func:`~.model.is_physical` against the model's ``positive`` mask).
 
