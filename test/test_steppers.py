@@ -214,3 +214,51 @@ def test_short_pipes_make_the_differential_models_stiff(name, table1_raw):
             for k in range(1000):
                 model.check_state(stepper.advance(1e-3, signal(k * 1e-3),
                                                   signal((k + 1) * 1e-3)))
+
+
+_STEP_IN_A_FRESH_PROCESS = '''
+import json
+from pneumatic_suspension.config import load_model
+from pneumatic_suspension.physics.steppers import FixedStepStepper, compiled_methods
+model = load_model(model='equivalent_mechanical')
+stepper = FixedStepStepper(model)
+x = [float(v) for v in stepper.step(1e-3, 0.01, 0.1)]
+stats = compiled_methods(model.kernel, None)['ros2'].stats
+print(json.dumps({'hits': sum(stats.cache_hits.values()),
+                  'misses': sum(stats.cache_misses.values()), 'x': x}))
+'''
+
+
+def test_a_second_process_loads_the_compiled_step_from_the_disk_cache(tmp_path):
+    import json
+    import os
+    import subprocess
+    import sys
+    env = {**os.environ, 'XDG_CACHE_HOME': str(tmp_path)}
+    env.pop('NUMBA_CACHE_DIR', None)
+
+    def run():
+        done = subprocess.run([sys.executable, '-c', _STEP_IN_A_FRESH_PROCESS], env=env,
+                              capture_output=True, text=True, check=True)
+        return json.loads(done.stdout.splitlines()[-1])
+    first, second = run(), run()
+    assert (first['hits'], first['misses']) == (0, 1)            # compiled, and cached
+    assert (second['hits'], second['misses']) == (1, 0)          # loaded
+    assert second['x'] == first['x']
+    assert len(list((tmp_path / 'pneumatic_suspension').glob('methods_*.py'))) == 1
+
+
+def test_a_kernel_made_at_run_time_is_stepped_too_compiled_for_its_process_only():
+    from numba import njit
+    from pneumatic_suspension.physics.steppers import _kernel_name
+
+    @njit
+    def decay(t, x, inputs, parameters):
+        return -parameters[0][0] * (x - math.cos(t)) - math.sin(t)
+
+    class Decay(_StiffScalar):
+        kernel = staticmethod(decay)
+    assert _kernel_name(decay) is None                         # not importable by name
+    assert _kernel_name(_stiff_scalar_rhs) == f'{__name__}._stiff_scalar_rhs'
+    assert _final_error(Decay(10.0), 'ros2', 1e-3) == _final_error(_StiffScalar(10.0), 'ros2',
+                                                                  1e-3)

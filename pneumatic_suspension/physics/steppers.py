@@ -21,11 +21,20 @@ References: J. G. Verwer, E. J. Spee, J. G. Blom, W. Hundsdorfer, "A
 second-order Rosenbrock method applied to photochemical dispersion
 problems", SIAM J. Sci. Comput. 20(4), 1999.
 """
+import atexit
 from functools import lru_cache
+import hashlib
+import importlib
+import importlib.util
+import inspect
 import math
+import os
+from pathlib import Path
+import shutil
+import sys
+import tempfile
 from typing import Callable, Optional, Sequence
 
-from numba import njit
 import numpy as np
 from scipy.integrate import solve_ivp
 
@@ -35,7 +44,8 @@ from .model import Model, StateError, is_physical
 METHODS = ('rk4', 'ros2')
 JACOBIANS = ('model', 'sparse', 'dense')
 
-_ROS2_GAMMA = 1.0 + 1.0 / math.sqrt(2.0)
+#: ROS2's gamma (Verwer et al.): L-stable.
+ROS2_GAMMA = 1.0 + 1.0 / math.sqrt(2.0)
 
 
 @kernel
@@ -163,53 +173,6 @@ def difference_step(value):
     return 1e-7 * max(abs(value), 1e-6)
 
 
-def _w_by_differences(rhs):
-    """``W = I - gamma h J`` with J by forward differences of ``rhs``, coloured columns."""
-    @njit
-    def w_matrix(t, x, inputs, parameters, f0, gamma_h, colours, pattern, blocks, columns,
-                 width):
-        # The columns of one colour (column_colours) share no row: perturbed
-        # together, one evaluation gives them all (the same numbers as one
-        # column at a time, where the sparsity pattern holds).
-        n = x.shape[0]
-        w = np.zeros((n, width))
-        for i in range(n):
-            w[i, columns[i]] = 1.0
-        deltas = np.empty(n)
-        for j in range(n):
-            deltas[j] = difference_step(x[j])
-        for colour in range(colours.max() + 1):
-            shifted = x.copy()
-            for j in range(n):
-                if colours[j] == colour:
-                    shifted[j] += deltas[j]
-            change = rhs(t, shifted, inputs, parameters) - f0
-            for j in range(n):
-                if colours[j] == colour:
-                    scale = gamma_h / deltas[j]
-                    for i in range(n):
-                        if pattern[i, j] and (blocks.shape[0] == 0 or blocks[i] == blocks[j]):
-                            w[i, columns[j]] -= change[i] * scale
-        return w
-    return w_matrix
-
-
-def _w_by_model(jacobian):
-    """``W = I - gamma h J`` with the model's own Jacobian kernel, written in place."""
-    @njit
-    def w_matrix(t, x, inputs, parameters, f0, gamma_h, colours, pattern, blocks, columns,
-                 width):
-        n = x.shape[0]
-        w = np.empty((n, width))
-        jacobian(t, x, inputs, parameters, columns, w)
-        for i in range(n):
-            for c in range(width):
-                w[i, c] *= -gamma_h
-            w[i, columns[i]] += 1.0
-        return w
-    return w_matrix
-
-
 @kernel
 def block_layout(blocks):
     """W's storage by blocks, from each state's block number (:attr:`~.model.Model.jacobian_blocks`).
@@ -263,76 +226,98 @@ def _block_solve(factors, b):
 
 @lru_cache(maxsize=None)
 def compiled_methods(rhs, jacobian=None) -> dict:
-    """RK4 and ROS2 compiled around one model kernel ``rhs(t, x, inputs, parameters)``.
+    """RK4 and ROS2 compiled around one model kernel ``rhs(t, x, inputs, parameters)``:
+    ``{'rk4': step, 'ros2': step}``, each ``step(t, x, inputs, inputs_next, h, parameters,
+    positive, colours, pattern, blocks) -> (x_new, physical)``.
 
     ROS2's Jacobian comes from ``jacobian(t, x, inputs, parameters, columns, out)``
     if given (:attr:`~.model.Model.jacobian_kernel`), else from finite
     differences of ``rhs`` (coloured by the ``pattern`` passed to each step); W
     is stored whole, or by the ``blocks`` passed to each step (:func:`block_layout`).
-    Each method returns the new state and whether it is physical
-    (:func:`~.model.is_physical` against the model's ``positive`` mask).
 
-    Compiled once per kernel and process (a closure cannot be cached on
-    disk; the kernels it calls are), on the first step.
+    The methods are module ``_method_template``'s, in a copy of it per pair of
+    kernels (:func:`_method_module`): numba caches them on disk, and a process
+    that has stepped this model before loads them instead of compiling them
+    (measured here: 0.2 s instead of 5).
     """
-    gamma = _ROS2_GAMMA
-    w_matrix = _w_by_differences(rhs) if jacobian is None else _w_by_model(jacobian)
+    module = _method_module(rhs, jacobian)
+    module.rhs, module.jacobian = rhs, jacobian
+    module.w_matrix = (module.w_matrix_by_differences if jacobian is None
+                       else module.w_matrix_by_model)
+    return {'rk4': module.step_rk4, 'ros2': module.step_ros2}
 
-    @njit
-    def rk4(t, x, inputs, inputs_next, h, parameters, colours, pattern, blocks):
-        u_mid = interpolate_inputs(inputs, inputs_next, h, 0.5 * h)
-        k1 = rhs(t, x, inputs, parameters)
-        k2 = rhs(t + 0.5 * h, x + 0.5 * h * k1, u_mid, parameters)
-        k3 = rhs(t + 0.5 * h, x + 0.5 * h * k2, u_mid, parameters)
-        k4 = rhs(t + h, x + h * k3, inputs_next, parameters)
-        return x + (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
 
-    @njit
-    def ros2(t, x, inputs, inputs_next, h, parameters, colours, pattern, blocks):
-        # W k1 = f(t, x) + gamma h f_t
-        # W k2 = f(t + h, x + h k1) - 2 k1 - gamma h f_t,   x' = x + h (3 k1 + k2) / 2
-        # with W = I - gamma h J. The time derivative f_t (through the moving
-        # bellow) keeps the method second order on stiff, driven modes;
-        # without it they lag their forcing by O(h). J and f_t by forward
-        # differences (or the model's own kernel): ROS2 is a W-method, second
-        # order whatever its Jacobian.
-        n = x.shape[0]
-        gamma_h = gamma * h
-        f0 = rhs(t, x, inputs, parameters)
-        delta_t = 1e-7 * h
-        f_t = (rhs(t + delta_t, x, interpolate_inputs(inputs, inputs_next, h, delta_t),
-                   parameters) - f0) / delta_t
-        if blocks.shape[0] == 0:                # one block: W whole
-            columns = np.arange(n)
-            w = w_matrix(t, x, inputs, parameters, f0, gamma_h, colours, pattern, blocks,
-                         columns, n)
-            pivots = _lu_factor(w)
-            k1 = _lu_solve(w, pivots, f0 + gamma_h * f_t)
-            f1 = rhs(t + h, x + h * k1, inputs_next, parameters)
-            k2 = _lu_solve(w, pivots, f1 - 2.0 * k1 - gamma_h * f_t)
-            return x + h * (1.5 * k1 + 0.5 * k2)
-        # W's diagonal blocks only, each factorised alone: what joins them is left
-        # out of W (the W-method's freedom), kept in f.
-        order, starts, columns = block_layout(blocks)
-        width = np.max(starts[1:] - starts[:-1])
-        w = w_matrix(t, x, inputs, parameters, f0, gamma_h, colours, pattern, blocks,
-                     columns, width)
-        factors = _block_factors(w, order, starts)
-        k1 = _block_solve(factors, f0 + gamma_h * f_t)
-        f1 = rhs(t + h, x + h * k1, inputs_next, parameters)
-        k2 = _block_solve(factors, f1 - 2.0 * k1 - gamma_h * f_t)
-        return x + h * (1.5 * k1 + 0.5 * k2)
+_METHOD_TEMPLATE = Path(__file__).with_name('_method_template.py')
 
-    def checked(method):
-        """The step, and whether its result is physical (one call from Python, not two)."""
-        @njit
-        def step(t, x, inputs, inputs_next, h, parameters, positive, colours, pattern,
-                 blocks):
-            x_new = method(t, x, inputs, inputs_next, h, parameters, colours, pattern, blocks)
-            return x_new, is_physical(x_new, positive)
-        return step
 
-    return {'rk4': checked(rk4), 'ros2': checked(ros2)}
+def _kernel_name(kernel) -> Optional[str]:
+    """``module.name`` of a kernel importable by that name, else None."""
+    if kernel is None:
+        return 'None'
+    function = getattr(kernel, 'py_func', kernel)          # NUMBA_DISABLE_JIT: the function
+    module, name = function.__module__, function.__name__
+    try:
+        return f'{module}.{name}' if getattr(importlib.import_module(module), name,
+                                             None) is kernel else None
+    except ImportError:
+        return None
+
+
+def _kernel_files(*kernels) -> set:
+    """The source files of the kernels' modules."""
+    return {Path(inspect.getsourcefile(getattr(k, 'py_func', k))) for k in kernels
+            if k is not None}
+
+
+def _method_module(rhs, jacobian):
+    """A fresh module of ``_method_template``'s source, for these kernels.
+
+    Its file is named by the kernels, the source of their modules and of this
+    package's physics (where what a kernel calls may have changed: numba does
+    not notice a changed callee), in a per-user cache directory
+    (``$NUMBA_CACHE_DIR``, else ``$XDG_CACHE_HOME`` or ``~/.cache``, then
+    ``pneumatic_suspension``), where numba keeps its compiled code beside
+    it. Kernels not importable by name (defined at run time), or no
+    writable cache, get a temporary directory: compiled in this process only.
+    """
+    names = (_kernel_name(rhs), _kernel_name(jacobian))
+    source = _METHOD_TEMPLATE.read_text()
+    digest = hashlib.sha256(repr(names).encode())
+    for path in sorted(set(Path(__file__).parent.glob('*.py')) | _kernel_files(rhs, jacobian)):
+        digest.update(path.read_bytes())
+    stem = f'methods_{digest.hexdigest()[:20]}'
+    directory = _method_cache() if None not in names else None
+    if directory is None:
+        directory = Path(tempfile.mkdtemp(prefix='pneumatic_suspension_'))
+        atexit.register(shutil.rmtree, directory, ignore_errors=True)
+    path = directory / f'{stem}.py'
+    if not path.exists():
+        # Written whole, then renamed: a process that imports it never reads half a file.
+        partial = directory / f'{stem}.{os.getpid()}.tmp'
+        partial.write_text(f'# {names[0]}, {names[1]}: written by steppers.compiled_methods '
+                           f'from _method_template.py\n' + source)
+        os.replace(partial, path)
+    spec = importlib.util.spec_from_file_location(f'pneumatic_suspension_{stem}', path)
+    module = importlib.util.module_from_spec(spec)
+    # Registered by its name: numba finds a cached function's module by that name.
+    sys.modules[spec.name] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+def _method_cache() -> Optional[Path]:
+    """The directory of the methods' copies, created if need be; None if it cannot be."""
+    try:
+        root = os.environ.get('NUMBA_CACHE_DIR') or os.environ.get('XDG_CACHE_HOME') or (
+            Path.home() / '.cache')                  # RuntimeError: no home directory
+        directory = Path(root) / 'pneumatic_suspension'
+        directory.mkdir(parents=True, exist_ok=True)
+        probe = directory / f'.probe.{os.getpid()}'
+        probe.write_text('')
+        probe.unlink()
+    except (OSError, RuntimeError):
+        return None
+    return directory
 
 
 def jacobian_pattern(model: Model, jacobian: str) -> tuple:

@@ -1,0 +1,135 @@
+"""The compiled methods around one model kernel: the source that
+:func:`.steppers.compiled_methods` compiles for each model.
+
+Not used as it stands: ``rhs``, ``jacobian`` and ``w_matrix`` below are
+placeholders. ``compiled_methods`` writes this file again, under a name of
+its own per kernel, into a cache directory, imports it and binds them to the
+model's kernels, so that numba caches the compiled steps on disk like the
+kernels themselves. (A closure around the kernels, what this was, is compiled
+again in every process: numba keys a captured dispatcher by a per-process
+identity. That cost every node, command and Dask worker about 5 s at start.)
+
+Each step returns the new state and whether it is physical
+(:func:`~.model.is_physical` against the model's ``positive`` mask).
+"""
+from numba import njit
+import numpy as np
+
+from pneumatic_suspension.physics.model import is_physical
+from pneumatic_suspension.physics.steppers import (
+    ROS2_GAMMA, _block_factors, _block_solve, _lu_factor, _lu_solve, block_layout,
+    difference_step, interpolate_inputs)
+
+#: The model's right-hand side ``rhs(t, x, inputs, parameters)``: bound by compiled_methods.
+rhs = None
+#: Its Jacobian kernel, or None: bound by compiled_methods.
+jacobian = None
+#: ROS2's W: w_matrix_by_model with a Jacobian kernel, else w_matrix_by_differences.
+w_matrix = None
+
+
+@njit(cache=True)
+def w_matrix_by_differences(t, x, inputs, parameters, f0, gamma_h, colours, pattern, blocks,
+                            columns, width):
+    """``W = I - gamma h J`` with J by forward differences of ``rhs``, coloured columns,
+    stored whole or by blocks (:func:`~.steppers.block_layout`)."""
+    # The columns of one colour (column_colours) share no row: perturbed
+    # together, one evaluation gives them all (the same numbers as one
+    # column at a time, where the sparsity pattern holds).
+    n = x.shape[0]
+    w = np.zeros((n, width))
+    for i in range(n):
+        w[i, columns[i]] = 1.0
+    deltas = np.empty(n)
+    for j in range(n):
+        deltas[j] = difference_step(x[j])
+    for colour in range(colours.max() + 1):
+        shifted = x.copy()
+        for j in range(n):
+            if colours[j] == colour:
+                shifted[j] += deltas[j]
+        change = rhs(t, shifted, inputs, parameters) - f0
+        for j in range(n):
+            if colours[j] == colour:
+                scale = gamma_h / deltas[j]
+                for i in range(n):
+                    if pattern[i, j] and (blocks.shape[0] == 0 or blocks[i] == blocks[j]):
+                        w[i, columns[j]] -= change[i] * scale
+    return w
+
+
+@njit(cache=True)
+def w_matrix_by_model(t, x, inputs, parameters, f0, gamma_h, colours, pattern, blocks,
+                      columns, width):
+    """``W = I - gamma h J`` with the model's own Jacobian kernel, written in place."""
+    n = x.shape[0]
+    w = np.empty((n, width))
+    jacobian(t, x, inputs, parameters, columns, w)
+    for i in range(n):
+        for c in range(width):
+            w[i, c] *= -gamma_h
+        w[i, columns[i]] += 1.0
+    return w
+
+
+@njit(cache=True)
+def rk4(t, x, inputs, inputs_next, h, parameters, colours, pattern, blocks):
+    """The classical explicit Runge-Kutta step (non-stiff models)."""
+    u_mid = interpolate_inputs(inputs, inputs_next, h, 0.5 * h)
+    k1 = rhs(t, x, inputs, parameters)
+    k2 = rhs(t + 0.5 * h, x + 0.5 * h * k1, u_mid, parameters)
+    k3 = rhs(t + 0.5 * h, x + 0.5 * h * k2, u_mid, parameters)
+    k4 = rhs(t + h, x + h * k3, inputs_next, parameters)
+    return x + (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
+
+
+@njit(cache=True)
+def ros2(t, x, inputs, inputs_next, h, parameters, colours, pattern, blocks):
+    """The two-stage Rosenbrock step of Verwer et al. (module :mod:`.steppers`)."""
+    # W k1 = f(t, x) + gamma h f_t
+    # W k2 = f(t + h, x + h k1) - 2 k1 - gamma h f_t,   x' = x + h (3 k1 + k2) / 2
+    # with W = I - gamma h J. The time derivative f_t (through the moving
+    # bellow) keeps the method second order on stiff, driven modes;
+    # without it they lag their forcing by O(h). J and f_t by forward
+    # differences (or the model's own kernel): ROS2 is a W-method, second
+    # order whatever its Jacobian.
+    n = x.shape[0]
+    gamma_h = ROS2_GAMMA * h
+    f0 = rhs(t, x, inputs, parameters)
+    delta_t = 1e-7 * h
+    f_t = (rhs(t + delta_t, x, interpolate_inputs(inputs, inputs_next, h, delta_t),
+               parameters) - f0) / delta_t
+    if blocks.shape[0] == 0:                # one block: W whole
+        columns = np.arange(n)
+        w = w_matrix(t, x, inputs, parameters, f0, gamma_h, colours, pattern, blocks,
+                     columns, n)
+        pivots = _lu_factor(w)
+        k1 = _lu_solve(w, pivots, f0 + gamma_h * f_t)
+        f1 = rhs(t + h, x + h * k1, inputs_next, parameters)
+        k2 = _lu_solve(w, pivots, f1 - 2.0 * k1 - gamma_h * f_t)
+        return x + h * (1.5 * k1 + 0.5 * k2)
+    # W's diagonal blocks only, each factorised alone: what joins them is left
+    # out of W (the W-method's freedom), kept in f.
+    order, starts, columns = block_layout(blocks)
+    width = np.max(starts[1:] - starts[:-1])
+    w = w_matrix(t, x, inputs, parameters, f0, gamma_h, colours, pattern, blocks,
+                 columns, width)
+    factors = _block_factors(w, order, starts)
+    k1 = _block_solve(factors, f0 + gamma_h * f_t)
+    f1 = rhs(t + h, x + h * k1, inputs_next, parameters)
+    k2 = _block_solve(factors, f1 - 2.0 * k1 - gamma_h * f_t)
+    return x + h * (1.5 * k1 + 0.5 * k2)
+
+
+@njit(cache=True)
+def step_rk4(t, x, inputs, inputs_next, h, parameters, positive, colours, pattern, blocks):
+    """RK4's step, and whether its result is physical (one call from Python, not two)."""
+    x_new = rk4(t, x, inputs, inputs_next, h, parameters, colours, pattern, blocks)
+    return x_new, is_physical(x_new, positive)
+
+
+@njit(cache=True)
+def step_ros2(t, x, inputs, inputs_next, h, parameters, positive, colours, pattern, blocks):
+    """ROS2's step, and whether its result is physical."""
+    x_new = ros2(t, x, inputs, inputs_next, h, parameters, colours, pattern, blocks)
+    return x_new, is_physical(x_new, positive)
