@@ -245,12 +245,12 @@ def test_a_second_process_loads_the_compiled_step_from_the_disk_cache(tmp_path):
     assert (first['hits'], first['misses']) == (0, 1)            # compiled, and cached
     assert (second['hits'], second['misses']) == (1, 0)          # loaded
     assert second['x'] == first['x']
-    assert len(list((tmp_path / 'pneumatic_suspension').glob('methods_*.py'))) == 1
+    assert len(list((tmp_path / 'pneumatic_suspension').glob('compiled_*.py'))) == 1
 
 
 def test_a_kernel_made_at_run_time_is_stepped_too_compiled_for_its_process_only():
     from numba import njit
-    from pneumatic_suspension.physics.steppers import _kernel_name
+    from pneumatic_suspension.physics._jit import kernel_name
 
     @njit
     def decay(t, x, inputs, parameters):
@@ -258,7 +258,7 @@ def test_a_kernel_made_at_run_time_is_stepped_too_compiled_for_its_process_only(
 
     class Decay(_StiffScalar):
         kernel = staticmethod(decay)
-    assert _kernel_name(decay) is None                         # not importable by name
-    assert _kernel_name(_stiff_scalar_rhs) == f'{__name__}._stiff_scalar_rhs'
+    assert kernel_name(decay) is None                          # not importable by name
+    assert kernel_name(_stiff_scalar_rhs) == f'{__name__}._stiff_scalar_rhs'
     assert _final_error(Decay(10.0), 'ros2', 1e-3) == _final_error(_StiffScalar(10.0), 'ros2',
                                                                   1e-3)

@@ -16,6 +16,18 @@ such a function's arithmetic: measured, a chamber's volume 34 ns a call, 13
 inlined. Only small ones: inlining the big dispatchers too made the first
 compilation take minutes.
 """
+import atexit
+import hashlib
+import importlib
+import importlib.util
+import inspect
+import os
+from pathlib import Path
+import shutil
+import sys
+import tempfile
+from typing import Optional
+
 from numba import njit
 
 
@@ -24,3 +36,88 @@ def kernel(function=None, *, inline: bool = False):
     def compile_(f):
         return njit(cache=True, inline='always' if inline else 'never')(f)
     return compile_ if function is None else compile_(function)
+
+
+# -- functions compiled around kernels, cached too ---------------------------------------
+#
+# A function that calls kernels it is given (the steppers around a model's
+# right-hand side, the batch around a step) cannot be a closure if numba is to
+# cache it: numba keys a captured dispatcher by a per-process identity, and a
+# closure is compiled again in every process (5 s for a stepper, 9 for a batch,
+# measured). So such functions are written as source, into a file of their own
+# per kernel, in a cache directory, and numba caches them beside it.
+
+def kernel_name(kernel) -> Optional[str]:
+    """``module.name`` of a kernel importable by that name, ``'None'`` for None, else None
+    (a kernel made at run time)."""
+    if kernel is None:
+        return 'None'
+    function = getattr(kernel, 'py_func', kernel)          # NUMBA_DISABLE_JIT: the function
+    module, name = function.__module__, function.__name__
+    try:
+        return f'{module}.{name}' if getattr(importlib.import_module(module), name,
+                                             None) is kernel else None
+    except ImportError:
+        return None
+
+
+def kernel_identity(*kernels) -> Optional[str]:
+    """What compiled code around these kernels depends on: their names and the source of
+    their modules; None if one is not importable by name (never cached)."""
+    names = [kernel_name(k) for k in kernels]
+    if None in names:
+        return None
+    digest = hashlib.sha256(repr(names).encode())
+    for path in sorted({inspect.getsourcefile(getattr(k, 'py_func', k)) for k in kernels
+                        if k is not None}):
+        digest.update(Path(path).read_bytes())
+    return digest.hexdigest()
+
+
+def cached_module(source: str, identity: Optional[str]):
+    """A fresh module of ``source``, whose ``cache=True`` functions numba caches on disk.
+
+    Its file is named by ``identity`` (:func:`kernel_identity`), the source and this
+    package's physics (where what a kernel calls may have changed: numba does not
+    notice a changed callee), in a per-user cache directory (``$NUMBA_CACHE_DIR``,
+    else ``$XDG_CACHE_HOME`` or ``~/.cache``, then ``pneumatic_suspension``). With
+    no identity, or no writable cache, it goes to a temporary directory: compiled
+    in this process only, removed at exit. The module is registered by its name
+    (numba finds a cached function's module by it), so that one such module can
+    import another.
+    """
+    digest = hashlib.sha256(f'{identity}\n{source}'.encode())
+    for path in sorted(Path(__file__).parent.glob('*.py')):
+        digest.update(path.read_bytes())
+    stem = f'compiled_{digest.hexdigest()[:20]}'
+    directory = _cache_directory() if identity is not None else None
+    if directory is None:
+        directory = Path(tempfile.mkdtemp(prefix='pneumatic_suspension_'))
+        atexit.register(shutil.rmtree, directory, ignore_errors=True)
+    path = directory / f'{stem}.py'
+    if not path.exists():
+        # Written whole, then renamed: a process that imports it never reads half a file.
+        partial = directory / f'{stem}.{os.getpid()}.tmp'
+        partial.write_text(source)
+        os.replace(partial, path)
+    name = f'pneumatic_suspension_{stem}'
+    spec = importlib.util.spec_from_file_location(name, path)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+def _cache_directory() -> Optional[Path]:
+    """The directory of the cached modules, created if need be; None if it cannot be."""
+    try:
+        root = os.environ.get('NUMBA_CACHE_DIR') or os.environ.get('XDG_CACHE_HOME') or (
+            Path.home() / '.cache')                  # RuntimeError: no home directory
+        directory = Path(root) / 'pneumatic_suspension'
+        directory.mkdir(parents=True, exist_ok=True)
+        probe = directory / f'.probe.{os.getpid()}'
+        probe.write_text('')
+        probe.unlink()
+    except (OSError, RuntimeError):
+        return None
+    return directory

@@ -14,9 +14,9 @@ the single stepper does.
 from functools import lru_cache
 from typing import Optional, Sequence
 
-from numba import njit, prange
 import numpy as np
 
+from ._jit import cached_module, kernel_identity, kernel_name
 from .model import Model
 from .steppers import FixedStepStepper, compiled_methods, jacobian_pattern
 
@@ -27,11 +27,20 @@ def compiled_batch(rhs, jacobian, arity: int):
 
     ``stacked`` holds the instances' parameter arrays (``arity`` of them), each
     with the instance as its first axis. The loop is written out for this
-    arity (numba cannot build a tuple of another length in a loop).
+    arity (numba cannot build a tuple of another length in a loop), as source
+    that numba caches on disk (:func:`~._jit.cached_module`: 9 s of compilation
+    per process otherwise, measured).
     """
     step = compiled_methods(rhs, jacobian)['ros2']
     arguments = ''.join(f'stacked[{k}][i], ' for k in range(arity))
-    source = f'''
+    source = f'''# The batch of {kernel_name(rhs)}, {kernel_name(jacobian)}: written by batch.compiled_batch
+from numba import njit, prange
+import numpy as np
+
+from {getattr(step, 'py_func', step).__module__} import step_ros2 as step
+
+
+@njit(parallel=True, cache=True)
 def batch(t, states, inputs, inputs_next, h, stacked, positive, colours, pattern, blocks):
     count = states.shape[0]
     out = np.empty_like(states)
@@ -43,9 +52,7 @@ def batch(t, states, inputs, inputs_next, h, stacked, positive, colours, pattern
         physical[i] = ok
     return out, physical
 '''
-    namespace = {'np': np, 'prange': prange, 'step': step}
-    exec(compile(source, f'<batch of {arity} parameter arrays>', 'exec'), namespace)
-    return njit(parallel=True)(namespace['batch'])
+    return cached_module(source, kernel_identity(rhs, jacobian)).batch
 
 
 def _stacked(models: Sequence[Model]) -> tuple:

@@ -21,24 +21,15 @@ References: J. G. Verwer, E. J. Spee, J. G. Blom, W. Hundsdorfer, "A
 second-order Rosenbrock method applied to photochemical dispersion
 problems", SIAM J. Sci. Comput. 20(4), 1999.
 """
-import atexit
 from functools import lru_cache
-import hashlib
-import importlib
-import importlib.util
-import inspect
 import math
-import os
 from pathlib import Path
-import shutil
-import sys
-import tempfile
 from typing import Callable, Optional, Sequence
 
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from ._jit import kernel
+from ._jit import cached_module, kernel, kernel_identity, kernel_name
 from .model import Model, StateError, is_physical
 
 METHODS = ('rk4', 'ros2')
@@ -250,74 +241,13 @@ def compiled_methods(rhs, jacobian=None) -> dict:
 _METHOD_TEMPLATE = Path(__file__).with_name('_method_template.py')
 
 
-def _kernel_name(kernel) -> Optional[str]:
-    """``module.name`` of a kernel importable by that name, else None."""
-    if kernel is None:
-        return 'None'
-    function = getattr(kernel, 'py_func', kernel)          # NUMBA_DISABLE_JIT: the function
-    module, name = function.__module__, function.__name__
-    try:
-        return f'{module}.{name}' if getattr(importlib.import_module(module), name,
-                                             None) is kernel else None
-    except ImportError:
-        return None
-
-
-def _kernel_files(*kernels) -> set:
-    """The source files of the kernels' modules."""
-    return {Path(inspect.getsourcefile(getattr(k, 'py_func', k))) for k in kernels
-            if k is not None}
-
-
 def _method_module(rhs, jacobian):
-    """A fresh module of ``_method_template``'s source, for these kernels.
-
-    Its file is named by the kernels, the source of their modules and of this
-    package's physics (where what a kernel calls may have changed: numba does
-    not notice a changed callee), in a per-user cache directory
-    (``$NUMBA_CACHE_DIR``, else ``$XDG_CACHE_HOME`` or ``~/.cache``, then
-    ``pneumatic_suspension``), where numba keeps its compiled code beside
-    it. Kernels not importable by name (defined at run time), or no
-    writable cache, get a temporary directory: compiled in this process only.
-    """
-    names = (_kernel_name(rhs), _kernel_name(jacobian))
-    source = _METHOD_TEMPLATE.read_text()
-    digest = hashlib.sha256(repr(names).encode())
-    for path in sorted(set(Path(__file__).parent.glob('*.py')) | _kernel_files(rhs, jacobian)):
-        digest.update(path.read_bytes())
-    stem = f'methods_{digest.hexdigest()[:20]}'
-    directory = _method_cache() if None not in names else None
-    if directory is None:
-        directory = Path(tempfile.mkdtemp(prefix='pneumatic_suspension_'))
-        atexit.register(shutil.rmtree, directory, ignore_errors=True)
-    path = directory / f'{stem}.py'
-    if not path.exists():
-        # Written whole, then renamed: a process that imports it never reads half a file.
-        partial = directory / f'{stem}.{os.getpid()}.tmp'
-        partial.write_text(f'# {names[0]}, {names[1]}: written by steppers.compiled_methods '
-                           f'from _method_template.py\n' + source)
-        os.replace(partial, path)
-    spec = importlib.util.spec_from_file_location(f'pneumatic_suspension_{stem}', path)
-    module = importlib.util.module_from_spec(spec)
-    # Registered by its name: numba finds a cached function's module by that name.
-    sys.modules[spec.name] = module
-    spec.loader.exec_module(module)
-    return module
-
-
-def _method_cache() -> Optional[Path]:
-    """The directory of the methods' copies, created if need be; None if it cannot be."""
-    try:
-        root = os.environ.get('NUMBA_CACHE_DIR') or os.environ.get('XDG_CACHE_HOME') or (
-            Path.home() / '.cache')                  # RuntimeError: no home directory
-        directory = Path(root) / 'pneumatic_suspension'
-        directory.mkdir(parents=True, exist_ok=True)
-        probe = directory / f'.probe.{os.getpid()}'
-        probe.write_text('')
-        probe.unlink()
-    except (OSError, RuntimeError):
-        return None
-    return directory
+    """A fresh module of ``_method_template``'s source for these kernels
+    (:func:`~._jit.cached_module`: cached on disk if the kernels are importable by name)."""
+    names = (kernel_name(rhs), kernel_name(jacobian))
+    return cached_module(f'# {names[0]}, {names[1]}: written by steppers.compiled_methods '
+                         'from _method_template.py\n' + _METHOD_TEMPLATE.read_text(),
+                         kernel_identity(rhs, jacobian))
 
 
 def jacobian_pattern(model: Model, jacobian: str) -> tuple:
