@@ -20,14 +20,18 @@ def test_a_batch_equals_its_instances_stepped_one_at_a_time():
                          overrides={'pipe.length_m': L, 'tank.volume_m3': V}) for L, V in values]
     signals = [Sine(0.005 * (k + 1), 1.0 + 3.0 * k) for k in range(len(models))]
     batch = BatchStepper(models)
-    singles = [FixedStepStepper(m, m.initial_state((0.0, 0.0))) for m in models]
+    # The fast path (no allocation, W by coloured differences): the single stepper's
+    # steps with that Jacobian, bit for bit.
+    assert batch.jacobian == 'sparse'
+    singles = [FixedStepStepper(m, m.initial_state((0.0, 0.0)), jacobian='sparse')
+               for m in models]
     for k in range(300):
         now, later = _inputs(signals, k * 1e-3), _inputs(signals, (k + 1) * 1e-3)
         batch.advance(1e-3, now, later)
         for i, single in enumerate(singles):
             single.advance(1e-3, now[i], later[i])
     expected = np.array([single.x for single in singles])
-    assert batch.states == pytest.approx(expected, rel=1e-12)
+    np.testing.assert_array_equal(batch.states, expected)
     # Different instances, different answers: the batch did not step one six times.
     assert len({round(float(x[0]), 9) for x in batch.states}) == len(models)
     assert batch.t == pytest.approx(0.3) and batch.steps == 300 and batch.substepped == 0
@@ -43,7 +47,8 @@ def test_a_batch_of_cars_with_other_valves():
     cars[2] = build_circuit(raw['circuit']).circuit
     inputs = np.tile([0.004, 0.0] * 4, (3, 1))           # 4 mm low: only car 2 relevels
     batch = BatchStepper(cars)
-    singles = [FixedStepStepper(c, c.initial_state(inputs[0])) for c in cars]
+    singles = [FixedStepStepper(c, c.initial_state(inputs[0]), jacobian=batch.jacobian)
+               for c in cars]
     batch.states = np.array([s.x for s in singles])
     for _ in range(200):
         batch.advance(1e-3, inputs, inputs)
@@ -52,6 +57,29 @@ def test_a_batch_of_cars_with_other_valves():
     assert batch.states == pytest.approx(np.array([s.x for s in singles]), rel=1e-12)
     opening = cars[0].state_names.index('levelling_1L_opening')
     assert batch.states[0, opening] == 0.0 < batch.states[2, opening]
+
+
+def test_a_batch_of_trains_keeps_their_jacobian_by_blocks():
+    """Two cars joined by the main pipe (a weak coupling, W by blocks): the batch's general
+    path, with the model's Jacobian, equal to the single stepper's."""
+    from pneumatic_suspension.circuit_config import (build_circuit, cars_in_one_circuit,
+                                                     read_config, with_main_pipe)
+    car = read_config(find_config_file('car.yaml'))['circuit']
+    main_pipe = {'chamber': 'main_reservoir', 'kind': 'fanno_differential', 'length_m': 26.0,
+                 'diameter_m': 0.025}
+    trains = [build_circuit(with_main_pipe(cars_in_one_circuit({'car1': car, 'car2': car}),
+                                           ['car1', 'car2'], dict(main_pipe, diameter_m=d))
+                            ).circuit for d in (0.02, 0.03)]
+    batch = BatchStepper(trains)
+    assert batch.jacobian == 'model' and len(trains[0].jacobian_blocks) > 0
+    inputs = np.tile([0.004, 0.0] * 8, (2, 1))
+    singles = [FixedStepStepper(t, t.initial_state(inputs[0])) for t in trains]
+    batch.states = np.array([s.x for s in singles])
+    for _ in range(50):
+        batch.advance(1e-3, inputs, inputs)
+        for i, single in enumerate(singles):
+            single.advance(1e-3, inputs[i], inputs[i])
+    assert batch.states == pytest.approx(np.array([s.x for s in singles]), rel=1e-12)
 
 
 def test_a_batch_refuses_mixed_topologies_and_wrong_inputs():

@@ -15,6 +15,15 @@ reference count (an atomic increment and decrement each), which cost more than
 such a function's arithmetic: measured, a chamber's volume 34 ns a call, 13
 inlined. Only small ones: inlining the big dispatchers too made the first
 compilation take minutes.
+
+``@kernel(nrt=False)`` compiles a function that allocates nothing (its arrays are
+given, written in place) without numba's reference counting at all (numba's
+``_nrt`` option): no atomic operation for the arrays it passes on, or the
+views it takes. An inlined kernel still counts the references of the arrays it
+is passed (two atomic increments and decrements for a chamber's volume, 25 ns
+a call, measured) unless its caller is compiled this way. The batch's hot path
+(:mod:`.batch`) is: Table 1's right-hand side 350 ns a call with arrays of its
+own, 68 ns this way.
 """
 import atexit
 import hashlib
@@ -31,10 +40,12 @@ from typing import Optional
 from numba import njit
 
 
-def kernel(function=None, *, inline: bool = False):
-    """Compile ``function`` with numba (nopython, cached on disk); ``inline``: into callers."""
+def kernel(function=None, *, inline: bool = False, nrt: bool = True):
+    """Compile ``function`` with numba (nopython, cached on disk); ``inline``: into callers;
+    ``nrt=False``: without reference counting (it must allocate nothing)."""
     def compile_(f):
-        return njit(cache=True, inline='always' if inline else 'never')(f)
+        options = {} if nrt else {'_nrt': False}
+        return njit(cache=True, inline='always' if inline else 'never', **options)(f)
     return compile_ if function is None else compile_(function)
 
 

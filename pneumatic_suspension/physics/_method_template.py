@@ -17,8 +17,8 @@ import numpy as np
 
 from pneumatic_suspension.physics.model import is_physical
 from pneumatic_suspension.physics.steppers import (
-    ROS2_GAMMA, _block_factors, _block_solve, _lu_factor, _lu_solve, block_layout,
-    difference_step, interpolate_inputs)
+    ROS2_GAMMA, _block_factors, _block_solve, _lu_factor, _lu_factor_into, _lu_solve,
+    _lu_solve_into, block_layout, difference_step, interpolate_inputs, interpolate_inputs_into)
 
 #: The model's right-hand side ``rhs(t, x, inputs, parameters)``: bound by compiled_methods.
 rhs = None
@@ -26,6 +26,9 @@ rhs = None
 jacobian = None
 #: ROS2's W: w_matrix_by_model with a Jacobian kernel, else w_matrix_by_differences.
 w_matrix = None
+#: The model's right-hand side into arrays it is given, ``rhs_into(t, x, inputs, parameters,
+#: scratch, out)``, or None: bound by compiled_methods.
+rhs_into = None
 
 
 @njit(cache=True)
@@ -133,3 +136,61 @@ def step_ros2(t, x, inputs, inputs_next, h, parameters, positive, colours, patte
     """ROS2's step, and whether its result is physical."""
     x_new = ros2(t, x, inputs, inputs_next, h, parameters, colours, pattern, blocks)
     return x_new, is_physical(x_new, positive)
+
+
+@njit(cache=True, _nrt=False)
+def ros2_into(t, x, inputs, inputs_next, h, parameters, positive, colours, pattern, floats,
+              integers, out):
+    """:func:`ros2` with W whole by coloured differences (``w_matrix_by_differences``),
+    into ``out``, on the work arrays ``floats`` and ``integers`` (sizes:
+    :func:`~.steppers.ros2_work_sizes`); returns whether ``out`` is physical.
+
+    The same arithmetic in the same order, so the same numbers bit for bit; but it
+    allocates nothing and counts no references (module :mod:`._jit`), which is most
+    of what the batch's step cost: compiled without numba's reference counting.
+    """
+    n, m = x.shape[0], inputs.shape[0]
+    f0, f_t, shifted, k1, k2 = (floats[0:n], floats[n:2 * n], floats[2 * n:3 * n],
+                                floats[3 * n:4 * n], floats[4 * n:5 * n])
+    deltas, u_mid = floats[5 * n:6 * n], floats[6 * n:6 * n + m]
+    w = floats[6 * n + m:6 * n + m + n * n].reshape((n, n))
+    scratch = floats[6 * n + m + n * n:]
+    pivots, nonzero = integers[0:n], integers[n:2 * n]
+    gamma_h = ROS2_GAMMA * h
+    rhs_into(t, x, inputs, parameters, scratch, f0)
+    delta_t = 1e-7 * h
+    interpolate_inputs_into(inputs, inputs_next, h, delta_t, u_mid)
+    rhs_into(t + delta_t, x, u_mid, parameters, scratch, f_t)
+    for i in range(n):
+        f_t[i] = (f_t[i] - f0[i]) / delta_t
+    # W = I - gamma h J, J's columns of one colour differenced together (as
+    # w_matrix_by_differences); k1 holds each evaluation meanwhile.
+    w[:, :] = 0.0
+    last_colour = -1
+    for i in range(n):
+        w[i, i] = 1.0
+        deltas[i] = difference_step(x[i])
+        last_colour = max(last_colour, colours[i])
+    for colour in range(last_colour + 1):
+        for j in range(n):
+            shifted[j] = x[j] + deltas[j] if colours[j] == colour else x[j]
+        rhs_into(t, shifted, inputs, parameters, scratch, k1)
+        for j in range(n):
+            if colours[j] == colour:
+                scale = gamma_h / deltas[j]
+                for i in range(n):
+                    if pattern[i, j]:
+                        w[i, j] -= (k1[i] - f0[i]) * scale
+    _lu_factor_into(w, pivots, nonzero)
+    for i in range(n):
+        shifted[i] = f0[i] + gamma_h * f_t[i]
+    _lu_solve_into(w, pivots, shifted, k1)
+    for i in range(n):
+        shifted[i] = x[i] + h * k1[i]
+    rhs_into(t + h, shifted, inputs_next, parameters, scratch, k2)
+    for i in range(n):
+        shifted[i] = k2[i] - 2.0 * k1[i] - gamma_h * f_t[i]
+    _lu_solve_into(w, pivots, shifted, k2)
+    for i in range(n):
+        out[i] = x[i] + h * (1.5 * k1[i] + 0.5 * k2[i])
+    return is_physical(out, positive)

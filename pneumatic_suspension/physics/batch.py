@@ -14,11 +14,12 @@ the single stepper does.
 from functools import lru_cache
 from typing import Optional, Sequence
 
+import numba
 import numpy as np
 
 from ._jit import cached_module, kernel_identity, kernel_name
 from .model import Model
-from .steppers import FixedStepStepper, compiled_methods, jacobian_pattern
+from .steppers import FixedStepStepper, compiled_methods, jacobian_pattern, ros2_work_sizes
 
 
 @lru_cache(maxsize=None)
@@ -55,6 +56,45 @@ def batch(t, states, inputs, inputs_next, h, stacked, positive, colours, pattern
     return cached_module(source, kernel_identity(rhs, jacobian)).batch
 
 
+@lru_cache(maxsize=None)
+def compiled_batch_into(rhs, rhs_into, arity: int):
+    """:func:`compiled_batch` on ``ros2_into`` (:func:`~.steppers.compiled_methods`): each
+    thread steps a share of the instances on work arrays of its own, allocated once a
+    call, ``batch(t, states, inputs, inputs_next, h, stacked, positive, colours, pattern,
+    float_size, integer_size, threads) -> (states, physical)``."""
+    step = compiled_methods(rhs, None, rhs_into)['ros2_into']
+    arguments = ''.join(f'stacked[{k}][i], ' for k in range(arity))
+    source = f'''# The batch of {kernel_name(rhs_into)}: written by batch.compiled_batch_into
+from numba import njit, prange
+import numpy as np
+
+from {getattr(step, 'py_func', step).__module__} import ros2_into as step
+
+
+@njit(cache=True, _nrt=False)
+def share(first, last, t, states, inputs, inputs_next, h, stacked, positive, colours, pattern,
+          floats, integers, out, physical):
+    for i in range(first, last):
+        physical[i] = step(t, states[i], inputs[i], inputs_next[i], h, ({arguments}), positive,
+                           colours, pattern, floats, integers, out[i])
+
+
+@njit(parallel=True, cache=True)
+def batch(t, states, inputs, inputs_next, h, stacked, positive, colours, pattern, float_size,
+          integer_size, threads):
+    count = states.shape[0]
+    out = np.empty_like(states)
+    physical = np.empty(count, dtype=np.bool_)
+    size = (count + threads - 1) // threads
+    for thread in prange(threads):
+        floats, integers = np.empty(float_size), np.empty(integer_size, dtype=np.int64)
+        share(thread * size, min(count, (thread + 1) * size), t, states, inputs, inputs_next, h,
+              stacked, positive, colours, pattern, floats, integers, out, physical)
+    return out, physical
+'''
+    return cached_module(source, kernel_identity(rhs, rhs_into)).batch
+
+
 def _stacked(models: Sequence[Model]) -> tuple:
     """The models' parameter arrays stacked along a new first axis; ValueError if they differ
     in layout (another topology)."""
@@ -82,6 +122,15 @@ class BatchStepper:
         Initial states; each model's rest state at zero inputs by default.
     t0 : float
         Initial time, [s].
+
+    Attributes
+    ----------
+    jacobian : str
+        The Jacobian of the single stepper whose steps the batch's are, to
+        round-off (``FixedStepStepper(model, jacobian=...)``): ``'sparse'``, W by
+        coloured differences, for a model with :attr:`~.model.Model.kernel_into`
+        and one block (the batch's fast path, which allocates nothing), else the
+        model's own Jacobian if it has one.
 
     Examples
     --------
@@ -114,14 +163,27 @@ class BatchStepper:
         self.steps = 0
         #: Instance steps retried in substeps.
         self.substepped = 0
-        # The single stepper's Jacobian: the model's kernel, or coloured differences.
-        self._jacobian = first.jacobian_kernel
-        self._pattern, self._colours = jacobian_pattern(
-            first, 'model' if self._jacobian is not None else 'sparse')
         self._positive = first.positive_states
-        self._blocks = (first.jacobian_blocks if self._jacobian is not None
-                        else np.zeros(0, dtype=np.int64))
-        self._batch = compiled_batch(first.kernel, self._jacobian, len(self._stacked))
+        if first.kernel_into is not None and len(first.jacobian_blocks) == 0:
+            # The fast path: W whole by coloured differences, allocating nothing.
+            self.jacobian = 'sparse'
+            self._pattern, self._colours = jacobian_pattern(first, 'sparse')
+            work = ros2_work_sizes(first)
+            batch = compiled_batch_into(first.kernel, first.kernel_into, len(self._stacked))
+            self._step = lambda t, states, inputs, inputs_next, dt: batch(
+                t, states, inputs, inputs_next, dt, self._stacked, self._positive,
+                self._colours, self._pattern, *work, numba.get_num_threads())
+        else:
+            # The single stepper's Jacobian: the model's kernel (by blocks), or differences.
+            self.jacobian = 'model' if first.jacobian_kernel is not None else 'sparse'
+            self._pattern, self._colours = jacobian_pattern(first, self.jacobian)
+            blocks = (first.jacobian_blocks if self.jacobian == 'model'
+                      else np.zeros(0, dtype=np.int64))
+            batch = compiled_batch(first.kernel, first.jacobian_kernel
+                                   if self.jacobian == 'model' else None, len(self._stacked))
+            self._step = lambda t, states, inputs, inputs_next, dt: batch(
+                t, states, inputs, inputs_next, dt, self._stacked, self._positive,
+                self._colours, self._pattern, blocks)
 
     def advance(self, dt: float, inputs: np.ndarray,
                 inputs_next: Optional[np.ndarray] = None) -> np.ndarray:
@@ -138,9 +200,7 @@ class BatchStepper:
         if inputs.shape != expected or inputs_next.shape != expected:
             raise ValueError(f'inputs of shapes {inputs.shape} and {inputs_next.shape}, '
                              f'expected {expected} (instances x inputs)')
-        states, physical = self._batch(self.t, self.states, inputs, inputs_next, dt,
-                                       self._stacked, self._positive, self._colours,
-                                       self._pattern, self._blocks)
+        states, physical = self._step(self.t, self.states, inputs, inputs_next, dt)
         for i in np.flatnonzero(~physical):       # that instance again, as the single stepper
             states[i] = self._single(i).advance(dt, inputs[i], inputs_next[i])
             self.substepped += 1
@@ -151,4 +211,5 @@ class BatchStepper:
 
     def _single(self, i: int) -> FixedStepStepper:
         """Instance ``i`` as a single stepper at the batch's state (its retry, StepError)."""
-        return FixedStepStepper(self.models[i], self.states[i], t0=self.t)
+        return FixedStepStepper(self.models[i], self.states[i], t0=self.t,
+                                jacobian=self.jacobian)

@@ -85,16 +85,20 @@ def chamber_pressures(chambers, x, inputs, R):
     two for the inflows, 256 Table 1 airsprings stepped at ~755 airspring-s/s, with one
     each at ~890 (three runs each, alternated).
     """
-    n = chambers.shape[0]
-    table = np.empty((3, n))
-    pressures, volumes, volume_rates = table[0], table[1], table[2]
-    for i in range(n):
+    table = np.empty((3, chambers.shape[0]))
+    chamber_pressures_into(chambers, x, inputs, R, table[0], table[1], table[2])
+    return table[0], table[1], table[2]
+
+
+@kernel(inline=True)
+def chamber_pressures_into(chambers, x, inputs, R, pressures, volumes, volume_rates):
+    """:func:`chamber_pressures` into the arrays given."""
+    for i in range(chambers.shape[0]):
         if chambers[i, BOUNDARY_PRESSURE] > 0.0:      # supply, atmosphere: fixed
             pressures[i], volumes[i], volume_rates[i] = chambers[i, BOUNDARY_PRESSURE], 1.0, 0.0
             continue
         volumes[i], volume_rates[i] = chamber_volume(chambers[i], inputs)
         pressures[i] = x[2 * i] * R * x[2 * i + 1] / volumes[i]               # Eq. 6
-    return pressures, volumes, volume_rates
 
 
 @kernel(inline=True)
@@ -106,21 +110,39 @@ def chamber_derivative(chambers, i, cv, mass, temperature, pressure, volume_rate
                          heat)
 
 
+#: Floats of scratch :func:`circuit_rhs_into` needs per chamber: its pressure, volume and
+#: volume rate, its mass and enthalpy inflows.
+SCRATCH_PER_CHAMBER = 5
+
+
 @kernel
 def circuit_rhs(t, x, inputs, parameters):
-    """``dx/dt`` of a circuit: Eq. 6 per chamber, each connector's flow, then Eqs. 4 and 5.
+    """``dx/dt`` of a circuit: Eq. 6 per chamber, each connector's flow, then Eqs. 4 and 5
+    (:func:`circuit_rhs_into`, into arrays of its own).
 
     ``parameters`` is :attr:`PneumaticCircuit.parameters`: chamber rows (with
     their volume tables), connector ports (:data:`PORTS`), connector parameter rows,
     Fanno knots and coefficients per connector, and ``(R, c_p, c_v)``.
     """
+    derivative = np.empty(x.shape[0])
+    circuit_rhs_into(t, x, inputs, parameters,
+                     np.empty(SCRATCH_PER_CHAMBER * parameters[0].shape[0]), derivative)
+    return derivative
+
+
+@kernel(nrt=False)
+def circuit_rhs_into(t, x, inputs, parameters, scratch, derivative):
+    """:func:`circuit_rhs` into ``derivative``, with ``scratch`` (:data:`SCRATCH_PER_CHAMBER`
+    floats a chamber): it allocates nothing, so that it compiles without reference counts
+    (module :mod:`._jit`), the batch's hot path."""
     chambers, connectors, rows, knots, coefficients, gas = parameters
     R, cp, cv = gas[0], gas[1], gas[2]
     n = chambers.shape[0]
-    pressures, _, volume_rates = chamber_pressures(chambers, x, inputs, R)
-    inflows = np.zeros((2, n))                        # one allocation (chamber_pressures)
-    mass_in, enthalpy_in = inflows[0], inflows[1]
-    derivative = np.zeros(x.shape[0])
+    # Slices, not a reshape (which calls into numba's C helpers at every call).
+    pressures, volumes, volume_rates = scratch[:n], scratch[n:2 * n], scratch[2 * n:3 * n]
+    chamber_pressures_into(chambers, x, inputs, R, pressures, volumes, volume_rates)
+    mass_in, enthalpy_in = scratch[3 * n:4 * n], scratch[4 * n:5 * n]
+    mass_in[:], enthalpy_in[:], derivative[:] = 0.0, 0.0, 0.0
     for k in range(connectors.shape[0]):
         kind, a, b = connectors[k, KIND], connectors[k, PORT_A], connectors[k, PORT_B]
         c, offset = connectors[k, PORT_C], connectors[k, STATE]
@@ -137,7 +159,6 @@ def circuit_rhs(t, x, inputs, parameters):
         derivative[2 * i], derivative[2 * i + 1] = chamber_derivative(
             chambers, i, cv, x[2 * i], x[2 * i + 1], pressures[i], volume_rates[i],
             mass_in[i], enthalpy_in[i])                                        # Eqs. 4, 5
-    return derivative
 
 
 @kernel
@@ -404,6 +425,7 @@ class PneumaticCircuit(Model):
     """
 
     kernel = staticmethod(circuit_rhs)
+    kernel_into = staticmethod(circuit_rhs_into)
     jacobian_kernel = staticmethod(circuit_jacobian)
 
     def __init__(self, chambers: Sequence[Chamber], connectors: Sequence[Connector],
@@ -430,6 +452,11 @@ class PneumaticCircuit(Model):
         self.parameters = self._pack()
         bellows = [c.input_index for c in self.chambers if c.input_index >= 0]
         self.input_size = 2 * (max(bellows) + 1) if bellows else 0
+
+    @property
+    def scratch_size(self) -> int:
+        """Floats of scratch :func:`circuit_rhs_into` needs."""
+        return SCRATCH_PER_CHAMBER * len(self.chambers)
 
     def _pack(self) -> tuple:
         """The arrays of :func:`circuit_rhs`."""

@@ -111,6 +111,12 @@ class Model(ABC):
     #: by :attr:`jacobian_blocks`, n x the largest block, :func:`~.steppers.block_layout`),
     #: cheaper than finite differences of the whole :attr:`kernel`.
     jacobian_kernel = None
+    #: Optionally, the same right-hand side ``kernel_into(t, x, inputs, parameters, scratch,
+    #: out)`` into ``out``, with :attr:`scratch_size` floats of ``scratch``, allocating
+    #: nothing (``@kernel(nrt=False)``): the batch's fast path (:mod:`.batch`).
+    kernel_into = None
+    #: Floats of scratch :attr:`kernel_into` needs.
+    scratch_size: int = 0
     #: The model's data for :attr:`kernel`: a tuple of arrays.
     parameters: tuple = ()
     #: Number of input floats: ``(z, z_dot)`` per bellow.

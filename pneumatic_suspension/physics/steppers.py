@@ -47,18 +47,24 @@ def interpolate_inputs(inputs, inputs_next, dt, tau):
     for a cubic motion, and a first-order hold when ``inputs_next`` is the
     hold's own end point (:func:`hold`).
     """
+    out = np.empty(inputs.shape[0])
+    interpolate_inputs_into(inputs, inputs_next, dt, tau, out)
+    return out
+
+
+@kernel(nrt=False)
+def interpolate_inputs_into(inputs, inputs_next, dt, tau, out):
+    """:func:`interpolate_inputs` into ``out``."""
     u = tau / dt
     h00, h10 = (1 + 2 * u) * (1 - u) ** 2, u * (1 - u) ** 2
     h01, h11 = u * u * (3 - 2 * u), u * u * (u - 1)
     # Derivatives of the basis with respect to tau.
     d00, d10 = 6 * u * (u - 1) / dt, (1 - u) * (1 - 3 * u)
     d01, d11 = -d00, u * (3 * u - 2)
-    out = np.empty(inputs.shape[0])
     for k in range(0, inputs.shape[0], 2):
         z0, v0, z1, v1 = inputs[k], inputs[k + 1], inputs_next[k], inputs_next[k + 1]
         out[k] = h00 * z0 + h10 * dt * v0 + h01 * z1 + h11 * dt * v1
         out[k + 1] = d00 * z0 + d10 * v0 + d01 * z1 + d11 * v1
-    return out
 
 
 @kernel
@@ -72,7 +78,18 @@ def hold(inputs, dt):
 
 @kernel
 def _lu_factor(a):
-    """In-place LU with partial pivoting of a small dense matrix; returns the pivots.
+    """In-place LU with partial pivoting of a small dense matrix; returns the pivots
+    (:func:`_lu_factor_into`)."""
+    n = a.shape[0]
+    pivots = np.empty(n, dtype=np.int64)
+    _lu_factor_into(a, pivots, np.empty(n, dtype=np.int64))
+    return pivots
+
+
+@kernel(nrt=False)
+def _lu_factor_into(a, pivots, nonzero):
+    """In-place LU with partial pivoting of a small dense matrix, its pivots into ``pivots``
+    (``nonzero``: as many integers of scratch).
 
     Rows with nothing to eliminate are skipped, and each elimination runs over
     the pivot row's non-zeros only: a circuit's W is mostly zeros (a train's,
@@ -80,8 +97,8 @@ def _lu_factor(a):
     n^3 / 3.
     """
     n = a.shape[0]
-    pivots = np.arange(n)
-    nonzero = np.empty(n, dtype=np.int64)
+    for k in range(n):
+        pivots[k] = k
     for k in range(n):
         p, largest = k, abs(a[k, k])
         for i in range(k + 1, n):
@@ -104,14 +121,20 @@ def _lu_factor(a):
             a[i, k] = factor
             for c in range(count):
                 a[i, nonzero[c]] -= factor * a[k, nonzero[c]]
-    return pivots
 
 
 @kernel
 def _lu_solve(lu, pivots, b):
     """Solve with the output of :func:`_lu_factor`."""
+    y = np.empty(lu.shape[0])
+    _lu_solve_into(lu, pivots, b, y)
+    return y
+
+
+@kernel(nrt=False)
+def _lu_solve_into(lu, pivots, b, y):
+    """:func:`_lu_solve` into ``y`` (not ``b`` itself)."""
     n = lu.shape[0]
-    y = np.empty(n)
     for i in range(n):
         y[i] = b[pivots[i]]
         for j in range(i):
@@ -120,7 +143,6 @@ def _lu_solve(lu, pivots, b):
         for j in range(i + 1, n):
             y[i] -= lu[i, j] * y[j]
         y[i] /= lu[i, i]
-    return y
 
 
 def column_colours(pattern: np.ndarray) -> np.ndarray:
@@ -216,7 +238,7 @@ def _block_solve(factors, b):
 
 
 @lru_cache(maxsize=None)
-def compiled_methods(rhs, jacobian=None) -> dict:
+def compiled_methods(rhs, jacobian=None, rhs_into=None) -> dict:
     """RK4 and ROS2 compiled around one model kernel ``rhs(t, x, inputs, parameters)``:
     ``{'rk4': step, 'ros2': step}``, each ``step(t, x, inputs, inputs_next, h, parameters,
     positive, colours, pattern, blocks) -> (x_new, physical)``.
@@ -225,29 +247,43 @@ def compiled_methods(rhs, jacobian=None) -> dict:
     if given (:attr:`~.model.Model.jacobian_kernel`), else from finite
     differences of ``rhs`` (coloured by the ``pattern`` passed to each step); W
     is stored whole, or by the ``blocks`` passed to each step (:func:`block_layout`).
+    With ``rhs_into`` (:attr:`~.model.Model.kernel_into`) also ``'ros2_into'``: ROS2
+    with W whole by coloured differences, allocating nothing, ``ros2_into(t, x,
+    inputs, inputs_next, h, parameters, positive, colours, pattern, floats, integers,
+    out) -> physical`` (work arrays of :func:`ros2_work_sizes`).
 
-    The methods are module ``_method_template``'s, in a copy of it per pair of
+    The methods are module ``_method_template``'s, in a copy of it per set of
     kernels (:func:`_method_module`): numba caches them on disk, and a process
     that has stepped this model before loads them instead of compiling them
     (measured here: 0.2 s instead of 5).
     """
-    module = _method_module(rhs, jacobian)
-    module.rhs, module.jacobian = rhs, jacobian
+    module = _method_module(rhs, jacobian, rhs_into)
+    module.rhs, module.jacobian, module.rhs_into = rhs, jacobian, rhs_into
     module.w_matrix = (module.w_matrix_by_differences if jacobian is None
                        else module.w_matrix_by_model)
-    return {'rk4': module.step_rk4, 'ros2': module.step_ros2}
+    methods = {'rk4': module.step_rk4, 'ros2': module.step_ros2}
+    if rhs_into is not None:
+        methods['ros2_into'] = module.ros2_into
+    return methods
+
+
+def ros2_work_sizes(model: Model) -> tuple[int, int]:
+    """``(floats, integers)``: the work arrays' sizes of ``ros2_into`` for ``model``
+    (:func:`compiled_methods`)."""
+    n = len(model.state_names)
+    return 6 * n + model.input_size + n * n + model.scratch_size, 2 * n
 
 
 _METHOD_TEMPLATE = Path(__file__).with_name('_method_template.py')
 
 
-def _method_module(rhs, jacobian):
+def _method_module(rhs, jacobian, rhs_into=None):
     """A fresh module of ``_method_template``'s source for these kernels
     (:func:`~._jit.cached_module`: cached on disk if the kernels are importable by name)."""
-    names = (kernel_name(rhs), kernel_name(jacobian))
-    return cached_module(f'# {names[0]}, {names[1]}: written by steppers.compiled_methods '
+    names = (kernel_name(rhs), kernel_name(jacobian), kernel_name(rhs_into))
+    return cached_module(f'# {", ".join(map(str, names))}: written by steppers.compiled_methods '
                          'from _method_template.py\n' + _METHOD_TEMPLATE.read_text(),
-                         kernel_identity(rhs, jacobian))
+                         kernel_identity(rhs, jacobian, rhs_into))
 
 
 def jacobian_pattern(model: Model, jacobian: str) -> tuple:
