@@ -82,6 +82,38 @@ def test_a_batch_of_trains_keeps_their_jacobian_by_blocks():
     assert batch.states == pytest.approx(np.array([s.x for s in singles]), rel=1e-12)
 
 
+def _table_1_batch_with_a_step_to_retry():
+    """Three Table 1 airsprings; the second's tank at 20 times its pressure, its bellow at a
+    twentieth of its air: its first step of 5 ms empties the bellow unless substepped."""
+    batch = BatchStepper([load_model(model='fanno_differential',
+                                     overrides={'pipe.length_m': L}) for L in (0.5, 1.0, 2.0)])
+    batch.states[1, 2] *= 20.0
+    batch.states[1, 0] *= 0.05
+    return batch
+
+
+def test_a_run_makes_the_steps_of_advance_in_one_call_retries_included():
+    signals = [Sine(0.01, f) for f in (1.0, 4.0, 9.0)]
+    table = np.array([_inputs(signals, k * 5e-3) for k in range(41)])
+    stepped, run = _table_1_batch_with_a_step_to_retry(), _table_1_batch_with_a_step_to_retry()
+    expected = np.array([stepped.advance(5e-3, table[k], table[k + 1]).copy()
+                         for k in range(40)])
+    history = run.run(5e-3, table)
+    assert stepped.substepped == 1                   # the case is the one it says
+    np.testing.assert_array_equal(history, expected)
+    assert (run.t, run.steps, run.substepped) == (stepped.t, stepped.steps, 1)
+    np.testing.assert_array_equal(run.states, stepped.states)
+
+
+def test_a_run_refuses_a_motion_of_the_wrong_shape():
+    batch = BatchStepper([load_model(), load_model()])
+    with pytest.raises(ValueError, match=r'\(steps \+ 1\) x 2 x 2'):
+        batch.run(1e-3, np.zeros((5, 3, 2)))
+    with pytest.raises(ValueError, match=r'\(steps \+ 1\)'):
+        batch.run(1e-3, np.zeros((1, 2, 2)))
+    assert batch.steps == 0
+
+
 def test_a_batch_refuses_mixed_topologies_and_wrong_inputs():
     with pytest.raises(ValueError, match='topology'):
         BatchStepper([load_model(), load_circuit(find_config_file('car.yaml')).circuit])

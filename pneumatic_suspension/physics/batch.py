@@ -60,8 +60,12 @@ def batch(t, states, inputs, inputs_next, h, stacked, positive, colours, pattern
 def compiled_batch_into(rhs, rhs_into, arity: int):
     """:func:`compiled_batch` on ``ros2_into`` (:func:`~.steppers.compiled_methods`): each
     thread steps a share of the instances on work arrays of its own, allocated once a
-    call, ``batch(t, states, inputs, inputs_next, h, stacked, positive, colours, pattern,
-    float_size, integer_size, threads) -> (states, physical)``."""
+    call. A module of two functions: one step, ``batch(t, states, inputs, inputs_next, h,
+    stacked, positive, colours, pattern, float_size, integer_size, threads) -> (states,
+    physical)``, and many, ``run(t, states, inputs, h, ...) -> (history, reached)``: every
+    instance through every step of ``inputs`` (steps + 1 x instances x inputs) with no
+    synchronisation between them (they are independent), each until its first step that
+    is not physical (``reached``, the steps it made)."""
     step = compiled_methods(rhs, None, rhs_into)['ros2_into']
     arguments = ''.join(f'stacked[{k}][i], ' for k in range(arity))
     source = f'''# The batch of {kernel_name(rhs_into)}: written by batch.compiled_batch_into
@@ -69,6 +73,16 @@ from numba import njit, prange
 import numpy as np
 
 from {getattr(step, 'py_func', step).__module__} import ros2_into as step
+
+
+@njit(cache=True)
+def work_arrays(threads, float_size, integer_size):
+    # A row per thread, rows 256 bytes apart at least: two threads writing one cache line
+    # (their small arrays side by side on the heap) each wait for the other's writes
+    # (measured: two threads stepped the batch hardly faster than one).
+    pad = 32
+    return (np.empty((threads, float_size + pad)),
+            np.empty((threads, integer_size + pad), dtype=np.int64))
 
 
 @njit(cache=True, _nrt=False)
@@ -86,13 +100,50 @@ def batch(t, states, inputs, inputs_next, h, stacked, positive, colours, pattern
     out = np.empty_like(states)
     physical = np.empty(count, dtype=np.bool_)
     size = (count + threads - 1) // threads
+    floats, integers = work_arrays(threads, float_size, integer_size)
     for thread in prange(threads):
-        floats, integers = np.empty(float_size), np.empty(integer_size, dtype=np.int64)
         share(thread * size, min(count, (thread + 1) * size), t, states, inputs, inputs_next, h,
-              stacked, positive, colours, pattern, floats, integers, out, physical)
+              stacked, positive, colours, pattern, floats[thread, :float_size],
+              integers[thread, :integer_size], out, physical)
     return out, physical
+
+
+@njit(cache=True, _nrt=False)
+def share_run(first, last, t, states, inputs, h, stacked, positive, colours, pattern, floats,
+              integers, history, reached):
+    steps = inputs.shape[0] - 1
+    for i in range(first, last):
+        reached[i] = steps
+    time = t                                      # accumulated as the batch's own clock
+    # Step by step over the share (not instance by instance): each step's rows are
+    # contiguous, where an instance's steps are a stride apart (measured: 1400
+    # airspring-s/s that way, 256 instances, 1000 steps).
+    for k in range(steps):
+        for i in range(first, last):
+            if reached[i] < steps:                # stopped: the caller takes over
+                continue
+            x = states[i] if k == 0 else history[k - 1, i]
+            if not step(time, x, inputs[k, i], inputs[k + 1, i], h, ({arguments}), positive,
+                        colours, pattern, floats, integers, history[k, i]):
+                reached[i] = k
+        time += h
+
+
+@njit(parallel=True, cache=True)
+def run(t, states, inputs, h, stacked, positive, colours, pattern, float_size, integer_size,
+        threads):
+    count, steps = states.shape[0], inputs.shape[0] - 1
+    history = np.empty((steps, count, states.shape[1]))
+    reached = np.empty(count, dtype=np.int64)
+    size = (count + threads - 1) // threads
+    floats, integers = work_arrays(threads, float_size, integer_size)
+    for thread in prange(threads):
+        share_run(thread * size, min(count, (thread + 1) * size), t, states, inputs, h, stacked,
+                  positive, colours, pattern, floats[thread, :float_size],
+                  integers[thread, :integer_size], history, reached)
+    return history, reached
 '''
-    return cached_module(source, kernel_identity(rhs, rhs_into)).batch
+    return cached_module(source, kernel_identity(rhs, rhs_into))
 
 
 def _stacked(models: Sequence[Model]) -> tuple:
@@ -168,11 +219,13 @@ class BatchStepper:
             # The fast path: W whole by coloured differences, allocating nothing.
             self.jacobian = 'sparse'
             self._pattern, self._colours = jacobian_pattern(first, 'sparse')
-            work = ros2_work_sizes(first)
-            batch = compiled_batch_into(first.kernel, first.kernel_into, len(self._stacked))
-            self._step = lambda t, states, inputs, inputs_next, dt: batch(
-                t, states, inputs, inputs_next, dt, self._stacked, self._positive,
-                self._colours, self._pattern, *work, numba.get_num_threads())
+            module = compiled_batch_into(first.kernel, first.kernel_into, len(self._stacked))
+            fixed = (self._stacked, self._positive, self._colours, self._pattern,
+                     *ros2_work_sizes(first))
+            self._step = lambda t, states, inputs, inputs_next, dt: module.batch(
+                t, states, inputs, inputs_next, dt, *fixed, numba.get_num_threads())
+            self._run = lambda t, states, inputs, dt: module.run(
+                t, states, inputs, dt, *fixed, numba.get_num_threads())
         else:
             # The single stepper's Jacobian: the model's kernel (by blocks), or differences.
             self.jacobian = 'model' if first.jacobian_kernel is not None else 'sparse'
@@ -184,6 +237,7 @@ class BatchStepper:
             self._step = lambda t, states, inputs, inputs_next, dt: batch(
                 t, states, inputs, inputs_next, dt, self._stacked, self._positive,
                 self._colours, self._pattern, blocks)
+            self._run = None
 
     def advance(self, dt: float, inputs: np.ndarray,
                 inputs_next: Optional[np.ndarray] = None) -> np.ndarray:
@@ -208,6 +262,52 @@ class BatchStepper:
         self.t += dt
         self.steps += 1
         return self.states
+
+    def run(self, dt: float, inputs: np.ndarray) -> np.ndarray:
+        """Steps of ``dt`` [s] of every instance through a whole motion, ``inputs`` ``(steps +
+        1) x instances x inputs`` (the motion at each step's start and end); returns the
+        states after every step, ``steps x instances x states``.
+
+        The same steps as :meth:`advance` over the rows of ``inputs``, bit for bit, in one
+        compiled call on the fast path (:attr:`jacobian` ``'sparse'``): each core steps
+        its instances to the end without waiting for the others. An instance whose step
+        is not physical goes on from there as its single stepper (its retry in
+        substeps, :class:`~.steppers.StepError`: then the batch is left as it was).
+        """
+        if not dt > 0.0:
+            raise ValueError(f'step dt={dt!r} s must be > 0')
+        inputs = np.ascontiguousarray(inputs, dtype=float)
+        expected = (len(self.models), self.models[0].input_size)
+        if inputs.ndim != 3 or inputs.shape[0] < 2 or inputs.shape[1:] != expected:
+            raise ValueError(f'inputs of shape {inputs.shape}, expected (steps + 1) x '
+                             f'{expected[0]} x {expected[1]} (steps x instances x inputs)')
+        steps = inputs.shape[0] - 1
+        if self._run is None:                 # the general path: a step at a time
+            start = (self.states.copy(), self.t, self.steps, self.substepped)
+            try:
+                history = np.array([self.advance(dt, inputs[k], inputs[k + 1]).copy()
+                                    for k in range(steps)])
+            except Exception:
+                self.states, self.t, self.steps, self.substepped = start
+                raise
+            return history
+        history, reached = self._run(self.t, self.states, inputs, dt)
+        times = [self.t]
+        for _ in range(steps):                # the clock the compiled steps kept
+            times.append(times[-1] + dt)
+        substepped = 0
+        for i in np.flatnonzero(reached < steps):
+            k = int(reached[i])
+            single = FixedStepStepper(self.models[i], history[k - 1, i] if k else self.states[i],
+                                      t0=times[k], jacobian=self.jacobian)
+            for j in range(k, steps):
+                history[j, i] = single.advance(dt, inputs[j, i], inputs[j + 1, i])
+            substepped += single.substepped
+        self.states = history[-1].copy()
+        self.t = times[-1]
+        self.steps += steps
+        self.substepped += substepped
+        return history
 
     def _single(self, i: int) -> FixedStepStepper:
         """Instance ``i`` as a single stepper at the batch's state (its retry, StepError)."""
