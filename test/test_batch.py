@@ -20,11 +20,10 @@ def test_a_batch_equals_its_instances_stepped_one_at_a_time():
                          overrides={'pipe.length_m': L, 'tank.volume_m3': V}) for L, V in values]
     signals = [Sine(0.005 * (k + 1), 1.0 + 3.0 * k) for k in range(len(models))]
     batch = BatchStepper(models)
-    # The fast path (no allocation, W by coloured differences): the single stepper's
-    # steps with that Jacobian, bit for bit.
-    assert batch.jacobian == 'sparse'
-    singles = [FixedStepStepper(m, m.initial_state((0.0, 0.0)), jacobian='sparse')
-               for m in models]
+    # The fast path (allocating nothing): the single stepper's steps bit for bit, with
+    # its default Jacobian, the circuit's own.
+    assert batch.jacobian == 'model'
+    singles = [FixedStepStepper(m, m.initial_state((0.0, 0.0))) for m in models]
     for k in range(300):
         now, later = _inputs(signals, k * 1e-3), _inputs(signals, (k + 1) * 1e-3)
         batch.advance(1e-3, now, later)

@@ -29,6 +29,11 @@ w_matrix = None
 #: The model's right-hand side into arrays it is given, ``rhs_into(t, x, inputs, parameters,
 #: scratch, out)``, or None: bound by compiled_methods.
 rhs_into = None
+#: Its Jacobian into arrays it is given, ``jacobian_into(t, x, inputs, parameters, columns,
+#: out, floats, integers)``, or None: bound by compiled_methods.
+jacobian_into = None
+#: ros2_into's W: w_into_by_model with jacobian_into, else w_into_by_differences.
+w_into = None
 
 
 @njit(cache=True)
@@ -139,32 +144,13 @@ def step_ros2(t, x, inputs, inputs_next, h, parameters, positive, colours, patte
 
 
 @njit(cache=True, _nrt=False)
-def ros2_into(t, x, inputs, inputs_next, h, parameters, positive, colours, pattern, floats,
-              integers, out):
-    """:func:`ros2` with W whole by coloured differences (``w_matrix_by_differences``),
-    into ``out``, on the work arrays ``floats`` and ``integers`` (sizes:
-    :func:`~.steppers.ros2_work_sizes`); returns whether ``out`` is physical.
-
-    The same arithmetic in the same order, so the same numbers bit for bit; but it
-    allocates nothing and counts no references (module :mod:`._jit`), which is most
-    of what the batch's step cost: compiled without numba's reference counting.
-    """
-    n, m = x.shape[0], inputs.shape[0]
-    f0, f_t, shifted, k1, k2 = (floats[0:n], floats[n:2 * n], floats[2 * n:3 * n],
-                                floats[3 * n:4 * n], floats[4 * n:5 * n])
-    deltas, u_mid = floats[5 * n:6 * n], floats[6 * n:6 * n + m]
-    w = floats[6 * n + m:6 * n + m + n * n].reshape((n, n))
-    scratch = floats[6 * n + m + n * n:]
-    pivots, nonzero = integers[0:n], integers[n:2 * n]
-    gamma_h = ROS2_GAMMA * h
-    rhs_into(t, x, inputs, parameters, scratch, f0)
-    delta_t = 1e-7 * h
-    interpolate_inputs_into(inputs, inputs_next, h, delta_t, u_mid)
-    rhs_into(t + delta_t, x, u_mid, parameters, scratch, f_t)
-    for i in range(n):
-        f_t[i] = (f_t[i] - f0[i]) / delta_t
-    # W = I - gamma h J, J's columns of one colour differenced together (as
-    # w_matrix_by_differences); k1 holds each evaluation meanwhile.
+def w_into_by_differences(t, x, inputs, parameters, f0, gamma_h, colours, pattern, w, floats,
+                          integers):
+    """:func:`w_matrix_by_differences` (W whole) into ``w``, on work arrays; the same
+    arithmetic in the same order."""
+    n = x.shape[0]
+    shifted, change, deltas, scratch = floats[:n], floats[n:2 * n], floats[2 * n:3 * n], \
+        floats[3 * n:]
     w[:, :] = 0.0
     last_colour = -1
     for i in range(n):
@@ -174,20 +160,63 @@ def ros2_into(t, x, inputs, inputs_next, h, parameters, positive, colours, patte
     for colour in range(last_colour + 1):
         for j in range(n):
             shifted[j] = x[j] + deltas[j] if colours[j] == colour else x[j]
-        rhs_into(t, shifted, inputs, parameters, scratch, k1)
+        rhs_into(t, shifted, inputs, parameters, scratch, change)
         for j in range(n):
             if colours[j] == colour:
                 scale = gamma_h / deltas[j]
                 for i in range(n):
                     if pattern[i, j]:
-                        w[i, j] -= (k1[i] - f0[i]) * scale
+                        w[i, j] -= (change[i] - f0[i]) * scale
+
+
+@njit(cache=True, _nrt=False)
+def w_into_by_model(t, x, inputs, parameters, f0, gamma_h, colours, pattern, w, floats,
+                    integers):
+    """:func:`w_matrix_by_model` (W whole) into ``w``, on work arrays."""
+    n = x.shape[0]
+    columns = integers[:n]
+    for i in range(n):
+        columns[i] = i
+    jacobian_into(t, x, inputs, parameters, columns, w, floats, integers[n:])
+    for i in range(n):
+        for c in range(n):
+            w[i, c] *= -gamma_h
+        w[i, i] += 1.0
+
+
+@njit(cache=True, _nrt=False)
+def ros2_into(t, x, inputs, inputs_next, h, parameters, positive, colours, pattern, floats,
+              integers, out):
+    """:func:`ros2` with W whole, into ``out``, on the work arrays ``floats`` and
+    ``integers`` (sizes: :func:`~.steppers.ros2_work_sizes`); returns whether ``out`` is
+    physical.
+
+    The same arithmetic in the same order, so the same numbers bit for bit; but it
+    allocates nothing and counts no references (module :mod:`._jit`), which was most
+    of what the batch's step cost.
+    """
+    n, m = x.shape[0], inputs.shape[0]
+    f0, f_t, shifted, k1, k2 = (floats[0:n], floats[n:2 * n], floats[2 * n:3 * n],
+                                floats[3 * n:4 * n], floats[4 * n:5 * n])
+    u_mid = floats[5 * n:5 * n + m]
+    w = floats[5 * n + m:5 * n + m + n * n].reshape((n, n))
+    rest = floats[5 * n + m + n * n:]           # the right-hand side's and W's scratch
+    pivots, nonzero = integers[0:n], integers[n:2 * n]
+    gamma_h = ROS2_GAMMA * h
+    rhs_into(t, x, inputs, parameters, rest, f0)
+    delta_t = 1e-7 * h
+    interpolate_inputs_into(inputs, inputs_next, h, delta_t, u_mid)
+    rhs_into(t + delta_t, x, u_mid, parameters, rest, f_t)
+    for i in range(n):
+        f_t[i] = (f_t[i] - f0[i]) / delta_t
+    w_into(t, x, inputs, parameters, f0, gamma_h, colours, pattern, w, rest, integers[2 * n:])
     _lu_factor_into(w, pivots, nonzero)
     for i in range(n):
         shifted[i] = f0[i] + gamma_h * f_t[i]
     _lu_solve_into(w, pivots, shifted, k1)
     for i in range(n):
         shifted[i] = x[i] + h * k1[i]
-    rhs_into(t + h, shifted, inputs_next, parameters, scratch, k2)
+    rhs_into(t + h, shifted, inputs_next, parameters, rest, k2)
     for i in range(n):
         shifted[i] = k2[i] - 2.0 * k1[i] - gamma_h * f_t[i]
     _lu_solve_into(w, pivots, shifted, k2)

@@ -57,7 +57,7 @@ def batch(t, states, inputs, inputs_next, h, stacked, positive, colours, pattern
 
 
 @lru_cache(maxsize=None)
-def compiled_batch_into(rhs, rhs_into, arity: int):
+def compiled_batch_into(kernels: tuple, arity: int):
     """:func:`compiled_batch` on ``ros2_into`` (:func:`~.steppers.compiled_methods`): each
     thread steps a share of the instances on work arrays of its own, allocated once a
     call. A module of two functions: one step, ``batch(t, states, inputs, inputs_next, h,
@@ -65,10 +65,11 @@ def compiled_batch_into(rhs, rhs_into, arity: int):
     physical)``, and many, ``run(t, states, inputs, h, ...) -> (history, reached)``: every
     instance through every step of ``inputs`` (steps + 1 x instances x inputs) with no
     synchronisation between them (they are independent), each until its first step that
-    is not physical (``reached``, the steps it made)."""
-    step = compiled_methods(rhs, None, rhs_into)['ros2_into']
+    is not physical (``reached``, the steps it made). ``kernels``: those of
+    :func:`~.steppers.compiled_methods`."""
+    step = compiled_methods(*kernels)['ros2_into']
     arguments = ''.join(f'stacked[{k}][i], ' for k in range(arity))
-    source = f'''# The batch of {kernel_name(rhs_into)}: written by batch.compiled_batch_into
+    source = f'''# The batch of {', '.join(map(str, map(kernel_name, kernels)))}: written by batch.compiled_batch_into
 from numba import njit, prange
 import numpy as np
 
@@ -143,7 +144,7 @@ def run(t, states, inputs, h, stacked, positive, colours, pattern, float_size, i
                   integers[thread, :integer_size], history, reached)
     return history, reached
 '''
-    return cached_module(source, kernel_identity(rhs, rhs_into))
+    return cached_module(source, kernel_identity(*kernels))
 
 
 def _stacked(models: Sequence[Model]) -> tuple:
@@ -177,11 +178,12 @@ class BatchStepper:
     Attributes
     ----------
     jacobian : str
-        The Jacobian of the single stepper whose steps the batch's are, to
-        round-off (``FixedStepStepper(model, jacobian=...)``): ``'sparse'``, W by
-        coloured differences, for a model with :attr:`~.model.Model.kernel_into`
-        and one block (the batch's fast path, which allocates nothing), else the
-        model's own Jacobian if it has one.
+        The Jacobian of the single stepper whose steps the batch's are, bit for
+        bit (``FixedStepStepper(model, jacobian=...)``), its default: the model's
+        own if it has one (``'model'``), else coloured differences (``'sparse'``).
+        A model with :attr:`~.model.Model.kernel_into` (and
+        :attr:`~.model.Model.jacobian_into`) and W in one block takes the fast
+        path, which allocates nothing.
 
     Examples
     --------
@@ -216,12 +218,16 @@ class BatchStepper:
         self.substepped = 0
         self._positive = first.positive_states
         if first.kernel_into is not None and len(first.jacobian_blocks) == 0:
-            # The fast path: W whole by coloured differences, allocating nothing.
-            self.jacobian = 'sparse'
-            self._pattern, self._colours = jacobian_pattern(first, 'sparse')
-            module = compiled_batch_into(first.kernel, first.kernel_into, len(self._stacked))
+            # The fast path: W whole, allocating nothing; the single stepper's Jacobian.
+            self.jacobian = 'model' if first.jacobian_into is not None else 'sparse'
+            self._pattern, self._colours = jacobian_pattern(first, self.jacobian)
+            by_model = self.jacobian == 'model'
+            module = compiled_batch_into((first.kernel, first.jacobian_kernel if by_model else None,
+                                          first.kernel_into,
+                                          first.jacobian_into if by_model else None),
+                                         len(self._stacked))
             fixed = (self._stacked, self._positive, self._colours, self._pattern,
-                     *ros2_work_sizes(first))
+                     *ros2_work_sizes(first, self.jacobian))
             self._step = lambda t, states, inputs, inputs_next, dt: module.batch(
                 t, states, inputs, inputs_next, dt, *fixed, numba.get_num_threads())
             self._run = lambda t, states, inputs, dt: module.run(

@@ -238,7 +238,25 @@ def flow_sensitivities(q, d_q, cp, T_from, T_to, from_temperature, to_temperatur
 
 @kernel
 def circuit_jacobian(t, x, inputs, parameters, columns, jacobian):
-    """``d(dx/dt)/dx`` of :func:`circuit_rhs` into ``jacobian``, by blocks.
+    """``d(dx/dt)/dx`` of :func:`circuit_rhs` into ``jacobian``, by blocks
+    (:func:`circuit_jacobian_into`, on work arrays of its own)."""
+    floats, integers = jacobian_work_sizes(parameters[0].shape[0], x.shape[0],
+                                           jacobian.shape[1])
+    circuit_jacobian_into(t, x, inputs, parameters, columns, jacobian, np.empty(floats),
+                          np.empty(integers, dtype=np.int64))
+
+
+@kernel(inline=True)
+def jacobian_work_sizes(chambers, states, width):
+    """``(floats, integers)`` of work :func:`circuit_jacobian_into` needs for a circuit of so
+    many chambers and states, its Jacobian ``width`` columns wide."""
+    return 5 * chambers + states + 12 + 3 * len(GRADIENT_VARIABLES) + 2 * chambers * width, 7
+
+
+@kernel(nrt=False)
+def circuit_jacobian_into(t, x, inputs, parameters, columns, jacobian, floats, integers):
+    """``d(dx/dt)/dx`` of :func:`circuit_rhs` into ``jacobian``, by blocks, on the work
+    arrays ``floats`` and ``integers`` (:func:`jacobian_work_sizes`): allocating nothing.
 
     ``jacobian[i, columns[j]]`` is ``d(dx_i/dt)/dx_j`` (the stepper's storage by
     blocks, :func:`~.steppers.block_layout`: ``columns`` is ``arange(n)`` for an
@@ -261,18 +279,29 @@ def circuit_jacobian(t, x, inputs, parameters, columns, jacobian):
     chambers, connectors, rows, knots, coefficients, gas = parameters
     R, cp, cv = gas[0], gas[1], gas[2]
     n, width = chambers.shape[0], jacobian.shape[1]
-    pressures, volumes, volume_rates = chamber_pressures(chambers, x, inputs, R)
-    y = x.copy()
+    pressures, volumes, volume_rates = floats[:n], floats[n:2 * n], floats[2 * n:3 * n]
+    chamber_pressures_into(chambers, x, inputs, R, pressures, volumes, volume_rates)
+    y = floats[3 * n:3 * n + x.shape[0]]
+    for j in range(x.shape[0]):                 # (a slice's copy would allocate)
+        y[j] = x[j]
+    at = 3 * n + x.shape[0]
     # The sensitivities of every chamber's mass and enthalpy inflows to every state.
-    mass_in, enthalpy_in = np.zeros(n), np.zeros(n)
-    d_mass, d_enthalpy = np.zeros((n, width)), np.zeros((n, width))
-    jacobian[:, :] = 0.0
-    differenced = np.empty(7, dtype=np.int64)
+    mass_in, enthalpy_in = floats[at:at + n], floats[at + n:at + 2 * n]
+    mass_in[:], enthalpy_in[:] = 0.0, 0.0
+    at += 2 * n
     # One connector's flows into its ports a, b, c: at the state, and moved.
-    base_mass, base_enthalpy = np.empty(3), np.empty(3)
-    moved_mass, moved_enthalpy = np.empty(3), np.empty(3)
+    base_mass, base_enthalpy = floats[at:at + 3], floats[at + 3:at + 6]
+    moved_mass, moved_enthalpy = floats[at + 6:at + 9], floats[at + 9:at + 12]
     variables = len(GRADIENT_VARIABLES)
-    d_ab, d_bc, d_rate = np.empty(variables), np.empty(variables), np.empty(variables)
+    at += 12
+    d_ab, d_bc = floats[at:at + variables], floats[at + variables:at + 2 * variables]
+    d_rate = floats[at + 2 * variables:at + 3 * variables]
+    at += 3 * variables
+    sensitivities = floats[at:at + 2 * n * width].reshape((2, n, width))
+    d_mass, d_enthalpy = sensitivities[0], sensitivities[1]
+    d_mass[:, :], d_enthalpy[:, :] = 0.0, 0.0
+    jacobian[:, :] = 0.0
+    differenced = integers[:7]
     for k in range(connectors.shape[0]):
         kind, a, b = connectors[k, KIND], connectors[k, PORT_A], connectors[k, PORT_B]
         c, offset = connectors[k, PORT_C], connectors[k, STATE]
@@ -366,7 +395,8 @@ def circuit_jacobian(t, x, inputs, parameters, columns, jacobian):
                 jacobian[offset, columns[j]] = (moved_rate - base_rate) / delta
     for i in range(n):
         if chambers[i, BOUNDARY_PRESSURE] > 0.0:      # its net inflow; its T is fixed
-            jacobian[2 * i, :] = d_mass[i, :]
+            for column in range(width):
+                jacobian[2 * i, column] = d_mass[i, column]
             continue
         mass, temperature = x[2 * i], x[2 * i + 1]
         # Eq. 5 is linear in the inflows: dT/dt = (H_in - c_v T M_in + ...) / (M c_v).
@@ -427,6 +457,7 @@ class PneumaticCircuit(Model):
     kernel = staticmethod(circuit_rhs)
     kernel_into = staticmethod(circuit_rhs_into)
     jacobian_kernel = staticmethod(circuit_jacobian)
+    jacobian_into = staticmethod(circuit_jacobian_into)
 
     def __init__(self, chambers: Sequence[Chamber], connectors: Sequence[Connector],
                  gas: PerfectGas, initial_pressure_Pa: float, initial_temperature_K: float,
@@ -457,6 +488,13 @@ class PneumaticCircuit(Model):
     def scratch_size(self) -> int:
         """Floats of scratch :func:`circuit_rhs_into` needs."""
         return SCRATCH_PER_CHAMBER * len(self.chambers)
+
+    @property
+    def jacobian_work(self) -> tuple[int, int]:
+        """``(floats, integers)`` of work :func:`circuit_jacobian_into` needs for the whole
+        Jacobian (n x n)."""
+        n = len(self.state_names)
+        return jacobian_work_sizes(len(self.chambers), n, n)
 
     def _pack(self) -> tuple:
         """The arrays of :func:`circuit_rhs`."""

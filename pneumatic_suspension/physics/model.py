@@ -117,6 +117,11 @@ class Model(ABC):
     kernel_into = None
     #: Floats of scratch :attr:`kernel_into` needs.
     scratch_size: int = 0
+    #: Optionally, :attr:`jacobian_kernel` into arrays it is given and on work arrays of
+    #: :attr:`jacobian_work` (floats, integers) sizes for the whole Jacobian, allocating
+    #: nothing: ``jacobian_into(t, x, inputs, parameters, columns, out, floats, integers)``.
+    jacobian_into = None
+    jacobian_work: tuple = (0, 0)
     #: The model's data for :attr:`kernel`: a tuple of arrays.
     parameters: tuple = ()
     #: Number of input floats: ``(z, z_dot)`` per bellow.

@@ -238,7 +238,7 @@ def _block_solve(factors, b):
 
 
 @lru_cache(maxsize=None)
-def compiled_methods(rhs, jacobian=None, rhs_into=None) -> dict:
+def compiled_methods(rhs, jacobian=None, rhs_into=None, jacobian_into=None) -> dict:
     """RK4 and ROS2 compiled around one model kernel ``rhs(t, x, inputs, parameters)``:
     ``{'rk4': step, 'ros2': step}``, each ``step(t, x, inputs, inputs_next, h, parameters,
     positive, colours, pattern, blocks) -> (x_new, physical)``.
@@ -248,42 +248,52 @@ def compiled_methods(rhs, jacobian=None, rhs_into=None) -> dict:
     differences of ``rhs`` (coloured by the ``pattern`` passed to each step); W
     is stored whole, or by the ``blocks`` passed to each step (:func:`block_layout`).
     With ``rhs_into`` (:attr:`~.model.Model.kernel_into`) also ``'ros2_into'``: ROS2
-    with W whole by coloured differences, allocating nothing, ``ros2_into(t, x,
-    inputs, inputs_next, h, parameters, positive, colours, pattern, floats, integers,
-    out) -> physical`` (work arrays of :func:`ros2_work_sizes`).
+    with W whole, allocating nothing, ``ros2_into(t, x, inputs, inputs_next, h,
+    parameters, positive, colours, pattern, floats, integers, out) -> physical`` (work
+    arrays of :func:`ros2_work_sizes`), its Jacobian ``jacobian_into``'s
+    (:attr:`~.model.Model.jacobian_into`) if given, else coloured differences.
 
     The methods are module ``_method_template``'s, in a copy of it per set of
     kernels (:func:`_method_module`): numba caches them on disk, and a process
     that has stepped this model before loads them instead of compiling them
     (measured here: 0.2 s instead of 5).
     """
-    module = _method_module(rhs, jacobian, rhs_into)
-    module.rhs, module.jacobian, module.rhs_into = rhs, jacobian, rhs_into
+    kernels = (rhs, jacobian, rhs_into, jacobian_into)
+    module = _method_module(kernels)
+    module.rhs, module.jacobian, module.rhs_into, module.jacobian_into = kernels
     module.w_matrix = (module.w_matrix_by_differences if jacobian is None
                        else module.w_matrix_by_model)
+    module.w_into = (module.w_into_by_differences if jacobian_into is None
+                     else module.w_into_by_model)
     methods = {'rk4': module.step_rk4, 'ros2': module.step_ros2}
     if rhs_into is not None:
         methods['ros2_into'] = module.ros2_into
     return methods
 
 
-def ros2_work_sizes(model: Model) -> tuple[int, int]:
-    """``(floats, integers)``: the work arrays' sizes of ``ros2_into`` for ``model``
-    (:func:`compiled_methods`)."""
+def ros2_work_sizes(model: Model, jacobian: str) -> tuple[int, int]:
+    """``(floats, integers)``: the work arrays' sizes of ``ros2_into`` for ``model``, its W
+    by the model's :attr:`~.model.Model.jacobian_into` (``jacobian='model'``) or by
+    differences (``'sparse'``) (:func:`compiled_methods`)."""
     n = len(model.state_names)
-    return 6 * n + model.input_size + n * n + model.scratch_size, 2 * n
+    if jacobian == 'model':
+        floats, integers = model.jacobian_work
+        rest, rest_integers = max(model.scratch_size, floats), n + integers
+    else:
+        rest, rest_integers = 3 * n + model.scratch_size, 0
+    return 5 * n + model.input_size + n * n + rest, 2 * n + rest_integers
 
 
 _METHOD_TEMPLATE = Path(__file__).with_name('_method_template.py')
 
 
-def _method_module(rhs, jacobian, rhs_into=None):
+def _method_module(kernels):
     """A fresh module of ``_method_template``'s source for these kernels
     (:func:`~._jit.cached_module`: cached on disk if the kernels are importable by name)."""
-    names = (kernel_name(rhs), kernel_name(jacobian), kernel_name(rhs_into))
-    return cached_module(f'# {", ".join(map(str, names))}: written by steppers.compiled_methods '
-                         'from _method_template.py\n' + _METHOD_TEMPLATE.read_text(),
-                         kernel_identity(rhs, jacobian, rhs_into))
+    names = ', '.join(str(kernel_name(k)) for k in kernels)
+    return cached_module(f'# {names}: written by steppers.compiled_methods from '
+                         '_method_template.py\n' + _METHOD_TEMPLATE.read_text(),
+                         kernel_identity(*kernels))
 
 
 def jacobian_pattern(model: Model, jacobian: str) -> tuple:
