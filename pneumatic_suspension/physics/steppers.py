@@ -382,9 +382,25 @@ class FixedStepStepper:
         #: Diagonal blocks of W factorised apart (model.jacobian_blocks), or 1.
         self.blocks = int(blocks.max()) + 1 if blocks.shape[0] else 1
 
-        def advance(t, x, inputs, inputs_next, h):
-            return compiled(t, x, inputs, inputs_next, h, model.parameters, positive, colours,
-                            pattern, blocks)
+        by_model = jacobian == 'model'
+        if (method == 'ros2' and self.blocks == 1 and model.kernel_into is not None
+                and (model.jacobian_into is not None or not by_model)):
+            # W whole and a model that steps into arrays: the step that allocates nothing
+            # (the same numbers), on work arrays of this stepper's.
+            into = compiled_methods(model.kernel, model.jacobian_kernel if by_model else None,
+                                    model.kernel_into,
+                                    model.jacobian_into if by_model else None)['ros2_into']
+            floats, integers = ros2_work_sizes(model, 'model' if by_model else 'sparse')
+            floats, integers = np.empty(floats), np.empty(integers, dtype=np.int64)
+
+            def advance(t, x, inputs, inputs_next, h):
+                out = np.empty_like(x)
+                return out, into(t, x, inputs, inputs_next, h, model.parameters, positive,
+                                 colours, pattern, floats, integers, out)
+        else:
+            def advance(t, x, inputs, inputs_next, h):
+                return compiled(t, x, inputs, inputs_next, h, model.parameters, positive,
+                                colours, pattern, blocks)
         self._advance = advance
         self._compile()
 
