@@ -223,7 +223,7 @@ from pneumatic_suspension.physics.steppers import FixedStepStepper, compiled_met
 model = load_model(model='equivalent_mechanical')
 stepper = FixedStepStepper(model)
 x = [float(v) for v in stepper.step(1e-3, 0.01, 0.1)]
-stats = compiled_methods(model.kernel, None)['ros2'].stats
+stats = compiled_methods(model.kernel, model.kernel_into, model.jacobian_into)['ros2'].stats
 print(json.dumps({'hits': sum(stats.cache_hits.values()),
                   'misses': sum(stats.cache_misses.values()), 'x': x}))
 '''

@@ -7,7 +7,7 @@ stacks their parameter arrays and states and advances them all by one step
 in one call into machine code, the instances spread over the cores (numba's
 ``prange``); each instance's step is the very step of
 :class:`~.steppers.FixedStepStepper`, so the results are the single
-stepper's to round-off (``test/test_batch.py``). A step that leaves the
+stepper's bit for bit (``test/test_batch.py``). A step that leaves the
 physical domain is retried for that instance alone, in substeps, exactly as
 the single stepper does.
 """
@@ -19,61 +19,37 @@ import numpy as np
 
 from ._jit import cached_module, kernel_identity, kernel_name
 from .model import Model
-from .steppers import FixedStepStepper, compiled_methods, jacobian_pattern, ros2_work_sizes
+from .steppers import (FixedStepStepper, compiled_methods, jacobian_pattern, ros2_work_sizes,
+                       step_layout)
 
 
 @lru_cache(maxsize=None)
-def compiled_batch(rhs, jacobian, arity: int):
-    """ROS2 over a batch: ``(states, physical)`` of every instance after one step.
+def compiled_batch(kernels: tuple, arity: int):
+    """ROS2 over a batch (:func:`~.steppers.compiled_methods`' step of these ``kernels``):
+    a module of two compiled functions,
 
-    ``stacked`` holds the instances' parameter arrays (``arity`` of them), each
-    with the instance as its first axis. The loop is written out for this
-    arity (numba cannot build a tuple of another length in a loop), as source
-    that numba caches on disk (:func:`~._jit.cached_module`: 9 s of compilation
-    per process otherwise, measured).
+    * ``batch(t, states, inputs, inputs_next, h, stacked, positive, colours, pattern,
+      order, starts, columns, float_size, integer_size, threads) -> (states,
+      physical)``: one step of every instance;
+    * ``run(t, states, inputs, h, ...) -> (history, reached)``: every instance through
+      every step of ``inputs`` (steps + 1 x instances x inputs), each until its first
+      step that is not physical (``reached``: the steps it made).
+
+    Each of ``threads`` threads steps its share of the instances on work arrays of its
+    own, with no synchronisation between them (they are independent). ``stacked``
+    holds the instances' parameter arrays (``arity`` of them), each with the instance
+    as its first axis: the loop is written out for this arity (numba cannot build a
+    tuple of another length in a loop), as source that numba caches on disk
+    (:func:`~._jit.cached_module`: 9 s of compilation per process otherwise, measured).
     """
-    step = compiled_methods(rhs, jacobian)['ros2']
-    arguments = ''.join(f'stacked[{k}][i], ' for k in range(arity))
-    source = f'''# The batch of {kernel_name(rhs)}, {kernel_name(jacobian)}: written by batch.compiled_batch
+    step = compiled_methods(*kernels)['ros2']
+    parameters = '(' + ''.join(f'stacked[{k}][i], ' for k in range(arity)) + ')'
+    layout = 'positive, colours, pattern, order, starts, columns'
+    source = f'''# The batch of {', '.join(map(str, map(kernel_name, kernels)))}: written by batch.compiled_batch
 from numba import njit, prange
 import numpy as np
 
 from {getattr(step, 'py_func', step).__module__} import step_ros2 as step
-
-
-@njit(parallel=True, cache=True)
-def batch(t, states, inputs, inputs_next, h, stacked, positive, colours, pattern, blocks):
-    count = states.shape[0]
-    out = np.empty_like(states)
-    physical = np.empty(count, dtype=np.bool_)
-    for i in prange(count):
-        x, ok = step(t, states[i], inputs[i], inputs_next[i], h, ({arguments}), positive,
-                     colours, pattern, blocks)
-        out[i] = x
-        physical[i] = ok
-    return out, physical
-'''
-    return cached_module(source, kernel_identity(rhs, jacobian)).batch
-
-
-@lru_cache(maxsize=None)
-def compiled_batch_into(kernels: tuple, arity: int):
-    """:func:`compiled_batch` on ``ros2_into`` (:func:`~.steppers.compiled_methods`): each
-    thread steps a share of the instances on work arrays of its own, allocated once a
-    call. A module of two functions: one step, ``batch(t, states, inputs, inputs_next, h,
-    stacked, positive, colours, pattern, float_size, integer_size, threads) -> (states,
-    physical)``, and many, ``run(t, states, inputs, h, ...) -> (history, reached)``: every
-    instance through every step of ``inputs`` (steps + 1 x instances x inputs) with no
-    synchronisation between them (they are independent), each until its first step that
-    is not physical (``reached``, the steps it made). ``kernels``: those of
-    :func:`~.steppers.compiled_methods`."""
-    step = compiled_methods(*kernels)['ros2_into']
-    arguments = ''.join(f'stacked[{k}][i], ' for k in range(arity))
-    source = f'''# The batch of {', '.join(map(str, map(kernel_name, kernels)))}: written by batch.compiled_batch_into
-from numba import njit, prange
-import numpy as np
-
-from {getattr(step, 'py_func', step).__module__} import ros2_into as step
 
 
 @njit(cache=True)
@@ -87,16 +63,16 @@ def work_arrays(threads, float_size, integer_size):
 
 
 @njit(cache=True, _nrt=False)
-def share(first, last, t, states, inputs, inputs_next, h, stacked, positive, colours, pattern,
-          floats, integers, out, physical):
+def share(first, last, t, states, inputs, inputs_next, h, stacked, {layout}, floats, integers,
+          out, physical):
     for i in range(first, last):
-        physical[i] = step(t, states[i], inputs[i], inputs_next[i], h, ({arguments}), positive,
-                           colours, pattern, floats, integers, out[i])
+        physical[i] = step(t, states[i], inputs[i], inputs_next[i], h, {parameters}, {layout},
+                           floats, integers, out[i])
 
 
 @njit(parallel=True, cache=True)
-def batch(t, states, inputs, inputs_next, h, stacked, positive, colours, pattern, float_size,
-          integer_size, threads):
+def batch(t, states, inputs, inputs_next, h, stacked, {layout}, float_size, integer_size,
+          threads):
     count = states.shape[0]
     out = np.empty_like(states)
     physical = np.empty(count, dtype=np.bool_)
@@ -104,14 +80,14 @@ def batch(t, states, inputs, inputs_next, h, stacked, positive, colours, pattern
     floats, integers = work_arrays(threads, float_size, integer_size)
     for thread in prange(threads):
         share(thread * size, min(count, (thread + 1) * size), t, states, inputs, inputs_next, h,
-              stacked, positive, colours, pattern, floats[thread, :float_size],
-              integers[thread, :integer_size], out, physical)
+              stacked, {layout}, floats[thread, :float_size], integers[thread, :integer_size],
+              out, physical)
     return out, physical
 
 
 @njit(cache=True, _nrt=False)
-def share_run(first, last, t, states, inputs, h, stacked, positive, colours, pattern, floats,
-              integers, history, reached):
+def share_run(first, last, t, states, inputs, h, stacked, {layout}, floats, integers, history,
+              reached):
     steps = inputs.shape[0] - 1
     for i in range(first, last):
         reached[i] = steps
@@ -124,15 +100,14 @@ def share_run(first, last, t, states, inputs, h, stacked, positive, colours, pat
             if reached[i] < steps:                # stopped: the caller takes over
                 continue
             x = states[i] if k == 0 else history[k - 1, i]
-            if not step(time, x, inputs[k, i], inputs[k + 1, i], h, ({arguments}), positive,
-                        colours, pattern, floats, integers, history[k, i]):
+            if not step(time, x, inputs[k, i], inputs[k + 1, i], h, {parameters}, {layout},
+                        floats, integers, history[k, i]):
                 reached[i] = k
         time += h
 
 
 @njit(parallel=True, cache=True)
-def run(t, states, inputs, h, stacked, positive, colours, pattern, float_size, integer_size,
-        threads):
+def run(t, states, inputs, h, stacked, {layout}, float_size, integer_size, threads):
     count, steps = states.shape[0], inputs.shape[0] - 1
     history = np.empty((steps, count, states.shape[1]))
     reached = np.empty(count, dtype=np.int64)
@@ -140,8 +115,8 @@ def run(t, states, inputs, h, stacked, positive, colours, pattern, float_size, i
     floats, integers = work_arrays(threads, float_size, integer_size)
     for thread in prange(threads):
         share_run(thread * size, min(count, (thread + 1) * size), t, states, inputs, h, stacked,
-                  positive, colours, pattern, floats[thread, :float_size],
-                  integers[thread, :integer_size], history, reached)
+                  {layout}, floats[thread, :float_size], integers[thread, :integer_size],
+                  history, reached)
     return history, reached
 '''
     return cached_module(source, kernel_identity(*kernels))
@@ -180,10 +155,8 @@ class BatchStepper:
     jacobian : str
         The Jacobian of the single stepper whose steps the batch's are, bit for
         bit (``FixedStepStepper(model, jacobian=...)``), its default: the model's
-        own if it has one (``'model'``), else coloured differences (``'sparse'``).
-        A model with :attr:`~.model.Model.kernel_into` (and
-        :attr:`~.model.Model.jacobian_into`) and W in one block takes the fast
-        path, which allocates nothing.
+        own if it has one (``'model'``, W by its blocks), else coloured
+        differences (``'sparse'``).
 
     Examples
     --------
@@ -216,34 +189,18 @@ class BatchStepper:
         self.steps = 0
         #: Instance steps retried in substeps.
         self.substepped = 0
-        self._positive = first.positive_states
-        if first.kernel_into is not None and len(first.jacobian_blocks) == 0:
-            # The fast path: W whole, allocating nothing; the single stepper's Jacobian.
-            self.jacobian = 'model' if first.jacobian_into is not None else 'sparse'
-            self._pattern, self._colours = jacobian_pattern(first, self.jacobian)
-            by_model = self.jacobian == 'model'
-            module = compiled_batch_into((first.kernel, first.jacobian_kernel if by_model else None,
-                                          first.kernel_into,
-                                          first.jacobian_into if by_model else None),
-                                         len(self._stacked))
-            fixed = (self._stacked, self._positive, self._colours, self._pattern,
-                     *ros2_work_sizes(first, self.jacobian))
-            self._step = lambda t, states, inputs, inputs_next, dt: module.batch(
-                t, states, inputs, inputs_next, dt, *fixed, numba.get_num_threads())
-            self._run = lambda t, states, inputs, dt: module.run(
-                t, states, inputs, dt, *fixed, numba.get_num_threads())
-        else:
-            # The single stepper's Jacobian: the model's kernel (by blocks), or differences.
-            self.jacobian = 'model' if first.jacobian_kernel is not None else 'sparse'
-            self._pattern, self._colours = jacobian_pattern(first, self.jacobian)
-            blocks = (first.jacobian_blocks if self.jacobian == 'model'
-                      else np.zeros(0, dtype=np.int64))
-            batch = compiled_batch(first.kernel, first.jacobian_kernel
-                                   if self.jacobian == 'model' else None, len(self._stacked))
-            self._step = lambda t, states, inputs, inputs_next, dt: batch(
-                t, states, inputs, inputs_next, dt, self._stacked, self._positive,
-                self._colours, self._pattern, blocks)
-            self._run = None
+        # The single stepper's Jacobian (its default) and W's blocks: its very step.
+        self.jacobian = 'model' if first.jacobian_into is not None else 'sparse'
+        pattern, colours = jacobian_pattern(first, self.jacobian)
+        order, starts, columns = step_layout(first, self.jacobian)
+        module = compiled_batch((first.kernel, first.kernel_into, first.jacobian_into),
+                                len(self._stacked))
+        fixed = (self._stacked, first.positive_states, colours, pattern, order, starts,
+                 columns, *ros2_work_sizes(first, self.jacobian, starts))
+        self._step = lambda t, states, inputs, inputs_next, dt: module.batch(
+            t, states, inputs, inputs_next, dt, *fixed, numba.get_num_threads())
+        self._run = lambda t, states, inputs, dt: module.run(
+            t, states, inputs, dt, *fixed, numba.get_num_threads())
 
     def advance(self, dt: float, inputs: np.ndarray,
                 inputs_next: Optional[np.ndarray] = None) -> np.ndarray:
@@ -275,10 +232,10 @@ class BatchStepper:
         states after every step, ``steps x instances x states``.
 
         The same steps as :meth:`advance` over the rows of ``inputs``, bit for bit, in one
-        compiled call on the fast path (:attr:`jacobian` ``'sparse'``): each core steps
-        its instances to the end without waiting for the others. An instance whose step
-        is not physical goes on from there as its single stepper (its retry in
-        substeps, :class:`~.steppers.StepError`: then the batch is left as it was).
+        compiled call: each core steps its instances to the end without waiting for the
+        others. An instance whose step is not physical goes on from there as its single
+        stepper (its retry in substeps; if that fails, :class:`~.steppers.StepError`,
+        and the batch is left as it was).
         """
         if not dt > 0.0:
             raise ValueError(f'step dt={dt!r} s must be > 0')
@@ -288,15 +245,6 @@ class BatchStepper:
             raise ValueError(f'inputs of shape {inputs.shape}, expected (steps + 1) x '
                              f'{expected[0]} x {expected[1]} (steps x instances x inputs)')
         steps = inputs.shape[0] - 1
-        if self._run is None:                 # the general path: a step at a time
-            start = (self.states.copy(), self.t, self.steps, self.substepped)
-            try:
-                history = np.array([self.advance(dt, inputs[k], inputs[k + 1]).copy()
-                                    for k in range(steps)])
-            except Exception:
-                self.states, self.t, self.steps, self.substepped = start
-                raise
-            return history
         history, reached = self._run(self.t, self.states, inputs, dt)
         times = [self.t]
         for _ in range(steps):                # the clock the compiled steps kept

@@ -456,7 +456,6 @@ class PneumaticCircuit(Model):
 
     kernel = staticmethod(circuit_rhs)
     kernel_into = staticmethod(circuit_rhs_into)
-    jacobian_kernel = staticmethod(circuit_jacobian)
     jacobian_into = staticmethod(circuit_jacobian_into)
 
     def __init__(self, chambers: Sequence[Chamber], connectors: Sequence[Connector],
@@ -489,12 +488,8 @@ class PneumaticCircuit(Model):
         """Floats of scratch :func:`circuit_rhs_into` needs."""
         return SCRATCH_PER_CHAMBER * len(self.chambers)
 
-    @property
-    def jacobian_work(self) -> tuple[int, int]:
-        """``(floats, integers)`` of work :func:`circuit_jacobian_into` needs for the whole
-        Jacobian (n x n)."""
-        n = len(self.state_names)
-        return jacobian_work_sizes(len(self.chambers), n, n)
+    def jacobian_work(self, width: int) -> tuple[int, int]:
+        return jacobian_work_sizes(len(self.chambers), len(self.state_names), width)
 
     def _pack(self) -> tuple:
         """The arrays of :func:`circuit_rhs`."""

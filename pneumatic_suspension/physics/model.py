@@ -104,24 +104,27 @@ class Model(ABC):
         """
 
     #: The compiled right-hand side ``kernel(t, x, inputs, parameters)`` (module _jit),
-    #: arrays in and out; the steppers call it directly.
+    #: arrays in and out: RK4, the reference solver and :meth:`rhs` call it.
     kernel = None
-    #: Optionally, ``jacobian_kernel(t, x, inputs, parameters, columns, out)``:
-    #: ``d(dx_i/dt)/dx_j`` into ``out[i, columns[j]]`` (n x n with ``columns = arange(n)``;
-    #: by :attr:`jacobian_blocks`, n x the largest block, :func:`~.steppers.block_layout`),
-    #: cheaper than finite differences of the whole :attr:`kernel`.
-    jacobian_kernel = None
-    #: Optionally, the same right-hand side ``kernel_into(t, x, inputs, parameters, scratch,
-    #: out)`` into ``out``, with :attr:`scratch_size` floats of ``scratch``, allocating
-    #: nothing (``@kernel(nrt=False)``): the batch's fast path (:mod:`.batch`).
+    #: The same into ``out``, ``kernel_into(t, x, inputs, parameters, scratch, out)``, with
+    #: :attr:`scratch_size` floats of ``scratch``, allocating nothing
+    #: (``@kernel(nrt=False)``): ROS2's step calls it (without it, a copy of
+    #: :attr:`kernel`'s result).
     kernel_into = None
     #: Floats of scratch :attr:`kernel_into` needs.
     scratch_size: int = 0
-    #: Optionally, :attr:`jacobian_kernel` into arrays it is given and on work arrays of
-    #: :attr:`jacobian_work` (floats, integers) sizes for the whole Jacobian, allocating
-    #: nothing: ``jacobian_into(t, x, inputs, parameters, columns, out, floats, integers)``.
+    #: Optionally, ``jacobian_into(t, x, inputs, parameters, columns, out, floats,
+    #: integers)``: ``d(dx_i/dt)/dx_j`` into ``out[i, columns[j]]`` (n x n with ``columns =
+    #: arange(n)``; by :attr:`jacobian_blocks`, n x the largest block,
+    #: :func:`~.steppers.block_layout`), on work arrays of :meth:`jacobian_work`'s sizes,
+    #: allocating nothing: cheaper than finite differences of the whole right-hand side.
     jacobian_into = None
-    jacobian_work: tuple = (0, 0)
+
+    def jacobian_work(self, width: int) -> tuple[int, int]:
+        """``(floats, integers)``: the work :attr:`jacobian_into` needs for a Jacobian stored
+        ``width`` columns wide."""
+        return 0, 0
+
     #: The model's data for :attr:`kernel`: a tuple of arrays.
     parameters: tuple = ()
     #: Number of input floats: ``(z, z_dot)`` per bellow.

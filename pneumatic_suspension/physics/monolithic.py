@@ -68,13 +68,19 @@ def oscillating_air_mass_pressures(row, column_displacement, crushing):
 @kernel
 def oscillating_air_mass_rhs(t, x, inputs, parameters):
     """Eq. 1: ``(y', y'')`` with the regularised loss law for the column's friction."""
+    derivative = np.empty(2)
+    oscillating_air_mass_rhs_into(t, x, inputs, parameters, derivative[:0], derivative)
+    return derivative
+
+
+@kernel(nrt=False)
+def oscillating_air_mass_rhs_into(t, x, inputs, parameters, scratch, derivative):
+    """:func:`oscillating_air_mass_rhs` into ``derivative`` (no scratch needed)."""
     row = parameters[0]
     p_bellow, p_tank, _, _ = oscillating_air_mass_pressures(row, x[0], inputs[0])
     loss = loss_pressure_drop(row[7] * x[1], row[11], row[12], row[8], row[9], row[10])
-    derivative = np.empty(2)
     derivative[0] = x[1]
     derivative[1] = ((p_tank - p_bellow) - loss) / row[6]
-    return derivative
 
 
 class OscillatingAirMass(Model):
@@ -96,6 +102,7 @@ class OscillatingAirMass(Model):
     name = 'oscillating_air_mass'
     state_names = ('column_displacement_m', 'column_velocity_m_s')
     kernel = staticmethod(oscillating_air_mass_rhs)
+    kernel_into = staticmethod(oscillating_air_mass_rhs_into)
 
     def __init__(self, geometry: AirspringGeometry):
         self.geometry = geometry
@@ -203,14 +210,20 @@ def equivalent_mechanical_rhs(t, x, inputs, parameters):
 
     ``parameters[0]``: ``[k2, c, beta, 1/M]``.
     """
+    derivative = np.empty(2)
+    equivalent_mechanical_rhs_into(t, x, inputs, parameters, derivative[:0], derivative)
+    return derivative
+
+
+@kernel(nrt=False)
+def equivalent_mechanical_rhs_into(t, x, inputs, parameters, scratch, derivative):
+    """:func:`equivalent_mechanical_rhs` into ``derivative`` (no scratch needed)."""
     row = parameters[0]
     k2, c, beta, inverse_mass = row[0], row[1], row[2], row[3]
     w, w_dot = x[0], x[1]
     damper = c * abs(w_dot) ** beta
-    derivative = np.empty(2)
     derivative[0] = w_dot
     derivative[1] = (k2 * (inputs[0] - w) - math.copysign(damper, w_dot)) * inverse_mass
-    return derivative
 
 
 class EquivalentMechanical(Model):
@@ -235,6 +248,7 @@ class EquivalentMechanical(Model):
     name = 'equivalent_mechanical'
     state_names = ('mass_displacement_m', 'mass_velocity_m_s')
     kernel = staticmethod(equivalent_mechanical_rhs)
+    kernel_into = staticmethod(equivalent_mechanical_rhs_into)
 
     def __init__(self, geometry: AirspringGeometry, parameters: BergParameters = None):
         self.geometry = geometry

@@ -76,16 +76,6 @@ def hold(inputs, dt):
     return end
 
 
-@kernel
-def _lu_factor(a):
-    """In-place LU with partial pivoting of a small dense matrix; returns the pivots
-    (:func:`_lu_factor_into`)."""
-    n = a.shape[0]
-    pivots = np.empty(n, dtype=np.int64)
-    _lu_factor_into(a, pivots, np.empty(n, dtype=np.int64))
-    return pivots
-
-
 @kernel(nrt=False)
 def _lu_factor_into(a, pivots, nonzero):
     """In-place LU with partial pivoting of a small dense matrix, its pivots into ``pivots``
@@ -123,17 +113,10 @@ def _lu_factor_into(a, pivots, nonzero):
                 a[i, nonzero[c]] -= factor * a[k, nonzero[c]]
 
 
-@kernel
-def _lu_solve(lu, pivots, b):
-    """Solve with the output of :func:`_lu_factor`."""
-    y = np.empty(lu.shape[0])
-    _lu_solve_into(lu, pivots, b, y)
-    return y
-
-
 @kernel(nrt=False)
 def _lu_solve_into(lu, pivots, b, y):
-    """:func:`_lu_solve` into ``y`` (not ``b`` itself)."""
+    """Solve ``a x = b`` into ``y`` (not ``b`` itself) with :func:`_lu_factor_into`'s LU and
+    pivots."""
     n = lu.shape[0]
     for i in range(n):
         y[i] = b[pivots[i]]
@@ -212,88 +195,77 @@ def block_layout(blocks):
     return order, starts, columns
 
 
-@kernel
-def _block_factors(w, order, starts):
-    """The LU of each diagonal block of ``w`` (stored by :func:`block_layout`): a list of
-    (states, factors, pivots)."""
-    factors = []
-    for block in range(starts.shape[0] - 1):
-        states = order[starts[block]:starts[block + 1]]
-        size = states.shape[0]
-        sub = np.empty((size, size))
-        for i in range(size):
-            for j in range(size):
-                sub[i, j] = w[states[i], j]
-        factors.append((states, sub, _lu_factor(sub)))
-    return factors
-
-
-@kernel
-def _block_solve(factors, b):
-    """Solve with :func:`_block_factors`, block by block."""
-    x = np.empty(b.shape[0])
-    for states, sub, pivots in factors:
-        x[states] = _lu_solve(sub, pivots, b[states])
-    return x
-
-
 @lru_cache(maxsize=None)
-def compiled_methods(rhs, jacobian=None, rhs_into=None, jacobian_into=None) -> dict:
-    """RK4 and ROS2 compiled around one model kernel ``rhs(t, x, inputs, parameters)``:
-    ``{'rk4': step, 'ros2': step}``, each ``step(t, x, inputs, inputs_next, h, parameters,
-    positive, colours, pattern, blocks) -> (x_new, physical)``.
+def compiled_methods(rhs, rhs_into=None, jacobian_into=None) -> dict:
+    """RK4 and ROS2 compiled around one model's kernels (:attr:`~.model.Model.kernel`,
+    :attr:`~.model.Model.kernel_into`, :attr:`~.model.Model.jacobian_into`):
 
-    ROS2's Jacobian comes from ``jacobian(t, x, inputs, parameters, columns, out)``
-    if given (:attr:`~.model.Model.jacobian_kernel`), else from finite
-    differences of ``rhs`` (coloured by the ``pattern`` passed to each step); W
-    is stored whole, or by the ``blocks`` passed to each step (:func:`block_layout`).
-    With ``rhs_into`` (:attr:`~.model.Model.kernel_into`) also ``'ros2_into'``: ROS2
-    with W whole, allocating nothing, ``ros2_into(t, x, inputs, inputs_next, h,
-    parameters, positive, colours, pattern, floats, integers, out) -> physical`` (work
-    arrays of :func:`ros2_work_sizes`), its Jacobian ``jacobian_into``'s
-    (:attr:`~.model.Model.jacobian_into`) if given, else coloured differences.
+    * ``'rk4'``: ``step(t, x, inputs, inputs_next, h, parameters, positive) -> (x_new,
+      physical)``;
+    * ``'ros2'``: ``step(t, x, inputs, inputs_next, h, parameters, positive, colours,
+      pattern, order, starts, columns, floats, integers, out) -> physical``, into
+      ``out``, on work arrays (:func:`ros2_work_sizes`), W stored by the blocks of
+      ``order, starts, columns`` (:func:`step_layout`). Its Jacobian is
+      ``jacobian_into`` if given, else forward differences of the right-hand side
+      (its columns coloured by ``colours`` and ``pattern``, :func:`jacobian_pattern`).
+      Without ``rhs_into``, ``rhs``'s result is copied, and the step is compiled with
+      numba's reference counts (a model of its own kernel only).
 
     The methods are module ``_method_template``'s, in a copy of it per set of
     kernels (:func:`_method_module`): numba caches them on disk, and a process
     that has stepped this model before loads them instead of compiling them
     (measured here: 0.2 s instead of 5).
     """
-    kernels = (rhs, jacobian, rhs_into, jacobian_into)
-    module = _method_module(kernels)
-    module.rhs, module.jacobian, module.rhs_into, module.jacobian_into = kernels
-    module.w_matrix = (module.w_matrix_by_differences if jacobian is None
-                       else module.w_matrix_by_model)
-    module.w_into = (module.w_into_by_differences if jacobian_into is None
-                     else module.w_into_by_model)
-    methods = {'rk4': module.step_rk4, 'ros2': module.step_ros2}
-    if rhs_into is not None:
-        methods['ros2_into'] = module.ros2_into
-    return methods
+    kernels = (rhs, rhs_into, jacobian_into)
+    # numba compiles what a function calls under that function's flags: a step
+    # without reference counts cannot call a kernel that allocates its result. For a
+    # model of ``rhs`` only, the same source is compiled with them.
+    module = _method_module(kernels, counted=rhs_into is None)
+    module.rhs, module.jacobian_into = rhs, jacobian_into
+    module.rhs_into = module.rhs_into_by_kernel if rhs_into is None else rhs_into
+    module.w_into = module.w_by_differences if jacobian_into is None else module.w_by_model
+    return {'rk4': module.step_rk4, 'ros2': module.step_ros2}
 
 
-def ros2_work_sizes(model: Model, jacobian: str) -> tuple[int, int]:
-    """``(floats, integers)``: the work arrays' sizes of ``ros2_into`` for ``model``, its W
-    by the model's :attr:`~.model.Model.jacobian_into` (``jacobian='model'``) or by
-    differences (``'sparse'``) (:func:`compiled_methods`)."""
+def step_layout(model: Model, jacobian: str) -> tuple:
+    """``(order, starts, columns)`` of ROS2's W (:func:`block_layout`): by the model's
+    :attr:`~.model.Model.jacobian_blocks` with its own Jacobian (``'model'``), else whole."""
+    blocks = model.jacobian_blocks if jacobian == 'model' else np.zeros(0, dtype=np.int64)
+    if blocks.shape[0]:
+        return block_layout(blocks)
     n = len(model.state_names)
+    return np.arange(n), np.array([0, n]), np.arange(n)
+
+
+def ros2_work_sizes(model: Model, jacobian: str, starts: np.ndarray) -> tuple[int, int]:
+    """``(floats, integers)``: the sizes of the work arrays of ROS2's step
+    (:func:`compiled_methods`) for ``model``, its W by the model's
+    :attr:`~.model.Model.jacobian_into` (``jacobian='model'``) or by differences,
+    stored by the blocks that start at ``starts`` (:func:`step_layout`)."""
+    n, width = len(model.state_names), int(np.max(np.diff(starts)))
     if jacobian == 'model':
-        floats, integers = model.jacobian_work
-        rest, rest_integers = max(model.scratch_size, floats), n + integers
+        floats, integers = model.jacobian_work(width)
+        rest = max(model.scratch_size, floats)
     else:
-        rest, rest_integers = 3 * n + model.scratch_size, 0
-    return 5 * n + model.input_size + n * n + rest, 2 * n + rest_integers
+        rest, integers = 3 * n + model.scratch_size, 0
+    # f0, f_t and three more vectors, the inputs mid-step, W and its factors, a block's
+    # right-hand side and solution; pivots and a row's non-zeros.
+    return 5 * n + model.input_size + 2 * n * width + 2 * width + rest, n + width + integers
 
 
 _METHOD_TEMPLATE = Path(__file__).with_name('_method_template.py')
 
 
-def _method_module(kernels):
+def _method_module(kernels, counted: bool):
     """A fresh module of ``_method_template``'s source for these kernels
-    (:func:`~._jit.cached_module`: cached on disk if the kernels are importable by name)."""
+    (:func:`~._jit.cached_module`: cached on disk if the kernels are importable by name),
+    compiled with reference counts if ``counted``."""
     names = ', '.join(str(kernel_name(k)) for k in kernels)
+    source = _METHOD_TEMPLATE.read_text()
+    if counted:
+        source = source.replace('_nrt=False', '_nrt=True')
     return cached_module(f'# {names}: written by steppers.compiled_methods from '
-                         '_method_template.py\n' + _METHOD_TEMPLATE.read_text(),
-                         kernel_identity(*kernels))
+                         '_method_template.py\n' + source, kernel_identity(*kernels))
 
 
 def jacobian_pattern(model: Model, jacobian: str) -> tuple:
@@ -365,42 +337,37 @@ class FixedStepStepper:
         #: Steps that needed substeps to stay physical.
         self.substepped = 0
         if jacobian == 'auto':
-            jacobian = 'model' if model.jacobian_kernel is not None else 'sparse'
+            jacobian = 'model' if model.jacobian_into is not None else 'sparse'
         if jacobian not in JACOBIANS:
             raise ValueError(f'jacobian {jacobian!r}: choose one of {", ".join(JACOBIANS)} '
                              'or auto')
-        if jacobian == 'model' and model.jacobian_kernel is None:
+        if jacobian == 'model' and model.jacobian_into is None:
             raise ValueError(f'jacobian \'model\': {model.name} has no Jacobian kernel')
         self.jacobian = jacobian
-        compiled = compiled_methods(model.kernel, model.jacobian_kernel
-                                    if jacobian == 'model' else None)[method]
-        pattern, colours = jacobian_pattern(model, jacobian)
+        methods = compiled_methods(model.kernel, model.kernel_into,
+                                   model.jacobian_into if jacobian == 'model' else None)
         positive = model.positive_states
-
-        # Blocks with the model's own Jacobian only (it leaves the weak couplings out).
-        blocks = model.jacobian_blocks if jacobian == 'model' else np.zeros(0, dtype=np.int64)
         #: Diagonal blocks of W factorised apart (model.jacobian_blocks), or 1.
-        self.blocks = int(blocks.max()) + 1 if blocks.shape[0] else 1
+        self.blocks = 1
+        if method == 'rk4':
+            rk4 = methods['rk4']
 
-        by_model = jacobian == 'model'
-        if (method == 'ros2' and self.blocks == 1 and model.kernel_into is not None
-                and (model.jacobian_into is not None or not by_model)):
-            # W whole and a model that steps into arrays: the step that allocates nothing
-            # (the same numbers), on work arrays of this stepper's.
-            into = compiled_methods(model.kernel, model.jacobian_kernel if by_model else None,
-                                    model.kernel_into,
-                                    model.jacobian_into if by_model else None)['ros2_into']
-            floats, integers = ros2_work_sizes(model, 'model' if by_model else 'sparse')
+            def advance(t, x, inputs, inputs_next, h):
+                return rk4(t, x, inputs, inputs_next, h, model.parameters, positive)
+        else:
+            ros2 = methods['ros2']
+            pattern, colours = jacobian_pattern(model, jacobian)
+            # Blocks with the model's own Jacobian only (it leaves the weak couplings out).
+            order, starts, columns = step_layout(model, jacobian)
+            self.blocks = starts.shape[0] - 1
+            floats, integers = ros2_work_sizes(model, jacobian, starts)
             floats, integers = np.empty(floats), np.empty(integers, dtype=np.int64)
 
             def advance(t, x, inputs, inputs_next, h):
                 out = np.empty_like(x)
-                return out, into(t, x, inputs, inputs_next, h, model.parameters, positive,
-                                 colours, pattern, floats, integers, out)
-        else:
-            def advance(t, x, inputs, inputs_next, h):
-                return compiled(t, x, inputs, inputs_next, h, model.parameters, positive,
-                                colours, pattern, blocks)
+                return out, ros2(t, x, inputs, inputs_next, h, model.parameters, positive,
+                                 colours, pattern, order, starts, columns, floats, integers,
+                                 out)
         self._advance = advance
         self._compile()
 
