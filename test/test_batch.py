@@ -1,12 +1,16 @@
 """Batch stepping: many instances of one topology in one compiled call, equal to one at a time."""
+import math
+
 import numpy as np
 import pytest
 
 from pneumatic_suspension.circuit_config import load_circuit
 from pneumatic_suspension.config import find_config_file, load_model
 from pneumatic_suspension.excitation import Sine
+from pneumatic_suspension.physics._jit import kernel
 from pneumatic_suspension.physics.batch import BatchStepper
-from pneumatic_suspension.physics.steppers import FixedStepStepper
+from pneumatic_suspension.physics.model import Model
+from pneumatic_suspension.physics.steppers import FixedStepStepper, StepError
 
 
 def _inputs(signals, t):
@@ -20,8 +24,7 @@ def test_a_batch_equals_its_instances_stepped_one_at_a_time():
                          overrides={'pipe.length_m': L, 'tank.volume_m3': V}) for L, V in values]
     signals = [Sine(0.005 * (k + 1), 1.0 + 3.0 * k) for k in range(len(models))]
     batch = BatchStepper(models)
-    # The fast path (allocating nothing): the single stepper's steps bit for bit, with
-    # its default Jacobian, the circuit's own.
+    # The single stepper's steps bit for bit, with its default Jacobian, the circuit's own.
     assert batch.jacobian == 'model'
     singles = [FixedStepStepper(m, m.initial_state((0.0, 0.0))) for m in models]
     for k in range(300):
@@ -53,14 +56,14 @@ def test_a_batch_of_cars_with_other_valves():
         batch.advance(1e-3, inputs, inputs)
         for i, single in enumerate(singles):
             single.advance(1e-3, inputs[i], inputs[i])
-    assert batch.states == pytest.approx(np.array([s.x for s in singles]), rel=1e-12)
+    np.testing.assert_array_equal(batch.states, np.array([s.x for s in singles]))
     opening = cars[0].state_names.index('levelling_1L_opening')
     assert batch.states[0, opening] == 0.0 < batch.states[2, opening]
 
 
 def test_a_batch_of_trains_keeps_their_jacobian_by_blocks():
-    """Two cars joined by the main pipe (a weak coupling, W by blocks): the batch's general
-    path, with the model's Jacobian, equal to the single stepper's."""
+    """Two cars joined by the main pipe (a weak coupling, W by blocks): the single stepper's
+    steps, W's blocks factorised apart."""
     from pneumatic_suspension.circuit_config import (build_circuit, cars_in_one_circuit,
                                                      read_config, with_main_pipe)
     car = read_config(find_config_file('car.yaml'))['circuit']
@@ -78,7 +81,7 @@ def test_a_batch_of_trains_keeps_their_jacobian_by_blocks():
         batch.advance(1e-3, inputs, inputs)
         for i, single in enumerate(singles):
             single.advance(1e-3, inputs[i], inputs[i])
-    assert batch.states == pytest.approx(np.array([s.x for s in singles]), rel=1e-12)
+    np.testing.assert_array_equal(batch.states, np.array([s.x for s in singles]))
 
 
 def _table_1_batch_with_a_step_to_retry():
@@ -104,11 +107,84 @@ def test_a_run_makes_the_steps_of_advance_in_one_call_retries_included():
     np.testing.assert_array_equal(run.states, stepped.states)
 
 
+@kernel
+def _relaxation_with_a_glitch_rhs(t, x, inputs, parameters):
+    """``y' = -rate (y - 1)``, but not a number for ``start <= t < start + width`` [s]."""
+    rate, start, width = parameters[0][0], parameters[0][1], parameters[0][2]
+    derivative = np.empty(1)
+    derivative[0] = math.nan if start <= t < start + width else -rate * (x[0] - 1.0)
+    return derivative
+
+
+class _RelaxationWithAGlitch(Model):
+    """A model of its own kernel only (no ``kernel_into``), whose right-hand side fails in a
+    window of time: a window that only a whole step's derivative in time (at ``t + 1e-7
+    h``) falls into is a step that substeps take; a longer one, a step nothing takes."""
+
+    name = 'relaxation_with_a_glitch'
+    state_names = ('y',)
+    kernel = staticmethod(_relaxation_with_a_glitch_rhs)
+    input_size = 2
+
+    def __init__(self, start_s=-1.0, width_s=0.0):
+        self.parameters = (np.array([50.0, start_s, width_s]),)
+
+    def initial_state(self, inputs=(0.0, 0.0)):
+        return [2.0]
+
+    def outputs(self, t, x, inputs):
+        return {'y': x[0]}
+
+
+def _clock(dt, steps):
+    """The batch's and the single stepper's clock: ``dt`` added ``steps`` times."""
+    t = 0.0
+    for _ in range(steps):
+        t += dt
+    return t
+
+
+def test_a_run_hands_an_instance_to_its_single_stepper_at_the_step_it_failed():
+    dt, failing = 1e-3, 7
+    start = _clock(dt, failing) + 0.75e-7 * dt           # the whole step's f_t only
+    models = [_RelaxationWithAGlitch(), _RelaxationWithAGlitch(start, 0.5e-7 * dt),
+              _RelaxationWithAGlitch()]
+    table = np.zeros((21, 3, 2))
+    stepped, run = BatchStepper(models), BatchStepper(models)
+    assert run.jacobian == 'sparse'                 # no Jacobian kernel: differences
+    expected = [stepped.advance(dt, table[k], table[k + 1]).copy() for k in range(20)]
+    history = run.run(dt, table)
+    assert stepped.substepped == run.substepped == 1
+    np.testing.assert_array_equal(history, np.array(expected))
+    assert np.all(np.isfinite(history)) and run.t == stepped.t
+    # The batch's steps are the single stepper's, the failing one retried as it is.
+    single = FixedStepStepper(models[1], models[1].initial_state())
+    for k in range(20):
+        single.advance(dt, table[k, 1], table[k + 1, 1])
+    np.testing.assert_array_equal(run.states[1], single.x)
+    assert single.substepped == 1
+
+
+@pytest.mark.parametrize('way', ['advance', 'run'])
+def test_a_step_that_nothing_takes_leaves_the_batch_as_it_was(way):
+    dt = 1e-3
+    models = [_RelaxationWithAGlitch(), _RelaxationWithAGlitch(0.5e-7 * dt, dt)]
+    batch = BatchStepper(models)
+    before = (batch.states.copy(), batch.t, batch.steps, batch.substepped)
+    with pytest.raises(StepError):
+        if way == 'advance':
+            batch.advance(dt, np.zeros((2, 2)), np.zeros((2, 2)))
+        else:
+            batch.run(dt, np.zeros((5, 2, 2)))
+    np.testing.assert_array_equal(batch.states, before[0])
+    assert (batch.t, batch.steps, batch.substepped) == before[1:]
+
+
 def test_a_run_refuses_a_motion_of_the_wrong_shape():
     batch = BatchStepper([load_model(), load_model()])
-    with pytest.raises(ValueError, match=r'\(steps \+ 1\) x 2 x 2'):
+    with pytest.raises(ValueError, match=r'\(\(steps \+ 1\) x 2 instances x 2 inputs\)'):
         batch.run(1e-3, np.zeros((5, 3, 2)))
-    with pytest.raises(ValueError, match=r'\(steps \+ 1\)'):
+    with pytest.raises(ValueError, match=r'at least 2 x 2 x 2'):
         batch.run(1e-3, np.zeros((1, 2, 2)))
     assert batch.steps == 0
 

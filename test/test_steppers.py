@@ -262,3 +262,49 @@ def test_a_kernel_made_at_run_time_is_stepped_too_compiled_for_its_process_only(
     assert kernel_name(_stiff_scalar_rhs) == f'{__name__}._stiff_scalar_rhs'
     assert _final_error(Decay(10.0), 'ros2', 1e-3) == _final_error(_StiffScalar(10.0), 'ros2',
                                                                   1e-3)
+
+
+def _two_cars_joined_by_the_main_pipe():
+    from pneumatic_suspension.circuit_config import (build_circuit, cars_in_one_circuit,
+                                                     with_main_pipe)
+    from pneumatic_suspension.config import find_config_file, read_config
+    car = read_config(find_config_file('car.yaml'))['circuit']
+    main_pipe = {'chamber': 'main_reservoir', 'kind': 'fanno_differential', 'length_m': 26.0,
+                 'diameter_m': 0.025}
+    return build_circuit(with_main_pipe(cars_in_one_circuit({'car1': car, 'car2': car}),
+                                        ['car1', 'car2'], main_pipe)).circuit
+
+
+@pytest.mark.parametrize('case, jacobian', [
+    ('table_1', 'model'), ('table_1', 'dense'), ('car', 'model'), ('car', 'sparse'),
+    ('train', 'model'), ('equivalent_mechanical', 'sparse')])
+def test_a_step_keeps_to_its_work_arrays(case, jacobian):
+    """The compiled step checks no bounds: what it writes stays inside the sizes
+    ``ros2_work_sizes`` gives (a guard past them keeps its values), and its step is the
+    stepper's."""
+    from pneumatic_suspension.circuit_config import load_circuit
+    from pneumatic_suspension.config import find_config_file
+    from pneumatic_suspension.physics.steppers import (compiled_methods, jacobian_pattern,
+                                                       ros2_work_sizes, step_layout)
+    model = {'table_1': lambda: load_model(model='fanno_differential'),
+             'car': lambda: load_circuit(find_config_file('car.yaml')).circuit,
+             'train': _two_cars_joined_by_the_main_pipe,
+             'equivalent_mechanical': lambda: load_model(model='equivalent_mechanical')}[case]()
+    inputs = np.tile([0.004, 0.05], model.input_size // 2)
+    x = np.array(model.initial_state(inputs))
+    step = compiled_methods(model.kernel, model.kernel_into,
+                            model.jacobian_into if jacobian == 'model' else None)['ros2']
+    pattern, colours = jacobian_pattern(model, jacobian)
+    order, starts, columns = step_layout(model, jacobian)
+    assert (len(starts) > 2) == (case == 'train')          # the train's W by blocks
+    float_size, integer_size = ros2_work_sizes(model, jacobian, starts)
+    guard = 256
+    floats = np.full(float_size + guard, 1.2345e300)
+    integers = np.full(integer_size + guard, -987654321, dtype=np.int64)
+    out = np.empty_like(x)
+    assert step(0.0, x, inputs, inputs, 1e-3, model.parameters, model.positive_states, colours,
+                pattern, order, starts, columns, floats, integers, out)
+    assert np.all(floats[float_size:] == 1.2345e300)
+    assert np.all(integers[integer_size:] == -987654321)
+    stepper = FixedStepStepper(model, x, jacobian=jacobian)
+    np.testing.assert_array_equal(out, stepper.advance(1e-3, inputs, inputs))

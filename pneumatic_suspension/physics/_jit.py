@@ -21,9 +21,16 @@ given, written in place) without numba's reference counting at all (numba's
 ``_nrt`` option): no atomic operation for the arrays it passes on, or the
 views it takes. An inlined kernel still counts the references of the arrays it
 is passed (two atomic increments and decrements for a chamber's volume, 25 ns
-a call, measured) unless its caller is compiled this way. The batch's hot path
-(:mod:`.batch`) is: Table 1's right-hand side 350 ns a call with arrays of its
-own, 68 ns this way.
+a call, measured) unless its caller is compiled this way. ROS2's step
+(``_method_template.py``) and what it calls are: Table 1's right-hand side 350
+ns a call with arrays of its own, 62-68 ns this way.
+
+A kernel that sets neither takes the setting of the first compiled function
+that calls it, in this process or (numba's cache is keyed by argument types,
+not by this flag) in the one that cached it. So a kernel that may be called
+from both kinds says which it is (``nrt=False``, or ``inline=True``: then it
+is compiled within each caller), or it is only a question of speed which
+variant runs; one that allocates must not be called from ``nrt=False`` code.
 """
 import atexit
 import hashlib

@@ -13,7 +13,8 @@ a per-process identity. That cost every node, command and Dask worker about
 ROS2's step allocates nothing: its vectors, W and W's factors live in work
 arrays it is given, and it is compiled without numba's reference counting
 (module :mod:`._jit`; for a model with no ``kernel_into``, whose kernel
-allocates its result, ``compiled_methods`` compiles this source with them).
+allocates its result, ``compiled_methods`` compiles this source with them:
+``REFERENCE_COUNTED``).
 That, not the arithmetic, was most of what a step cost (measured: Table 1
 from Python 4.45 us a step with arrays of its own, 2.55 this way).
 """
@@ -35,6 +36,10 @@ rhs_into = None
 jacobian_into = None
 #: ROS2's W: w_by_model with jacobian_into, else w_by_differences.
 w_into = None
+#: Whether ROS2 is compiled with numba's reference counts: only for a model without
+#: ``rhs_into`` (compiled_methods writes True here, numba passing its callers' setting on
+#: to the kernel that allocates its result).
+REFERENCE_COUNTED = False
 
 
 @njit(cache=True)
@@ -64,7 +69,7 @@ def step_rk4(t, x, inputs, inputs_next, h, parameters, positive):
     return x_new, is_physical(x_new, positive)
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=REFERENCE_COUNTED)
 def w_by_differences(t, x, inputs, parameters, f0, gamma_h, colours, pattern, columns, w,
                      floats, integers):
     """``W = I - gamma h J`` into ``w``, J by forward differences of ``rhs_into``, its
@@ -93,7 +98,7 @@ def w_by_differences(t, x, inputs, parameters, f0, gamma_h, colours, pattern, co
                         w[i, j] -= (change[i] - f0[i]) * scale
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=REFERENCE_COUNTED)
 def w_by_model(t, x, inputs, parameters, f0, gamma_h, colours, pattern, columns, w, floats,
                integers):
     """``W = I - gamma h J`` into ``w`` (stored whole or by blocks,
@@ -106,7 +111,7 @@ def w_by_model(t, x, inputs, parameters, f0, gamma_h, colours, pattern, columns,
         w[i, columns[i]] += 1.0
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=REFERENCE_COUNTED)
 def factor_blocks(w, order, starts, factors, pivots, nonzero):
     """The LU of each diagonal block of ``w`` (stored by :func:`~.steppers.block_layout`)
     into ``factors``, one block's matrix after the other, its pivots from its start."""
@@ -121,7 +126,7 @@ def factor_blocks(w, order, starts, factors, pivots, nonzero):
         offset += size * size
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=REFERENCE_COUNTED)
 def solve_blocks(factors, pivots, order, starts, b, out, gathered, solved):
     """Solve ``W out = b`` with :func:`factor_blocks`' factors, block by block."""
     offset = 0
@@ -136,7 +141,7 @@ def solve_blocks(factors, pivots, order, starts, b, out, gathered, solved):
         offset += size * size
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=REFERENCE_COUNTED)
 def step_ros2(t, x, inputs, inputs_next, h, parameters, positive, colours, pattern, order,
               starts, columns, floats, integers, out):
     """The two-stage Rosenbrock step of Verwer et al. (module :mod:`.steppers`) into

@@ -31,9 +31,10 @@ def compiled_batch(kernels: tuple, arity: int):
     * ``batch(t, states, inputs, inputs_next, h, stacked, positive, colours, pattern,
       order, starts, columns, float_size, integer_size, threads) -> (states,
       physical)``: one step of every instance;
-    * ``run(t, states, inputs, h, ...) -> (history, reached)``: every instance through
-      every step of ``inputs`` (steps + 1 x instances x inputs), each until its first
-      step that is not physical (``reached``: the steps it made).
+    * ``run(times, states, inputs, h, ...) -> (history, reached)``: every instance
+      through every step of ``inputs`` (steps + 1 x instances x inputs), starting at
+      ``times``, each until its first step that is not physical (``reached``: the steps
+      it made).
 
     Each of ``threads`` threads steps its share of the instances on work arrays of its
     own, with no synchronisation between them (they are independent). ``stacked``
@@ -86,12 +87,11 @@ def batch(t, states, inputs, inputs_next, h, stacked, {layout}, float_size, inte
 
 
 @njit(cache=True, _nrt=False)
-def share_run(first, last, t, states, inputs, h, stacked, {layout}, floats, integers, history,
-              reached):
+def share_run(first, last, times, states, inputs, h, stacked, {layout}, floats, integers,
+              history, reached):
     steps = inputs.shape[0] - 1
     for i in range(first, last):
         reached[i] = steps
-    time = t                                      # accumulated as the batch's own clock
     # Step by step over the share (not instance by instance): each step's rows are
     # contiguous, where an instance's steps are a stride apart (measured: 1400
     # airspring-s/s that way, 256 instances, 1000 steps).
@@ -100,23 +100,22 @@ def share_run(first, last, t, states, inputs, h, stacked, {layout}, floats, inte
             if reached[i] < steps:                # stopped: the caller takes over
                 continue
             x = states[i] if k == 0 else history[k - 1, i]
-            if not step(time, x, inputs[k, i], inputs[k + 1, i], h, {parameters}, {layout},
+            if not step(times[k], x, inputs[k, i], inputs[k + 1, i], h, {parameters}, {layout},
                         floats, integers, history[k, i]):
                 reached[i] = k
-        time += h
 
 
 @njit(parallel=True, cache=True)
-def run(t, states, inputs, h, stacked, {layout}, float_size, integer_size, threads):
+def run(times, states, inputs, h, stacked, {layout}, float_size, integer_size, threads):
     count, steps = states.shape[0], inputs.shape[0] - 1
     history = np.empty((steps, count, states.shape[1]))
     reached = np.empty(count, dtype=np.int64)
     size = (count + threads - 1) // threads
     floats, integers = work_arrays(threads, float_size, integer_size)
     for thread in prange(threads):
-        share_run(thread * size, min(count, (thread + 1) * size), t, states, inputs, h, stacked,
-                  {layout}, floats[thread, :float_size], integers[thread, :integer_size],
-                  history, reached)
+        share_run(thread * size, min(count, (thread + 1) * size), times, states, inputs, h,
+                  stacked, {layout}, floats[thread, :float_size],
+                  integers[thread, :integer_size], history, reached)
     return history, reached
 '''
     return cached_module(source, kernel_identity(*kernels))
@@ -193,43 +192,42 @@ class BatchStepper:
         self.jacobian = 'model' if first.jacobian_into is not None else 'sparse'
         pattern, colours = jacobian_pattern(first, self.jacobian)
         order, starts, columns = step_layout(first, self.jacobian)
-        module = compiled_batch((first.kernel, first.kernel_into, first.jacobian_into),
-                                len(self._stacked))
-        fixed = (self._stacked, first.positive_states, colours, pattern, order, starts,
-                 columns, *ros2_work_sizes(first, self.jacobian, starts))
-        self._step = lambda t, states, inputs, inputs_next, dt: module.batch(
-            t, states, inputs, inputs_next, dt, *fixed, numba.get_num_threads())
-        self._run = lambda t, states, inputs, dt: module.run(
-            t, states, inputs, dt, *fixed, numba.get_num_threads())
+        self._compiled = compiled_batch((first.kernel, first.kernel_into, first.jacobian_into),
+                                        len(self._stacked))
+        #: What every compiled call takes after the states and inputs.
+        self._step_arguments = (self._stacked, first.positive_states, colours, pattern, order,
+                                starts, columns, *ros2_work_sizes(first, self.jacobian, starts))
 
     def advance(self, dt: float, inputs: np.ndarray,
                 inputs_next: Optional[np.ndarray] = None) -> np.ndarray:
         """One step of ``dt`` [s] of every instance, inputs ``(instances x inputs)``, the
         motion at the end of the step too if known; returns the states."""
-        if not dt > 0.0:
-            raise ValueError(f'step dt={dt!r} s must be > 0')
+        _check_step(dt)
         inputs = np.ascontiguousarray(inputs, dtype=float)
         if inputs_next is None:           # the single stepper's first-order hold, every row
             inputs_next = inputs.copy()
             inputs_next[:, 0::2] += inputs[:, 1::2] * dt
         inputs_next = np.ascontiguousarray(inputs_next, dtype=float)
-        expected = (len(self.models), self.models[0].input_size)
+        expected = self._input_shape
         if inputs.shape != expected or inputs_next.shape != expected:
             raise ValueError(f'inputs of shapes {inputs.shape} and {inputs_next.shape}, '
                              f'expected {expected} (instances x inputs)')
-        states, physical = self._step(self.t, self.states, inputs, inputs_next, dt)
-        for i in np.flatnonzero(~physical):       # that instance again, as the single stepper
-            states[i] = self._single(i).advance(dt, inputs[i], inputs_next[i])
-            self.substepped += 1
+        states, physical = self._compiled.batch(self.t, self.states, inputs, inputs_next, dt,
+                                                *self._step_arguments, numba.get_num_threads())
+        retried = np.flatnonzero(~physical)
+        for i in retried:                         # that instance again, as the single stepper
+            states[i] = self._single(i, self.states[i], self.t).advance(dt, inputs[i],
+                                                                        inputs_next[i])
         self.states = states
         self.t += dt
         self.steps += 1
+        self.substepped += len(retried)
         return self.states
 
     def run(self, dt: float, inputs: np.ndarray) -> np.ndarray:
         """Steps of ``dt`` [s] of every instance through a whole motion, ``inputs`` ``(steps +
         1) x instances x inputs`` (the motion at each step's start and end); returns the
-        states after every step, ``steps x instances x states``.
+        states after every step, ``steps x instances x states`` (memory: 8 bytes each).
 
         The same steps as :meth:`advance` over the rows of ``inputs``, bit for bit, in one
         compiled call: each core steps its instances to the end without waiting for the
@@ -237,33 +235,43 @@ class BatchStepper:
         stepper (its retry in substeps; if that fails, :class:`~.steppers.StepError`,
         and the batch is left as it was).
         """
-        if not dt > 0.0:
-            raise ValueError(f'step dt={dt!r} s must be > 0')
+        _check_step(dt)
         inputs = np.ascontiguousarray(inputs, dtype=float)
-        expected = (len(self.models), self.models[0].input_size)
-        if inputs.ndim != 3 or inputs.shape[0] < 2 or inputs.shape[1:] != expected:
-            raise ValueError(f'inputs of shape {inputs.shape}, expected (steps + 1) x '
-                             f'{expected[0]} x {expected[1]} (steps x instances x inputs)')
+        count, size = self._input_shape
+        if inputs.ndim != 3 or inputs.shape[0] < 2 or inputs.shape[1:] != self._input_shape:
+            raise ValueError(f'inputs of shape {inputs.shape}, expected ((steps + 1) x '
+                             f'{count} instances x {size} inputs), at least 2 x {count} x '
+                             f'{size}')
         steps = inputs.shape[0] - 1
-        history, reached = self._run(self.t, self.states, inputs, dt)
-        times = [self.t]
-        for _ in range(steps):                # the clock the compiled steps kept
-            times.append(times[-1] + dt)
+        times = np.empty(steps + 1)               # the clock as advance keeps it
+        times[0] = self.t
+        for k in range(steps):
+            times[k + 1] = times[k] + dt
+        history, reached = self._compiled.run(times, self.states, inputs, dt,
+                                              *self._step_arguments, numba.get_num_threads())
         substepped = 0
         for i in np.flatnonzero(reached < steps):
             k = int(reached[i])
-            single = FixedStepStepper(self.models[i], history[k - 1, i] if k else self.states[i],
-                                      t0=times[k], jacobian=self.jacobian)
+            single = self._single(i, history[k - 1, i] if k else self.states[i], times[k])
             for j in range(k, steps):
                 history[j, i] = single.advance(dt, inputs[j, i], inputs[j + 1, i])
             substepped += single.substepped
         self.states = history[-1].copy()
-        self.t = times[-1]
+        self.t = float(times[-1])
         self.steps += steps
         self.substepped += substepped
         return history
 
-    def _single(self, i: int) -> FixedStepStepper:
-        """Instance ``i`` as a single stepper at the batch's state (its retry, StepError)."""
-        return FixedStepStepper(self.models[i], self.states[i], t0=self.t,
-                                jacobian=self.jacobian)
+    @property
+    def _input_shape(self) -> tuple[int, int]:
+        return len(self.models), self.models[0].input_size
+
+    def _single(self, i: int, x: np.ndarray, t: float) -> FixedStepStepper:
+        """Instance ``i`` as a single stepper at state ``x``, time ``t`` [s] (its retry,
+        StepError)."""
+        return FixedStepStepper(self.models[i], x, t0=t, jacobian=self.jacobian)
+
+
+def _check_step(dt: float) -> None:
+    if not dt > 0.0:
+        raise ValueError(f'step dt={dt!r} s must be > 0')

@@ -78,13 +78,8 @@ def book_flows(q_ab, q_bc, cp, T_a, T_b, T_c, a, b, c, mass_in, enthalpy_in):
 
 @kernel(inline=True)
 def chamber_pressures(chambers, x, inputs, R):
-    """``(p, V, dV/dt)`` per chamber [Pa, m^3, m^3/s] (Eq. 6; a boundary's own pressure).
-
-    Rows of one array: one allocation, not three. Every right-hand side and Jacobian
-    calls it, and the batch's threads share the allocator: with three arrays here and
-    two for the inflows, 256 Table 1 airsprings stepped at ~755 airspring-s/s, with one
-    each at ~890 (three runs each, alternated).
-    """
+    """``(p, V, dV/dt)`` per chamber [Pa, m^3, m^3/s] (Eq. 6; a boundary's own pressure),
+    in arrays of their own (the outputs'; the steps' :func:`chamber_pressures_into`)."""
     table = np.empty((3, chambers.shape[0]))
     chamber_pressures_into(chambers, x, inputs, R, table[0], table[1], table[2])
     return table[0], table[1], table[2]
@@ -134,7 +129,7 @@ def circuit_rhs(t, x, inputs, parameters):
 def circuit_rhs_into(t, x, inputs, parameters, scratch, derivative):
     """:func:`circuit_rhs` into ``derivative``, with ``scratch`` (:data:`SCRATCH_PER_CHAMBER`
     floats a chamber): it allocates nothing, so that it compiles without reference counts
-    (module :mod:`._jit`), the batch's hot path."""
+    (module :mod:`._jit`): ROS2's steps call it."""
     chambers, connectors, rows, knots, coefficients, gas = parameters
     R, cp, cv = gas[0], gas[1], gas[2]
     n = chambers.shape[0]

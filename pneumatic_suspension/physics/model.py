@@ -38,7 +38,7 @@ SUSPENSION_OUTPUTS = (
 POSITIVE_OUTPUT_UNITS = ('_pressure_Pa', '_temperature_K', '_mass_kg')
 
 
-@kernel
+@kernel(inline=True)
 def is_physical(x, positive):
     """Whether every component of ``x`` is finite and those marked in ``positive`` are > 0.
 

@@ -12,7 +12,9 @@
   :func:`scipy.integrate.solve_ivp` (LSODA) at tight tolerance, for validation.
 
 Neither knows which model it steps: a model is its ``kernel(t, x, inputs,
-parameters)``. The imposed motion inside a step is the cubic Hermite
+parameters)`` (and, for ROS2's step that allocates nothing, the same into arrays
+it is given, ``kernel_into``, with its Jacobian's ``jacobian_into``: module
+:mod:`.model`). The imposed motion inside a step is the cubic Hermite
 interpolant of the position and rate at both ends of the step (the real-time
 driver, :mod:`pneumatic_suspension.realtime`, always gives both ends); when
 only the start is given, a first-order hold ``z + z_dot tau``.
@@ -217,9 +219,10 @@ def compiled_methods(rhs, rhs_into=None, jacobian_into=None) -> dict:
     (measured here: 0.2 s instead of 5).
     """
     kernels = (rhs, rhs_into, jacobian_into)
-    # numba compiles what a function calls under that function's flags: a step
-    # without reference counts cannot call a kernel that allocates its result. For a
-    # model of ``rhs`` only, the same source is compiled with them.
+    # numba compiles a kernel that does not say otherwise under the flags of the first
+    # function that calls it: a step without reference counts cannot call a kernel
+    # that allocates its result. For a model of ``rhs`` only, the same source is
+    # compiled with them.
     module = _method_module(kernels, counted=rhs_into is None)
     module.rhs, module.jacobian_into = rhs, jacobian_into
     module.rhs_into = module.rhs_into_by_kernel if rhs_into is None else rhs_into
@@ -263,7 +266,7 @@ def _method_module(kernels, counted: bool):
     names = ', '.join(str(kernel_name(k)) for k in kernels)
     source = _METHOD_TEMPLATE.read_text()
     if counted:
-        source = source.replace('_nrt=False', '_nrt=True')
+        source = source.replace('\nREFERENCE_COUNTED = False\n', '\nREFERENCE_COUNTED = True\n')
     return cached_module(f'# {names}: written by steppers.compiled_methods from '
                          '_method_template.py\n' + source, kernel_identity(*kernels))
 
@@ -307,11 +310,13 @@ class FixedStepStepper:
         stiff, which is all of this package's; RK4 otherwise).
     jacobian : str
         ROS2's Jacobian: ``'model'`` (the model's
-        :attr:`~.model.Model.jacobian_kernel`, a circuit's by blocks), or
+        :attr:`~.model.Model.jacobian_into`, a circuit's by blocks), or
         finite differences of the whole right-hand side, ``'sparse'`` (the
         columns coloured by :attr:`~.model.Model.jacobian_sparsity`) or
         ``'dense'`` (one column at a time); ``'auto'``: the model's if it has
         one, else sparse.
+
+    A stepper keeps its step's work arrays: one thread steps it at a time.
 
     Examples
     --------
