@@ -21,7 +21,9 @@
 
     python bench/bench_scale.py [--instances 256] [--repeats 3] [--json out/bench_scale.json]
 
-The issue's keys: ``batch_airspring_s_per_s``, ``single_loop_airspring_s_per_s``,
+The issue's keys: ``batch_airspring_s_per_s`` (the whole motion in one call,
+``BatchStepper.run``; before ``run`` existed, a call a step: that is now
+``batch_advance_airspring_s_per_s``), ``single_loop_airspring_s_per_s``,
 ``train_cost_per_step_us`` (keys: number of cars).
 """
 import argparse

@@ -18,7 +18,9 @@ compilation take minutes.
 
 ``@kernel(nrt=False)`` compiles a function that allocates nothing (its arrays are
 given, written in place) without numba's reference counting at all (numba's
-``_nrt`` option): no atomic operation for the arrays it passes on, or the
+``_nrt`` option: a target option of numba's since its runtime came in 2015, used
+by its own tests but not in its documented API; the package's tests step every
+model through it): no atomic operation for the arrays it passes on, or the
 views it takes. An inlined kernel still counts the references of the arrays it
 is passed (two atomic increments and decrements for a chamber's volume, 25 ns
 a call, measured) unless its caller is compiled this way. ROS2's step
