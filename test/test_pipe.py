@@ -121,3 +121,26 @@ def test_differential_models_relax_to_their_algebraic_counterpart(differential, 
     assert q_final == pytest.approx(target, rel=1e-6)
     # Monotone approach from rest: no overshoot of the steady flow.
     assert np.all(result.y[0] <= target * (1 + 1e-9))
+
+
+@pytest.mark.parametrize('pressure_difference_Pa', [-2e5, -3e3, -1.0, 0.5, 30.0, 300.0, 3e3,
+                                                    3e4, 2e5])
+def test_the_fanno_pipe_s_partials_are_those_of_its_flow(pressure_difference_Pa):
+    """Laminar (below about 1 Pa here), turbulent and choked, either way: the exact partials
+    of Eq. 16's flow (the stepper's Jacobian) against central differences of the flow."""
+    from pneumatic_suspension.config import load_model
+    from pneumatic_suspension.physics.pipe import fanno_algebraic_flow, fanno_algebraic_gradient
+    _, _, rows, knots, coefficients, _ = load_model(model='fanno_algebraic').parameters
+    row = rows[0]
+    pipe = (row[0], row[1], row[3], row[4], row[6], knots[0], coefficients[0])
+    state = [4e5, 300.0, 4e5 - pressure_difference_Pa, 285.0]      # p_a, T_a, p_b, T_b
+    flow, *partials = fanno_algebraic_gradient(*pipe, *state)
+    assert flow == fanno_algebraic_flow(*pipe, *state)               # the same, to the bit
+    for k, partial in enumerate(partials):
+        # Pressures moved by a small part of their difference (not across a branch).
+        h = 1e-5 * abs(pressure_difference_Pa) if k % 2 == 0 else 1e-6 * state[k]
+        up, down = list(state), list(state)
+        up[k] += h
+        down[k] -= h
+        central = (fanno_algebraic_flow(*pipe, *up) - fanno_algebraic_flow(*pipe, *down)) / (2 * h)
+        assert partial == pytest.approx(central, rel=1e-5, abs=1e-15)

@@ -149,7 +149,10 @@ def test_algebraic_models_come_to_rest_without_chatter(name, table1_raw):
     magnitudes = [abs(d) for d in differences]
     settled = [m for m in magnitudes if m > 1e-9]
     assert all(b < a for a, b in zip(settled, settled[1:]))
-    sign_changes = sum(1 for a, b in zip(differences, differences[1:]) if a * b < 0)
+    # Below 1e-9 Pa the difference of two pressures of 4 bar is a few of their last bits
+    # (5.8e-11 Pa each): it has no sign.
+    signed = [d for d in differences if abs(d) > 1e-9]
+    sign_changes = sum(1 for a, b in zip(signed, signed[1:]) if a * b < 0)
     assert sign_changes <= 1
     assert -min(differences) < 1.0                       # overshoot below 1 % of 100 Pa
     assert magnitudes[-1] < 1e-6                         # equilibrium reached

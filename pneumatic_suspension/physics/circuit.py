@@ -27,10 +27,10 @@ from .chamber import (BOUNDARY_PRESSURE, ROW_LENGTH, WALL_CONDUCTANCE, WALL_TEMP
 from .gas import P_ATMOSPHERIC, PerfectGas
 from .model import Model
 from .steppers import difference_step
-from .connectors import (CHECK_VALVE, DIFFERENTIAL_VALVE, LEAK, LEVELLING_VALVE, ORIFICE,
-                         ROW_SIZE, TABLE_KNOTS, Connector, connector_flow,
-                         levelling_valve_gradient, levelling_valve_rates,
-                         orifice_family_gradient)
+from .connectors import (CHECK_VALVE, DIFFERENTIAL_VALVE, FANNO_ALGEBRAIC, FANNO_DIFFERENTIAL,
+                         LEAK, LEVELLING_VALVE, ROW_SIZE, TABLE_KNOTS, Connector,
+                         connector_flow, fanno_pipe_gradient, levelling_valve_gradient,
+                         levelling_valve_rates, orifice_family_gradient)
 from .orifice import ramp
 
 
@@ -194,18 +194,31 @@ def connector_openings(t, x, pressures, parameters):
     return openings
 
 
+@kernel(inline=True)
+def exact_partials(kind):
+    """Whether :func:`connector_gradient` gives the partials of this kind of connector (the
+    Fanno pipes and the orifice laws); the incompressible pipes' are differenced."""
+    return kind >= FANNO_ALGEBRAIC
+
+
 #: The variables of one connector whose partials :func:`connector_gradient` gives, in order.
 GRADIENT_VARIABLES = ('p_a', 'T_a', 'p_b', 'T_b', 'p_c', 'T_c', 'state')
 
 
 @kernel(inline=True)
-def connector_gradient(kind, a, b, c, offset, row, t, x, inputs, pressures, d_ab, d_bc,
-                       d_rate):
-    """``(q_ab, q_bc, rate)`` of an orifice-law connector (``kind >= ORIFICE``) and, into
-    ``d_ab``, ``d_bc``, ``d_rate``, their exact partials in :data:`GRADIENT_VARIABLES`."""
+def connector_gradient(kind, a, b, c, offset, row, knots, coefficients, t, x, inputs, pressures,
+                       d_ab, d_bc, d_rate):
+    """``(q_ab, q_bc, rate)`` of a connector with exact partials (:func:`exact_partials`)
+    and, into ``d_ab``, ``d_bc``, ``d_rate``, those partials in
+    :data:`GRADIENT_VARIABLES`."""
     d_ab[:], d_bc[:], d_rate[:] = 0.0, 0.0, 0.0
     state = x[offset] if offset >= 0 else 0.0
     p_a, T_a, p_b, T_b = pressures[a], x[2 * a + 1], pressures[b], x[2 * b + 1]
+    if kind == FANNO_ALGEBRAIC or kind == FANNO_DIFFERENTIAL:
+        (q, d_ab[0], d_ab[1], d_ab[2], d_ab[3], d_ab[6], rate, d_rate[0], d_rate[1], d_rate[2],
+         d_rate[3], d_rate[6]) = fanno_pipe_gradient(kind, row, knots, coefficients, p_a, T_a,
+                                                     p_b, T_b, state)
+        return q, 0.0, rate
     if kind == LEVELLING_VALVE:
         (fill, d_ab[0], d_ab[1], d_ab[2], d_ab[6], vent, d_bc[2], d_bc[3], d_bc[4], d_bc[6],
          rate, d_rate[6]) = levelling_valve_gradient(row, state, inputs, p_a, T_a, p_b, T_b,
@@ -314,9 +327,10 @@ def circuit_jacobian_into(t, x, inputs, parameters, columns, jacobian, floats, i
                 y[offset] = x[offset]
                 jacobian[offset, columns[offset]] = (moved - rate) / delta
             continue
-        if kind >= ORIFICE:            # the orifice law's partials, exact: no differences
-            q_ab, q_bc, _ = connector_gradient(kind, a, b, c, offset, row, t, x, inputs,
-                                               pressures, d_ab, d_bc, d_rate)
+        if exact_partials(kind):       # no differences
+            q_ab, q_bc, _ = connector_gradient(kind, a, b, c, offset, row, row_knots,
+                                               row_coefficients, t, x, inputs, pressures, d_ab,
+                                               d_bc, d_rate)
             book_flows(q_ab, q_bc, cp, x[2 * a + 1], x[2 * b + 1],
                        x[2 * c + 1] if c >= 0 else 0.0, a, b, c, mass_in, enthalpy_in)
             for port in range(3):
@@ -338,7 +352,10 @@ def circuit_jacobian_into(t, x, inputs, parameters, columns, jacobian, floats, i
                         flow_sensitivities(q_bc, d_q_bc, cp, x[2 * b + 1], x[2 * c + 1],
                                            moves_T and i == b, moves_T and i == c,
                                            columns[j], b, c, d_mass, d_enthalpy)
-            if offset >= 0:            # the valve's opening: its flows, its own rate
+                    if offset >= 0:    # the state's rate (a pipe's flow moves with p, T)
+                        jacobian[offset, columns[j]] += (
+                            d_rate[2 * port] * scale + (d_rate[2 * port + 1] if moves_T else 0.0))
+            if offset >= 0:            # the state (an opening, a flow): its flows, its rate
                 flow_sensitivities(q_ab, d_ab[6], cp, x[2 * a + 1], x[2 * b + 1], False,
                                    False, columns[offset], a, b, d_mass, d_enthalpy)
                 if c >= 0:

@@ -31,8 +31,8 @@ from .orifice import (DEFAULT_LAMINAR_RATIO, ISO6358_REFERENCE_DENSITY,
                       differential_valve_flow, differential_valve_gradient, iso6358_flow,
                       iso6358_forward_gradient, iso6358_gradient, levelling_command,
                       levelling_command_slope, levelling_valve_flows, ramp)
-from .pipe import (fanno_algebraic_flow, fanno_differential_rate, incompressible_algebraic_flow,
-                   incompressible_flow_rate)
+from .pipe import (fanno_algebraic_flow, fanno_algebraic_gradient, fanno_differential_rate,
+                   incompressible_algebraic_flow, incompressible_flow_rate)
 
 # Kind codes of the compiled circuit.
 INCOMPRESSIBLE_ALGEBRAIC = 0
@@ -147,6 +147,26 @@ def orifice_family_gradient(kind, row, t, p_a, T_a, p_b, T_b):
                                                  T_b)
     opening = 1.0 if kind == ORIFICE else ramp(t, start, width)          # LEAK
     return opening * q, opening * d_pa, opening * d_Ta, opening * d_pb, opening * d_Tb
+
+
+@kernel(inline=True)
+def fanno_pipe_gradient(kind, row, knots, coefficients, p_a, T_a, p_b, T_b, q):
+    """A Fanno pipe's (``FANNO_ALGEBRAIC``, ``FANNO_DIFFERENTIAL``) flow and rate, and their
+    exact partials: ``(flow, its partials in (p_a, T_a, p_b, T_b, q), rate, its partials
+    in the same)``, ``q`` the differential pipe's state.
+
+    The algebraic pipe's flow is Eq. 16's ``q_F``; the differential pipe's is its state,
+    whose rate (Eq. 17) ``alpha (q_F |q_F| - q |q|)`` moves as ``2 alpha |q_F|`` times
+    ``q_F`` and as ``-2 alpha |q|`` in ``q``.
+    """
+    q_fanno, d_pa, d_Ta, d_pb, d_Tb = fanno_algebraic_gradient(
+        row[0], row[1], row[3], row[4], row[6], knots, coefficients, p_a, T_a, p_b, T_b)
+    if kind == FANNO_ALGEBRAIC:
+        return q_fanno, d_pa, d_Ta, d_pb, d_Tb, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    delay = row[7]
+    gain = 2.0 * delay * abs(q_fanno)
+    return (q, 0.0, 0.0, 0.0, 0.0, 1.0, fanno_differential_rate(delay, q_fanno, q),
+            gain * d_pa, gain * d_Ta, gain * d_pb, gain * d_Tb, -2.0 * delay * abs(q))
 
 
 @kernel(inline=True)

@@ -353,6 +353,17 @@ def table_value(knots, coefficients, s):
             + t * (coefficients[i, 2] + t * coefficients[i, 3])))
 
 
+@kernel(inline=True)
+def table_value_and_slope(knots, coefficients, s):
+    """:func:`table_value` at ``s`` >= 0 (the same number, to the last bit) and its
+    derivative in ``s`` (0 beyond the last knot)."""
+    i = max(np.searchsorted(knots, s, side='right') - 1, 0)
+    t = s - knots[i]
+    c0, c1, c2, c3 = (coefficients[i, 0], coefficients[i, 1], coefficients[i, 2],
+                      coefficients[i, 3])
+    return c0 + t * (c1 + t * (c2 + t * c3)), c1 + t * (2.0 * c2 + 3.0 * t * c3)
+
+
 @lru_cache(maxsize=64)
 def fanno_flow_table(friction_parameter: float, gamma: float = 1.4,
                      knots: int = DEFAULT_KNOTS) -> FannoFlowTable:

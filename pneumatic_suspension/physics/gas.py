@@ -85,3 +85,17 @@ def air_viscosity(temperature: float) -> float:
     ratio = temperature / _SUTHERLAND_T_REF
     return (_SUTHERLAND_MU_REF * ratio * math.sqrt(ratio)
             * (_SUTHERLAND_T_REF + _SUTHERLAND_S) / (temperature + _SUTHERLAND_S))
+
+
+@kernel
+def air_viscosity_slope(temperature: float) -> float:
+    """``d mu / dT`` of :func:`air_viscosity`, [Pa s / K]: ``mu (1.5 / T - 1 / (T + S))``.
+
+    Examples
+    --------
+    >>> h = 1e-3
+    >>> slope = (air_viscosity(293.0 + h) - air_viscosity(293.0 - h)) / (2 * h)
+    >>> abs(air_viscosity_slope(293.0) / slope - 1.0) < 1e-8
+    True
+    """
+    return air_viscosity(temperature) * (1.5 / temperature - 1.0 / (temperature + _SUTHERLAND_S))

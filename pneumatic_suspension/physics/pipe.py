@@ -38,8 +38,8 @@ from dataclasses import dataclass
 import math
 
 from ._jit import kernel
-from .fanno import fanno_flow_table, table_value
-from .gas import PerfectGas, air_viscosity
+from .fanno import fanno_flow_table, table_value, table_value_and_slope
+from .gas import PerfectGas, air_viscosity, air_viscosity_slope
 
 
 @dataclass(frozen=True)
@@ -190,6 +190,67 @@ def fanno_algebraic_flow(gas_constant, area, laminar, distributed, exit_loss, kn
                                   coefficients, p_a, T_a, p_a - p_b)
     return -fanno_forward_flow(gas_constant, area, laminar, distributed, exit_loss, knots,
                                coefficients, p_b, T_b, p_b - p_a)
+
+
+@kernel(inline=True)
+def laminar_mass_flow_gradient(pressure_difference, density, viscosity, laminar, lumped):
+    """:func:`laminar_mass_flow` for ``dp`` >= 0 and its partials: ``(q, dq/d dp,
+    dq/d rho, dq/d mu)``."""
+    magnitude = pressure_difference * density
+    r_lam = laminar * viscosity
+    root = math.sqrt(r_lam * r_lam + 4.0 * lumped * magnitude)
+    denominator = r_lam + root
+    q = math.copysign(2.0 * magnitude / denominator, pressure_difference)
+    # q = 2 m / (r + sqrt(r^2 + 4 K m)), m = dp rho, r = laminar mu.
+    dq_dm = 2.0 / denominator - 2.0 * magnitude / (denominator * denominator) * (
+        2.0 * lumped / root)
+    dq_dr = -2.0 * magnitude / (denominator * denominator) * (1.0 + r_lam / root)
+    return q, dq_dm * density, dq_dm * pressure_difference, dq_dr * laminar
+
+
+@kernel(inline=True)
+def fanno_forward_gradient(gas_constant, area, laminar, distributed, exit_loss, knots,
+                           coefficients, p_up, T_up, pressure_difference):
+    """:func:`fanno_forward_flow` (the same number, to the last bit) and its exact
+    partials: ``(q, dq/dp_up, dq/dT_up, dq/d dp)``, ``p_up`` [Pa], ``T_up`` [K] and ``dp``
+    [Pa] >= 0 independent.
+
+    Above the transition, ``q = phi(s) A p_up / sqrt(R T_up)`` with ``s = sqrt(dp /
+    p_up)`` (Eq. 16 through the flow table): ``dq/d dp = A phi'(s) / (2 s sqrt(R
+    T_up))``, ``dq/dp_up = A (phi - s phi'(s) / 2) / sqrt(R T_up)``, ``dq/dT_up = -q /
+    (2 T_up)``. Below it, the laminar law's, with the density and Sutherland's viscosity
+    of the upstream air.
+    """
+    density = p_up / (gas_constant * T_up)
+    viscosity = air_viscosity(T_up)
+    if pressure_difference < transition_pressure_drop(density, viscosity, laminar, distributed,
+                                                      exit_loss):
+        q, d_dp, d_rho, d_mu = laminar_mass_flow_gradient(pressure_difference, density,
+                                                          viscosity, laminar, exit_loss)
+        d_p = d_rho * density / p_up                           # rho = p / (R T)
+        d_T = -d_rho * density / T_up + d_mu * air_viscosity_slope(T_up)
+        return q, d_p, d_T, d_dp
+    s = math.sqrt(pressure_difference / p_up)
+    phi, slope = table_value_and_slope(knots, coefficients, s)
+    per_root = area / math.sqrt(gas_constant * T_up)
+    q = phi * area * p_up / math.sqrt(gas_constant * T_up)
+    return q, per_root * (phi - 0.5 * s * slope), -0.5 * q / T_up, per_root * slope / (2.0 * s)
+
+
+@kernel(inline=True)
+def fanno_algebraic_gradient(gas_constant, area, laminar, distributed, exit_loss, knots,
+                             coefficients, p_a, T_a, p_b, T_b):
+    """:func:`fanno_algebraic_flow` and its exact partials: ``(q, dq/dp_a, dq/dT_a,
+    dq/dp_b, dq/dT_b)``."""
+    if p_a >= p_b:
+        q, d_p, d_T, d_dp = fanno_forward_gradient(gas_constant, area, laminar, distributed,
+                                                   exit_loss, knots, coefficients, p_a, T_a,
+                                                   p_a - p_b)
+        return q, d_p + d_dp, d_T, -d_dp, 0.0
+    q, d_p, d_T, d_dp = fanno_forward_gradient(gas_constant, area, laminar, distributed,
+                                               exit_loss, knots, coefficients, p_b, T_b,
+                                               p_b - p_a)
+    return -q, d_dp, 0.0, -(d_p + d_dp), -d_T
 
 
 class LossLaw:
