@@ -1,4 +1,4 @@
-"""Shared fixtures: Table 1 and its models, and ROS 2 graphs for the node tests."""
+"""Shared fixtures: Table 1 and its models, a train, and ROS 2 graphs for the node tests."""
 import itertools
 import os
 import subprocess
@@ -34,6 +34,23 @@ def air():
 @pytest.fixture
 def table1_pipe():
     return PipeGeometry(length_m=1.0, diameter_m=0.018, friction_factor=TABLE1_LAMBDA)
+
+
+@pytest.fixture
+def two_car_train():
+    """``train(main_pipe_diameter_m=0.025)``: two cars of config/car.yaml joined by
+    config/train.yaml's main pipe (a weak coupling: W in a block a car)."""
+    from pneumatic_suspension.circuit_config import (build_circuit, cars_in_one_circuit,
+                                                     with_main_pipe)
+    from pneumatic_suspension.config import find_config_file
+    car = read_config(find_config_file('car.yaml'))['circuit']
+
+    def train(main_pipe_diameter_m=0.025):
+        main_pipe = {'chamber': 'main_reservoir', 'kind': 'fanno_differential',
+                     'length_m': 26.0, 'diameter_m': main_pipe_diameter_m}
+        cars = cars_in_one_circuit({'car1': car, 'car2': car})
+        return build_circuit(with_main_pipe(cars, ['car1', 'car2'], main_pipe)).circuit
+    return train
 
 
 # -- ROS 2 graphs in the test process ---------------------------------------

@@ -39,6 +39,21 @@ def test_a_batch_equals_its_instances_stepped_one_at_a_time():
     assert batch.t == pytest.approx(0.3) and batch.steps == 300 and batch.substepped == 0
 
 
+def _stepped_beside_their_single_steppers(models, inputs, steps):
+    """A batch of ``models`` and each one's single stepper, from the rest state of the held
+    ``inputs`` (instances x inputs), both ``steps`` steps of 1 ms: the batch."""
+    batch = BatchStepper(models)
+    singles = [FixedStepStepper(m, m.initial_state(inputs[i]), jacobian=batch.jacobian)
+               for i, m in enumerate(models)]
+    batch.states = np.array([s.x for s in singles])
+    for _ in range(steps):
+        batch.advance(1e-3, inputs, inputs)
+        for i, single in enumerate(singles):
+            single.advance(1e-3, inputs[i], inputs[i])
+    np.testing.assert_array_equal(batch.states, np.array([s.x for s in singles]))
+    return batch
+
+
 def test_a_batch_of_cars_with_other_valves():
     path = find_config_file('car.yaml')
     cars = [load_circuit(path).circuit for _ in range(3)]
@@ -48,40 +63,17 @@ def test_a_batch_of_cars_with_other_valves():
     raw['circuit']['connectors']['levelling_1L']['dead_band_m'] = 0.001
     cars[2] = build_circuit(raw['circuit']).circuit
     inputs = np.tile([0.004, 0.0] * 4, (3, 1))           # 4 mm low: only car 2 relevels
-    batch = BatchStepper(cars)
-    singles = [FixedStepStepper(c, c.initial_state(inputs[0]), jacobian=batch.jacobian)
-               for c in cars]
-    batch.states = np.array([s.x for s in singles])
-    for _ in range(200):
-        batch.advance(1e-3, inputs, inputs)
-        for i, single in enumerate(singles):
-            single.advance(1e-3, inputs[i], inputs[i])
-    np.testing.assert_array_equal(batch.states, np.array([s.x for s in singles]))
+    batch = _stepped_beside_their_single_steppers(cars, inputs, 200)
     opening = cars[0].state_names.index('levelling_1L_opening')
     assert batch.states[0, opening] == 0.0 < batch.states[2, opening]
 
 
-def test_a_batch_of_trains_keeps_their_jacobian_by_blocks():
+def test_a_batch_of_trains_keeps_their_jacobian_by_blocks(two_car_train):
     """Two cars joined by the main pipe (a weak coupling, W by blocks): the single stepper's
     steps, W's blocks factorised apart."""
-    from pneumatic_suspension.circuit_config import (build_circuit, cars_in_one_circuit,
-                                                     read_config, with_main_pipe)
-    car = read_config(find_config_file('car.yaml'))['circuit']
-    main_pipe = {'chamber': 'main_reservoir', 'kind': 'fanno_differential', 'length_m': 26.0,
-                 'diameter_m': 0.025}
-    trains = [build_circuit(with_main_pipe(cars_in_one_circuit({'car1': car, 'car2': car}),
-                                           ['car1', 'car2'], dict(main_pipe, diameter_m=d))
-                            ).circuit for d in (0.02, 0.03)]
-    batch = BatchStepper(trains)
+    trains = [two_car_train(d) for d in (0.02, 0.03)]
+    batch = _stepped_beside_their_single_steppers(trains, np.tile([0.004, 0.0] * 8, (2, 1)), 50)
     assert batch.jacobian == 'model' and len(trains[0].jacobian_blocks) > 0
-    inputs = np.tile([0.004, 0.0] * 8, (2, 1))
-    singles = [FixedStepStepper(t, t.initial_state(inputs[0])) for t in trains]
-    batch.states = np.array([s.x for s in singles])
-    for _ in range(50):
-        batch.advance(1e-3, inputs, inputs)
-        for i, single in enumerate(singles):
-            single.advance(1e-3, inputs[i], inputs[i])
-    np.testing.assert_array_equal(batch.states, np.array([s.x for s in singles]))
 
 
 def _table_1_batch_with_a_step_to_retry():

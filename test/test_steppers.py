@@ -267,21 +267,10 @@ def test_a_kernel_made_at_run_time_is_stepped_too_compiled_for_its_process_only(
                                                                   1e-3)
 
 
-def _two_cars_joined_by_the_main_pipe():
-    from pneumatic_suspension.circuit_config import (build_circuit, cars_in_one_circuit,
-                                                     with_main_pipe)
-    from pneumatic_suspension.config import find_config_file, read_config
-    car = read_config(find_config_file('car.yaml'))['circuit']
-    main_pipe = {'chamber': 'main_reservoir', 'kind': 'fanno_differential', 'length_m': 26.0,
-                 'diameter_m': 0.025}
-    return build_circuit(with_main_pipe(cars_in_one_circuit({'car1': car, 'car2': car}),
-                                        ['car1', 'car2'], main_pipe)).circuit
-
-
 @pytest.mark.parametrize('case, jacobian', [
     ('table_1', 'model'), ('table_1', 'dense'), ('car', 'model'), ('car', 'sparse'),
     ('train', 'model'), ('equivalent_mechanical', 'sparse')])
-def test_a_step_keeps_to_its_work_arrays(case, jacobian):
+def test_a_step_keeps_to_its_work_arrays(case, jacobian, two_car_train):
     """The compiled step checks no bounds: what it writes stays inside the sizes
     ``ros2_work_sizes`` gives (a guard past them keeps its values), and its step is the
     stepper's."""
@@ -291,7 +280,7 @@ def test_a_step_keeps_to_its_work_arrays(case, jacobian):
                                                        ros2_work_sizes, step_layout)
     model = {'table_1': lambda: load_model(model='fanno_differential'),
              'car': lambda: load_circuit(find_config_file('car.yaml')).circuit,
-             'train': _two_cars_joined_by_the_main_pipe,
+             'train': two_car_train,
              'equivalent_mechanical': lambda: load_model(model='equivalent_mechanical')}[case]()
     inputs = np.tile([0.004, 0.05], model.input_size // 2)
     x = np.array(model.initial_state(inputs))
