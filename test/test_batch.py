@@ -178,6 +178,14 @@ def test_a_run_refuses_a_motion_of_the_wrong_shape():
         batch.run(1e-3, np.zeros((5, 3, 2)))
     with pytest.raises(ValueError, match=r'at least 2 x 2 x 2'):
         batch.run(1e-3, np.zeros((1, 2, 2)))
+    for bad in (math.nan, -1e-3, 0.0):
+        with pytest.raises(ValueError, match='must be > 0'):
+            batch.run(bad, np.zeros((3, 2, 2)))
+    # 2.5e8 steps of 2 instances of 5 states: 20 GB of states, refused before any is kept
+    # (the motion itself a broadcast view of one row).
+    huge = np.broadcast_to(np.zeros((1, 2, 2)), (250_000_001, 2, 2))
+    with pytest.raises(ValueError, match='GB of states, at most 2 GB: run it in parts'):
+        batch.run(1e-3, huge)
     assert batch.steps == 0
 
 

@@ -121,6 +121,10 @@ def run(times, states, inputs, h, stacked, {layout}, float_size, integer_size, t
     return cached_module(source, kernel_identity(*kernels))
 
 
+#: The most memory [bytes] a :meth:`BatchStepper.run` keeps for its states.
+MAX_HISTORY_BYTES = 2e9
+
+
 def _stacked(models: Sequence[Model]) -> tuple:
     """The models' parameter arrays stacked along a new first axis; ValueError if they differ
     in layout (another topology)."""
@@ -236,13 +240,19 @@ class BatchStepper:
         and the batch is left as it was).
         """
         _check_step(dt)
-        inputs = np.ascontiguousarray(inputs, dtype=float)
+        shape = np.shape(inputs)                  # checked before any copy is made
         count, size = self._input_shape
-        if inputs.ndim != 3 or inputs.shape[0] < 2 or inputs.shape[1:] != self._input_shape:
-            raise ValueError(f'inputs of shape {inputs.shape}, expected ((steps + 1) x '
+        if len(shape) != 3 or shape[0] < 2 or shape[1:] != self._input_shape:
+            raise ValueError(f'inputs of shape {shape}, expected ((steps + 1) x '
                              f'{count} instances x {size} inputs), at least 2 x {count} x '
                              f'{size}')
-        steps = inputs.shape[0] - 1
+        steps = shape[0] - 1
+        history_bytes = 8 * steps * count * len(self.models[0].state_names)
+        if history_bytes > MAX_HISTORY_BYTES:
+            raise ValueError(f'a run of {steps} steps of {count} instances keeps '
+                             f'{history_bytes / 1e9:.1f} GB of states, at most '
+                             f'{MAX_HISTORY_BYTES / 1e9:.0f} GB: run it in parts')
+        inputs = np.ascontiguousarray(inputs, dtype=float)
         times = np.empty(steps + 1)               # the clock as advance keeps it
         times[0] = self.t
         for k in range(steps):

@@ -347,18 +347,23 @@ def table_value(knots, coefficients, s):
         row is the constant beyond ``knots[n]``.
     s : float
     """
-    i = max(np.searchsorted(knots, s, side='right') - 1, 0)
-    t = s - knots[i]
+    i, t = table_interval(knots, s)
     return (coefficients[i, 0] + t * (coefficients[i, 1]
             + t * (coefficients[i, 2] + t * coefficients[i, 3])))
+
+
+@kernel(inline=True)
+def table_interval(knots, s):
+    """``(i, s - knots[i])``: the interval of a :class:`FannoFlowTable` that holds ``s``."""
+    i = max(np.searchsorted(knots, s, side='right') - 1, 0)
+    return i, s - knots[i]
 
 
 @kernel(inline=True)
 def table_value_and_slope(knots, coefficients, s):
     """:func:`table_value` at ``s`` >= 0 (the same number, to the last bit) and its
     derivative in ``s`` (0 beyond the last knot)."""
-    i = max(np.searchsorted(knots, s, side='right') - 1, 0)
-    t = s - knots[i]
+    i, t = table_interval(knots, s)
     c0, c1, c2, c3 = (coefficients[i, 0], coefficients[i, 1], coefficients[i, 2],
                       coefficients[i, 3])
     return c0 + t * (c1 + t * (c2 + t * c3)), c1 + t * (2.0 * c2 + 3.0 * t * c3)
