@@ -164,11 +164,34 @@ def test_circuit_jacobian_by_blocks_is_the_jacobian_of_the_rhs():
     blocks = np.empty_like(expected)
     circuit_jacobian(driver.t, x, inputs, circuit.parameters, np.arange(len(x)), blocks)
     row_scale = np.abs(expected).max(axis=1, keepdims=True) + 1e-300
-    # The orifices' and valves' partials are exact, the pipes' forward differences.
+    # Every connector's partials exact, the chambers' own forward differences.
     assert np.max(np.abs(blocks - expected) / row_scale) < 3e-7
     assert np.count_nonzero(blocks) > 60                            # not trivially zero
     # Nothing outside the declared sparsity.
     assert not np.any(blocks[~circuit.jacobian_sparsity])
+
+
+@pytest.mark.parametrize('name', ['incompressible_algebraic', 'incompressible_differential',
+                                  'fanno_algebraic', 'fanno_differential'])
+@pytest.mark.parametrize('pressure_step_Pa', [0.5, 3e3, -5e4])
+def test_each_pipe_s_exact_partials_make_the_jacobian_of_the_rhs(name, pressure_step_Pa):
+    """Table 1 with each of the paper's pipes, the bellow above or below the tank (the
+    laminar, turbulent and choked branches), a flow on the way: the circuit's Jacobian
+    against central differences of its right-hand side."""
+    from pneumatic_suspension.config import load_model
+    from pneumatic_suspension.physics.circuit import circuit_jacobian
+    model = load_model(model=name)
+    x = np.array(model.initial_state((0.0, 0.0)))
+    x[0] *= 1.0 + pressure_step_Pa / 4e5                # the bellow's pressure moved
+    x[3] += 7.0                                         # the tank warmer
+    if len(x) == 5:
+        x[4] = 2e-3                                     # the pipe's flow
+    inputs = np.array([0.004, 0.05])
+    expected = _jacobian_by_differences(model, 0.0, x, inputs)
+    exact = np.empty_like(expected)
+    circuit_jacobian(0.0, x, inputs, model.parameters, np.arange(len(x)), exact)
+    row_scale = np.abs(expected).max(axis=1, keepdims=True) + 1e-300
+    assert np.max(np.abs(exact - expected) / row_scale) < 1e-5
 
 
 def test_coloured_differences_give_the_dense_jacobian_steps_bit_for_bit():

@@ -27,10 +27,10 @@ from .chamber import (BOUNDARY_PRESSURE, ROW_LENGTH, WALL_CONDUCTANCE, WALL_TEMP
 from .gas import P_ATMOSPHERIC, PerfectGas
 from .model import Model
 from .steppers import difference_step
-from .connectors import (CHECK_VALVE, DIFFERENTIAL_VALVE, FANNO_ALGEBRAIC, FANNO_DIFFERENTIAL,
-                         LEAK, LEVELLING_VALVE, ROW_SIZE, TABLE_KNOTS, Connector,
-                         connector_flow, fanno_pipe_gradient, levelling_valve_gradient,
-                         levelling_valve_rates, orifice_family_gradient)
+from .connectors import (CHECK_VALVE, DIFFERENTIAL_VALVE, LEAK, LEVELLING_VALVE, ORIFICE,
+                         ROW_SIZE, TABLE_KNOTS, Connector, connector_flow,
+                         levelling_valve_gradient, levelling_valve_rates,
+                         orifice_family_gradient, pipe_gradient)
 from .orifice import ramp
 
 
@@ -194,13 +194,6 @@ def connector_openings(t, x, pressures, parameters):
     return openings
 
 
-@kernel(inline=True)
-def exact_partials(kind):
-    """Whether :func:`connector_gradient` gives the partials of this kind of connector (the
-    Fanno pipes and the orifice laws); the incompressible pipes' are differenced."""
-    return kind >= FANNO_ALGEBRAIC
-
-
 #: The variables of one connector whose partials :func:`connector_gradient` gives, in order.
 GRADIENT_VARIABLES = ('p_a', 'T_a', 'p_b', 'T_b', 'p_c', 'T_c', 'state')
 
@@ -208,16 +201,16 @@ GRADIENT_VARIABLES = ('p_a', 'T_a', 'p_b', 'T_b', 'p_c', 'T_c', 'state')
 @kernel(inline=True)
 def connector_gradient(kind, a, b, c, offset, row, knots, coefficients, t, x, inputs, pressures,
                        d_ab, d_bc, d_rate):
-    """``(q_ab, q_bc, rate)`` of a connector with exact partials (:func:`exact_partials`)
-    and, into ``d_ab``, ``d_bc``, ``d_rate``, those partials in
+    """A connector's :func:`connector_flows` ``(q_ab, q_bc, rate)`` (the same numbers) and,
+    into ``d_ab``, ``d_bc``, ``d_rate``, their exact partials in
     :data:`GRADIENT_VARIABLES`."""
     d_ab[:], d_bc[:], d_rate[:] = 0.0, 0.0, 0.0
     state = x[offset] if offset >= 0 else 0.0
     p_a, T_a, p_b, T_b = pressures[a], x[2 * a + 1], pressures[b], x[2 * b + 1]
-    if kind == FANNO_ALGEBRAIC or kind == FANNO_DIFFERENTIAL:
+    if kind < ORIFICE:                 # the paper's pipes
         (q, d_ab[0], d_ab[1], d_ab[2], d_ab[3], d_ab[6], rate, d_rate[0], d_rate[1], d_rate[2],
-         d_rate[3], d_rate[6]) = fanno_pipe_gradient(kind, row, knots, coefficients, p_a, T_a,
-                                                     p_b, T_b, state)
+         d_rate[3], d_rate[6]) = pipe_gradient(kind, row, knots, coefficients, p_a, T_a, p_b,
+                                               T_b, state)
         return q, 0.0, rate
     if kind == LEVELLING_VALVE:
         (fill, d_ab[0], d_ab[1], d_ab[2], d_ab[6], vent, d_bc[2], d_bc[3], d_bc[4], d_bc[6],
@@ -258,7 +251,7 @@ def circuit_jacobian(t, x, inputs, parameters, columns, jacobian):
 def jacobian_work_sizes(chambers, states, width):
     """``(floats, integers)`` of work :func:`circuit_jacobian_into` needs for a circuit of so
     many chambers and states, its Jacobian ``width`` columns wide."""
-    return 5 * chambers + states + 12 + 3 * len(GRADIENT_VARIABLES) + 2 * chambers * width, 7
+    return 5 * chambers + states + 3 * len(GRADIENT_VARIABLES) + 2 * chambers * width, 0
 
 
 @kernel(nrt=False)
@@ -271,18 +264,19 @@ def circuit_jacobian_into(t, x, inputs, parameters, columns, jacobian, floats, i
     n x n matrix); only states of one block of :attr:`PneumaticCircuit.jacobian_blocks`
     meet, so every entry has its place.
 
-    Each connector's transfers are differenced in the states at its ports
-    and its own (a few evaluations of one connector, not of the circuit),
-    each chamber's Eqs. 4-5 in its own state; the chain rule through the
-    chambers' inflows (Eq. 5 is linear in them) joins the blocks. The cost
-    grows with the number of connectors, not with the square of the
-    states. A boundary's states are no column (see
-    :attr:`PneumaticCircuit.jacobian_sparsity`).
+    Each connector's flows have exact partials in the pressures and
+    temperatures at its ports and its own state (:func:`connector_gradient`,
+    one evaluation a connector), each chamber's Eqs. 4-5 are differenced in
+    its own state; the chain rule through Eq. 6 and the chambers' inflows
+    (Eq. 5 is linear in them) joins them. The cost grows with the number of
+    connectors, not with the square of the states. A boundary's states are
+    no column (see :attr:`PneumaticCircuit.jacobian_sparsity`). ``integers``:
+    none needed (the model interface's).
 
-    One function on purpose: split into a kernel for the exact partials, one
-    for the differenced ones and one for the chambers' rows, the car's step
-    cost 21.3 us instead of 17.5 (numba's calls with many array arguments,
-    measured), and the speed is this function's reason to be.
+    One function on purpose: split into a kernel for the connectors' partials
+    and one for the chambers' rows, the car's step cost 21.3 us instead of
+    17.5 (numba's calls with many array arguments, measured), and the speed
+    is this function's reason to be.
     """
     chambers, connectors, rows, knots, coefficients, gas = parameters
     R, cp, cv = gas[0], gas[1], gas[2]
@@ -297,11 +291,7 @@ def circuit_jacobian_into(t, x, inputs, parameters, columns, jacobian, floats, i
     mass_in, enthalpy_in = floats[at:at + n], floats[at + n:at + 2 * n]
     mass_in[:], enthalpy_in[:] = 0.0, 0.0
     at += 2 * n
-    # One connector's flows into its ports a, b, c: at the state, and moved.
-    base_mass, base_enthalpy = floats[at:at + 3], floats[at + 3:at + 6]
-    moved_mass, moved_enthalpy = floats[at + 6:at + 9], floats[at + 9:at + 12]
     variables = len(GRADIENT_VARIABLES)
-    at += 12
     d_ab, d_bc = floats[at:at + variables], floats[at + variables:at + 2 * variables]
     d_rate = floats[at + 2 * variables:at + 3 * variables]
     at += 3 * variables
@@ -309,102 +299,48 @@ def circuit_jacobian_into(t, x, inputs, parameters, columns, jacobian, floats, i
     d_mass, d_enthalpy = sensitivities[0], sensitivities[1]
     d_mass[:, :], d_enthalpy[:, :] = 0.0, 0.0
     jacobian[:, :] = 0.0
-    differenced = integers[:7]
     for k in range(connectors.shape[0]):
         kind, a, b = connectors[k, KIND], connectors[k, PORT_A], connectors[k, PORT_B]
         c, offset = connectors[k, PORT_C], connectors[k, STATE]
         row, row_knots, row_coefficients = rows[k], knots[k], coefficients[k]
+        q_ab, q_bc, _ = connector_gradient(kind, a, b, c, offset, row, row_knots,
+                                           row_coefficients, t, x, inputs, pressures, d_ab,
+                                           d_bc, d_rate)
+        book_flows(q_ab, q_bc, cp, x[2 * a + 1], x[2 * b + 1], x[2 * c + 1] if c >= 0 else 0.0,
+                   a, b, c, mass_in, enthalpy_in)
         if connectors[k, WEAK]:        # its flows, not its partials; its state's own only
-            q_ab, q_bc, rate = connector_flows(kind, a, b, c, offset, row, row_knots,
-                                               row_coefficients, t, x, inputs, pressures)
-            book_flows(q_ab, q_bc, cp, x[2 * a + 1], x[2 * b + 1],
-                       x[2 * c + 1] if c >= 0 else 0.0, a, b, c, mass_in, enthalpy_in)
             if offset >= 0:
-                delta = difference_step(x[offset])
-                y[offset] = x[offset] + delta
-                moved = connector_flows(kind, a, b, c, offset, row, row_knots,
-                                        row_coefficients, t, y, inputs, pressures)[2]
-                y[offset] = x[offset]
-                jacobian[offset, columns[offset]] = (moved - rate) / delta
-            continue
-        if exact_partials(kind):       # no differences
-            q_ab, q_bc, _ = connector_gradient(kind, a, b, c, offset, row, row_knots,
-                                               row_coefficients, t, x, inputs, pressures, d_ab,
-                                               d_bc, d_rate)
-            book_flows(q_ab, q_bc, cp, x[2 * a + 1], x[2 * b + 1],
-                       x[2 * c + 1] if c >= 0 else 0.0, a, b, c, mass_in, enthalpy_in)
-            for port in range(3):
-                i = connectors[k, PORT_A + port]
-                if i < 0 or chambers[i, BOUNDARY_PRESSURE] > 0.0:
-                    continue
-                # p = M R T / V (Eq. 6): the partials in the chamber's mass and temperature.
-                dp_dm, dp_dT = R * x[2 * i + 1] / volumes[i], R * x[2 * i] / volumes[i]
-                for own in range(2):
-                    j = 2 * i + own
-                    moves_T = own == 1
-                    scale = dp_dT if moves_T else dp_dm
-                    d_q_ab = d_ab[2 * port] * scale + (d_ab[2 * port + 1] if moves_T else 0.0)
-                    d_q_bc = d_bc[2 * port] * scale + (d_bc[2 * port + 1] if moves_T else 0.0)
-                    flow_sensitivities(q_ab, d_q_ab, cp, x[2 * a + 1], x[2 * b + 1],
-                                       moves_T and i == a, moves_T and i == b, columns[j],
-                                       a, b, d_mass, d_enthalpy)
-                    if c >= 0:
-                        flow_sensitivities(q_bc, d_q_bc, cp, x[2 * b + 1], x[2 * c + 1],
-                                           moves_T and i == b, moves_T and i == c,
-                                           columns[j], b, c, d_mass, d_enthalpy)
-                    if offset >= 0:    # the state's rate (a pipe's flow moves with p, T)
-                        jacobian[offset, columns[j]] += (
-                            d_rate[2 * port] * scale + (d_rate[2 * port + 1] if moves_T else 0.0))
-            if offset >= 0:            # the state (an opening, a flow): its flows, its rate
-                flow_sensitivities(q_ab, d_ab[6], cp, x[2 * a + 1], x[2 * b + 1], False,
-                                   False, columns[offset], a, b, d_mass, d_enthalpy)
-                if c >= 0:
-                    flow_sensitivities(q_bc, d_bc[6], cp, x[2 * b + 1], x[2 * c + 1], False,
-                                       False, columns[offset], b, c, d_mass, d_enthalpy)
                 jacobian[offset, columns[offset]] = d_rate[6]
             continue
-        local_c = 2 if c >= 0 else -1
-        base_mass[:], base_enthalpy[:] = 0.0, 0.0
-        q_ab, q_bc, base_rate = connector_flows(kind, a, b, c, offset, row, row_knots,
-                                                row_coefficients, t, y, inputs, pressures)
-        book_flows(q_ab, q_bc, cp, y[2 * a + 1], y[2 * b + 1], y[2 * c + 1] if c >= 0 else 0.0,
-                   0, 1, local_c, base_mass, base_enthalpy)
-        count = 0
         for port in range(3):
             i = connectors[k, PORT_A + port]
-            if i >= 0:
-                mass_in[i] += base_mass[port]
-                enthalpy_in[i] += base_enthalpy[port]
-                if chambers[i, BOUNDARY_PRESSURE] == 0.0:
-                    differenced[count], differenced[count + 1] = 2 * i, 2 * i + 1
-                    count += 2
-        if offset >= 0:
-            differenced[count] = offset
-            count += 1
-        for column in range(count):
-            j = differenced[column]
-            delta = difference_step(x[j])
-            y[j] = x[j] + delta
-            chamber = j // 2 if j < 2 * n else -1
-            if chamber >= 0:
-                pressures[chamber] = y[2 * chamber] * R * y[2 * chamber + 1] / volumes[chamber]
-            moved_mass[:], moved_enthalpy[:] = 0.0, 0.0
-            q_ab, q_bc, moved_rate = connector_flows(kind, a, b, c, offset, row, row_knots,
-                                                     row_coefficients, t, y, inputs, pressures)
-            book_flows(q_ab, q_bc, cp, y[2 * a + 1], y[2 * b + 1],
-                       y[2 * c + 1] if c >= 0 else 0.0, 0, 1, local_c, moved_mass,
-                       moved_enthalpy)
-            y[j] = x[j]
-            if chamber >= 0:
-                pressures[chamber] = x[2 * chamber] * R * x[2 * chamber + 1] / volumes[chamber]
-            for port in range(3):
-                i = connectors[k, PORT_A + port]
-                if i >= 0:
-                    d_mass[i, columns[j]] += (moved_mass[port] - base_mass[port]) / delta
-                    d_enthalpy[i, columns[j]] += (
-                        moved_enthalpy[port] - base_enthalpy[port]) / delta
-            if offset >= 0:
-                jacobian[offset, columns[j]] = (moved_rate - base_rate) / delta
+            if i < 0 or chambers[i, BOUNDARY_PRESSURE] > 0.0:
+                continue
+            # p = M R T / V (Eq. 6): the partials in the chamber's mass and temperature.
+            dp_dm, dp_dT = R * x[2 * i + 1] / volumes[i], R * x[2 * i] / volumes[i]
+            for own in range(2):
+                j = 2 * i + own
+                moves_T = own == 1
+                scale = dp_dT if moves_T else dp_dm
+                d_q_ab = d_ab[2 * port] * scale + (d_ab[2 * port + 1] if moves_T else 0.0)
+                d_q_bc = d_bc[2 * port] * scale + (d_bc[2 * port + 1] if moves_T else 0.0)
+                flow_sensitivities(q_ab, d_q_ab, cp, x[2 * a + 1], x[2 * b + 1],
+                                   moves_T and i == a, moves_T and i == b, columns[j],
+                                   a, b, d_mass, d_enthalpy)
+                if c >= 0:
+                    flow_sensitivities(q_bc, d_q_bc, cp, x[2 * b + 1], x[2 * c + 1],
+                                       moves_T and i == b, moves_T and i == c,
+                                       columns[j], b, c, d_mass, d_enthalpy)
+                if offset >= 0:    # the state's rate (a pipe's flow moves with p, T)
+                    jacobian[offset, columns[j]] += (
+                        d_rate[2 * port] * scale + (d_rate[2 * port + 1] if moves_T else 0.0))
+        if offset >= 0:            # the state (an opening, a flow): its flows, its rate
+            flow_sensitivities(q_ab, d_ab[6], cp, x[2 * a + 1], x[2 * b + 1], False,
+                               False, columns[offset], a, b, d_mass, d_enthalpy)
+            if c >= 0:
+                flow_sensitivities(q_bc, d_bc[6], cp, x[2 * b + 1], x[2 * c + 1], False,
+                                   False, columns[offset], b, c, d_mass, d_enthalpy)
+            jacobian[offset, columns[offset]] = d_rate[6]
     for i in range(n):
         if chambers[i, BOUNDARY_PRESSURE] > 0.0:      # its net inflow; its T is fixed
             for column in range(width):

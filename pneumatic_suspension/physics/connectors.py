@@ -32,7 +32,8 @@ from .orifice import (DEFAULT_LAMINAR_RATIO, ISO6358_REFERENCE_DENSITY,
                       iso6358_forward_gradient, iso6358_gradient, levelling_command,
                       levelling_command_slope, levelling_valve_flows, ramp)
 from .pipe import (fanno_algebraic_flow, fanno_algebraic_gradient, fanno_differential_rate,
-                   incompressible_algebraic_flow, incompressible_flow_rate)
+                   incompressible_algebraic_flow, incompressible_algebraic_gradient,
+                   incompressible_flow_rate, incompressible_flow_rate_gradient)
 
 # Kind codes of the compiled circuit.
 INCOMPRESSIBLE_ALGEBRAIC = 0
@@ -150,17 +151,27 @@ def orifice_family_gradient(kind, row, t, p_a, T_a, p_b, T_b):
 
 
 @kernel(inline=True)
-def fanno_pipe_gradient(kind, row, knots, coefficients, p_a, T_a, p_b, T_b, q):
-    """A Fanno pipe's (``FANNO_ALGEBRAIC``, ``FANNO_DIFFERENTIAL``) flow and rate, and their
-    exact partials: ``(flow, its partials in (p_a, T_a, p_b, T_b, q), rate, its partials
-    in the same)``, ``q`` the differential pipe's state.
+def pipe_gradient(kind, row, knots, coefficients, p_a, T_a, p_b, T_b, q):
+    """One of the paper's four pipes' (``kind < ORIFICE``) flow and rate and their exact
+    partials: ``(flow, its partials in (p_a, T_a, p_b, T_b, q), rate, its partials in the
+    same)``, ``q`` a differential pipe's state (its flow).
 
-    The algebraic pipe's flow is Eq. 16's ``q_F``; the differential pipe's is its state,
-    whose rate (Eq. 17) ``alpha (q_F |q_F| - q |q|)`` moves as ``2 alpha |q_F|`` times
-    ``q_F`` and as ``-2 alpha |q|`` in ``q``.
+    The algebraic pipes' flows are Eq. 7's and Eq. 16's; a differential pipe's rate is
+    Eq. 8, or Eq. 17, ``alpha (q_F |q_F| - q |q|)``, which moves as ``2 alpha |q_F|``
+    times ``q_F`` and as ``-2 alpha |q|`` in ``q``.
     """
+    R, area, area_over_length = row[0], row[1], row[2]
+    laminar, distributed, lumped, exit_loss = row[3], row[4], row[5], row[6]
+    if kind == INCOMPRESSIBLE_ALGEBRAIC:
+        flow, d_pa, d_Ta, d_pb, d_Tb = incompressible_algebraic_gradient(
+            R, laminar, distributed, lumped, p_a, T_a, p_b, T_b)
+        return flow, d_pa, d_Ta, d_pb, d_Tb, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    if kind == INCOMPRESSIBLE_DIFFERENTIAL:
+        rate, r_pa, r_Ta, r_pb, r_Tb, r_q = incompressible_flow_rate_gradient(
+            R, laminar, distributed, lumped, area_over_length, p_a, T_a, p_b, T_b, q)
+        return q, 0.0, 0.0, 0.0, 0.0, 1.0, rate, r_pa, r_Ta, r_pb, r_Tb, r_q
     q_fanno, d_pa, d_Ta, d_pb, d_Tb = fanno_algebraic_gradient(
-        row[0], row[1], row[3], row[4], row[6], knots, coefficients, p_a, T_a, p_b, T_b)
+        R, area, laminar, distributed, exit_loss, knots, coefficients, p_a, T_a, p_b, T_b)
     if kind == FANNO_ALGEBRAIC:
         return q_fanno, d_pa, d_Ta, d_pb, d_Tb, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     delay = row[7]

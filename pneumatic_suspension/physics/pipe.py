@@ -140,6 +140,16 @@ def mean_density_and_viscosity(gas_constant, p_a, T_a, p_b, T_b):
             air_viscosity(0.5 * (T_a + T_b)))
 
 
+@kernel(inline=True)
+def mean_density_and_viscosity_gradient(gas_constant, p_a, T_a, p_b, T_b):
+    """:func:`mean_density_and_viscosity` and their partials: ``(rho, mu, drho/dp_a,
+    drho/dT_a, drho/dp_b, drho/dT_b, dmu/dT_a = dmu/dT_b)``."""
+    rho, mu = mean_density_and_viscosity(gas_constant, p_a, T_a, p_b, T_b)
+    return (rho, mu, 0.5 / (gas_constant * T_a), -0.5 * p_a / (gas_constant * T_a * T_a),
+            0.5 / (gas_constant * T_b), -0.5 * p_b / (gas_constant * T_b * T_b),
+            0.5 * air_viscosity_slope(0.5 * (T_a + T_b)))
+
+
 @kernel
 def incompressible_algebraic_flow(gas_constant, laminar, distributed, lumped,
                                   p_a, T_a, p_b, T_b):
@@ -161,6 +171,33 @@ def incompressible_flow_rate(gas_constant, laminar, distributed, lumped, area_ov
     rho, mu = mean_density_and_viscosity(gas_constant, p_a, T_a, p_b, T_b)
     return area_over_length * ((p_a - p_b) - loss_pressure_drop(
         mass_flow, rho, mu, laminar, distributed, lumped))
+
+
+@kernel(inline=True)
+def incompressible_algebraic_gradient(gas_constant, laminar, distributed, lumped, p_a, T_a,
+                                      p_b, T_b):
+    """:func:`incompressible_algebraic_flow` and its exact partials: ``(q, dq/dp_a,
+    dq/dT_a, dq/dp_b, dq/dT_b)``, through the mean density and viscosity."""
+    rho, mu, r_pa, r_Ta, r_pb, r_Tb, mu_T = mean_density_and_viscosity_gradient(
+        gas_constant, p_a, T_a, p_b, T_b)
+    q, d_dp, d_rho, d_mu = loss_mass_flow_gradient(p_a - p_b, rho, mu, laminar, distributed,
+                                                   lumped)
+    return (q, d_dp + d_rho * r_pa, d_rho * r_Ta + d_mu * mu_T, -d_dp + d_rho * r_pb,
+            d_rho * r_Tb + d_mu * mu_T)
+
+
+@kernel(inline=True)
+def incompressible_flow_rate_gradient(gas_constant, laminar, distributed, lumped,
+                                      area_over_length, p_a, T_a, p_b, T_b, mass_flow):
+    """:func:`incompressible_flow_rate` (Eq. 8) and its exact partials: ``(dq/dt, in p_a,
+    T_a, p_b, T_b, q)``."""
+    rho, mu, r_pa, r_Ta, r_pb, r_Tb, mu_T = mean_density_and_viscosity_gradient(
+        gas_constant, p_a, T_a, p_b, T_b)
+    loss, l_q, l_rho, l_mu = loss_pressure_drop_gradient(mass_flow, rho, mu, laminar,
+                                                         distributed, lumped)
+    k = area_over_length
+    return (k * ((p_a - p_b) - loss), k * (1.0 - l_rho * r_pa), -k * (l_rho * r_Ta + l_mu * mu_T),
+            k * (-1.0 - l_rho * r_pb), -k * (l_rho * r_Tb + l_mu * mu_T), -k * l_q)
 
 
 @kernel(inline=True)
@@ -194,18 +231,52 @@ def fanno_algebraic_flow(gas_constant, area, laminar, distributed, exit_loss, kn
 
 @kernel(inline=True)
 def laminar_mass_flow_gradient(pressure_difference, density, viscosity, laminar, lumped):
-    """:func:`laminar_mass_flow` for ``dp`` >= 0 and its partials: ``(q, dq/d dp,
+    """:func:`laminar_mass_flow` (the same number) and its partials: ``(q, dq/d dp,
     dq/d rho, dq/d mu)``."""
-    magnitude = pressure_difference * density
+    magnitude = abs(pressure_difference) * density
     r_lam = laminar * viscosity
     root = math.sqrt(r_lam * r_lam + 4.0 * lumped * magnitude)
     denominator = r_lam + root
     q = math.copysign(2.0 * magnitude / denominator, pressure_difference)
-    # q = 2 m / (r + sqrt(r^2 + 4 K m)), m = dp rho, r = laminar mu.
+    # |q| = 2 m / (r + sqrt(r^2 + 4 K m)), m = |dp| rho, r = laminar mu; q odd in dp.
     dq_dm = 2.0 / denominator - 2.0 * magnitude / (denominator * denominator) * (
         2.0 * lumped / root)
     dq_dr = -2.0 * magnitude / (denominator * denominator) * (1.0 + r_lam / root)
-    return q, dq_dm * density, dq_dm * pressure_difference, dq_dr * laminar
+    sign = math.copysign(1.0, pressure_difference)
+    return (q, dq_dm * density, sign * dq_dm * abs(pressure_difference),
+            sign * dq_dr * laminar)
+
+
+@kernel(inline=True)
+def loss_mass_flow_gradient(pressure_difference, density, viscosity, laminar, distributed,
+                            lumped):
+    """:func:`loss_mass_flow` (the same number) and its partials: ``(q, dq/d dp, dq/d rho,
+    dq/d mu)``."""
+    if abs(pressure_difference) < transition_pressure_drop(density, viscosity, laminar,
+                                                          distributed, lumped):
+        return laminar_mass_flow_gradient(pressure_difference, density, viscosity, laminar,
+                                          lumped)
+    q = math.copysign(math.sqrt(abs(pressure_difference) * density / (distributed + lumped)),
+                      pressure_difference)
+    # q = sign(dp) sqrt(|dp| rho / (K_lambda + K_zeta)), above the transition (dp != 0).
+    return q, 0.5 * q / pressure_difference, 0.5 * q / density, 0.0
+
+
+@kernel(inline=True)
+def loss_pressure_drop_gradient(mass_flow, density, viscosity, laminar, distributed, lumped):
+    """:func:`loss_pressure_drop` (the same number) and its partials: ``(dp_loss, d/dq,
+    d/d rho, d/d mu)``."""
+    magnitude = abs(mass_flow)
+    laminar_friction = laminar * viscosity * magnitude
+    turbulent_friction = distributed * magnitude * magnitude
+    friction = max(laminar_friction, turbulent_friction)
+    loss = math.copysign(friction + lumped * magnitude * magnitude, mass_flow) / density
+    if laminar_friction >= turbulent_friction:              # the branch max() took
+        d_q, d_mu = (laminar * viscosity + 2.0 * lumped * magnitude) / density, \
+            math.copysign(laminar * magnitude, mass_flow) / density
+    else:
+        d_q, d_mu = 2.0 * (distributed + lumped) * magnitude / density, 0.0
+    return loss, d_q, -loss / density, d_mu
 
 
 @kernel(inline=True)
