@@ -19,8 +19,8 @@ import numpy as np
 
 from ._jit import cached_module, kernel_identity, kernel_name
 from .model import Model
-from .steppers import (FixedStepStepper, compiled_methods, jacobian_pattern, ros2_work_sizes,
-                       step_layout)
+from .steppers import (FixedStepStepper, compiled_methods, default_jacobian, jacobian_pattern,
+                       ros2_work_sizes, step_layout)
 
 
 @lru_cache(maxsize=None)
@@ -193,7 +193,7 @@ class BatchStepper:
         #: Instance steps retried in substeps.
         self.substepped = 0
         # The single stepper's Jacobian (its default) and W's blocks: its very step.
-        self.jacobian = 'model' if first.jacobian_into is not None else 'sparse'
+        self.jacobian = default_jacobian(first)
         pattern, colours = jacobian_pattern(first, self.jacobian)
         order, starts, columns = step_layout(first, self.jacobian)
         self._compiled = compiled_batch((first.kernel, first.kernel_into, first.jacobian_into),

@@ -241,17 +241,16 @@ def flow_sensitivities(q, d_q, cp, T_from, T_to, from_temperature, to_temperatur
 def circuit_jacobian(t, x, inputs, parameters, columns, jacobian):
     """``d(dx/dt)/dx`` of :func:`circuit_rhs` into ``jacobian``, by blocks
     (:func:`circuit_jacobian_into`, on work arrays of its own)."""
-    floats, integers = jacobian_work_sizes(parameters[0].shape[0], x.shape[0],
-                                           jacobian.shape[1])
+    floats, integers = jacobian_work_sizes(parameters[0].shape[0], jacobian.shape[1])
     circuit_jacobian_into(t, x, inputs, parameters, columns, jacobian, np.empty(floats),
                           np.empty(integers, dtype=np.int64))
 
 
 @kernel(inline=True)
-def jacobian_work_sizes(chambers, states, width):
+def jacobian_work_sizes(chambers, width):
     """``(floats, integers)`` of work :func:`circuit_jacobian_into` needs for a circuit of so
-    many chambers and states, its Jacobian ``width`` columns wide."""
-    return 5 * chambers + states + 3 * len(GRADIENT_VARIABLES) + 2 * chambers * width, 0
+    many chambers, its Jacobian ``width`` columns wide."""
+    return 5 * chambers + 3 * len(GRADIENT_VARIABLES) + 2 * chambers * width, 0
 
 
 @kernel(nrt=False)
@@ -283,10 +282,7 @@ def circuit_jacobian_into(t, x, inputs, parameters, columns, jacobian, floats, i
     n, width = chambers.shape[0], jacobian.shape[1]
     pressures, volumes, volume_rates = floats[:n], floats[n:2 * n], floats[2 * n:3 * n]
     chamber_pressures_into(chambers, x, inputs, R, pressures, volumes, volume_rates)
-    y = floats[3 * n:3 * n + x.shape[0]]
-    for j in range(x.shape[0]):                 # (a slice's copy would allocate)
-        y[j] = x[j]
-    at = 3 * n + x.shape[0]
+    at = 3 * n
     # The sensitivities of every chamber's mass and enthalpy inflows to every state.
     mass_in, enthalpy_in = floats[at:at + n], floats[at + n:at + 2 * n]
     mass_in[:], enthalpy_in[:] = 0.0, 0.0
@@ -359,11 +355,11 @@ def circuit_jacobian_into(t, x, inputs, parameters, columns, jacobian, floats, i
         for own in range(2):
             j = 2 * i + own
             delta = difference_step(x[j])
-            y[j] = x[j] + delta
-            pressure = y[2 * i] * R * y[2 * i + 1] / volumes[i]
-            moved = chamber_derivative(chambers, i, cv, y[2 * i], y[2 * i + 1], pressure,
+            moved_mass = mass + delta if own == 0 else mass
+            moved_temperature = temperature + delta if own == 1 else temperature
+            pressure = moved_mass * R * moved_temperature / volumes[i]
+            moved = chamber_derivative(chambers, i, cv, moved_mass, moved_temperature, pressure,
                                        volume_rates[i], mass_in[i], enthalpy_in[i])
-            y[j] = x[j]
             jacobian[2 * i, columns[j]] += (moved[0] - rates[0]) / delta
             jacobian[2 * i + 1, columns[j]] += (moved[1] - rates[1]) / delta
 
@@ -437,7 +433,7 @@ class PneumaticCircuit(Model):
         return SCRATCH_PER_CHAMBER * len(self.chambers)
 
     def jacobian_work(self, width: int) -> tuple[int, int]:
-        return jacobian_work_sizes(len(self.chambers), len(self.state_names), width)
+        return jacobian_work_sizes(len(self.chambers), width)
 
     def _pack(self) -> tuple:
         """The arrays of :func:`circuit_rhs`."""

@@ -303,8 +303,9 @@ def fanno_forward_gradient(gas_constant, area, laminar, distributed, exit_loss, 
         return q, d_p, d_T, d_dp
     s = math.sqrt(pressure_difference / p_up)
     phi, slope = table_value_and_slope(knots, coefficients, s)
-    per_root = area / math.sqrt(gas_constant * T_up)
-    q = phi * area * p_up / math.sqrt(gas_constant * T_up)
+    root = math.sqrt(gas_constant * T_up)
+    q = phi * area * p_up / root                 # fanno_forward_flow's, to the last bit
+    per_root = area / root
     return q, per_root * (phi - 0.5 * s * slope), -0.5 * q / T_up, per_root * slope / (2.0 * s)
 
 

@@ -270,9 +270,17 @@ def _method_module(kernels, counted: bool):
     names = ', '.join(str(kernel_name(k)) for k in kernels)
     source = _METHOD_TEMPLATE.read_text()
     if counted:
-        source = source.replace('\nREFERENCE_COUNTED = False\n', '\nREFERENCE_COUNTED = True\n')
+        switch = '\nREFERENCE_COUNTED = False\n'
+        assert switch in source, '_method_template.py lost its REFERENCE_COUNTED line'
+        source = source.replace(switch, '\nREFERENCE_COUNTED = True\n')
     return cached_module(f'# {names}: written by steppers.compiled_methods from '
                          '_method_template.py\n' + source, kernel_identity(*kernels))
+
+
+def default_jacobian(model: Model) -> str:
+    """ROS2's Jacobian unless told otherwise: the model's own (``'model'``) if it has one,
+    else coloured differences (``'sparse'``)."""
+    return 'model' if model.jacobian_into is not None else 'sparse'
 
 
 def jacobian_pattern(model: Model, jacobian: str) -> tuple:
@@ -346,7 +354,7 @@ class FixedStepStepper:
         #: Steps that needed substeps to stay physical.
         self.substepped = 0
         if jacobian == 'auto':
-            jacobian = 'model' if model.jacobian_into is not None else 'sparse'
+            jacobian = default_jacobian(model)
         if jacobian not in JACOBIANS:
             raise ValueError(f'jacobian {jacobian!r}: choose one of {", ".join(JACOBIANS)} '
                              'or auto')
