@@ -178,15 +178,34 @@ def test_a_run_refuses_a_motion_of_the_wrong_shape():
         batch.run(1e-3, np.zeros((5, 3, 2)))
     with pytest.raises(ValueError, match=r'at least 2 x 2 x 2'):
         batch.run(1e-3, np.zeros((1, 2, 2)))
-    for bad in (math.nan, -1e-3, 0.0):
-        with pytest.raises(ValueError, match='must be > 0'):
+    for bad in (math.nan, math.inf, -1e-3, 0.0):
+        with pytest.raises(ValueError, match='must be > 0 and finite'):
             batch.run(bad, np.zeros((3, 2, 2)))
+        with pytest.raises(ValueError, match='must be > 0 and finite'):
+            batch.advance(bad, np.zeros((2, 2)))
     # 2.5e8 steps of 2 instances of 5 states: 20 GB of states, refused before any is kept
     # (the motion itself a broadcast view of one row).
     huge = np.broadcast_to(np.zeros((1, 2, 2)), (250_000_001, 2, 2))
     with pytest.raises(ValueError, match='GB of states, at most 2 GB: run it in parts'):
         batch.run(1e-3, huge)
     assert batch.steps == 0
+
+
+@pytest.mark.parametrize('crushing_m, message', [
+    (math.nan, 'expected finite numbers'), (math.inf, 'expected finite numbers'),
+    (-1.0, 'outside the range'), (1e300, 'outside the range')])
+def test_a_batch_refuses_a_motion_its_models_do_not_take(crushing_m, message):
+    """One sample of one instance, in a run and in a step: the model's own sentence
+    (InputError), before anything is stepped."""
+    from pneumatic_suspension.physics.model import InputError
+    batch = BatchStepper([load_model(), load_model()])
+    motion = np.zeros((4, 2, 2))
+    motion[2, 1, 0] = crushing_m
+    with pytest.raises(InputError, match=message):
+        batch.run(1e-3, motion)
+    with pytest.raises(InputError, match=message):
+        batch.advance(1e-3, motion[2], motion[3])
+    assert batch.steps == 0 and np.all(np.isfinite(batch.states))
 
 
 def test_a_batch_refuses_mixed_topologies_and_wrong_inputs():

@@ -12,6 +12,7 @@ physical domain is retried for that instance alone, in substeps, exactly as
 the single stepper does.
 """
 from functools import lru_cache
+import math
 from typing import Optional, Sequence
 
 import numba
@@ -198,6 +199,9 @@ class BatchStepper:
         order, starts, columns = step_layout(first, self.jacobian)
         self._compiled = compiled_batch((first.kernel, first.kernel_into, first.jacobian_into),
                                         len(self._stacked))
+        # Per instance and input pair, the crushing range its model is valid in [m].
+        ranges = np.array([m.crushing_ranges for m in self.models], dtype=float)
+        self._lowest, self._highest = ranges[..., 0], ranges[..., 1]
         #: What every compiled call takes after the states and inputs.
         self._step_arguments = (self._stacked, first.positive_states, colours, pattern, order,
                                 starts, columns, *ros2_work_sizes(first, self.jacobian, starts))
@@ -216,6 +220,7 @@ class BatchStepper:
         if inputs.shape != expected or inputs_next.shape != expected:
             raise ValueError(f'inputs of shapes {inputs.shape} and {inputs_next.shape}, '
                              f'expected {expected} (instances x inputs)')
+        self._check_inputs(np.stack([inputs, inputs_next]))
         states, physical = self._compiled.batch(self.t, self.states, inputs, inputs_next, dt,
                                                 *self._step_arguments, numba.get_num_threads())
         retried = np.flatnonzero(~physical)
@@ -253,6 +258,7 @@ class BatchStepper:
                              f'{history_bytes / 1e9:.1f} GB of states, at most '
                              f'{MAX_HISTORY_BYTES / 1e9:.0f} GB: run it in parts')
         inputs = np.ascontiguousarray(inputs, dtype=float)
+        self._check_inputs(inputs)
         times = np.empty(steps + 1)               # the clock as advance keeps it
         times[0] = self.t
         for k in range(steps):
@@ -272,6 +278,16 @@ class BatchStepper:
         self.substepped += substepped
         return history
 
+    def _check_inputs(self, inputs: np.ndarray) -> None:
+        """:class:`~.model.InputError` in the model's words for the first sample of
+        ``inputs`` (steps x instances x inputs) that is not finite or out of its range."""
+        crushing = inputs[..., 0::2]
+        bad = ~np.isfinite(inputs).all(axis=-1) | (
+            (crushing < self._lowest) | (crushing > self._highest)).any(axis=-1)
+        if bad.any():
+            step, i = np.argwhere(bad)[0]
+            self.models[i].check_inputs(inputs[step, i])
+
     @property
     def _input_shape(self) -> tuple[int, int]:
         return len(self.models), self.models[0].input_size
@@ -283,5 +299,5 @@ class BatchStepper:
 
 
 def _check_step(dt: float) -> None:
-    if not dt > 0.0:
-        raise ValueError(f'step dt={dt!r} s must be > 0')
+    if not 0.0 < dt < math.inf:
+        raise ValueError(f'step dt={dt!r} s must be > 0 and finite')
