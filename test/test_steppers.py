@@ -222,11 +222,14 @@ def test_short_pipes_make_the_differential_models_stiff(name, table1_raw):
 _STEP_IN_A_FRESH_PROCESS = '''
 import json
 from pneumatic_suspension.config import load_model
-from pneumatic_suspension.physics.steppers import FixedStepStepper, compiled_methods
+from pneumatic_suspension.physics.steppers import (FixedStepStepper, compiled_methods,
+                                                   constant_size, step_layout)
 model = load_model(model='equivalent_mechanical')
 stepper = FixedStepStepper(model)
 x = [float(v) for v in stepper.step(1e-3, 0.01, 0.1)]
-stats = compiled_methods(model.kernel, model.kernel_into, model.jacobian_into)['ros2'].stats
+size = constant_size(step_layout(model, stepper.jacobian)[1])
+stats = compiled_methods(model.kernel, model.kernel_into, model.jacobian_into,
+                         size)['ros2'].stats
 print(json.dumps({'hits': sum(stats.cache_hits.values()),
                   'misses': sum(stats.cache_misses.values()), 'x': x}))
 '''

@@ -40,6 +40,10 @@ w_into = None
 #: ``rhs_into`` (compiled_methods writes True here, numba passing its callers' setting on
 #: to the kernel that allocates its result).
 REFERENCE_COUNTED = False
+#: W's size when W is whole (one block) and small, a constant (compiled_methods writes it
+#: here, :func:`~.steppers.constant_size`): the step's loops then have known lengths and
+#: numba unrolls them; 0: W by blocks, every size read from the arrays.
+CONSTANT_SIZE = 0
 
 
 @njit(cache=True)
@@ -122,7 +126,7 @@ def factor_blocks(w, order, starts, factors, pivots, nonzero):
         for i in range(size):
             for j in range(size):
                 sub[i, j] = w[order[first + i], j]
-        _lu_factor_into(sub, pivots[first:first + size], nonzero)
+        _lu_factor_into(sub, pivots[first:first + size], nonzero, size)
         offset += size * size
 
 
@@ -135,7 +139,7 @@ def solve_blocks(factors, pivots, order, starts, b, out, gathered, solved):
         sub = factors[offset:offset + size * size].reshape((size, size))
         for i in range(size):
             gathered[i] = b[order[first + i]]
-        _lu_solve_into(sub, pivots[first:first + size], gathered[:size], solved[:size])
+        _lu_solve_into(sub, pivots[first:first + size], gathered[:size], solved[:size], size)
         for i in range(size):
             out[order[first + i]] = solved[i]
         offset += size * size
@@ -158,10 +162,11 @@ def step_ros2(t, x, inputs, inputs_next, h, parameters, positive, colours, patte
     # bellow) keeps the method second order on stiff, driven modes;
     # without it they lag their forcing by O(h). J by the model's kernel or
     # forward differences: ROS2 is a W-method, second order whatever its Jacobian.
-    n, m = x.shape[0], inputs.shape[0]
-    width = 0
-    for block in range(starts.shape[0] - 1):
-        width = max(width, starts[block + 1] - starts[block])
+    n, m = (CONSTANT_SIZE if CONSTANT_SIZE else x.shape[0]), inputs.shape[0]
+    width = CONSTANT_SIZE
+    if not CONSTANT_SIZE:
+        for block in range(starts.shape[0] - 1):
+            width = max(width, starts[block + 1] - starts[block])
     f0, f_t, shifted, k1, k2 = (floats[0:n], floats[n:2 * n], floats[2 * n:3 * n],
                                 floats[3 * n:4 * n], floats[4 * n:5 * n])
     at = 5 * n
@@ -182,16 +187,29 @@ def step_ros2(t, x, inputs, inputs_next, h, parameters, positive, colours, patte
         f_t[i] = (f_t[i] - f0[i]) / delta_t
     w_into(t, x, inputs, parameters, f0, gamma_h, colours, pattern, columns, w, rest,
            rest_integers)
-    factor_blocks(w, order, starts, factors, pivots, nonzero)
+    if CONSTANT_SIZE:                           # W whole: factorised in place
+        _lu_factor_into(w, pivots, nonzero, CONSTANT_SIZE)
+    else:
+        factor_blocks(w, order, starts, factors, pivots, nonzero)
     for i in range(n):
         shifted[i] = f0[i] + gamma_h * f_t[i]
-    solve_blocks(factors, pivots, order, starts, shifted, k1, gathered, solved)
+    solve_w(w, factors, pivots, order, starts, shifted, k1, gathered, solved)
     for i in range(n):
         shifted[i] = x[i] + h * k1[i]
     rhs_into(t + h, shifted, inputs_next, parameters, rest, k2)
     for i in range(n):
         shifted[i] = k2[i] - 2.0 * k1[i] - gamma_h * f_t[i]
-    solve_blocks(factors, pivots, order, starts, shifted, k2, gathered, solved)
+    solve_w(w, factors, pivots, order, starts, shifted, k2, gathered, solved)
     for i in range(n):
         out[i] = x[i] + h * (1.5 * k1[i] + 0.5 * k2[i])
     return is_physical(out, positive)
+
+
+@njit(cache=True, _nrt=REFERENCE_COUNTED, inline='always')
+def solve_w(w, factors, pivots, order, starts, b, out, gathered, solved):
+    """Solve ``W out = b``: W whole, factorised in place (``CONSTANT_SIZE``), or by blocks
+    (:func:`factor_blocks`)."""
+    if CONSTANT_SIZE:
+        _lu_solve_into(w, pivots, b, out, CONSTANT_SIZE)
+    else:
+        solve_blocks(factors, pivots, order, starts, b, out, gathered, solved)

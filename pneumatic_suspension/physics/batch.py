@@ -20,12 +20,12 @@ import numpy as np
 
 from ._jit import cached_module, kernel_identity, kernel_name
 from .model import Model
-from .steppers import (FixedStepStepper, compiled_methods, default_jacobian, jacobian_pattern,
-                       ros2_work_sizes, step_layout)
+from .steppers import (FixedStepStepper, compiled_methods, constant_size, default_jacobian,
+                       jacobian_pattern, ros2_work_sizes, step_layout)
 
 
 @lru_cache(maxsize=None)
-def compiled_batch(kernels: tuple, arity: int):
+def compiled_batch(kernels: tuple, arity: int, constant_size: int):
     """ROS2 over a batch (:func:`~.steppers.compiled_methods`' step of these ``kernels``):
     a module of two compiled functions,
 
@@ -44,7 +44,7 @@ def compiled_batch(kernels: tuple, arity: int):
     tuple of another length in a loop), as source that numba caches on disk
     (:func:`~._jit.cached_module`: 9 s of compilation per process otherwise, measured).
     """
-    step = compiled_methods(*kernels)['ros2']
+    step = compiled_methods(*kernels, constant_size=constant_size)['ros2']
     parameters = '(' + ''.join(f'stacked[{k}][i], ' for k in range(arity)) + ')'
     layout = 'positive, colours, pattern, order, starts, columns'
     source = f'''# The batch of {', '.join(map(str, map(kernel_name, kernels)))}: written by batch.compiled_batch
@@ -198,7 +198,7 @@ class BatchStepper:
         pattern, colours = jacobian_pattern(first, self.jacobian)
         order, starts, columns = step_layout(first, self.jacobian)
         self._compiled = compiled_batch((first.kernel, first.kernel_into, first.jacobian_into),
-                                        len(self._stacked))
+                                        len(self._stacked), constant_size(starts))
         # Per instance and input pair, the crushing range its model is valid in [m].
         ranges = np.array([m.crushing_ranges for m in self.models], dtype=float)
         self._lowest, self._highest = ranges[..., 0], ranges[..., 1]

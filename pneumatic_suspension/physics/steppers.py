@@ -78,20 +78,23 @@ def hold(inputs, dt):
     return end
 
 
-@kernel(nrt=False)
-def _lu_factor_into(a, pivots, nonzero):
-    """In-place LU with partial pivoting of a small dense matrix, its pivots into ``pivots``
-    (``nonzero``: as many integers of scratch); the diagonal keeps the reciprocals of the
-    pivots, so that a solve multiplies instead of dividing (a division's latency, some
-    fifteen cycles, ten times a step in a chain: measured, Table 1's LU and two solves
-    158 -> 137 ns).
+@kernel(inline=True, nrt=False)
+def _lu_factor_into(a, pivots, nonzero, n):
+    """In-place LU with partial pivoting of the small dense matrix ``a`` (``n x n``), its
+    pivots into ``pivots`` (``nonzero``: as many integers of scratch); the diagonal keeps
+    the reciprocals of the pivots, so that a solve multiplies instead of dividing (a
+    division's latency, some fifteen cycles, ten times a step in a chain: measured,
+    Table 1's LU and two solves 158 -> 137 ns).
+
+    Inlined into its caller, with ``n`` a constant there (ROS2's step of a small model,
+    :data:`MAX_CONSTANT_SIZE`) its loops have known lengths and are unrolled: Table 1's
+    LU and two solves in its step 311 -> 63 ns (measured).
 
     Rows with nothing to eliminate are skipped, and each elimination runs over
     the pivot row's non-zeros only: a circuit's W is mostly zeros (a train's,
     blocks of cars), and its elimination costs what its non-zeros do, not
     n^3 / 3.
     """
-    n = a.shape[0]
     for k in range(n):
         pivots[k] = k
     for k in range(n):
@@ -119,11 +122,10 @@ def _lu_factor_into(a, pivots, nonzero):
         a[k, k] = inverse                  # no later elimination reads it
 
 
-@kernel(nrt=False)
-def _lu_solve_into(lu, pivots, b, y):
+@kernel(inline=True, nrt=False)
+def _lu_solve_into(lu, pivots, b, y, n):
     """Solve ``a x = b`` into ``y`` (not ``b`` itself) with :func:`_lu_factor_into`'s LU,
-    pivots and reciprocal diagonal."""
-    n = lu.shape[0]
+    pivots and reciprocal diagonal (``n x n``)."""
     for i in range(n):
         y[i] = b[pivots[i]]
         for j in range(i):
@@ -202,7 +204,7 @@ def block_layout(blocks):
 
 
 @lru_cache(maxsize=None)
-def compiled_methods(rhs, rhs_into=None, jacobian_into=None) -> dict:
+def compiled_methods(rhs, rhs_into=None, jacobian_into=None, constant_size: int = 0) -> dict:
     """RK4 and ROS2 compiled around one model's kernels (:attr:`~.model.Model.kernel`,
     :attr:`~.model.Model.kernel_into`, :attr:`~.model.Model.jacobian_into`):
 
@@ -214,6 +216,8 @@ def compiled_methods(rhs, rhs_into=None, jacobian_into=None) -> dict:
       ``order, starts, columns`` (:func:`step_layout`). Its Jacobian is
       ``jacobian_into`` if given, else forward differences of the right-hand side
       (its columns coloured by ``colours`` and ``pattern``, :func:`jacobian_pattern`).
+      ``constant_size``: W's size if it is whole and compiled in (:func:`constant_size`),
+      else 0.
       Without ``rhs_into``, ``rhs``'s result is copied, and the step is compiled with
       numba's reference counts (a model of its own kernel only).
 
@@ -227,7 +231,7 @@ def compiled_methods(rhs, rhs_into=None, jacobian_into=None) -> dict:
     # function that calls it: a step without reference counts cannot call a kernel
     # that allocates its result. For a model of ``rhs`` only, the same source is
     # compiled with them.
-    module = _method_module(kernels, counted=rhs_into is None)
+    module = _method_module(kernels, counted=rhs_into is None, constant_size=constant_size)
     module.rhs, module.jacobian_into = rhs, jacobian_into
     module.rhs_into = module.rhs_into_by_kernel if rhs_into is None else rhs_into
     module.w_into = module.w_by_differences if jacobian_into is None else module.w_by_model
@@ -242,6 +246,18 @@ def step_layout(model: Model, jacobian: str) -> tuple:
         return block_layout(blocks)
     n = len(model.state_names)
     return np.arange(n), np.array([0, n]), np.arange(n)
+
+
+#: The largest W compiled in as a constant size (:func:`constant_size`).
+MAX_CONSTANT_SIZE = 32
+
+
+def constant_size(starts: np.ndarray) -> int:
+    """W's size, for ROS2's step to be compiled for it, if W is whole (one block of
+    :func:`step_layout`'s ``starts``) and of at most :data:`MAX_CONSTANT_SIZE` states, else
+    0: loops of known lengths, unrolled (Table 1's step 725 -> 480 ns, measured)."""
+    size = int(starts[-1])
+    return size if starts.shape[0] == 2 and size <= MAX_CONSTANT_SIZE else 0
 
 
 def ros2_work_sizes(model: Model, jacobian: str, starts: np.ndarray) -> tuple[int, int]:
@@ -263,16 +279,18 @@ def ros2_work_sizes(model: Model, jacobian: str, starts: np.ndarray) -> tuple[in
 _METHOD_TEMPLATE = Path(__file__).with_name('_method_template.py')
 
 
-def _method_module(kernels, counted: bool):
+def _method_module(kernels, counted: bool, constant_size: int):
     """A fresh module of ``_method_template``'s source for these kernels
     (:func:`~._jit.cached_module`: cached on disk if the kernels are importable by name),
-    compiled with reference counts if ``counted``."""
+    compiled with reference counts if ``counted``, for W whole of ``constant_size`` if
+    not 0."""
     names = ', '.join(str(kernel_name(k)) for k in kernels)
     source = _METHOD_TEMPLATE.read_text()
-    if counted:
-        switch = '\nREFERENCE_COUNTED = False\n'
-        assert switch in source, '_method_template.py lost its REFERENCE_COUNTED line'
-        source = source.replace(switch, '\nREFERENCE_COUNTED = True\n')
+    for name, value in (('REFERENCE_COUNTED', counted), ('CONSTANT_SIZE', constant_size)):
+        default = {'REFERENCE_COUNTED': False, 'CONSTANT_SIZE': 0}[name]
+        switch = f'\n{name} = {default!r}\n'
+        assert switch in source, f'_method_template.py lost its {name} line'
+        source = source.replace(switch, f'\n{name} = {value!r}\n')
     return cached_module(f'# {names}: written by steppers.compiled_methods from '
                          '_method_template.py\n' + source, kernel_identity(*kernels))
 
@@ -361,8 +379,11 @@ class FixedStepStepper:
         if jacobian == 'model' and model.jacobian_into is None:
             raise ValueError(f'jacobian \'model\': {model.name} has no Jacobian kernel')
         self.jacobian = jacobian
+        # W's blocks with the model's own Jacobian only (it leaves the weak couplings out).
+        order, starts, columns = step_layout(model, jacobian)
         methods = compiled_methods(model.kernel, model.kernel_into,
-                                   model.jacobian_into if jacobian == 'model' else None)
+                                   model.jacobian_into if jacobian == 'model' else None,
+                                   constant_size(starts) if method == 'ros2' else 0)
         positive = model.positive_states
         #: Diagonal blocks of W factorised apart (model.jacobian_blocks), or 1.
         self.blocks = 1
@@ -374,8 +395,6 @@ class FixedStepStepper:
         else:
             ros2 = methods['ros2']
             pattern, colours = jacobian_pattern(model, jacobian)
-            # Blocks with the model's own Jacobian only (it leaves the weak couplings out).
-            order, starts, columns = step_layout(model, jacobian)
             self.blocks = starts.shape[0] - 1
             floats, integers = ros2_work_sizes(model, jacobian, starts)
             floats, integers = np.empty(floats), np.empty(integers, dtype=np.int64)
