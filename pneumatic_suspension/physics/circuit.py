@@ -32,6 +32,7 @@ from .connectors import (CHECK_VALVE, DIFFERENTIAL_VALVE, LEAK, LEVELLING_VALVE,
                          levelling_valve_gradient, levelling_valve_rates,
                          orifice_family_gradient, pipe_gradient)
 from .orifice import ramp
+from .unrolled import MAX_UNROLLED_CONNECTORS, Topology, UnrolledKernels, unrolled_kernels
 
 
 #: A connector's ports in the compiled circuit: kind, chambers a, b and c (-1: none), the
@@ -399,8 +400,31 @@ class PneumaticCircuit(Model):
     """
 
     kernel = staticmethod(circuit_rhs)
-    kernel_into = staticmethod(circuit_rhs_into)
-    jacobian_into = staticmethod(circuit_jacobian_into)
+
+    @property
+    def kernel_into(self):
+        """:func:`circuit_rhs_into`, written out for this circuit's topology if it is small
+        (module :mod:`.unrolled`)."""
+        unrolled = self._unrolled_kernels()
+        return circuit_rhs_into if unrolled is None else unrolled.rhs_into
+
+    @property
+    def jacobian_into(self):
+        """:func:`circuit_jacobian_into`, written out like :attr:`kernel_into`."""
+        unrolled = self._unrolled_kernels()
+        return circuit_jacobian_into if unrolled is None else unrolled.jacobian_into
+
+    @cached_property
+    def topology(self) -> Topology:
+        """What this circuit's kernels written out depend on (:class:`.unrolled.Topology`)."""
+        chambers, connectors = self.parameters[:2]
+        return Topology(tuple(bool(p > 0.0) for p in chambers[:, BOUNDARY_PRESSURE]),
+                        tuple(tuple(int(v) for v in row) for row in connectors))
+
+    def _unrolled_kernels(self) -> Optional[UnrolledKernels]:
+        if len(self.connectors) > MAX_UNROLLED_CONNECTORS:
+            return None
+        return unrolled_kernels(self.topology)
 
     def __init__(self, chambers: Sequence[Chamber], connectors: Sequence[Connector],
                  gas: PerfectGas, initial_pressure_Pa: float, initial_temperature_K: float,
