@@ -211,6 +211,11 @@ def test_a_batch_refuses_a_motion_its_models_do_not_take(crushing_m, message):
 def test_a_batch_refuses_mixed_topologies_and_wrong_inputs():
     with pytest.raises(ValueError, match='topology'):
         BatchStepper([load_model(), load_circuit(find_config_file('car.yaml')).circuit])
+    # Arrays of one shape, pipes of two kinds: the kernels written out for the first pipe's
+    # kind would step the second as the first.
+    with pytest.raises(ValueError, match='topology'):
+        BatchStepper([load_model(model='fanno_algebraic'),
+                      load_model(model='incompressible_algebraic')])
     batch = BatchStepper([load_model(), load_model()])
     with pytest.raises(ValueError, match='instances x inputs'):
         batch.advance(1e-3, np.zeros((3, 2)))

@@ -131,7 +131,11 @@ def _stacked(models: Sequence[Model]) -> tuple:
     in layout (another topology)."""
     first = models[0]
     for model in models[1:]:
-        if (model.kernel is not first.kernel or len(model.parameters) != len(first.parameters)
+        # One set of kernels: a circuit's written out for its topology (module .unrolled)
+        # holds its connectors' kinds and ports, which another's arrays cannot change.
+        if (any(getattr(model, k) is not getattr(first, k)
+                for k in ('kernel', 'kernel_into', 'jacobian_into'))
+                or len(model.parameters) != len(first.parameters)
                 or len(model.state_names) != len(first.state_names) or any(
                     np.shape(a) != np.shape(b)
                     for a, b in zip(model.parameters, first.parameters))):

@@ -255,7 +255,7 @@ MAX_CONSTANT_SIZE = 32
 def constant_size(starts: np.ndarray) -> int:
     """W's size, for ROS2's step to be compiled for it, if W is whole (one block of
     :func:`step_layout`'s ``starts``) and of at most :data:`MAX_CONSTANT_SIZE` states, else
-    0: loops of known lengths, unrolled (Table 1's step 725 -> 480 ns, measured)."""
+    0: loops of known lengths, unrolled (Table 1's step 725 -> 500 ns, measured)."""
     size = int(starts[-1])
     return size if starts.shape[0] == 2 and size <= MAX_CONSTANT_SIZE else 0
 
@@ -286,8 +286,8 @@ def _method_module(kernels, counted: bool, constant_size: int):
     not 0."""
     names = ', '.join(str(kernel_name(k)) for k in kernels)
     source = _METHOD_TEMPLATE.read_text()
-    for name, value in (('REFERENCE_COUNTED', counted), ('CONSTANT_SIZE', constant_size)):
-        default = {'REFERENCE_COUNTED': False, 'CONSTANT_SIZE': 0}[name]
+    for name, default, value in (('REFERENCE_COUNTED', False, counted),
+                                 ('CONSTANT_SIZE', 0, constant_size)):
         switch = f'\n{name} = {default!r}\n'
         assert switch in source, f'_method_template.py lost its {name} line'
         source = source.replace(switch, f'\n{name} = {value!r}\n')
