@@ -9,7 +9,7 @@ STAMP := $(VENV)/.installed
 
 KILTED_VENV ?= .venv-kilted
 
-.PHONY: demo test test-kilted bench clean
+.PHONY: demo test test-fresh test-kilted bench clean
 
 INTERFACES := CMakeLists.txt package.xml $(wildcard msg_defs/msg/*.msg) msg_defs/build-into-venv.sh
 # The sources editable; 'compat' (the source tree on sys.path) so that the generated
@@ -34,6 +34,12 @@ demo: $(STAMP)
 
 test: $(STAMP)
 	$(BIN)/python -m pytest
+
+# The tests with numba's caches empty, as on CI's fresh clone: after editing a physics file
+# (numba checks a cached kernel against its own file only: README, Speed).
+test-fresh: $(STAMP)
+	cache=$$(mktemp -d); NUMBA_CACHE_DIR=$$cache $(BIN)/python -m pytest; status=$$?; \
+		rm -rf $$cache; exit $$status
 
 # The ROS tests again, on ROS 2 Kilted's wheels instead of Jazzy's.
 test-kilted: $(KILTED_VENV)/.installed
