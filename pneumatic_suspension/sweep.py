@@ -145,7 +145,8 @@ def _run_group(models, points, cycles: int, step_s: float) -> list:
     (:meth:`~.physics.batch.BatchStepper.run`, the same steps as one call a step, bit
     for bit): a call a step, and the motion computed a sample and a point at a time,
     cost more in Python than the steps themselves (measured, the 200-point sweep of
-    ``bench/bench_scale.py``: 1.6 -> 0.47 s, the same table to the last digit).
+    ``bench/bench_scale.py``: 1.6 -> 0.47 s; numpy's sine for math's, the same table to
+    the last digit here, on 400 points of two models).
     """
     frequency = points[0].frequency_Hz
     per_period = steps_per_period(frequency, step_s)
@@ -163,13 +164,13 @@ def _run_group(models, points, cycles: int, step_s: float) -> list:
     total = cycles * per_period
     last_cycle = total - per_period
     every = per_period // LOOP_SAMPLES
+    sampled = range(last_cycle, total + 1, every)     # the steps after which it is sampled
     samples = []                                     # (t, states) over the last cycle
     for start in range(0, total, CHUNK_STEPS):
         stop = min(start + CHUNK_STEPS, total)
-        history = batch.run(h, motion(np.arange(start, stop + 1) * h))
-        for k in range(max(start, last_cycle - 1), stop):     # history[k - start]: after k + 1
-            if (k + 1 - last_cycle) % every == 0:
-                samples.append(((k + 1) * h, history[k - start]))
+        history = batch.run(h, motion(np.arange(start, stop + 1) * h))  # after start + 1 ...
+        samples += [(k * h, history[k - start - 1].copy()) for k in sampled
+                    if start < k <= stop]
     times = np.array([t for t, _ in samples])
     inputs = motion(times)                           # sample x point x (z, z_dot)
     return [_summary(model, point, times, [states[i] for _, states in samples], inputs[:, i],

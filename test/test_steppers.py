@@ -223,11 +223,11 @@ _STEP_IN_A_FRESH_PROCESS = '''
 import json
 from pneumatic_suspension.config import load_model
 from pneumatic_suspension.physics.steppers import (FixedStepStepper, compiled_methods,
-                                                   constant_size, step_layout)
+                                                   compiled_w_size, step_layout)
 model = load_model(model='equivalent_mechanical')
 stepper = FixedStepStepper(model)
 x = [float(v) for v in stepper.step(1e-3, 0.01, 0.1)]
-size = constant_size(step_layout(model, stepper.jacobian)[1])
+size = compiled_w_size(step_layout(model, stepper.jacobian)[1])
 stats = compiled_methods(model.kernel, model.kernel_into, model.jacobian_into,
                          size)['ros2'].stats
 print(json.dumps({'hits': sum(stats.cache_hits.values()),
@@ -279,19 +279,24 @@ def test_a_step_keeps_to_its_work_arrays(case, jacobian, two_car_train):
     stepper's."""
     from pneumatic_suspension.circuit_config import load_circuit
     from pneumatic_suspension.config import find_config_file
-    from pneumatic_suspension.physics.steppers import (compiled_methods, jacobian_pattern,
-                                                       ros2_work_sizes, step_layout)
+    from pneumatic_suspension.physics.steppers import (compiled_methods, compiled_w_size,
+                                                       jacobian_pattern, ros2_work_sizes,
+                                                       step_layout)
     model = {'table_1': lambda: load_model(model='fanno_differential'),
              'car': lambda: load_circuit(find_config_file('car.yaml')).circuit,
              'train': two_car_train,
              'equivalent_mechanical': lambda: load_model(model='equivalent_mechanical')}[case]()
     inputs = np.tile([0.004, 0.05], model.input_size // 2)
     x = np.array(model.initial_state(inputs))
-    step = compiled_methods(model.kernel, model.kernel_into,
-                            model.jacobian_into if jacobian == 'model' else None)['ros2']
     pattern, colours = jacobian_pattern(model, jacobian)
     order, starts, columns = step_layout(model, jacobian)
     assert (len(starts) > 2) == (case == 'train')          # the train's W by blocks
+    # The step the stepper compiles: for W's size where W is whole (the others).
+    w_size = compiled_w_size(starts)
+    assert (w_size == 0) == (case == 'train')
+    step = compiled_methods(model.kernel, model.kernel_into,
+                            model.jacobian_into if jacobian == 'model' else None,
+                            w_size)['ros2']
     float_size, integer_size = ros2_work_sizes(model, jacobian, starts)
     guard = 256
     floats = np.full(float_size + guard, 1.2345e300)
@@ -303,3 +308,9 @@ def test_a_step_keeps_to_its_work_arrays(case, jacobian, two_car_train):
     assert np.all(integers[integer_size:] == -987654321)
     stepper = FixedStepStepper(model, x, jacobian=jacobian)
     np.testing.assert_array_equal(out, stepper.advance(1e-3, inputs, inputs))
+
+
+def test_an_initial_state_of_another_size_is_refused_in_a_sentence():
+    model = load_model(model='fanno_differential')
+    with pytest.raises(ValueError, match='initial state of shape \\(4,\\), expected 5 values'):
+        FixedStepStepper(model, [0.05, 293.0, 0.1, 293.0])

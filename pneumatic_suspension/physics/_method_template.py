@@ -41,9 +41,9 @@ w_into = None
 #: to the kernel that allocates its result).
 REFERENCE_COUNTED = False
 #: W's size when W is whole (one block) and small, a constant (compiled_methods writes it
-#: here, :func:`~.steppers.constant_size`): the step's loops then have known lengths and
+#: here, :func:`~.steppers.compiled_w_size`): the step's loops then have known lengths and
 #: numba unrolls them; 0: W by blocks, every size read from the arrays.
-CONSTANT_SIZE = 0
+W_SIZE = 0
 
 
 @njit(cache=True)
@@ -162,9 +162,9 @@ def step_ros2(t, x, inputs, inputs_next, h, parameters, positive, colours, patte
     # bellow) keeps the method second order on stiff, driven modes;
     # without it they lag their forcing by O(h). J by the model's kernel or
     # forward differences: ROS2 is a W-method, second order whatever its Jacobian.
-    n, m = (CONSTANT_SIZE if CONSTANT_SIZE else x.shape[0]), inputs.shape[0]
-    width = CONSTANT_SIZE
-    if not CONSTANT_SIZE:
+    n, m = (W_SIZE if W_SIZE else x.shape[0]), inputs.shape[0]
+    width = W_SIZE
+    if not W_SIZE:
         for block in range(starts.shape[0] - 1):
             width = max(width, starts[block + 1] - starts[block])
     f0, f_t, shifted, k1, k2 = (floats[0:n], floats[n:2 * n], floats[2 * n:3 * n],
@@ -187,8 +187,8 @@ def step_ros2(t, x, inputs, inputs_next, h, parameters, positive, colours, patte
         f_t[i] = (f_t[i] - f0[i]) / delta_t
     w_into(t, x, inputs, parameters, f0, gamma_h, colours, pattern, columns, w, rest,
            rest_integers)
-    if CONSTANT_SIZE:                           # W whole: factorised in place
-        _lu_factor_into(w, pivots, nonzero, CONSTANT_SIZE)
+    if W_SIZE:                           # W whole: factorised in place
+        _lu_factor_into(w, pivots, nonzero, W_SIZE)
     else:
         factor_blocks(w, order, starts, factors, pivots, nonzero)
     for i in range(n):
@@ -207,9 +207,9 @@ def step_ros2(t, x, inputs, inputs_next, h, parameters, positive, colours, patte
 
 @njit(cache=True, _nrt=REFERENCE_COUNTED, inline='always')
 def solve_w(w, factors, pivots, order, starts, b, out, gathered, solved):
-    """Solve ``W out = b``: W whole, factorised in place (``CONSTANT_SIZE``), or by blocks
+    """Solve ``W out = b``: W whole, factorised in place (``W_SIZE``), or by blocks
     (:func:`factor_blocks`)."""
-    if CONSTANT_SIZE:
-        _lu_solve_into(w, pivots, b, out, CONSTANT_SIZE)
+    if W_SIZE:
+        _lu_solve_into(w, pivots, b, out, W_SIZE)
     else:
         solve_blocks(factors, pivots, order, starts, b, out, gathered, solved)

@@ -20,12 +20,12 @@ import numpy as np
 
 from ._jit import cached_module, kernel_identity, kernel_name
 from .model import Model
-from .steppers import (FixedStepStepper, compiled_methods, constant_size, default_jacobian,
-                       jacobian_pattern, ros2_work_sizes, step_layout)
+from .steppers import (FixedStepStepper, compiled_methods, compiled_w_size,
+                       default_jacobian, jacobian_pattern, ros2_work_sizes, step_layout)
 
 
 @lru_cache(maxsize=None)
-def compiled_batch(kernels: tuple, arity: int, constant_size: int):
+def compiled_batch(kernels: tuple, arity: int, w_size: int):
     """ROS2 over a batch (:func:`~.steppers.compiled_methods`' step of these ``kernels``):
     a module of two compiled functions,
 
@@ -37,14 +37,15 @@ def compiled_batch(kernels: tuple, arity: int, constant_size: int):
       ``times``, each until its first step that is not physical (``reached``: the steps
       it made).
 
-    Each of ``threads`` threads steps its share of the instances on work arrays of its
-    own, with no synchronisation between them (they are independent). ``stacked``
+    ``w_size``: W's size if the step is compiled for it (:func:`~.steppers.compiled_w_size`),
+    else 0. Each of ``threads`` threads steps its share of the instances on work arrays
+    of its own, with no synchronisation between them (they are independent). ``stacked``
     holds the instances' parameter arrays (``arity`` of them), each with the instance
     as its first axis: the loop is written out for this arity (numba cannot build a
     tuple of another length in a loop), as source that numba caches on disk
     (:func:`~._jit.cached_module`: 9 s of compilation per process otherwise, measured).
     """
-    step = compiled_methods(*kernels, constant_size=constant_size)['ros2']
+    step = compiled_methods(*kernels, w_size=w_size)['ros2']
     parameters = '(' + ''.join(f'stacked[{k}][i], ' for k in range(arity)) + ')'
     layout = 'positive, colours, pattern, order, starts, columns'
     source = f'''# The batch of {', '.join(map(str, map(kernel_name, kernels)))}: written by batch.compiled_batch
@@ -151,7 +152,7 @@ class BatchStepper:
     Parameters
     ----------
     models : sequence of Model
-        One per instance: the same kernel and array shapes (a circuit built
+        One per instance: the same kernels and array shapes (a circuit built
         from one configuration with other values), stiff (ROS2).
     states : array (instances x states), optional
         Initial states; each model's rest state at zero inputs by default.
@@ -202,7 +203,7 @@ class BatchStepper:
         pattern, colours = jacobian_pattern(first, self.jacobian)
         order, starts, columns = step_layout(first, self.jacobian)
         self._compiled = compiled_batch((first.kernel, first.kernel_into, first.jacobian_into),
-                                        len(self._stacked), constant_size(starts))
+                                        len(self._stacked), compiled_w_size(starts))
         # Per instance and input pair, the crushing range its model is valid in [m].
         ranges = np.array([m.crushing_ranges for m in self.models], dtype=float)
         self._lowest, self._highest = ranges[..., 0], ranges[..., 1]

@@ -130,7 +130,9 @@ def circuit_rhs(t, x, inputs, parameters):
 def circuit_rhs_into(t, x, inputs, parameters, scratch, derivative):
     """:func:`circuit_rhs` into ``derivative``, with ``scratch`` (:data:`SCRATCH_PER_CHAMBER`
     floats a chamber): it allocates nothing, so that it compiles without reference counts
-    (module :mod:`._jit`): ROS2's steps call it."""
+    (module :mod:`._jit`): ROS2's steps call it. Module :mod:`.unrolled` writes it out
+    for one small topology, statement for statement: a change here is made there too
+    (``test/test_unrolled.py`` compares them)."""
     chambers, connectors, rows, knots, coefficients, gas = parameters
     R, cp, cv = gas[0], gas[1], gas[2]
     n = chambers.shape[0]
@@ -272,6 +274,9 @@ def circuit_jacobian_into(t, x, inputs, parameters, columns, jacobian, floats, i
     connectors, not with the square of the states. A boundary's states are
     no column (see :attr:`PneumaticCircuit.jacobian_sparsity`). ``integers``:
     none needed (the model interface's).
+
+    Written out for one small topology by module :mod:`.unrolled`, statement for
+    statement: a change here is made there too (``test/test_unrolled.py``).
 
     One function on purpose: split into a kernel for the connectors' partials
     and one for the chambers' rows, the car's step cost 21.3 us instead of
@@ -417,11 +422,12 @@ class PneumaticCircuit(Model):
     @cached_property
     def topology(self) -> Topology:
         """What this circuit's kernels written out depend on (:class:`.unrolled.Topology`)."""
-        chambers, connectors = self.parameters[:2]
-        return Topology(tuple(bool(p > 0.0) for p in chambers[:, BOUNDARY_PRESSURE]),
-                        tuple(tuple(int(v) for v in row) for row in connectors))
+        return Topology(tuple(bool(b) for b in self._boundaries),
+                        tuple(tuple(int(v) for v in row) for row in self.parameters[1]))
 
     def _unrolled_kernels(self) -> Optional[UnrolledKernels]:
+        """This topology's kernels written out (compiled and cached on first use, module
+        :mod:`.unrolled`), or None for a circuit too big for it."""
         if len(self.connectors) > MAX_UNROLLED_CONNECTORS:
             return None
         return unrolled_kernels(self.topology)

@@ -83,12 +83,12 @@ def _lu_factor_into(a, pivots, nonzero, n):
     """In-place LU with partial pivoting of the small dense matrix ``a`` (``n x n``), its
     pivots into ``pivots`` (``nonzero``: as many integers of scratch); the diagonal keeps
     the reciprocals of the pivots, so that a solve multiplies instead of dividing (a
-    division's latency, some fifteen cycles, ten times a step in a chain: measured,
-    Table 1's LU and two solves 158 -> 137 ns).
+    division's latency, some fifteen cycles, ten times a step in a chain: measured on
+    their own, Table 1's LU and two solves 158 -> 137 ns).
 
     Inlined into its caller, with ``n`` a constant there (ROS2's step of a small model,
-    :data:`MAX_CONSTANT_SIZE`) its loops have known lengths and are unrolled: Table 1's
-    LU and two solves in its step 311 -> 63 ns (measured).
+    :data:`MAX_COMPILED_W_SIZE`) its loops have known lengths and are unrolled: Table 1's
+    LU and two solves, measured within its step, 311 -> ~60 ns.
 
     Rows with nothing to eliminate are skipped, and each elimination runs over
     the pivot row's non-zeros only: a circuit's W is mostly zeros (a train's,
@@ -204,7 +204,7 @@ def block_layout(blocks):
 
 
 @lru_cache(maxsize=None)
-def compiled_methods(rhs, rhs_into=None, jacobian_into=None, constant_size: int = 0) -> dict:
+def compiled_methods(rhs, rhs_into=None, jacobian_into=None, w_size: int = 0) -> dict:
     """RK4 and ROS2 compiled around one model's kernels (:attr:`~.model.Model.kernel`,
     :attr:`~.model.Model.kernel_into`, :attr:`~.model.Model.jacobian_into`):
 
@@ -216,7 +216,7 @@ def compiled_methods(rhs, rhs_into=None, jacobian_into=None, constant_size: int 
       ``order, starts, columns`` (:func:`step_layout`). Its Jacobian is
       ``jacobian_into`` if given, else forward differences of the right-hand side
       (its columns coloured by ``colours`` and ``pattern``, :func:`jacobian_pattern`).
-      ``constant_size``: W's size if it is whole and compiled in (:func:`constant_size`),
+      ``w_size``: W's size if it is whole and compiled in (:func:`compiled_w_size`),
       else 0.
       Without ``rhs_into``, ``rhs``'s result is copied, and the step is compiled with
       numba's reference counts (a model of its own kernel only).
@@ -231,7 +231,7 @@ def compiled_methods(rhs, rhs_into=None, jacobian_into=None, constant_size: int 
     # function that calls it: a step without reference counts cannot call a kernel
     # that allocates its result. For a model of ``rhs`` only, the same source is
     # compiled with them.
-    module = _method_module(kernels, counted=rhs_into is None, constant_size=constant_size)
+    module = _method_module(kernels, counted=rhs_into is None, w_size=w_size)
     module.rhs, module.jacobian_into = rhs, jacobian_into
     module.rhs_into = module.rhs_into_by_kernel if rhs_into is None else rhs_into
     module.w_into = module.w_by_differences if jacobian_into is None else module.w_by_model
@@ -248,16 +248,16 @@ def step_layout(model: Model, jacobian: str) -> tuple:
     return np.arange(n), np.array([0, n]), np.arange(n)
 
 
-#: The largest W compiled in as a constant size (:func:`constant_size`).
-MAX_CONSTANT_SIZE = 32
+#: The largest W compiled in as a constant size (:func:`compiled_w_size`).
+MAX_COMPILED_W_SIZE = 32
 
 
-def constant_size(starts: np.ndarray) -> int:
+def compiled_w_size(starts: np.ndarray) -> int:
     """W's size, for ROS2's step to be compiled for it, if W is whole (one block of
-    :func:`step_layout`'s ``starts``) and of at most :data:`MAX_CONSTANT_SIZE` states, else
+    :func:`step_layout`'s ``starts``) and of at most :data:`MAX_COMPILED_W_SIZE` states, else
     0: loops of known lengths, unrolled (Table 1's step 725 -> 500 ns, measured)."""
     size = int(starts[-1])
-    return size if starts.shape[0] == 2 and size <= MAX_CONSTANT_SIZE else 0
+    return size if starts.shape[0] == 2 and size <= MAX_COMPILED_W_SIZE else 0
 
 
 def ros2_work_sizes(model: Model, jacobian: str, starts: np.ndarray) -> tuple[int, int]:
@@ -279,15 +279,15 @@ def ros2_work_sizes(model: Model, jacobian: str, starts: np.ndarray) -> tuple[in
 _METHOD_TEMPLATE = Path(__file__).with_name('_method_template.py')
 
 
-def _method_module(kernels, counted: bool, constant_size: int):
+def _method_module(kernels, counted: bool, w_size: int):
     """A fresh module of ``_method_template``'s source for these kernels
     (:func:`~._jit.cached_module`: cached on disk if the kernels are importable by name),
-    compiled with reference counts if ``counted``, for W whole of ``constant_size`` if
+    compiled with reference counts if ``counted``, for W whole of ``w_size`` if
     not 0."""
     names = ', '.join(str(kernel_name(k)) for k in kernels)
     source = _METHOD_TEMPLATE.read_text()
     for name, default, value in (('REFERENCE_COUNTED', False, counted),
-                                 ('CONSTANT_SIZE', 0, constant_size)):
+                                 ('W_SIZE', 0, w_size)):
         switch = f'\n{name} = {default!r}\n'
         assert switch in source, f'_method_template.py lost its {name} line'
         source = source.replace(switch, f'\n{name} = {value!r}\n')
@@ -368,6 +368,9 @@ class FixedStepStepper:
         self.method = method
         self.t = float(t0)
         self.x = np.array(model.initial_state() if x0 is None else x0, dtype=float)
+        if self.x.shape != (len(model.state_names),):    # the compiled step checks no bounds
+            raise ValueError(f'{model.name}: an initial state of shape {self.x.shape}, expected '
+                             f'{len(model.state_names)} values ({", ".join(model.state_names)})')
         self.steps = 0
         #: Steps that needed substeps to stay physical.
         self.substepped = 0
@@ -383,7 +386,7 @@ class FixedStepStepper:
         order, starts, columns = step_layout(model, jacobian)
         methods = compiled_methods(model.kernel, model.kernel_into,
                                    model.jacobian_into if jacobian == 'model' else None,
-                                   constant_size(starts) if method == 'ros2' else 0)
+                                   compiled_w_size(starts) if method == 'ros2' else 0)
         positive = model.positive_states
         #: Diagonal blocks of W factorised apart (model.jacobian_blocks), or 1.
         self.blocks = 1

@@ -39,7 +39,7 @@ class Topology(NamedTuple):
     """What the written-out kernels depend on: per chamber, whether it is a boundary (a
     fixed pressure); per connector, its kind, ports a, b, c (-1: none), the offset of its
     state in x (-1: none) and whether it is a weak coupling (:data:`~.circuit.PORTS`)."""
-    boundaries: tuple
+    is_boundary: tuple
     connectors: tuple
 
 
@@ -54,7 +54,8 @@ class UnrolledKernels(NamedTuple):
 def unrolled_kernels(topology: Topology) -> UnrolledKernels:
     """The kernels of ``topology``, compiled (on first call) and cached on disk."""
     # One module per topology: circuits of one topology share its kernels (a batch of
-    # them, its step).
+    # them, its step). Its name is the digest of its source and of the physics' files
+    # (cached_module), which is all it depends on: 'unrolled' only marks it cacheable.
     module = cached_module(_source(topology), 'unrolled')
     return UnrolledKernels(module.rhs_into, module.jacobian_into)
 
@@ -76,6 +77,11 @@ from pneumatic_suspension.physics.steppers import difference_step
 
 def _rhs_lines(topology: Topology) -> list:
     """:func:`~.circuit.circuit_rhs_into` written out."""
+    offsets = sorted(c[4] for c in topology.connectors if c[4] >= 0)
+    chambers = len(topology.is_boundary)
+    # Every derivative is written below (the generic kernel zeroes them first): one state
+    # a connector at most, right after the chambers'.
+    assert offsets == list(range(2 * chambers, 2 * chambers + len(offsets))), offsets
     lines = ['@njit(cache=True, _nrt=False)',
              'def rhs_into(t, x, inputs, parameters, scratch, derivative):',
              *_indent(_chambers_and_inflows(topology))]
@@ -83,7 +89,7 @@ def _rhs_lines(topology: Topology) -> list:
         lines += _indent(_flows(topology, k, gradient=False))
         if offset >= 0:
             lines.append(f'    derivative[{offset}] = rate_{k}')
-    for i, boundary in enumerate(topology.boundaries):
+    for i, boundary in enumerate(topology.is_boundary):
         if boundary:                                   # the net inflow; T stays
             lines.append(f'    derivative[{2 * i}], derivative[{2 * i + 1}] = m_{i}, 0.0')
         else:                                          # Eqs. 4, 5
@@ -97,7 +103,7 @@ def _chambers_and_inflows(topology: Topology) -> list:
     """Eq. 6 per chamber (a boundary's own pressure), and its inflows, zero."""
     lines = ['chambers, connectors, rows, knots, coefficients, gas = parameters',
              'R, cp, cv = gas[0], gas[1], gas[2]']
-    for i, boundary in enumerate(topology.boundaries):
+    for i, boundary in enumerate(topology.is_boundary):
         if boundary:
             lines.append(f'p_{i}, V_{i}, dV_{i} = chambers[{i}, BOUNDARY_PRESSURE], 1.0, 0.0')
         else:
@@ -121,10 +127,10 @@ def _flows(topology: Topology, k: int, gradient: bool) -> list:
     elif kind == LEVELLING_VALVE:
         lines.append(f'q_ab_{k}, q_bc_{k}, rate_{k} = levelling_valve_rates(rows[{k}], {state}, '
                      f'inputs, p_{a}, x[{2 * a + 1}], p_{b}, x[{2 * b + 1}], p_{c})')
-    else:
-        lines.append(f'q_ab_{k}, rate_{k} = connector_flow({kind}, rows[{k}], knots[{k}], '
-                     f'coefficients[{k}], t, p_{a}, x[{2 * a + 1}], p_{b}, x[{2 * b + 1}], '
-                     f'{state})')
+    else:                              # two ports: no flow b -> c (connector_flows' 0)
+        lines += [f'q_ab_{k}, rate_{k} = connector_flow({kind}, rows[{k}], knots[{k}], '
+                  f'coefficients[{k}], t, p_{a}, x[{2 * a + 1}], p_{b}, x[{2 * b + 1}], '
+                  f'{state})', f'q_bc_{k} = 0.0']
     lines += _transfer(f'q_ab_{k}', a, b)
     if c >= 0:
         lines += _transfer(f'q_bc_{k}', b, c)
@@ -134,15 +140,15 @@ def _flows(topology: Topology, k: int, gradient: bool) -> list:
 def _transfer(q: str, a: int, b: int) -> list:
     """:func:`~.circuit.transfer`: the flow ``q`` from chamber a to b, with the enthalpy of
     the one it leaves."""
-    return [f'h = {q} * cp * (x[{2 * a + 1}] if {q} >= 0.0 else x[{2 * b + 1}])',
-            f'm_{a} -= {q}', f'm_{b} += {q}', f'e_{a} -= h', f'e_{b} += h']
+    return [f'enthalpy = {q} * cp * (x[{2 * a + 1}] if {q} >= 0.0 else x[{2 * b + 1}])',
+            f'm_{a} -= {q}', f'm_{b} += {q}', f'e_{a} -= enthalpy', f'e_{b} += enthalpy']
 
 
 def _jacobian_lines(topology: Topology) -> list:
     """:func:`~.circuit.circuit_jacobian_into` written out: the same chain rule, its
     sensitivities of the inflows local variables (``dm_i_j``, ``de_i_j``: of chamber i's
     mass and enthalpy inflows to state j) where the generic one keeps arrays."""
-    n = len(topology.boundaries)
+    n = len(topology.is_boundary)
     lines = ['@njit(cache=True, _nrt=False)',
              'def jacobian_into(t, x, inputs, parameters, columns, jacobian, floats, integers):',
              *_indent(_chambers_and_inflows(topology)),
@@ -155,28 +161,29 @@ def _jacobian_lines(topology: Topology) -> list:
     for k, connector in enumerate(topology.connectors):
         lines += _indent(_flows(topology, k, gradient=True))
         lines += _indent(_connector_partials(topology, k, connector, sensitivities))
-    for i, boundary in enumerate(topology.boundaries):
+    for i, boundary in enumerate(topology.is_boundary):
         lines += _indent(_chamber_rows(i, boundary, sensitivities))
     return lines
 
 
 class _Sensitivities:
-    """The inflows' sensitivities written so far, by (chamber, state), in order."""
+    """The inflows' sensitivities written so far, as (chamber, state) pairs in order."""
 
     def __init__(self):
-        self.touched = {}
+        self.written = []
 
     def add(self, i: int, j: int, sign: str, d_q: str, d_h: str) -> list:
         """Lines adding ``sign`` (``'+'`` or ``'-'``) ``d_q`` and ``d_h`` to chamber i's
         sensitivities to state j."""
-        first = (i, j) not in self.touched
-        self.touched[(i, j)] = True
-        lines = [f'dm_{i}_{j} = de_{i}_{j} = 0.0'] if first else []
+        lines = []
+        if (i, j) not in self.written:
+            self.written.append((i, j))
+            lines.append(f'dm_{i}_{j} = de_{i}_{j} = 0.0')
         return lines + [f'dm_{i}_{j} {sign}= {d_q}', f'de_{i}_{j} {sign}= {d_h}']
 
     def of_chamber(self, i: int) -> list:
         """The states chamber i's inflows move, in the order they were first written."""
-        return [j for (row, j) in self.touched if row == i]
+        return [j for (row, j) in self.written if row == i]
 
 
 def _connector_partials(topology: Topology, k: int, connector: tuple,
@@ -189,7 +196,7 @@ def _connector_partials(topology: Topology, k: int, connector: tuple,
         return [f'jacobian[{offset}, columns[{offset}]] = {d_rate}[6]'] if offset >= 0 else []
     lines = []
     for port, i in enumerate((a, b, c)):
-        if i < 0 or topology.boundaries[i]:
+        if i < 0 or topology.is_boundary[i]:
             continue
         # p = M R T / V (Eq. 6): the partials in the chamber's mass and temperature.
         lines.append(f'dp_dm, dp_dT = R * x[{2 * i + 1}] / V_{i}, R * x[{2 * i}] / V_{i}')
@@ -232,12 +239,12 @@ def _flow_sensitivities(q: str, d_q: str, i_from: int, i_to: int, from_temperatu
 def _chamber_rows(i: int, boundary: bool, sensitivities: _Sensitivities) -> list:
     """Chamber i's rows: Eqs. 4-5 through its inflows' sensitivities, then in its own state
     by differences at fixed inflows (as the generic Jacobian)."""
-    touched = sensitivities.of_chamber(i)
+    depends_on = sensitivities.of_chamber(i)
     if boundary:                       # its net inflow; its T is fixed
-        return [f'jacobian[{2 * i}, columns[{j}]] = dm_{i}_{j}' for j in touched]
+        return [f'jacobian[{2 * i}, columns[{j}]] = dm_{i}_{j}' for j in depends_on]
     # Eq. 5 is linear in the inflows: dT/dt = (H_in - c_v T M_in + ...) / (M c_v).
     lines = [f'per_heat_capacity, cv_temperature = 1.0 / (x[{2 * i}] * cv), cv * x[{2 * i + 1}]']
-    for j in touched:
+    for j in depends_on:
         lines += [f'jacobian[{2 * i}, columns[{j}]] = dm_{i}_{j}',
                   f'jacobian[{2 * i + 1}, columns[{j}]] = (de_{i}_{j} - cv_temperature * '
                   f'dm_{i}_{j}) * per_heat_capacity']
