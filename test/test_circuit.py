@@ -206,5 +206,7 @@ def test_coloured_differences_give_the_dense_jacobian_steps_bit_for_bit():
             stepper.advance(1e-3, inputs, inputs)
         runs[jacobian] = stepper.x
     assert np.array_equal(runs['sparse'], runs['dense'])
-    # By blocks: other round-off in J, the same solution to far below the method's error.
-    assert runs['model'] == pytest.approx(runs['dense'], rel=1e-8)
+    # The model's: every partial exact, where the differences' J is off by ~1e-7 of its
+    # entries (forward differences of 1e-7 of a state): after 50 steps of the burst the same
+    # states to 2e-8 (the method's own error is ~1e-3, README), not to round-off.
+    assert runs['model'] == pytest.approx(runs['dense'], rel=1e-7)

@@ -26,7 +26,6 @@ from .chamber import (BOUNDARY_PRESSURE, ROW_LENGTH, WALL_CONDUCTANCE, WALL_TEMP
                       Chamber, chamber_rates, chamber_volume)
 from .gas import P_ATMOSPHERIC, PerfectGas
 from .model import Model
-from .steppers import difference_step
 from .connectors import (CHECK_VALVE, DIFFERENTIAL_VALVE, LEAK, LEVELLING_VALVE, ORIFICE,
                          ROW_SIZE, TABLE_KNOTS, Connector, connector_flow,
                          levelling_valve_gradient, levelling_valve_rates,
@@ -104,6 +103,26 @@ def chamber_derivative(chambers, i, cv, mass, temperature, pressure, volume_rate
     heat = chambers[i, WALL_CONDUCTANCE] * (chambers[i, WALL_TEMPERATURE] - temperature)
     return chamber_rates(cv, mass, temperature, pressure, volume_rate, mass_in, enthalpy_in,
                          heat)
+
+
+@kernel(inline=True)
+def chamber_own_partials(chambers, i, R, cv, mass, temperature, volume, volume_rate, mass_in,
+                         enthalpy_in):
+    """``(d(dT/dt)/dM, d(dT/dt)/dT)`` of chamber ``i``'s Eq. 5 at fixed inflows, through
+    Eq. 6 (``p = M R T / V``) and its wall: with ``N = H_in - c_v T M_in + h A (T_w - T)
+    - p dV/dt`` and ``dT/dt = N / (M c_v)``, ``dN/dM = -R T dV/dt / V``, ``dN/dT = -c_v
+    M_in - h A - M R dV/dt / V``. (Eq. 4's ``dM/dt``, the net inflow, moves with neither.)
+    """
+    conductance = chambers[i, WALL_CONDUCTANCE]
+    pressure = mass * R * temperature / volume
+    numerator = (enthalpy_in - cv * temperature * mass_in
+                 + conductance * (chambers[i, WALL_TEMPERATURE] - temperature)
+                 - pressure * volume_rate)
+    per_heat_capacity = 1.0 / (mass * cv)
+    d_numerator_d_mass = -R * temperature * volume_rate / volume
+    d_numerator_d_temperature = -cv * mass_in - conductance - mass * R * volume_rate / volume
+    return ((d_numerator_d_mass - numerator / mass) * per_heat_capacity,
+            d_numerator_d_temperature * per_heat_capacity)
 
 
 #: Floats of scratch :func:`circuit_rhs_into` needs per chamber: its pressure, volume and
@@ -268,8 +287,8 @@ def circuit_jacobian_into(t, x, inputs, parameters, columns, jacobian, floats, i
 
     Each connector's flows have exact partials in the pressures and
     temperatures at its ports and its own state (:func:`connector_gradient`,
-    one evaluation a connector), each chamber's Eqs. 4-5 are differenced in
-    its own state; the chain rule through Eq. 6 and the chambers' inflows
+    one evaluation a connector), and each chamber's Eqs. 4-5 in its own state
+    (:func:`chamber_own_partials`); the chain rule through Eq. 6 and the chambers' inflows
     (Eq. 5 is linear in them) joins them. The cost grows with the number of
     connectors, not with the square of the states. A boundary's states are
     no column (see :attr:`PneumaticCircuit.jacobian_sparsity`). ``integers``:
@@ -356,18 +375,11 @@ def circuit_jacobian_into(t, x, inputs, parameters, columns, jacobian, floats, i
             jacobian[2 * i + 1, column] = (
                 d_enthalpy[i, column] - cv_temperature * d_mass[i, column]) * per_heat_capacity
         # The chamber's own state, at fixed inflows (through Eq. 6 and the wall too).
-        rates = chamber_derivative(chambers, i, cv, mass, temperature, pressures[i],
-                                   volume_rates[i], mass_in[i], enthalpy_in[i])
-        for own in range(2):
-            j = 2 * i + own
-            delta = difference_step(x[j])
-            moved_mass = mass + delta if own == 0 else mass
-            moved_temperature = temperature + delta if own == 1 else temperature
-            pressure = moved_mass * R * moved_temperature / volumes[i]
-            moved = chamber_derivative(chambers, i, cv, moved_mass, moved_temperature, pressure,
-                                       volume_rates[i], mass_in[i], enthalpy_in[i])
-            jacobian[2 * i, columns[j]] += (moved[0] - rates[0]) / delta
-            jacobian[2 * i + 1, columns[j]] += (moved[1] - rates[1]) / delta
+        d_mass_own, d_temperature_own = chamber_own_partials(
+            chambers, i, R, cv, mass, temperature, volumes[i], volume_rates[i], mass_in[i],
+            enthalpy_in[i])
+        jacobian[2 * i + 1, columns[2 * i]] += d_mass_own
+        jacobian[2 * i + 1, columns[2 * i + 1]] += d_temperature_own
 
 
 @dataclass

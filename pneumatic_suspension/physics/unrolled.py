@@ -68,9 +68,9 @@ _HEADER = '''# A circuit's kernels written out for its topology: written by phys
 from numba import njit
 
 from pneumatic_suspension.physics.chamber import BOUNDARY_PRESSURE, chamber_volume
-from pneumatic_suspension.physics.circuit import chamber_derivative, connector_gradient
+from pneumatic_suspension.physics.circuit import (chamber_derivative, chamber_own_partials,
+                                                  connector_gradient)
 from pneumatic_suspension.physics.connectors import connector_flow, levelling_valve_rates
-from pneumatic_suspension.physics.steppers import difference_step
 
 '''
 
@@ -238,7 +238,7 @@ def _flow_sensitivities(q: str, d_q: str, i_from: int, i_to: int, from_temperatu
 
 def _chamber_rows(i: int, boundary: bool, sensitivities: _Sensitivities) -> list:
     """Chamber i's rows: Eqs. 4-5 through its inflows' sensitivities, then in its own state
-    by differences at fixed inflows (as the generic Jacobian)."""
+    at fixed inflows (:func:`~.circuit.chamber_own_partials`)."""
     depends_on = sensitivities.of_chamber(i)
     if boundary:                       # its net inflow; its T is fixed
         return [f'jacobian[{2 * i}, columns[{j}]] = dm_{i}_{j}' for j in depends_on]
@@ -248,19 +248,10 @@ def _chamber_rows(i: int, boundary: bool, sensitivities: _Sensitivities) -> list
         lines += [f'jacobian[{2 * i}, columns[{j}]] = dm_{i}_{j}',
                   f'jacobian[{2 * i + 1}, columns[{j}]] = (de_{i}_{j} - cv_temperature * '
                   f'dm_{i}_{j}) * per_heat_capacity']
-    mass, temperature = f'x[{2 * i}]', f'x[{2 * i + 1}]'
-    lines.append(f'rates = chamber_derivative(chambers, {i}, cv, {mass}, {temperature}, p_{i}, '
-                 f'dV_{i}, m_{i}, e_{i})')
-    for own in range(2):
-        j = 2 * i + own
-        moved_mass = f'{mass} + delta' if own == 0 else mass
-        moved_temperature = f'{temperature} + delta' if own == 1 else temperature
-        lines += [f'delta = difference_step(x[{j}])',
-                  f'moved = chamber_derivative(chambers, {i}, cv, {moved_mass}, '
-                  f'{moved_temperature}, ({moved_mass}) * R * ({moved_temperature}) / V_{i}, '
-                  f'dV_{i}, m_{i}, e_{i})',
-                  f'jacobian[{2 * i}, columns[{j}]] += (moved[0] - rates[0]) / delta',
-                  f'jacobian[{2 * i + 1}, columns[{j}]] += (moved[1] - rates[1]) / delta']
+    lines += [f'd_mass_own, d_temperature_own = chamber_own_partials(chambers, {i}, R, cv, '
+              f'x[{2 * i}], x[{2 * i + 1}], V_{i}, dV_{i}, m_{i}, e_{i})',
+              f'jacobian[{2 * i + 1}, columns[{2 * i}]] += d_mass_own',
+              f'jacobian[{2 * i + 1}, columns[{2 * i + 1}]] += d_temperature_own']
     return lines
 
 
