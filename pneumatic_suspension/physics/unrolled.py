@@ -17,7 +17,8 @@ The source is compiled like the steppers' (:func:`~._jit.cached_module`: cached 
 disk, one module per topology). :class:`~.circuit.PneumaticCircuit` takes these
 kernels for circuits of at most :data:`MAX_UNROLLED_CONNECTORS` connectors: the
 paper's airspring (measured, Table 1: right-hand side 61 -> 30 ns, Jacobian 149
--> 84, the step 500 -> 375, its first compilation 14.6 -> 10.3 s). A bigger
+-> 84, the step 500 -> 375, its first compilation 14.6 -> 10.3 s; the Jacobian 74 ns
+since the chambers' own partials are exact). A bigger
 circuit keeps the generic kernels, compiled once for every circuit: each
 topology written out is compiled anew, some 7 s a connector (the car's eleven,
 79 s), and the car stepped only 3 % faster for it. What is
