@@ -314,3 +314,34 @@ def test_an_initial_state_of_another_size_is_refused_in_a_sentence():
     model = load_model(model='fanno_differential')
     with pytest.raises(ValueError, match='initial state of shape \\(4,\\), expected 5 values'):
         FixedStepStepper(model, [0.05, 293.0, 0.1, 293.0])
+
+
+def test_cached_modules_unused_for_a_month_are_removed_with_their_caches(tmp_path,
+                                                                         monkeypatch):
+    import os
+    from pathlib import Path
+    import time
+    from pneumatic_suspension.physics import _jit
+    monkeypatch.setenv('NUMBA_CACHE_DIR', str(tmp_path))
+    monkeypatch.setattr(_jit, '_PRUNED', set())
+    directory = tmp_path / 'pneumatic_suspension'
+    (directory / '__pycache__').mkdir(parents=True)
+    now = time.time()
+    files = {}
+    for stem, days in (('compiled_old', _jit.UNUSED_DAYS + 10), ('compiled_recent', 10)):
+        files[stem] = [directory / f'{stem}.py',
+                       directory / '__pycache__' / f'{stem}.step-87.py311.nbi',
+                       directory / '__pycache__' / f'{stem}.step-87.py311.1.nbc',
+                       directory / '__pycache__' / f'{stem}.cpython-311.pyc']
+        for path in files[stem]:
+            path.write_text('')
+            os.utime(path, (now - days * 86400, now - days * 86400))
+    module = _jit.cached_module('ANSWER = 42\n', 'a test')
+    assert module.ANSWER == 42
+    assert not any(path.exists() for path in files['compiled_old'])
+    assert all(path.exists() for path in files['compiled_recent'])
+    # A module used again is marked used (its time is its last use), so it stays.
+    written = directory / Path(module.__file__).name
+    os.utime(written, (now - 100 * 86400, now - 100 * 86400))
+    _jit.cached_module('ANSWER = 42\n', 'a test')
+    assert written.stat().st_mtime > now - 60

@@ -44,6 +44,7 @@ from pathlib import Path
 import shutil
 import sys
 import tempfile
+import time
 from typing import Optional
 
 from numba import njit
@@ -104,7 +105,9 @@ def cached_module(source: str, identity: Optional[str]):
     no identity, or no writable cache, it goes to a temporary directory: compiled
     in this process only, removed at exit. The module is registered by its name
     (numba finds a cached function's module by it), so that one such module can
-    import another.
+    import another. Each use marks its file used; modules unused for
+    :data:`UNUSED_DAYS` are removed (:func:`_prune_unused`), so that the copies for
+    older physics do not pile up.
     """
     digest = hashlib.sha256(f'{identity}\n{source}'.encode())
     for path in sorted(Path(__file__).parent.glob('*.py')):
@@ -114,8 +117,11 @@ def cached_module(source: str, identity: Optional[str]):
     if directory is None:
         directory = Path(tempfile.mkdtemp(prefix='pneumatic_suspension_'))
         atexit.register(shutil.rmtree, directory, ignore_errors=True)
+    _prune_unused(directory)
     path = directory / f'{stem}.py'
-    if not path.exists():
+    if path.exists():
+        _mark_used(path)
+    else:
         # Written whole, then renamed: a process that imports it never reads half a file.
         partial = directory / f'{stem}.{os.getpid()}.tmp'
         partial.write_text(source)
@@ -126,6 +132,39 @@ def cached_module(source: str, identity: Optional[str]):
     sys.modules[name] = module
     spec.loader.exec_module(module)
     return module
+
+
+#: Days a cached module may go unused before :func:`cached_module` removes it.
+UNUSED_DAYS = 30
+_PRUNED = set()                      # the directories pruned in this process
+
+
+def _mark_used(path: Path) -> None:
+    """Set the module's modification time to now: the mark of its last use."""
+    try:
+        os.utime(path)
+    except OSError:                  # another's file, read-only: it stays
+        pass
+
+
+def _prune_unused(directory: Path) -> None:
+    """Remove, once per process, the modules of ``directory`` unused for
+    :data:`UNUSED_DAYS`, with what Python and numba cached of them beside them
+    (``__pycache__/<module>.*``; under ``$NUMBA_CACHE_DIR`` numba keeps its own copies in
+    that tree instead). A process still using one recompiles it, as a fresh machine."""
+    if directory in _PRUNED:
+        return
+    _PRUNED.add(directory)
+    unused_since = time.time() - UNUSED_DAYS * 86400.0
+    for module in directory.glob('compiled_*.py'):
+        try:
+            if module.stat().st_mtime >= unused_since:
+                continue
+            for cached in (directory / '__pycache__').glob(f'{module.stem}.*'):
+                cached.unlink(missing_ok=True)
+            module.unlink(missing_ok=True)
+        except OSError:              # gone already, or not ours to remove
+            continue
 
 
 def _cache_directory() -> Optional[Path]:
