@@ -74,7 +74,7 @@ class WallHeatExchange:
     wall_temperature_K: float
 
 
-@kernel
+@kernel(inline=True)
 def chamber_rates(cv: float, mass: float, temperature: float, pressure: float,
                   volume_rate: float, mass_inflow: float, enthalpy_inflow: float,
                   heat_inflow: float) -> tuple[float, float]:

@@ -106,17 +106,17 @@ def chamber_derivative(chambers, i, cv, mass, temperature, pressure, volume_rate
 
 
 @kernel(inline=True)
-def chamber_own_partials(chambers, i, R, cv, mass, temperature, volume, volume_rate, mass_in,
-                         enthalpy_in):
-    """``(d(dT/dt)/dM, d(dT/dt)/dT)`` of chamber ``i``'s Eq. 5 at fixed inflows, through
+def chamber_own_partials(conductance, wall_temperature, R, cv, mass, temperature, volume,
+                         volume_rate, mass_in, enthalpy_in):
+    """``(d(dT/dt)/dM, d(dT/dt)/dT)`` of a chamber's Eq. 5 at fixed inflows (its wall's
+    ``h A`` [W/K] and temperature [K] given), through
     Eq. 6 (``p = M R T / V``) and its wall: with ``N = H_in - c_v T M_in + h A (T_w - T)
     - p dV/dt`` and ``dT/dt = N / (M c_v)``, ``dN/dM = -R T dV/dt / V``, ``dN/dT = -c_v
     M_in - h A - M R dV/dt / V``. (Eq. 4's ``dM/dt``, the net inflow, moves with neither.)
     """
-    conductance = chambers[i, WALL_CONDUCTANCE]
     pressure = mass * R * temperature / volume
     numerator = (enthalpy_in - cv * temperature * mass_in
-                 + conductance * (chambers[i, WALL_TEMPERATURE] - temperature)
+                 + conductance * (wall_temperature - temperature)
                  - pressure * volume_rate)
     per_heat_capacity = 1.0 / (mass * cv)
     d_numerator_d_mass = -R * temperature * volume_rate / volume
@@ -376,8 +376,8 @@ def circuit_jacobian_into(t, x, inputs, parameters, columns, jacobian, floats, i
                 d_enthalpy[i, column] - cv_temperature * d_mass[i, column]) * per_heat_capacity
         # The chamber's own state, at fixed inflows (through Eq. 6 and the wall too).
         d_mass_own, d_temperature_own = chamber_own_partials(
-            chambers, i, R, cv, mass, temperature, volumes[i], volume_rates[i], mass_in[i],
-            enthalpy_in[i])
+            chambers[i, WALL_CONDUCTANCE], chambers[i, WALL_TEMPERATURE], R, cv, mass,
+            temperature, volumes[i], volume_rates[i], mass_in[i], enthalpy_in[i])
         jacobian[2 * i + 1, columns[2 * i]] += d_mass_own
         jacobian[2 * i + 1, columns[2 * i + 1]] += d_temperature_own
 

@@ -70,7 +70,7 @@ class PerfectGas:
         return math.sqrt(self.gamma * self.R * temperature)
 
 
-@kernel
+@kernel(inline=True)
 def air_viscosity(temperature: float) -> float:
     """Dynamic viscosity of air by Sutherland's law, [Pa s].
 
@@ -87,7 +87,7 @@ def air_viscosity(temperature: float) -> float:
             * (_SUTHERLAND_T_REF + _SUTHERLAND_S) / (temperature + _SUTHERLAND_S))
 
 
-@kernel
+@kernel(inline=True)
 def air_viscosity_slope(temperature: float) -> float:
     """``d mu / dT`` of :func:`air_viscosity`, [Pa s / K]: ``mu (1.5 / T - 1 / (T + S))``.
 

@@ -99,7 +99,7 @@ def loss_pressure_drop(mass_flow, density, viscosity, laminar, distributed, lump
     return math.copysign(friction + lumped * magnitude * magnitude, mass_flow) / density
 
 
-@kernel
+@kernel(inline=True)
 def transition_pressure_drop(density, viscosity, laminar, distributed, lumped):
     """The pressure drop [Pa] at which friction turns from laminar to turbulent."""
     if distributed == 0.0:
@@ -108,7 +108,7 @@ def transition_pressure_drop(density, viscosity, laminar, distributed, lumped):
     return (distributed + lumped) * q_t * q_t / density
 
 
-@kernel
+@kernel(inline=True)
 def laminar_mass_flow(pressure_difference, density, viscosity, laminar, lumped):
     """Inverse of the laminar branch ``R_lam q + K_zeta q^2 = dp`` [kg/s] (stable form)."""
     magnitude = abs(pressure_difference) * density
@@ -208,13 +208,32 @@ def fanno_forward_flow(gas_constant, area, laminar, distributed, exit_loss, knot
     Below the transition Reynolds number, the laminar law with the Fanno
     pipe's own exit loss (``exit_loss``, the lumped factor of ``zeta = 1``).
     """
+    below, q = fanno_laminar_flow(gas_constant, laminar, distributed, exit_loss, p_up, T_up,
+                                  pressure_difference)
+    if below:
+        return q
+    s = math.sqrt(pressure_difference / p_up)
+    return fanno_turbulent_flow(gas_constant, area, table_value(knots, coefficients, s), p_up,
+                                T_up)
+
+
+@kernel(inline=True)
+def fanno_laminar_flow(gas_constant, laminar, distributed, exit_loss, p_up, T_up,
+                       pressure_difference):
+    """``(below, q)``: whether ``dp`` [Pa] is below the transition of the air upstream (at
+    ``p_up`` [Pa], ``T_up`` [K]), and the laminar law's flow [kg/s] (its value either way:
+    the lanes of :mod:`.lanes` take it or :func:`fanno_turbulent_flow`'s without a branch)."""
     density = p_up / (gas_constant * T_up)
     viscosity = air_viscosity(T_up)
-    if pressure_difference < transition_pressure_drop(density, viscosity, laminar, distributed,
-                                                      exit_loss):
-        return laminar_mass_flow(pressure_difference, density, viscosity, laminar, exit_loss)
-    s = math.sqrt(pressure_difference / p_up)
-    phi = table_value(knots, coefficients, s)
+    below = pressure_difference < transition_pressure_drop(density, viscosity, laminar,
+                                                           distributed, exit_loss)
+    return below, laminar_mass_flow(pressure_difference, density, viscosity, laminar, exit_loss)
+
+
+@kernel(inline=True)
+def fanno_turbulent_flow(gas_constant, area, phi, p_up, T_up):
+    """Eq. 16 above the transition, ``q = phi A p_up / sqrt(R T_up)`` [kg/s], ``phi`` the
+    flow table's value at ``s = sqrt(dp / p_up)``."""
     return phi * area * p_up / math.sqrt(gas_constant * T_up)
 
 
@@ -292,19 +311,40 @@ def fanno_forward_gradient(gas_constant, area, laminar, distributed, exit_loss, 
     (2 T_up)``. Below it, the laminar law's, with the density and Sutherland's viscosity
     of the upstream air.
     """
-    density = p_up / (gas_constant * T_up)
-    viscosity = air_viscosity(T_up)
-    if pressure_difference < transition_pressure_drop(density, viscosity, laminar, distributed,
-                                                      exit_loss):
-        q, d_dp, d_rho, d_mu = laminar_mass_flow_gradient(pressure_difference, density,
-                                                          viscosity, laminar, exit_loss)
-        d_p = d_rho * density / p_up                           # rho = p / (R T)
-        d_T = -d_rho * density / T_up + d_mu * air_viscosity_slope(T_up)
+    below, q, d_p, d_T, d_dp = fanno_laminar_gradient(gas_constant, laminar, distributed,
+                                                      exit_loss, p_up, T_up,
+                                                      pressure_difference)
+    if below:
         return q, d_p, d_T, d_dp
     s = math.sqrt(pressure_difference / p_up)
     phi, slope = table_value_and_slope(knots, coefficients, s)
+    return fanno_turbulent_gradient(gas_constant, area, phi, slope, s, p_up, T_up)
+
+
+@kernel(inline=True)
+def fanno_laminar_gradient(gas_constant, laminar, distributed, exit_loss, p_up, T_up,
+                           pressure_difference):
+    """:func:`fanno_laminar_flow` and the laminar flow's partials: ``(below, q, dq/dp_up,
+    dq/dT_up, dq/d dp)``, with the density and Sutherland's viscosity of the air
+    upstream."""
+    density = p_up / (gas_constant * T_up)
+    viscosity = air_viscosity(T_up)
+    below = pressure_difference < transition_pressure_drop(density, viscosity, laminar,
+                                                           distributed, exit_loss)
+    q, d_dp, d_rho, d_mu = laminar_mass_flow_gradient(pressure_difference, density, viscosity,
+                                                      laminar, exit_loss)
+    d_p = d_rho * density / p_up                               # rho = p / (R T)
+    d_T = -d_rho * density / T_up + d_mu * air_viscosity_slope(T_up)
+    return below, q, d_p, d_T, d_dp
+
+
+@kernel(inline=True)
+def fanno_turbulent_gradient(gas_constant, area, phi, slope, s, p_up, T_up):
+    """:func:`fanno_turbulent_flow` (the same number, to the last bit) and its partials
+    ``(q, dq/dp_up, dq/dT_up, dq/d dp)``, ``phi`` and ``slope`` the table's value and
+    derivative at ``s = sqrt(dp / p_up)`` (:func:`fanno_forward_gradient`)."""
     root = math.sqrt(gas_constant * T_up)
-    q = phi * area * p_up / root                 # fanno_forward_flow's, to the last bit
+    q = phi * area * p_up / root
     per_root = area / root
     return q, per_root * (phi - 0.5 * s * slope), -0.5 * q / T_up, per_root * slope / (2.0 * s)
 
@@ -314,14 +354,20 @@ def fanno_algebraic_gradient(gas_constant, area, laminar, distributed, exit_loss
                              coefficients, p_a, T_a, p_b, T_b):
     """:func:`fanno_algebraic_flow` and its exact partials: ``(q, dq/dp_a, dq/dT_a,
     dq/dp_b, dq/dT_b)``."""
-    if p_a >= p_b:
-        q, d_p, d_T, d_dp = fanno_forward_gradient(gas_constant, area, laminar, distributed,
-                                                   exit_loss, knots, coefficients, p_a, T_a,
-                                                   p_a - p_b)
+    forward = p_a >= p_b
+    q, d_p, d_T, d_dp = fanno_forward_gradient(
+        gas_constant, area, laminar, distributed, exit_loss, knots, coefficients,
+        p_a if forward else p_b, T_a if forward else T_b, p_a - p_b if forward else p_b - p_a)
+    return fanno_oriented_gradient(forward, q, d_p, d_T, d_dp)
+
+
+@kernel(inline=True)
+def fanno_oriented_gradient(forward, q, d_p, d_T, d_dp):
+    """A forward flow's ``(q, dq/dp_up, dq/dT_up, dq/d dp)`` as the flow from a to b and its
+    partials ``(q_ab, dq/dp_a, dq/dT_a, dq/dp_b, dq/dT_b)``: a upstream if ``forward``
+    (``dp = p_a - p_b``), else b (``dp = p_b - p_a``, the flow negative)."""
+    if forward:
         return q, d_p + d_dp, d_T, -d_dp, 0.0
-    q, d_p, d_T, d_dp = fanno_forward_gradient(gas_constant, area, laminar, distributed,
-                                               exit_loss, knots, coefficients, p_b, T_b,
-                                               p_b - p_a)
     return -q, d_dp, 0.0, -(d_p + d_dp), -d_T
 
 
@@ -434,7 +480,7 @@ class FannoPipeFlow:
         return self.table.exit_mach(math.sqrt((p_up - p_down) / p_up))
 
 
-@kernel
+@kernel(inline=True)
 def fanno_differential_rate(delay: float, fanno_flow: float, mass_flow: float) -> float:
     r"""Eq. 17: ``dq/dt = alpha (q_F^2 sign(dp) - q^2 sign(q))`` [kg/s^2].
 

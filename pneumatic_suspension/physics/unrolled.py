@@ -68,7 +68,8 @@ def _source(topology: Topology) -> str:
 _HEADER = '''# A circuit's kernels written out for its topology: written by physics.unrolled
 from numba import njit
 
-from pneumatic_suspension.physics.chamber import BOUNDARY_PRESSURE, chamber_volume
+from pneumatic_suspension.physics.chamber import (BOUNDARY_PRESSURE, WALL_CONDUCTANCE,
+                                                  WALL_TEMPERATURE, chamber_volume)
 from pneumatic_suspension.physics.circuit import (chamber_derivative, chamber_own_partials,
                                                   connector_gradient)
 from pneumatic_suspension.physics.connectors import connector_flow, levelling_valve_rates
@@ -249,8 +250,9 @@ def _chamber_rows(i: int, boundary: bool, sensitivities: _Sensitivities) -> list
         lines += [f'jacobian[{2 * i}, columns[{j}]] = dm_{i}_{j}',
                   f'jacobian[{2 * i + 1}, columns[{j}]] = (de_{i}_{j} - cv_temperature * '
                   f'dm_{i}_{j}) * per_heat_capacity']
-    lines += [f'd_mass_own, d_temperature_own = chamber_own_partials(chambers, {i}, R, cv, '
-              f'x[{2 * i}], x[{2 * i + 1}], V_{i}, dV_{i}, m_{i}, e_{i})',
+    lines += [f'd_mass_own, d_temperature_own = chamber_own_partials(chambers[{i}, '
+              f'WALL_CONDUCTANCE], chambers[{i}, WALL_TEMPERATURE], R, cv, x[{2 * i}], '
+              f'x[{2 * i + 1}], V_{i}, dV_{i}, m_{i}, e_{i})',
               f'jacobian[{2 * i + 1}, columns[{2 * i}]] += d_mass_own',
               f'jacobian[{2 * i + 1}, columns[{2 * i + 1}]] += d_temperature_own']
     return lines
