@@ -93,6 +93,7 @@ def test_a_run_makes_the_steps_of_advance_in_one_call_retries_included():
     expected = np.array([stepped.advance(5e-3, table[k], table[k + 1]).copy()
                          for k in range(40)])
     history = run.run(5e-3, table)
+    assert run.lanes                                 # run in vector lanes, advance not
     assert stepped.substepped == 1                   # the case is the one it says
     np.testing.assert_array_equal(history, expected)
     assert (run.t, run.steps, run.substepped) == (stepped.t, stepped.steps, 1)

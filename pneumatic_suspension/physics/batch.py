@@ -9,7 +9,11 @@ in one call into machine code, the instances spread over the cores (numba's
 :class:`~.steppers.FixedStepStepper`, so the results are the single
 stepper's bit for bit (``test/test_batch.py``). A step that leaves the
 physical domain is retried for that instance alone, in substeps, exactly as
-the single stepper does.
+the single stepper does. Table 1's airspring (the paper's Fanno differential
+model, other values) is stepped by :meth:`BatchStepper.run` in vector lanes
+instead, blocks of :data:`LANE_BLOCK` instances at once (module :mod:`.lanes`):
+the same numbers, to round-off (bit for bit here, ``test/test_lanes.py``), at
+twice the speed.
 """
 from functools import lru_cache
 import math
@@ -19,6 +23,7 @@ import numba
 import numpy as np
 
 from ._jit import cached_module, kernel_identity, kernel_name
+from .lanes import fits_lanes, lane_parameters
 from .model import Model
 from .steppers import (FixedStepStepper, compiled_methods, compiled_w_size,
                        default_jacobian, jacobian_pattern, ros2_work_sizes, step_layout)
@@ -53,6 +58,7 @@ from numba import njit, prange
 import numpy as np
 
 from {getattr(step, 'py_func', step).__module__} import step_ros2 as step
+from pneumatic_suspension.physics.lanes import WORK_ROWS, step_lanes
 
 
 @njit(cache=True)
@@ -119,8 +125,92 @@ def run(times, states, inputs, h, stacked, {layout}, float_size, integer_size, t
                   stacked, {layout}, floats[thread, :float_size],
                   integers[thread, :integer_size], history, reached)
     return history, reached
+
+
+@njit(cache=True, _nrt=False)
+def share_lanes(block, times, states, inputs, h, stacked, {layout}, floats, integers, values,
+                knots, coefficients, x, u0, u1, out, work, exchanges, good, single,
+                single_out, history, reached):
+    # One block of instances in the lanes (module lanes), each step at once; a lane whose
+    # step is not physical is stepped again by the scalar step, and if that is not
+    # physical either, it stops (reached) and the caller takes over, as in share_run.
+    lanes, count, steps = x.shape[1], states.shape[0], inputs.shape[0] - 1
+    first = block * lanes
+    for lane in range(lanes):
+        i = min(first + lane, count - 1)        # the last block padded with the last one
+        for j in range(x.shape[0]):
+            x[j, lane] = states[i, j]
+    for k in range(steps):
+        for lane in range(lanes):
+            i = min(first + lane, count - 1)
+            for j in range(u0.shape[0]):
+                u0[j, lane], u1[j, lane] = inputs[k, i, j], inputs[k + 1, i, j]
+        step_lanes(times[k], x, u0, u1, h, values, knots, coefficients, work, exchanges, out,
+                   good)
+        for lane in range(min(lanes, count - first)):
+            i = first + lane
+            if reached[i] < steps:                # stopped: the caller takes over
+                continue
+            if not good[lane]:
+                for j in range(x.shape[0]):
+                    single[j] = x[j, lane]
+                if not step(times[k], single, inputs[k, i], inputs[k + 1, i], h, {parameters},
+                            {layout}, floats, integers, single_out):
+                    reached[i] = k
+                    continue
+                for j in range(x.shape[0]):
+                    out[j, lane] = single_out[j]
+            for j in range(x.shape[0]):
+                history[k, i, j] = out[j, lane]
+        for j in range(x.shape[0]):
+            for lane in range(lanes):
+                x[j, lane] = out[j, lane]
+
+
+@njit(parallel=True, cache=True)
+def run_lanes(times, states, inputs, h, stacked, {layout}, float_size, integer_size, values,
+              knots, coefficients):
+    count, n, steps = states.shape[0], states.shape[1], inputs.shape[0] - 1
+    blocks, lanes = values.shape[0], values.shape[2]
+    history = np.empty((steps, count, n))
+    reached = np.empty(count, dtype=np.int64)
+    for i in range(count):
+        reached[i] = steps
+    floats, integers = work_arrays(blocks, float_size, integer_size)
+    x, u0, u1, out = (np.empty((blocks, n, lanes)), np.empty((blocks, 2, lanes)),
+                      np.empty((blocks, 2, lanes)), np.empty((blocks, n, lanes)))
+    work = np.empty((blocks, WORK_ROWS, lanes))
+    exchanges = np.empty((blocks, n, lanes), dtype=np.int64)
+    good = np.empty((blocks, lanes), dtype=np.bool_)
+    single, single_out = np.empty((blocks, n + 8)), np.empty((blocks, n + 8))
+    for block in prange(blocks):
+        share_lanes(block, times, states, inputs, h, stacked, {layout},
+                    floats[block, :float_size], integers[block, :integer_size], values[block],
+                    knots[block], coefficients[block], x[block], u0[block], u1[block],
+                    out[block], work[block], exchanges[block], good[block],
+                    single[block, :n], single_out[block, :n], history, reached)
+    return history, reached
 '''
     return cached_module(source, kernel_identity(*kernels))
+
+
+#: Instances a block of lanes holds (:func:`lane_blocks`): a thread's share at a time.
+LANE_BLOCK = 64
+
+
+def lane_blocks(stacked: tuple, width: int) -> tuple:
+    """:func:`~.lanes.lane_parameters` of the instances in blocks of ``width`` lanes:
+    ``(values, knots, coefficients)``, each with the block as its first axis, the last
+    block padded with copies of the last instance (stepped, never read)."""
+    values, knots, coefficients = lane_parameters(stacked)
+    count = values.shape[1]
+    blocks = -(-count // width)
+    padded = np.concatenate([np.arange(count), np.full(blocks * width - count, count - 1)])
+    return (np.ascontiguousarray(values[:, padded].reshape(values.shape[0], blocks, width)
+                                 .transpose(1, 0, 2)),
+            np.ascontiguousarray(knots[padded].reshape(blocks, width, knots.shape[1])),
+            np.ascontiguousarray(coefficients[padded].reshape(blocks, width,
+                                                              *coefficients.shape[1:])))
 
 
 #: The most memory [bytes] a :meth:`BatchStepper.run` keeps for its states.
@@ -204,6 +294,10 @@ class BatchStepper:
         order, starts, columns = step_layout(first, self.jacobian)
         self._compiled = compiled_batch((first.kernel, first.kernel_into, first.jacobian_into),
                                         len(self._stacked), compiled_w_size(starts))
+        #: Whether :meth:`run` steps the instances in vector lanes (module :mod:`.lanes`:
+        #: Table 1's airspring), else one at a time.
+        self.lanes = self.jacobian == 'model' and all(fits_lanes(m) for m in self.models)
+        self._lane_blocks = lane_blocks(self._stacked, LANE_BLOCK) if self.lanes else None
         # Per instance and input pair, the crushing range its model is valid in [m].
         ranges = np.array([m.crushing_ranges for m in self.models], dtype=float)
         self._lowest, self._highest = ranges[..., 0], ranges[..., 1]
@@ -243,9 +337,10 @@ class BatchStepper:
         1) x instances x inputs`` (the motion at each step's start and end); returns the
         states after every step, ``steps x instances x states`` (memory: 8 bytes each).
 
-        The same steps as :meth:`advance` over the rows of ``inputs``, bit for bit, in one
-        compiled call: each core steps its instances to the end without waiting for the
-        others. An instance whose step is not physical goes on from there as its single
+        The same steps as :meth:`advance` over the rows of ``inputs``, in one compiled call
+        (bit for bit; in vector lanes for Table 1's airspring, :attr:`lanes`, to round-off:
+        bit for bit on this project's machines): each core steps its instances to the end
+        without waiting for the others. An instance whose step is not physical goes on from there as its single
         stepper (its retry in substeps; if that fails, :class:`~.steppers.StepError`,
         and the batch is left as it was).
         """
@@ -268,8 +363,14 @@ class BatchStepper:
         times[0] = self.t
         for k in range(steps):
             times[k + 1] = times[k] + dt
-        history, reached = self._compiled.run(times, self.states, inputs, dt,
-                                              *self._step_arguments, numba.get_num_threads())
+        if self.lanes:
+            history, reached = self._compiled.run_lanes(times, self.states, inputs, dt,
+                                                        *self._step_arguments,
+                                                        *self._lane_blocks)
+        else:
+            history, reached = self._compiled.run(times, self.states, inputs, dt,
+                                                  *self._step_arguments,
+                                                  numba.get_num_threads())
         substepped = 0
         for i in np.flatnonzero(reached < steps):
             k = int(reached[i])

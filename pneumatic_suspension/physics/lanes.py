@@ -1,0 +1,365 @@
+"""Table 1's airspring, many instances at once in the processor's vector lanes.
+
+A batch of the paper's airspring (a bellow with a linear volume, a tank, a
+Fanno differential pipe between them: ``load_model(model='fanno_differential')``
+with other values) is the common case of a parameter study. Stepped one
+instance at a time (:mod:`.batch`), each ROS2 step costs some 450 ns a core,
+three right-hand sides of 30 ns among them: scalar code, every division and
+square root one at a time. In lanes, 4 wide (AVX2's registers, which LLVM picks
+on this CPU): a step 163 ns a lane in a loop, ~210 ns in the batch's run with its
+inputs and history (measured, 64 lanes; the batch of 256 on two cores 8048
+airspring-s/s beside 4179 one at a time). Here the instances are the lanes of a structure of
+arrays (a state's component ``x[j, lane]``), each part of the step a loop over
+the lanes that LLVM vectorises (numba's ``error_model='numpy'``, which drops
+the division-by-zero branches that keep it from vectorising anything). The
+loops call the package's own kernels (inlined: :func:`~.pipe.fanno_laminar_flow`,
+:func:`~.pipe.fanno_turbulent_flow`, :func:`~.chamber.chamber_rates`, ...): the
+laws are theirs. Two things do not vectorise and are taken out of the loops:
+the Fanno table's lookup (each lane's table is its own pipe's, a gather, which
+LLVM does not emit for every CPU; a scalar loop of its own), and the laminar or
+turbulent branch (both laws evaluated, one taken).
+
+The step is ROS2 as :mod:`._method_template` writes it, with the same
+Jacobian (:mod:`.unrolled`'s for this topology: the pipe's exact partials, the
+chambers' own, the chain rule through the inflows) and W's LU without row
+exchanges. Partial pivoting exchanges no row when each pivot is the largest of
+its column below it; then the two are the same operations. A lane whose W would
+exchange rows, or whose step is not physical, is stepped again by the scalar
+step (:func:`~.steppers.compiled_methods`'), so every lane's result is the
+single stepper's to round-off (``test/test_lanes.py``).
+"""
+import math
+
+from numba import njit
+import numpy as np
+
+from .chamber import (BOUNDARY_PRESSURE, INPUT_INDEX, TABLE_POINTS, VOLUME, VOLUME_GRADIENT,
+                      WALL_CONDUCTANCE, WALL_TEMPERATURE, chamber_rates)
+from .circuit import chamber_own_partials
+from .connectors import FANNO_DIFFERENTIAL
+from .fanno import table_value_and_slope
+from .pipe import (fanno_differential_rate, fanno_laminar_flow, fanno_laminar_gradient,
+                   fanno_oriented_gradient, fanno_turbulent_flow, fanno_turbulent_gradient)
+from .steppers import ROS2_GAMMA, interpolate_inputs_into
+
+#: The topology the lanes step: a bellow (chamber 0) and a tank (chamber 1), a Fanno
+#: differential pipe from the tank to the bellow, its flow the fifth state.
+LANE_TOPOLOGY = ((False, False), ((FANNO_DIFFERENTIAL, 1, 0, -1, 4, 0),))
+#: Per lane, the values the step reads, in order (units: the circuit's rows').
+FIELDS = ('bellow_volume', 'bellow_volume_gradient', 'bellow_wall_conductance',
+          'bellow_wall_temperature', 'tank_volume', 'tank_wall_conductance',
+          'tank_wall_temperature', 'pipe_area', 'pipe_laminar', 'pipe_distributed',
+          'pipe_exit_loss', 'pipe_delay', 'gas_constant', 'cp', 'cv', 'pipe_gas_constant')
+STATES = 5
+
+
+def fits_lanes(model) -> bool:
+    """Whether ``model`` is the airspring the lanes step: its topology, a bellow of a linear
+    volume moved by the first input pair, a tank."""
+    topology = getattr(model, 'topology', None)
+    if topology is None or tuple(topology) != LANE_TOPOLOGY:
+        return False
+    chambers = model.parameters[0]
+    return (chambers[0, INPUT_INDEX] == 0 and chambers[0, TABLE_POINTS] == 0
+            and chambers[1, INPUT_INDEX] < 0 and chambers[:, BOUNDARY_PRESSURE].max() <= 0)
+
+
+def lane_parameters(stacked: tuple) -> tuple:
+    """``(values, knots, coefficients)`` of the lanes from a batch's stacked parameter
+    arrays (:func:`~.batch._stacked`): ``values`` :data:`FIELDS` x lanes, each lane's
+    flow table (lanes x knots, lanes x knots x 4)."""
+    chambers, _, rows, knots, coefficients, gas = stacked
+    values = np.array([chambers[:, 0, VOLUME], chambers[:, 0, VOLUME_GRADIENT],
+                       chambers[:, 0, WALL_CONDUCTANCE], chambers[:, 0, WALL_TEMPERATURE],
+                       chambers[:, 1, VOLUME], chambers[:, 1, WALL_CONDUCTANCE],
+                       chambers[:, 1, WALL_TEMPERATURE], rows[:, 0, 1], rows[:, 0, 3],
+                       rows[:, 0, 4], rows[:, 0, 6], rows[:, 0, 7], gas[:, 0], gas[:, 1],
+                       gas[:, 2], rows[:, 0, 0]])
+    return (np.ascontiguousarray(values), np.ascontiguousarray(knots[:, 0]),
+            np.ascontiguousarray(coefficients[:, 0]))
+
+
+@njit(cache=True, _nrt=False, error_model='numpy')
+def _pressures(x, inputs, values, work):
+    """Eq. 6 per chamber (the bellow's volume linear in its crushing) and the pipe's
+    ``s = sqrt(dp / p_up)`` into ``work`` rows 0-4: p_bellow, p_tank, V_bellow, dV/dt, s."""
+    for lane in range(x.shape[1]):
+        volume = values[0, lane] - values[1, lane] * inputs[0, lane]
+        R = values[12, lane]
+        p_bellow = x[0, lane] * R * x[1, lane] / volume
+        p_tank = x[2, lane] * R * x[3, lane] / values[4, lane]
+        forward = p_tank >= p_bellow                 # the pipe's port a: the tank
+        p_up = p_tank if forward else p_bellow
+        drop = p_tank - p_bellow if forward else p_bellow - p_tank
+        work[0, lane], work[1, lane], work[2, lane] = p_bellow, p_tank, volume
+        work[3, lane] = -values[1, lane] * inputs[1, lane]
+        work[4, lane] = math.sqrt(drop / p_up)
+
+
+@njit(cache=True, _nrt=False)
+def _table_lookups(knots, coefficients, work):
+    """The flow table of each lane at its ``s`` (``work`` row 4): value and slope into rows
+    5 and 6 (a scalar loop: each lane's table is its own)."""
+    for lane in range(work.shape[1]):
+        work[5, lane], work[6, lane] = table_value_and_slope(knots[lane], coefficients[lane],
+                                                             work[4, lane])
+
+
+@njit(cache=True, _nrt=False, error_model='numpy', inline='always')
+def _pipe_flow(x, values, work, lane):
+    """The Fanno flow from the tank to the bellow and its partials in (p_tank, T_tank,
+    p_bellow, T_bellow) (:func:`~.pipe.fanno_algebraic_gradient`, the table looked up
+    already), laminar or turbulent without a branch."""
+    p_bellow, p_tank, s = work[0, lane], work[1, lane], work[4, lane]
+    T_bellow, T_tank = x[1, lane], x[3, lane]
+    R, area = values[15, lane], values[7, lane]
+    forward = p_tank >= p_bellow
+    p_up, T_up = (p_tank, T_tank) if forward else (p_bellow, T_bellow)
+    drop = p_tank - p_bellow if forward else p_bellow - p_tank
+    below, q_l, p_l, T_l, dp_l = fanno_laminar_gradient(R, values[8, lane], values[9, lane],
+                                                        values[10, lane], p_up, T_up, drop)
+    q_t, p_t, T_t, dp_t = fanno_turbulent_gradient(R, area, work[5, lane], work[6, lane], s,
+                                                   p_up, T_up)
+    return fanno_oriented_gradient(forward, q_l if below else q_t, p_l if below else p_t,
+                                   T_l if below else T_t, dp_l if below else dp_t)
+
+
+@njit(cache=True, _nrt=False, error_model='numpy', inline='always')
+def _pipe_flow_only(x, values, work, lane):
+    """:func:`_pipe_flow`'s flow alone (:func:`~.pipe.fanno_algebraic_flow`, the same
+    number), for the right-hand side."""
+    p_bellow, p_tank, s = work[0, lane], work[1, lane], work[4, lane]
+    forward = p_tank >= p_bellow
+    p_up, T_up = (p_tank, x[3, lane]) if forward else (p_bellow, x[1, lane])
+    drop = p_tank - p_bellow if forward else p_bellow - p_tank
+    R = values[15, lane]
+    below, q_laminar = fanno_laminar_flow(R, values[8, lane], values[9, lane], values[10, lane],
+                                          p_up, T_up, drop)
+    q = q_laminar if below else fanno_turbulent_flow(R, values[7, lane], work[5, lane], p_up,
+                                                     T_up)
+    return q if forward else -q
+
+
+@njit(cache=True, _nrt=False, error_model='numpy', inline='always')
+def _inflows(x, values, lane):
+    """The pipe's flow q (its state) into the bellow, from the tank, with the enthalpy of
+    the chamber it leaves (:func:`~.circuit.transfer`): the bellow's and the tank's
+    ``(mass, enthalpy)`` inflows."""
+    q, cp = x[4, lane], values[13, lane]
+    enthalpy = q * cp * (x[3, lane] if q >= 0.0 else x[1, lane])
+    return 0.0 + q, 0.0 + enthalpy, 0.0 - q, 0.0 - enthalpy
+
+
+@njit(cache=True, _nrt=False, error_model='numpy')
+def _rates(x, values, work, out):
+    """Eqs. 4, 5 and 17 of each lane into ``out`` (:func:`~.circuit.circuit_rhs_into`).
+
+    Two loops, not one: LLVM vectorised neither half joined in one loop (measured)."""
+    for lane in range(x.shape[1]):
+        q_fanno = _pipe_flow_only(x, values, work, lane)
+        out[4, lane] = fanno_differential_rate(values[11, lane], q_fanno, x[4, lane])
+        m_bellow, e_bellow, _, _ = _inflows(x, values, lane)
+        out[0, lane], out[1, lane] = chamber_rates(
+            values[14, lane], x[0, lane], x[1, lane], work[0, lane], work[3, lane], m_bellow,
+            e_bellow, values[2, lane] * (values[3, lane] - x[1, lane]))
+    for lane in range(x.shape[1]):
+        _, _, m_tank, e_tank = _inflows(x, values, lane)
+        out[2, lane], out[3, lane] = chamber_rates(
+            values[14, lane], x[2, lane], x[3, lane], work[1, lane], 0.0, m_tank, e_tank,
+            values[5, lane] * (values[6, lane] - x[3, lane]))
+
+
+@njit(cache=True, _nrt=False)
+def rhs_lanes(x, inputs, values, knots, coefficients, work, out):
+    """``dx/dt`` of every lane into ``out`` (states x lanes), on ``work``
+    (at least 7 x lanes)."""
+    _pressures(x, inputs, values, work)
+    _table_lookups(knots, coefficients, work)
+    _rates(x, values, work, out)
+
+
+@njit(cache=True, _nrt=False, error_model='numpy')
+def _jacobian(x, values, work, jacobian):
+    """``d(dx/dt)/dx`` of each lane into ``jacobian`` (states x states x lanes), as
+    :mod:`.unrolled` writes :func:`~.circuit.circuit_jacobian_into` for this topology: the
+    pipe's state its flow (d flow / d state = 1), Eq. 17's rate through the Fanno flow's
+    exact partials, the chambers' rows through their inflows and their own partials (the
+    same numbers: ``test/test_lanes.py``). In small loops, which LLVM vectorises."""
+    lanes = x.shape[1]
+    for row in range(STATES):
+        for column in range(STATES):
+            for lane in range(lanes):
+                jacobian[row, column, lane] = 0.0
+    for lane in range(lanes):
+        R, delay = values[12, lane], values[11, lane]
+        q_fanno, d_pa, d_Ta, d_pb, d_Tb = _pipe_flow(x, values, work, lane)
+        gain = 2.0 * delay * abs(q_fanno)                      # Eq. 17 in q_fanno
+        # p = M R T / V (Eq. 6): the pressures' partials in each chamber's M and T.
+        volume_bellow, volume_tank = work[2, lane], values[4, lane]
+        jacobian[4, 2, lane] = gain * d_pa * (R * x[3, lane] / volume_tank)
+        jacobian[4, 3, lane] = gain * d_pa * (R * x[2, lane] / volume_tank) + gain * d_Ta
+        jacobian[4, 0, lane] = gain * d_pb * (R * x[1, lane] / volume_bellow)
+        jacobian[4, 1, lane] = gain * d_pb * (R * x[0, lane] / volume_bellow) + gain * d_Tb
+        jacobian[4, 4, lane] = -2.0 * delay * abs(x[4, lane])
+    for lane in range(lanes):
+        m_in, e_in, _, _ = _inflows(x, values, lane)
+        _chamber_rows(x, values, lane, 0, 1.0, work[2, lane], work[3, lane], m_in, e_in,
+                      jacobian)
+    for lane in range(lanes):
+        _, _, m_in, e_in = _inflows(x, values, lane)
+        _chamber_rows(x, values, lane, 1, -1.0, values[4, lane], 0.0, m_in, e_in, jacobian)
+
+
+@njit(cache=True, _nrt=False, error_model='numpy', inline='always')
+def _chamber_rows(x, values, lane, chamber, sign, volume, volume_rate, m_in, e_in, jacobian):
+    """Chamber ``chamber``'s rows (0: the bellow, the flow's ``sign`` +1 into it; 1: the
+    tank, -1): Eqs. 4-5 through the flow's inflow and the enthalpy it carries, that of
+    the chamber it leaves (it moves with the flow, column 4, and with that chamber's
+    temperature, column 3 from the tank, else 1), then the chamber's own partials."""
+    cp, cv, q = values[13, lane], values[14, lane], x[4, lane]
+    mass, temperature = x[2 * chamber, lane], x[2 * chamber + 1, lane]
+    upstream_T = x[3, lane] if q >= 0.0 else x[1, lane]
+    d_h_flow = cp * upstream_T * 1.0
+    d_h_tank_T = cp * upstream_T * 0.0 + (cp * q if q >= 0.0 else 0.0)
+    d_h_bellow_T = cp * upstream_T * 0.0 + (0.0 if q >= 0.0 else cp * q)
+    per_heat_capacity, cv_temperature = 1.0 / (mass * cv), cv * temperature
+    rows, wall = 2 * chamber, 2 + 3 * chamber
+    jacobian[rows, 4, lane] = sign
+    jacobian[rows + 1, 4, lane] = (sign * d_h_flow - cv_temperature * sign) * per_heat_capacity
+    jacobian[rows + 1, 3, lane] = (sign * d_h_tank_T) * per_heat_capacity
+    jacobian[rows + 1, 1, lane] = (sign * d_h_bellow_T) * per_heat_capacity
+    d_mass_own, d_temperature_own = chamber_own_partials(
+        values[wall, lane], values[wall + 1, lane], values[12, lane], cv, mass, temperature,
+        volume, volume_rate, m_in, e_in)
+    jacobian[rows + 1, rows, lane] += d_mass_own
+    jacobian[rows + 1, rows + 1, lane] += d_temperature_own
+
+
+@njit(cache=True, _nrt=False, error_model='numpy')
+def _factor(w, exchanges):
+    """W's LU in place per lane with partial pivoting (:func:`~.steppers._lu_factor_into`:
+    the same operations, its skipped zeros included, the pivots' reciprocals on the
+    diagonal), its row exchanges done by selects, not branches: ``exchanges[k, lane]`` the
+    row exchanged with row k (k itself for none). Each sweep a loop over the lanes."""
+    lanes = w.shape[2]
+    for k in range(STATES):
+        for lane in range(lanes):
+            p, largest = k, abs(w[k, k, lane])
+            for i in range(k + 1, STATES):
+                magnitude = abs(w[i, k, lane])
+                bigger = magnitude > largest
+                p = i if bigger else p
+                largest = magnitude if bigger else largest
+            exchanges[k, lane] = p
+        for i in range(k + 1, STATES):
+            for j in range(STATES):
+                for lane in range(lanes):
+                    exchange = exchanges[k, lane] == i
+                    a, b = w[k, j, lane], w[i, j, lane]
+                    w[k, j, lane] = b if exchange else a
+                    w[i, j, lane] = a if exchange else b
+        for lane in range(lanes):
+            w[k, k, lane] = 1.0 / w[k, k, lane]            # its reciprocal, as the scalar LU
+        for i in range(k + 1, STATES):
+            for lane in range(lanes):
+                w[i, k, lane] *= w[k, k, lane]
+            for j in range(k + 1, STATES):
+                for lane in range(lanes):
+                    w[i, j, lane] -= w[i, k, lane] * w[k, j, lane]
+
+
+@njit(cache=True, _nrt=False, error_model='numpy')
+def _solve(lu, exchanges, b, y):
+    """``W y = b`` per lane with :func:`_factor`'s LU and row exchanges
+    (:func:`~.steppers._lu_solve_into`), each sweep a loop over the lanes."""
+    lanes = b.shape[1]
+    for i in range(STATES):
+        for lane in range(lanes):
+            y[i, lane] = b[i, lane]
+    for k in range(STATES):
+        for i in range(k + 1, STATES):
+            for lane in range(lanes):
+                exchange = exchanges[k, lane] == i
+                a, c = y[k, lane], y[i, lane]
+                y[k, lane] = c if exchange else a
+                y[i, lane] = a if exchange else c
+    for i in range(STATES):
+        for j in range(i):
+            for lane in range(lanes):
+                y[i, lane] -= lu[i, j, lane] * y[j, lane]
+    for i in range(STATES - 1, -1, -1):
+        for j in range(i + 1, STATES):
+            for lane in range(lanes):
+                y[i, lane] -= lu[i, j, lane] * y[j, lane]
+        for lane in range(lanes):
+            y[i, lane] *= lu[i, i, lane]
+
+
+#: Rows of :func:`step_lanes`' work array (its lanes wide).
+WORK_ROWS = 16 + 6 * STATES + 2 + STATES * STATES
+
+
+@njit(cache=True, _nrt=False)
+def step_lanes(t, x, inputs, inputs_next, h, values, knots, coefficients, work,
+               exchanges, out, good):
+    """ROS2's step (:func:`~._method_template.step_ros2`, its W the model's Jacobian) of
+    every lane into ``out`` (states x lanes), on ``work``
+    (:data:`WORK_ROWS` x lanes, and ``exchanges``, states x lanes integers);
+    ``good[lane]`` False where the result is not physical (the scalar step's retry takes
+    that lane over)."""
+    # The right-hand side's pressures and lookups at (t, x): kept for the Jacobian there.
+    at_start, scratch = work[0:8], work[8:16]
+    f0, f_t, shifted = work[16:16 + STATES], work[16 + STATES:16 + 2 * STATES], work[
+        16 + 2 * STATES:16 + 3 * STATES]
+    k1, k2, derivative = work[16 + 3 * STATES:16 + 4 * STATES], work[
+        16 + 4 * STATES:16 + 5 * STATES], work[16 + 5 * STATES:16 + 6 * STATES]
+    at = 16 + 6 * STATES
+    u_mid = work[at:at + 2]
+    w = work[at + 2:at + 2 + STATES * STATES].reshape((STATES, STATES, work.shape[1]))
+    gamma_h = ROS2_GAMMA * h
+    delta_t = 1e-7 * h
+    for lane in range(x.shape[1]):
+        good[lane] = True                       # until its result says otherwise
+        interpolate_inputs_into(inputs[:, lane], inputs_next[:, lane], h, delta_t,
+                                u_mid[:, lane])
+    rhs_lanes(x, inputs, values, knots, coefficients, at_start, f0)
+    rhs_lanes(x, u_mid, values, knots, coefficients, scratch, f_t)
+    _jacobian(x, values, at_start, w)
+    _w_and_first_stage(w, f0, f_t, gamma_h, delta_t, shifted)
+    _factor(w, exchanges)
+    _solve(w, exchanges, shifted, k1)
+    for i in range(STATES):
+        for lane in range(x.shape[1]):
+            shifted[i, lane] = x[i, lane] + h * k1[i, lane]
+    rhs_lanes(shifted, inputs_next, values, knots, coefficients, scratch,
+              derivative)
+    for i in range(STATES):
+        for lane in range(x.shape[1]):
+            shifted[i, lane] = derivative[i, lane] - 2.0 * k1[i, lane] - gamma_h * f_t[i, lane]
+    _solve(w, exchanges, shifted, k2)
+    _update(x, h, k1, k2, out, good)
+
+
+@njit(cache=True, _nrt=False, error_model='numpy')
+def _w_and_first_stage(w, f0, f_t, gamma_h, delta_t, shifted):
+    """``f_t`` by its forward difference, ``W = I - gamma h J`` in place of J
+    (:func:`~._method_template.w_by_model`), and the first stage's ``f0 + gamma h f_t``."""
+    for i in range(STATES):
+        for lane in range(f0.shape[1]):
+            f_t[i, lane] = (f_t[i, lane] - f0[i, lane]) / delta_t
+            shifted[i, lane] = f0[i, lane] + gamma_h * f_t[i, lane]
+            for c in range(STATES):
+                w[i, c, lane] *= -gamma_h
+            w[i, i, lane] += 1.0
+
+
+@njit(cache=True, _nrt=False, error_model='numpy')
+def _update(x, h, k1, k2, out, good):
+    """``x + h (3 k1 + k2) / 2`` and whether it is physical (every value finite, the masses
+    and temperatures, the first four states, > 0: :func:`~.model.is_physical`)."""
+    for lane in range(x.shape[1]):
+        for i in range(STATES):
+            value = x[i, lane] + h * (1.5 * k1[i, lane] + 0.5 * k2[i, lane])
+            out[i, lane] = value
+            if not math.isfinite(value) or (i < 4 and value <= 0.0):
+                good[lane] = False
