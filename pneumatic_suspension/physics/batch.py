@@ -194,8 +194,19 @@ def run_lanes(times, states, inputs, h, stacked, {layout}, float_size, integer_s
     return cached_module(source, kernel_identity(*kernels))
 
 
-#: Instances a block of lanes holds (:func:`lane_blocks`): a thread's share at a time.
+#: The most instances a block of lanes holds (:func:`lane_blocks`), a thread's share at a
+#: time (measured, 256 instances on one core: blocks of 16 lanes 291 ns a step, 32 235,
+#: 64 209, 128 199).
 LANE_BLOCK = 64
+
+
+def lane_block_width(count: int, threads: int) -> int:
+    """The lanes of a block for ``count`` instances on ``threads`` threads: a block a
+    thread at least, at most :data:`LANE_BLOCK` lanes, a multiple of 8 (the padding of
+    the last block stepped for nothing: 20 instances in one block of 64 made a sweep's
+    groups 40 % slower)."""
+    blocks = max(threads, -(-count // LANE_BLOCK))
+    return min(LANE_BLOCK, 8 * -(-count // (8 * blocks)))
 
 
 def lane_blocks(stacked: tuple, width: int) -> tuple:
@@ -297,7 +308,8 @@ class BatchStepper:
         #: Whether :meth:`run` steps the instances in vector lanes (module :mod:`.lanes`:
         #: Table 1's airspring), else one at a time.
         self.lanes = self.jacobian == 'model' and all(fits_lanes(m) for m in self.models)
-        self._lane_blocks = lane_blocks(self._stacked, LANE_BLOCK) if self.lanes else None
+        self._lane_blocks = (lane_blocks(self._stacked, lane_block_width(
+            len(self.models), numba.get_num_threads())) if self.lanes else None)
         # Per instance and input pair, the crushing range its model is valid in [m].
         ranges = np.array([m.crushing_ranges for m in self.models], dtype=float)
         self._lowest, self._highest = ranges[..., 0], ranges[..., 1]
