@@ -118,3 +118,17 @@ def test_exact_solution_is_physical_for_any_ratio(ratio, friction_parameter):
 def test_rejects_ratios_outside_the_unit_interval(bad):
     with pytest.raises(ValueError, match='pressure ratio'):
         solve_fanno(bad, 1.0)
+
+
+def test_a_table_search_from_a_guess_finds_the_interval_of_the_whole_search():
+    """table_interval_from: a right guess, a neighbour's, a far one, none (-1) and one past
+    the table give the interval table_interval gives, at and between the knots and
+    beyond the last."""
+    from pneumatic_suspension.physics.fanno import table_interval, table_interval_from
+    knots = FannoFlowTable(20.0).knots
+    last = len(knots) - 1
+    for s in [*knots, *(0.5 * (knots[1:] + knots[:-1])), knots[-1] + 0.3]:
+        expected = table_interval(knots, float(s))
+        for guess in {expected[0], expected[0] - 1, expected[0] + 1, 0, 77, -1, last,
+                      last + 5}:
+            assert table_interval_from(knots, float(s), guess) == expected, (s, guess)

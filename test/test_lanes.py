@@ -52,7 +52,8 @@ def test_the_lanes_right_hand_side_and_jacobian_are_the_scalar_kernels():
     rng = np.random.default_rng(11)
     for _ in range(4):
         x, inputs = _states_and_inputs(models, rng)
-        lanes.rhs_lanes(x, inputs, values, knots, coefficients, work, out)
+        lanes.rhs_lanes(x, inputs, values, knots, coefficients, work,
+                        np.zeros(LANES, dtype=np.int64), out)
         lanes._jacobian(x, values, work, jacobian)      # at the right-hand side's pressures
         for lane, model in enumerate(models):
             rate, partials = np.empty(5), np.empty((5, 5))
@@ -78,7 +79,7 @@ def test_a_lane_step_is_the_single_stepper_s_step():
     x, inputs = _states_and_inputs(models, np.random.default_rng(12))
     inputs_next = inputs + np.array([[2e-4], [0.01]])
     lanes.step_lanes(0.0, x, inputs, inputs_next, 1e-3, values, knots, coefficients, work,
-                     exchanges, out, good)
+                     exchanges, np.zeros(LANES, dtype=np.int64), out, good)
     compared = 0
     for lane, model in enumerate(models):
         single = FixedStepStepper(model, x[:, lane].copy())

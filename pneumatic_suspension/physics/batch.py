@@ -129,7 +129,7 @@ def run(times, states, inputs, h, stacked, {layout}, float_size, integer_size, t
 
 @njit(cache=True, _nrt=False)
 def share_lanes(block, times, states, inputs, h, stacked, {layout}, floats, integers, values,
-                knots, coefficients, x, u0, u1, out, work, exchanges, good, single,
+                knots, coefficients, x, u0, u1, out, work, exchanges, intervals, good, single,
                 single_out, history, reached):
     # One block of instances in the lanes (module lanes), each step at once; a lane whose
     # step is not physical is stepped again by the scalar step, and if that is not
@@ -145,8 +145,8 @@ def share_lanes(block, times, states, inputs, h, stacked, {layout}, floats, inte
             i = min(first + lane, count - 1)
             for j in range(u0.shape[0]):
                 u0[j, lane], u1[j, lane] = inputs[k, i, j], inputs[k + 1, i, j]
-        step_lanes(times[k], x, u0, u1, h, values, knots, coefficients, work, exchanges, out,
-                   good)
+        step_lanes(times[k], x, u0, u1, h, values, knots, coefficients, work, exchanges,
+                   intervals, out, good)
         for lane in range(min(lanes, count - first)):
             i = first + lane
             if reached[i] < steps:                # stopped: the caller takes over
@@ -181,13 +181,14 @@ def run_lanes(times, states, inputs, h, stacked, {layout}, float_size, integer_s
                       np.empty((blocks, 2, lanes)), np.empty((blocks, n, lanes)))
     work = np.empty((blocks, WORK_ROWS, lanes))
     exchanges = np.empty((blocks, n, lanes), dtype=np.int64)
+    intervals = np.zeros((blocks, lanes), dtype=np.int64)
     good = np.empty((blocks, lanes), dtype=np.bool_)
     single, single_out = np.empty((blocks, n + 8)), np.empty((blocks, n + 8))
     for block in prange(blocks):
         share_lanes(block, times, states, inputs, h, stacked, {layout},
                     floats[block, :float_size], integers[block, :integer_size], values[block],
                     knots[block], coefficients[block], x[block], u0[block], u1[block],
-                    out[block], work[block], exchanges[block], good[block],
+                    out[block], work[block], exchanges[block], intervals[block], good[block],
                     single[block, :n], single_out[block, :n], history, reached)
     return history, reached
 '''

@@ -360,10 +360,27 @@ def table_interval(knots, s):
 
 
 @kernel(inline=True)
+def table_interval_from(knots, s, guess):
+    """:func:`table_interval`, the interval ``guess`` tried first (the same interval: the
+    last knot at or below ``s``): a caller whose ``s`` moves little between calls keeps
+    the last one and mostly pays two compares, not a search."""
+    last = knots.shape[0] - 1
+    if 0 <= guess <= last and knots[guess] <= s and (guess == last or s < knots[guess + 1]):
+        return guess, s - knots[guess]
+    return table_interval(knots, s)
+
+
+@kernel(inline=True)
 def table_value_and_slope(knots, coefficients, s):
     """:func:`table_value` at ``s`` >= 0 (the same number, to the last bit) and its
     derivative in ``s`` (0 beyond the last knot)."""
     i, t = table_interval(knots, s)
+    return table_cubic(coefficients, i, t)
+
+
+@kernel(inline=True)
+def table_cubic(coefficients, i, t):
+    """Interval ``i``'s cubic at ``t = s - knots[i]``, and its slope."""
     c0, c1, c2, c3 = (coefficients[i, 0], coefficients[i, 1], coefficients[i, 2],
                       coefficients[i, 3])
     return c0 + t * (c1 + t * (c2 + t * c3)), c1 + t * (2.0 * c2 + 3.0 * t * c3)

@@ -37,7 +37,7 @@ from .chamber import (BOUNDARY_PRESSURE, INPUT_INDEX, TABLE_POINTS, VOLUME, VOLU
                       WALL_CONDUCTANCE, WALL_TEMPERATURE, chamber_rates)
 from .circuit import chamber_own_partials
 from .connectors import FANNO_DIFFERENTIAL
-from .fanno import table_value_and_slope
+from .fanno import table_cubic, table_interval_from
 from .pipe import (fanno_differential_rate, fanno_laminar_flow, fanno_laminar_gradient,
                    fanno_oriented_gradient, fanno_turbulent_flow, fanno_turbulent_gradient)
 from .steppers import ROS2_GAMMA, interpolate_inputs_into
@@ -97,12 +97,15 @@ def _pressures(x, inputs, values, work):
 
 
 @njit(cache=True, _nrt=False)
-def _table_lookups(knots, coefficients, work):
+def _table_lookups(knots, coefficients, work, intervals):
     """The flow table of each lane at its ``s`` (``work`` row 4): value and slope into rows
-    5 and 6 (a scalar loop: each lane's table is its own)."""
+    5 and 6 (a scalar loop: each lane's table is its own), each lane's interval tried
+    from its last (``intervals``, kept from call to call: ``s`` moves little in a step,
+    measured: the batch of 256 on two cores 7438 -> 9187 airspring-s/s)."""
     for lane in range(work.shape[1]):
-        work[5, lane], work[6, lane] = table_value_and_slope(knots[lane], coefficients[lane],
-                                                             work[4, lane])
+        i, t = table_interval_from(knots[lane], work[4, lane], intervals[lane])
+        intervals[lane] = i
+        work[5, lane], work[6, lane] = table_cubic(coefficients[lane], i, t)
 
 
 @njit(cache=True, _nrt=False, error_model='numpy', inline='always')
@@ -170,11 +173,11 @@ def _rates(x, values, work, out):
 
 
 @njit(cache=True, _nrt=False)
-def rhs_lanes(x, inputs, values, knots, coefficients, work, out):
-    """``dx/dt`` of every lane into ``out`` (states x lanes), on ``work``
-    (at least 7 x lanes)."""
+def rhs_lanes(x, inputs, values, knots, coefficients, work, intervals, out):
+    """``dx/dt`` of every lane into ``out`` (states x lanes), on ``work`` (at least 7 x
+    lanes) and each lane's last interval of its flow table (``intervals``)."""
     _pressures(x, inputs, values, work)
-    _table_lookups(knots, coefficients, work)
+    _table_lookups(knots, coefficients, work, intervals)
     _rates(x, values, work, out)
 
 
@@ -301,10 +304,11 @@ WORK_ROWS = 16 + 6 * STATES + 2 + STATES * STATES
 
 @njit(cache=True, _nrt=False)
 def step_lanes(t, x, inputs, inputs_next, h, values, knots, coefficients, work,
-               exchanges, out, good):
+               exchanges, intervals, out, good):
     """ROS2's step (:func:`~._method_template.step_ros2`, its W the model's Jacobian) of
     every lane into ``out`` (states x lanes), on ``work``
-    (:data:`WORK_ROWS` x lanes, and ``exchanges``, states x lanes integers);
+    (:data:`WORK_ROWS` x lanes, ``exchanges``, states x lanes integers, and
+    ``intervals``, each lane's last interval of its flow table, kept between steps);
     ``good[lane]`` False where the result is not physical (the scalar step's retry takes
     that lane over)."""
     # The right-hand side's pressures and lookups at (t, x): kept for the Jacobian there.
@@ -322,8 +326,8 @@ def step_lanes(t, x, inputs, inputs_next, h, values, knots, coefficients, work,
         good[lane] = True                       # until its result says otherwise
         interpolate_inputs_into(inputs[:, lane], inputs_next[:, lane], h, delta_t,
                                 u_mid[:, lane])
-    rhs_lanes(x, inputs, values, knots, coefficients, at_start, f0)
-    rhs_lanes(x, u_mid, values, knots, coefficients, scratch, f_t)
+    rhs_lanes(x, inputs, values, knots, coefficients, at_start, intervals, f0)
+    rhs_lanes(x, u_mid, values, knots, coefficients, scratch, intervals, f_t)
     _jacobian(x, values, at_start, w)
     _w_and_first_stage(w, f0, f_t, gamma_h, delta_t, shifted)
     _factor(w, exchanges)
@@ -331,7 +335,7 @@ def step_lanes(t, x, inputs, inputs_next, h, values, knots, coefficients, work,
     for i in range(STATES):
         for lane in range(x.shape[1]):
             shifted[i, lane] = x[i, lane] + h * k1[i, lane]
-    rhs_lanes(shifted, inputs_next, values, knots, coefficients, scratch,
+    rhs_lanes(shifted, inputs_next, values, knots, coefficients, scratch, intervals,
               derivative)
     for i in range(STATES):
         for lane in range(x.shape[1]):
