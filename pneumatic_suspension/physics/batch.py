@@ -10,8 +10,8 @@ in one call into machine code, the instances spread over the cores (numba's
 stepper's bit for bit (``test/test_batch.py``). A step that leaves the
 physical domain is retried for that instance alone, in substeps, exactly as
 the single stepper does. Table 1's airspring (the paper's Fanno differential
-model, other values) is stepped by :meth:`BatchStepper.run` in vector lanes
-instead, blocks of :data:`LANE_BLOCK` instances at once (module :mod:`.lanes`):
+model, other values) is stepped by :meth:`BatchStepper.run` and
+:meth:`BatchStepper.advance` in vector lanes instead, blocks of :data:`LANE_BLOCK` instances at once (module :mod:`.lanes`):
 the same numbers, to round-off (bit for bit here, ``test/test_lanes.py``), at
 twice the speed.
 """
@@ -168,6 +168,39 @@ def share_lanes(block, times, states, inputs, h, stacked, {layout}, floats, inte
 
 
 @njit(parallel=True, cache=True)
+def batch_lanes(t, states, inputs, inputs_next, h, stacked, {layout}, float_size, integer_size,
+                values, knots, coefficients, intervals):
+    # One step of every instance in the lanes: run_lanes's step, the motion given as
+    # batch's, each block's last table intervals kept by the caller.
+    count, n = states.shape
+    blocks, lanes = values.shape[0], values.shape[2]
+    motion = np.empty((2, count, inputs.shape[1]))
+    motion[0], motion[1] = inputs, inputs_next
+    times = np.array([t])
+    history = np.empty((1, count, n))
+    physical = np.empty(count, dtype=np.bool_)
+    reached = np.empty(count, dtype=np.int64)
+    for i in range(count):
+        reached[i] = 1
+    floats, integers = work_arrays(blocks, float_size, integer_size)
+    x, u0, u1, out = (np.empty((blocks, n, lanes)), np.empty((blocks, 2, lanes)),
+                      np.empty((blocks, 2, lanes)), np.empty((blocks, n, lanes)))
+    work = np.empty((blocks, WORK_ROWS, lanes))
+    exchanges = np.empty((blocks, n, lanes), dtype=np.int64)
+    good = np.empty((blocks, lanes), dtype=np.bool_)
+    single, single_out = np.empty((blocks, n + 8)), np.empty((blocks, n + 8))
+    for block in prange(blocks):
+        share_lanes(block, times, states, motion, h, stacked, {layout},
+                    floats[block, :float_size], integers[block, :integer_size], values[block],
+                    knots[block], coefficients[block], x[block], u0[block], u1[block],
+                    out[block], work[block], exchanges[block], intervals[block], good[block],
+                    single[block, :n], single_out[block, :n], history, reached)
+    for i in range(count):
+        physical[i] = reached[i] == 1
+    return history[0], physical
+
+
+@njit(parallel=True, cache=True)
 def run_lanes(times, states, inputs, h, stacked, {layout}, float_size, integer_size, values,
               knots, coefficients):
     count, n, steps = states.shape[0], states.shape[1], inputs.shape[0] - 1
@@ -306,11 +339,14 @@ class BatchStepper:
         order, starts, columns = step_layout(first, self.jacobian)
         self._compiled = compiled_batch((first.kernel, first.kernel_into, first.jacobian_into),
                                         len(self._stacked), compiled_w_size(starts))
-        #: Whether :meth:`run` steps the instances in vector lanes (module :mod:`.lanes`:
-        #: Table 1's airspring), else one at a time.
+        #: Whether :meth:`run` and :meth:`advance` step the instances in vector lanes
+        #: (module :mod:`.lanes`: Table 1's airspring), else one at a time.
         self.lanes = self.jacobian == 'model' and all(fits_lanes(m) for m in self.models)
         self._lane_blocks = (lane_blocks(self._stacked, lane_block_width(
             len(self.models), numba.get_num_threads())) if self.lanes else None)
+        # Each lane's last interval of its flow table, from one advance to the next.
+        self._lane_intervals = (np.zeros(self._lane_blocks[0].shape[::2], dtype=np.int64)
+                                if self.lanes else None)
         # Per instance and input pair, the crushing range its model is valid in [m].
         ranges = np.array([m.crushing_ranges for m in self.models], dtype=float)
         self._lowest, self._highest = ranges[..., 0], ranges[..., 1]
@@ -333,8 +369,14 @@ class BatchStepper:
             raise ValueError(f'inputs of shapes {inputs.shape} and {inputs_next.shape}, '
                              f'expected {expected} (instances x inputs)')
         self._check_inputs(np.stack([inputs, inputs_next]))
-        states, physical = self._compiled.batch(self.t, self.states, inputs, inputs_next, dt,
-                                                *self._step_arguments, numba.get_num_threads())
+        if self.lanes:
+            states, physical = self._compiled.batch_lanes(
+                self.t, self.states, inputs, inputs_next, dt, *self._step_arguments,
+                *self._lane_blocks, self._lane_intervals)
+        else:
+            states, physical = self._compiled.batch(self.t, self.states, inputs, inputs_next,
+                                                    dt, *self._step_arguments,
+                                                    numba.get_num_threads())
         retried = np.flatnonzero(~physical)
         for i in retried:                         # that instance again, as the single stepper
             states[i] = self._single(i, self.states[i], self.t).advance(dt, inputs[i],
@@ -351,8 +393,8 @@ class BatchStepper:
         states after every step, ``steps x instances x states`` (memory: 8 bytes each).
 
         The same steps as :meth:`advance` over the rows of ``inputs``, in one compiled call
-        (bit for bit; in vector lanes for Table 1's airspring, :attr:`lanes`, to round-off:
-        bit for bit on this project's machines): each core steps its instances to the end
+        (bit for bit; in vector lanes for Table 1's airspring, :attr:`lanes`, both to
+        round-off: bit for bit on this project's machines): each core steps its instances to the end
         without waiting for the others. An instance whose step is not physical goes on from there as its single
         stepper (its retry in substeps; if that fails, :class:`~.steppers.StepError`,
         and the batch is left as it was).
