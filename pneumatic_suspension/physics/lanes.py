@@ -6,9 +6,8 @@ with other values) is the common case of a parameter study. Stepped one
 instance at a time (:mod:`.batch`), each ROS2 step costs some 450 ns a core,
 three right-hand sides of 30 ns among them: scalar code, every division and
 square root one at a time. In lanes, 4 wide (AVX2's registers, which LLVM picks
-on this CPU): a step 163 ns a lane in a loop, ~210 ns in the batch's run with its
-inputs and history (measured, 64 lanes; the batch of 256 on two cores 8048
-airspring-s/s beside 4179 one at a time). Here the instances are the lanes of a structure of
+on this CPU): the batch of 256 on two cores 8753 airspring-s/s beside 4179 one at
+a time (``bench/bench_scale.py``, README). Here the instances are the lanes of a structure of
 arrays (a state's component ``x[j, lane]``), each part of the step a loop over
 the lanes that LLVM vectorises (numba's ``error_model='numpy'``, which drops
 the division-by-zero branches that keep it from vectorising anything). The
