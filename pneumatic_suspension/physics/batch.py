@@ -168,41 +168,10 @@ def share_lanes(block, times, states, inputs, h, stacked, {layout}, floats, inte
 
 
 @njit(parallel=True, cache=True)
-def batch_lanes(t, states, inputs, inputs_next, h, stacked, {layout}, float_size, integer_size,
-                values, knots, coefficients, intervals):
-    # One step of every instance in the lanes: run_lanes's step, the motion given as
-    # batch's, each block's last table intervals kept by the caller.
-    count, n = states.shape
-    blocks, lanes = values.shape[0], values.shape[2]
-    motion = np.empty((2, count, inputs.shape[1]))
-    motion[0], motion[1] = inputs, inputs_next
-    times = np.array([t])
-    history = np.empty((1, count, n))
-    physical = np.empty(count, dtype=np.bool_)
-    reached = np.empty(count, dtype=np.int64)
-    for i in range(count):
-        reached[i] = 1
-    floats, integers = work_arrays(blocks, float_size, integer_size)
-    x, u0, u1, out = (np.empty((blocks, n, lanes)), np.empty((blocks, 2, lanes)),
-                      np.empty((blocks, 2, lanes)), np.empty((blocks, n, lanes)))
-    work = np.empty((blocks, WORK_ROWS, lanes))
-    exchanges = np.empty((blocks, n, lanes), dtype=np.int64)
-    good = np.empty((blocks, lanes), dtype=np.bool_)
-    single, single_out = np.empty((blocks, n + 8)), np.empty((blocks, n + 8))
-    for block in prange(blocks):
-        share_lanes(block, times, states, motion, h, stacked, {layout},
-                    floats[block, :float_size], integers[block, :integer_size], values[block],
-                    knots[block], coefficients[block], x[block], u0[block], u1[block],
-                    out[block], work[block], exchanges[block], intervals[block], good[block],
-                    single[block, :n], single_out[block, :n], history, reached)
-    for i in range(count):
-        physical[i] = reached[i] == 1
-    return history[0], physical
-
-
-@njit(parallel=True, cache=True)
 def run_lanes(times, states, inputs, h, stacked, {layout}, float_size, integer_size, values,
-              knots, coefficients):
+              knots, coefficients, intervals):
+    # run's steps in the lanes, blocks of them spread over the threads; ``intervals``: each
+    # lane's last interval of its flow table, kept by the caller from call to call.
     count, n, steps = states.shape[0], states.shape[1], inputs.shape[0] - 1
     blocks, lanes = values.shape[0], values.shape[2]
     history = np.empty((steps, count, n))
@@ -214,7 +183,6 @@ def run_lanes(times, states, inputs, h, stacked, {layout}, float_size, integer_s
                       np.empty((blocks, 2, lanes)), np.empty((blocks, n, lanes)))
     work = np.empty((blocks, WORK_ROWS, lanes))
     exchanges = np.empty((blocks, n, lanes), dtype=np.int64)
-    intervals = np.zeros((blocks, lanes), dtype=np.int64)
     good = np.empty((blocks, lanes), dtype=np.bool_)
     single, single_out = np.empty((blocks, n + 8)), np.empty((blocks, n + 8))
     for block in prange(blocks):
@@ -344,7 +312,7 @@ class BatchStepper:
         self.lanes = self.jacobian == 'model' and all(fits_lanes(m) for m in self.models)
         self._lane_blocks = (lane_blocks(self._stacked, lane_block_width(
             len(self.models), numba.get_num_threads())) if self.lanes else None)
-        # Each lane's last interval of its flow table, from one advance to the next.
+        # Each lane's last interval of its flow table, from one call to the next.
         self._lane_intervals = (np.zeros(self._lane_blocks[0].shape[::2], dtype=np.int64)
                                 if self.lanes else None)
         # Per instance and input pair, the crushing range its model is valid in [m].
@@ -369,10 +337,11 @@ class BatchStepper:
             raise ValueError(f'inputs of shapes {inputs.shape} and {inputs_next.shape}, '
                              f'expected {expected} (instances x inputs)')
         self._check_inputs(np.stack([inputs, inputs_next]))
-        if self.lanes:
-            states, physical = self._compiled.batch_lanes(
-                self.t, self.states, inputs, inputs_next, dt, *self._step_arguments,
-                *self._lane_blocks, self._lane_intervals)
+        if self.lanes:                            # run's lanes, for one step
+            history, reached = self._compiled.run_lanes(
+                np.array([self.t]), self.states, np.stack([inputs, inputs_next]), dt,
+                *self._step_arguments, *self._lane_blocks, self._lane_intervals)
+            states, physical = history[0], reached == 1
         else:
             states, physical = self._compiled.batch(self.t, self.states, inputs, inputs_next,
                                                     dt, *self._step_arguments,
@@ -421,7 +390,8 @@ class BatchStepper:
         if self.lanes:
             history, reached = self._compiled.run_lanes(times, self.states, inputs, dt,
                                                         *self._step_arguments,
-                                                        *self._lane_blocks)
+                                                        *self._lane_blocks,
+                                                        self._lane_intervals)
         else:
             history, reached = self._compiled.run(times, self.states, inputs, dt,
                                                   *self._step_arguments,
