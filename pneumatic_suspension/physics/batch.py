@@ -11,9 +11,9 @@ stepper's bit for bit (``test/test_batch.py``). A step that leaves the
 physical domain is retried for that instance alone, in substeps, exactly as
 the single stepper does. Table 1's airspring (the paper's Fanno differential
 model, other values) is stepped by :meth:`BatchStepper.run` and
-:meth:`BatchStepper.advance` in vector lanes instead, blocks of :data:`LANE_BLOCK` instances at once (module :mod:`.lanes`):
-the same numbers, to round-off (bit for bit here, ``test/test_lanes.py``), at
-twice the speed.
+:meth:`BatchStepper.advance` in vector lanes instead, blocks of up to
+:data:`LANE_BLOCK` instances at once (module :mod:`.lanes`): the same numbers,
+to round-off (bit for bit here, ``test/test_lanes.py``), at twice the speed.
 """
 from functools import lru_cache
 import math
@@ -363,8 +363,9 @@ class BatchStepper:
 
         The same steps as :meth:`advance` over the rows of ``inputs``, in one compiled call
         (bit for bit; in vector lanes for Table 1's airspring, :attr:`lanes`, both to
-        round-off: bit for bit on this project's machines): each core steps its instances to the end
-        without waiting for the others. An instance whose step is not physical goes on from there as its single
+        round-off: bit for bit on this project's machines): each core steps its
+        instances to the end without waiting for the others. An instance whose step is
+        not physical goes on from there as its single
         stepper (its retry in substeps; if that fails, :class:`~.steppers.StepError`,
         and the batch is left as it was).
         """

@@ -5,27 +5,28 @@ Fanno differential pipe between them: ``load_model(model='fanno_differential')``
 with other values) is the common case of a parameter study. Stepped one
 instance at a time (:mod:`.batch`), each ROS2 step costs some 450 ns a core,
 three right-hand sides of 30 ns among them: scalar code, every division and
-square root one at a time. In lanes, 4 wide (AVX2's registers, which LLVM picks
-on this CPU): the batch of 256 on two cores 8753 airspring-s/s beside 4179 one at
-a time (``bench/bench_scale.py``, README). Here the instances are the lanes of a structure of
+square root one at a time. Here the instances are the lanes of a structure of
 arrays (a state's component ``x[j, lane]``), each part of the step a loop over
 the lanes that LLVM vectorises (numba's ``error_model='numpy'``, which drops
-the division-by-zero branches that keep it from vectorising anything). The
-loops call the package's own kernels (inlined: :func:`~.pipe.fanno_laminar_flow`,
-:func:`~.pipe.fanno_turbulent_flow`, :func:`~.chamber.chamber_rates`, ...): the
-laws are theirs. Two things do not vectorise and are taken out of the loops:
-the Fanno table's lookup (each lane's table is its own pipe's, a gather, which
-LLVM does not emit for every CPU; a scalar loop of its own), and the laminar or
-turbulent branch (both laws evaluated, one taken).
+the division-by-zero branches that keep it from vectorising anything; 4 lanes
+wide, AVX2's registers, on this CPU). The loops call the package's own kernels
+(inlined: :func:`~.pipe.fanno_laminar_flow`, :func:`~.pipe.fanno_turbulent_flow`,
+:func:`~.chamber.chamber_rates`, ...): the laws are theirs. What does not
+vectorise is taken out of the loops or made a select: the Fanno table's lookup
+(each lane's table is its own pipe's, a gather, which LLVM does not emit for
+every CPU: a scalar loop of its own, each lane's search started from its last
+interval), the laminar or turbulent branch (both laws evaluated, one taken) and
+W's row exchanges. The batch of 256 on two cores: 8753 airspring-s/s beside
+4179 one at a time (``bench/bench_scale.py``, README).
 
 The step is ROS2 as :mod:`._method_template` writes it, with the same
 Jacobian (:mod:`.unrolled`'s for this topology: the pipe's exact partials, the
-chambers' own, the chain rule through the inflows) and W's LU without row
-exchanges. Partial pivoting exchanges no row when each pivot is the largest of
-its column below it; then the two are the same operations. A lane whose W would
-exchange rows, or whose step is not physical, is stepped again by the scalar
-step (:func:`~.steppers.compiled_methods`'), so every lane's result is the
-single stepper's to round-off (``test/test_lanes.py``).
+chambers' own, the chain rule through the inflows) and W's LU with partial
+pivoting (the same exchanges, by selects), so every lane's result is the single
+stepper's to round-off: bit for bit on this project's machines
+(``test/test_lanes.py``, ``test/test_batch.py``). A lane whose step is not
+physical is flagged; the batch steps it again by the scalar step, and then by
+its single stepper's retries.
 """
 import math
 
