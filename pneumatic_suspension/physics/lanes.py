@@ -50,6 +50,15 @@ FIELDS = ('bellow_volume', 'bellow_volume_gradient', 'bellow_wall_conductance',
           'bellow_wall_temperature', 'tank_volume', 'tank_wall_conductance',
           'tank_wall_temperature', 'pipe_area', 'pipe_laminar', 'pipe_distributed',
           'pipe_exit_loss', 'pipe_delay', 'gas_constant', 'cp', 'cv', 'pipe_gas_constant')
+(BELLOW_VOLUME, BELLOW_GRADIENT, BELLOW_CONDUCTANCE, BELLOW_WALL_T, TANK_VOLUME,
+ TANK_CONDUCTANCE, TANK_WALL_T, AREA, LAMINAR, DISTRIBUTED, EXIT_LOSS, DELAY, R_GAS, CP, CV,
+ R_PIPE) = range(len(FIELDS))
+#: Rows of a right-hand side's work (:func:`_pressures`, :func:`_table_lookups`): the
+#: bellow's and the tank's pressures [Pa], the bellow's volume [m^3] and its rate [m^3/s],
+#: the pipe's ``s = sqrt(dp / p_up)`` [-], the flow table's value and slope there.
+P_BELLOW, P_TANK, V_BELLOW, V_RATE, S, PHI, SLOPE = range(7)
+#: The airspring's states: the bellow's and the tank's mass [kg] and temperature [K], the
+#: pipe's flow [kg/s] (its model's state_names).
 STATES = 5
 
 
@@ -79,33 +88,44 @@ def lane_parameters(stacked: tuple) -> tuple:
             np.ascontiguousarray(coefficients[:, 0]))
 
 
+@njit(cache=True, _nrt=False, error_model='numpy', inline='always')
+def _upstream(p_bellow, T_bellow, p_tank, T_tank):
+    """``(forward, p_up, T_up, dp)``: whether the tank (the pipe's port a) is upstream, the
+    upstream air's pressure [Pa] and temperature [K], and the pressure drop [Pa] >= 0
+    (:func:`~.pipe.fanno_algebraic_flow`'s, the same numbers)."""
+    forward = p_tank >= p_bellow
+    if forward:
+        return forward, p_tank, T_tank, p_tank - p_bellow
+    return forward, p_bellow, T_bellow, p_bellow - p_tank
+
+
 @njit(cache=True, _nrt=False, error_model='numpy')
 def _pressures(x, inputs, values, work):
     """Eq. 6 per chamber (the bellow's volume linear in its crushing) and the pipe's
-    ``s = sqrt(dp / p_up)`` into ``work`` rows 0-4: p_bellow, p_tank, V_bellow, dV/dt, s."""
+    ``s = sqrt(dp / p_up)`` into ``work`` (rows :data:`P_BELLOW` to :data:`S`)."""
     for lane in range(x.shape[1]):
-        volume = values[0, lane] - values[1, lane] * inputs[0, lane]
-        R = values[12, lane]
+        volume = values[BELLOW_VOLUME, lane] - values[BELLOW_GRADIENT, lane] * inputs[0, lane]
+        R = values[R_GAS, lane]
         p_bellow = x[0, lane] * R * x[1, lane] / volume
-        p_tank = x[2, lane] * R * x[3, lane] / values[4, lane]
-        forward = p_tank >= p_bellow                 # the pipe's port a: the tank
-        p_up = p_tank if forward else p_bellow
-        drop = p_tank - p_bellow if forward else p_bellow - p_tank
-        work[0, lane], work[1, lane], work[2, lane] = p_bellow, p_tank, volume
-        work[3, lane] = -values[1, lane] * inputs[1, lane]
-        work[4, lane] = math.sqrt(drop / p_up)
+        p_tank = x[2, lane] * R * x[3, lane] / values[TANK_VOLUME, lane]
+        _, p_up, _, drop = _upstream(p_bellow, x[1, lane], p_tank, x[3, lane])
+        work[P_BELLOW, lane], work[P_TANK, lane] = p_bellow, p_tank
+        work[V_BELLOW, lane] = volume
+        work[V_RATE, lane] = -values[BELLOW_GRADIENT, lane] * inputs[1, lane]
+        work[S, lane] = math.sqrt(drop / p_up)
 
 
 @njit(cache=True, _nrt=False)
 def _table_lookups(knots, coefficients, work, intervals):
-    """The flow table of each lane at its ``s`` (``work`` row 4): value and slope into rows
-    5 and 6 (a scalar loop: each lane's table is its own), each lane's interval tried
-    from its last (``intervals``, kept from call to call: ``s`` moves little in a step,
-    measured: the batch of 256 on two cores 7438 -> 9187 airspring-s/s)."""
+    """The flow table of each lane at its ``s`` (``work`` row :data:`S`): value and slope
+    into rows :data:`PHI` and :data:`SLOPE` (a scalar loop: each lane's table is its
+    own), each lane's interval tried from its last (``intervals``, kept from call to
+    call: ``s`` moves little in a step; measured, the batch of 256 on two cores 7438 ->
+    9187 airspring-s/s)."""
     for lane in range(work.shape[1]):
-        i, t = table_interval_from(knots[lane], work[4, lane], intervals[lane])
+        i, t = table_interval_from(knots[lane], work[S, lane], intervals[lane])
         intervals[lane] = i
-        work[5, lane], work[6, lane] = table_cubic(coefficients[lane], i, t)
+        work[PHI, lane], work[SLOPE, lane] = table_cubic(coefficients[lane], i, t)
 
 
 @njit(cache=True, _nrt=False, error_model='numpy', inline='always')
@@ -113,16 +133,14 @@ def _pipe_flow(x, values, work, lane):
     """The Fanno flow from the tank to the bellow and its partials in (p_tank, T_tank,
     p_bellow, T_bellow) (:func:`~.pipe.fanno_algebraic_gradient`, the table looked up
     already), laminar or turbulent without a branch."""
-    p_bellow, p_tank, s = work[0, lane], work[1, lane], work[4, lane]
-    T_bellow, T_tank = x[1, lane], x[3, lane]
-    R, area = values[15, lane], values[7, lane]
-    forward = p_tank >= p_bellow
-    p_up, T_up = (p_tank, T_tank) if forward else (p_bellow, T_bellow)
-    drop = p_tank - p_bellow if forward else p_bellow - p_tank
-    below, q_l, p_l, T_l, dp_l = fanno_laminar_gradient(R, values[8, lane], values[9, lane],
-                                                        values[10, lane], p_up, T_up, drop)
-    q_t, p_t, T_t, dp_t = fanno_turbulent_gradient(R, area, work[5, lane], work[6, lane], s,
-                                                   p_up, T_up)
+    forward, p_up, T_up, drop = _upstream(work[P_BELLOW, lane], x[1, lane],
+                                          work[P_TANK, lane], x[3, lane])
+    R = values[R_PIPE, lane]
+    below, q_l, p_l, T_l, dp_l = fanno_laminar_gradient(
+        R, values[LAMINAR, lane], values[DISTRIBUTED, lane], values[EXIT_LOSS, lane], p_up,
+        T_up, drop)
+    q_t, p_t, T_t, dp_t = fanno_turbulent_gradient(
+        R, values[AREA, lane], work[PHI, lane], work[SLOPE, lane], work[S, lane], p_up, T_up)
     return fanno_oriented_gradient(forward, q_l if below else q_t, p_l if below else p_t,
                                    T_l if below else T_t, dp_l if below else dp_t)
 
@@ -131,15 +149,13 @@ def _pipe_flow(x, values, work, lane):
 def _pipe_flow_only(x, values, work, lane):
     """:func:`_pipe_flow`'s flow alone (:func:`~.pipe.fanno_algebraic_flow`, the same
     number), for the right-hand side."""
-    p_bellow, p_tank, s = work[0, lane], work[1, lane], work[4, lane]
-    forward = p_tank >= p_bellow
-    p_up, T_up = (p_tank, x[3, lane]) if forward else (p_bellow, x[1, lane])
-    drop = p_tank - p_bellow if forward else p_bellow - p_tank
-    R = values[15, lane]
-    below, q_laminar = fanno_laminar_flow(R, values[8, lane], values[9, lane], values[10, lane],
-                                          p_up, T_up, drop)
-    q = q_laminar if below else fanno_turbulent_flow(R, values[7, lane], work[5, lane], p_up,
-                                                     T_up)
+    forward, p_up, T_up, drop = _upstream(work[P_BELLOW, lane], x[1, lane],
+                                          work[P_TANK, lane], x[3, lane])
+    R = values[R_PIPE, lane]
+    below, q_laminar = fanno_laminar_flow(R, values[LAMINAR, lane], values[DISTRIBUTED, lane],
+                                          values[EXIT_LOSS, lane], p_up, T_up, drop)
+    q = q_laminar if below else fanno_turbulent_flow(R, values[AREA, lane], work[PHI, lane],
+                                                     p_up, T_up)
     return q if forward else -q
 
 
@@ -148,7 +164,7 @@ def _inflows(x, values, lane):
     """The pipe's flow q (its state) into the bellow, from the tank, with the enthalpy of
     the chamber it leaves (:func:`~.circuit.transfer`): the bellow's and the tank's
     ``(mass, enthalpy)`` inflows."""
-    q, cp = x[4, lane], values[13, lane]
+    q, cp = x[4, lane], values[CP, lane]
     enthalpy = q * cp * (x[3, lane] if q >= 0.0 else x[1, lane])
     return 0.0 + q, 0.0 + enthalpy, 0.0 - q, 0.0 - enthalpy
 
@@ -160,16 +176,17 @@ def _rates(x, values, work, out):
     Two loops, not one: LLVM vectorised neither half joined in one loop (measured)."""
     for lane in range(x.shape[1]):
         q_fanno = _pipe_flow_only(x, values, work, lane)
-        out[4, lane] = fanno_differential_rate(values[11, lane], q_fanno, x[4, lane])
+        out[4, lane] = fanno_differential_rate(values[DELAY, lane], q_fanno, x[4, lane])
         m_bellow, e_bellow, _, _ = _inflows(x, values, lane)
+        heat = values[BELLOW_CONDUCTANCE, lane] * (values[BELLOW_WALL_T, lane] - x[1, lane])
         out[0, lane], out[1, lane] = chamber_rates(
-            values[14, lane], x[0, lane], x[1, lane], work[0, lane], work[3, lane], m_bellow,
-            e_bellow, values[2, lane] * (values[3, lane] - x[1, lane]))
+            values[CV, lane], x[0, lane], x[1, lane], work[P_BELLOW, lane], work[V_RATE, lane],
+            m_bellow, e_bellow, heat)
     for lane in range(x.shape[1]):
         _, _, m_tank, e_tank = _inflows(x, values, lane)
         out[2, lane], out[3, lane] = chamber_rates(
-            values[14, lane], x[2, lane], x[3, lane], work[1, lane], 0.0, m_tank, e_tank,
-            values[5, lane] * (values[6, lane] - x[3, lane]))
+            values[CV, lane], x[2, lane], x[3, lane], work[P_TANK, lane], 0.0, m_tank, e_tank,
+            values[TANK_CONDUCTANCE, lane] * (values[TANK_WALL_T, lane] - x[3, lane]))
 
 
 @njit(cache=True, _nrt=False)
@@ -194,11 +211,11 @@ def _jacobian(x, values, work, jacobian):
             for lane in range(lanes):
                 jacobian[row, column, lane] = 0.0
     for lane in range(lanes):
-        R, delay = values[12, lane], values[11, lane]
+        R, delay = values[R_GAS, lane], values[DELAY, lane]
         q_fanno, d_pa, d_Ta, d_pb, d_Tb = _pipe_flow(x, values, work, lane)
         gain = 2.0 * delay * abs(q_fanno)                      # Eq. 17 in q_fanno
         # p = M R T / V (Eq. 6): the pressures' partials in each chamber's M and T.
-        volume_bellow, volume_tank = work[2, lane], values[4, lane]
+        volume_bellow, volume_tank = work[V_BELLOW, lane], values[TANK_VOLUME, lane]
         jacobian[4, 2, lane] = gain * d_pa * (R * x[3, lane] / volume_tank)
         jacobian[4, 3, lane] = gain * d_pa * (R * x[2, lane] / volume_tank) + gain * d_Ta
         jacobian[4, 0, lane] = gain * d_pb * (R * x[1, lane] / volume_bellow)
@@ -206,11 +223,12 @@ def _jacobian(x, values, work, jacobian):
         jacobian[4, 4, lane] = -2.0 * delay * abs(x[4, lane])
     for lane in range(lanes):
         m_in, e_in, _, _ = _inflows(x, values, lane)
-        _chamber_rows(x, values, lane, 0, 1.0, work[2, lane], work[3, lane], m_in, e_in,
-                      jacobian)
+        _chamber_rows(x, values, lane, 0, 1.0, work[V_BELLOW, lane], work[V_RATE, lane], m_in,
+                      e_in, jacobian)
     for lane in range(lanes):
         _, _, m_in, e_in = _inflows(x, values, lane)
-        _chamber_rows(x, values, lane, 1, -1.0, values[4, lane], 0.0, m_in, e_in, jacobian)
+        _chamber_rows(x, values, lane, 1, -1.0, values[TANK_VOLUME, lane], 0.0, m_in, e_in,
+                      jacobian)
 
 
 @njit(cache=True, _nrt=False, error_model='numpy', inline='always')
@@ -219,21 +237,23 @@ def _chamber_rows(x, values, lane, chamber, sign, volume, volume_rate, m_in, e_i
     tank, -1): Eqs. 4-5 through the flow's inflow and the enthalpy it carries, that of
     the chamber it leaves (it moves with the flow, column 4, and with that chamber's
     temperature, column 3 from the tank, else 1), then the chamber's own partials."""
-    cp, cv, q = values[13, lane], values[14, lane], x[4, lane]
+    cp, cv, q = values[CP, lane], values[CV, lane], x[4, lane]
     mass, temperature = x[2 * chamber, lane], x[2 * chamber + 1, lane]
     upstream_T = x[3, lane] if q >= 0.0 else x[1, lane]
     d_h_flow = cp * upstream_T * 1.0
     d_h_tank_T = cp * upstream_T * 0.0 + (cp * q if q >= 0.0 else 0.0)
     d_h_bellow_T = cp * upstream_T * 0.0 + (0.0 if q >= 0.0 else cp * q)
     per_heat_capacity, cv_temperature = 1.0 / (mass * cv), cv * temperature
-    rows, wall = 2 * chamber, 2 + 3 * chamber
+    rows = 2 * chamber
+    conductance = values[BELLOW_CONDUCTANCE if chamber == 0 else TANK_CONDUCTANCE, lane]
+    wall_temperature = values[BELLOW_WALL_T if chamber == 0 else TANK_WALL_T, lane]
     jacobian[rows, 4, lane] = sign
     jacobian[rows + 1, 4, lane] = (sign * d_h_flow - cv_temperature * sign) * per_heat_capacity
     jacobian[rows + 1, 3, lane] = (sign * d_h_tank_T) * per_heat_capacity
     jacobian[rows + 1, 1, lane] = (sign * d_h_bellow_T) * per_heat_capacity
     d_mass_own, d_temperature_own = chamber_own_partials(
-        values[wall, lane], values[wall + 1, lane], values[12, lane], cv, mass, temperature,
-        volume, volume_rate, m_in, e_in)
+        conductance, wall_temperature, values[R_GAS, lane], cv, mass, temperature, volume,
+        volume_rate, m_in, e_in)
     jacobian[rows + 1, rows, lane] += d_mass_own
     jacobian[rows + 1, rows + 1, lane] += d_temperature_own
 
