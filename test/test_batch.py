@@ -23,17 +23,20 @@ def test_a_batch_equals_its_instances_stepped_one_at_a_time():
     models = [load_model(model='fanno_differential',
                          overrides={'pipe.length_m': L, 'tank.volume_m3': V}) for L, V in values]
     signals = [Sine(0.005 * (k + 1), 1.0 + 3.0 * k) for k in range(len(models))]
-    batch = BatchStepper(models)
-    # The single stepper's steps bit for bit, with its default Jacobian, the circuit's own.
-    assert batch.jacobian == 'model'
+    batch, in_lanes = BatchStepper(models, lanes=False), BatchStepper(models)
+    # The single stepper's steps bit for bit, with its default Jacobian, the circuit's own;
+    # in lanes, to the single stepper's difference for f_t (test_lanes.py).
+    assert batch.jacobian == 'model' and not batch.lanes and in_lanes.lanes
     singles = [FixedStepStepper(m, m.initial_state((0.0, 0.0))) for m in models]
     for k in range(300):
         now, later = _inputs(signals, k * 1e-3), _inputs(signals, (k + 1) * 1e-3)
         batch.advance(1e-3, now, later)
+        in_lanes.advance(1e-3, now, later)
         for i, single in enumerate(singles):
             single.advance(1e-3, now[i], later[i])
     expected = np.array([single.x for single in singles])
     np.testing.assert_array_equal(batch.states, expected)
+    np.testing.assert_allclose(in_lanes.states, expected, rtol=1e-7, atol=0.0)
     # Different instances, different answers: the batch did not step one six times.
     assert len({round(float(x[0]), 9) for x in batch.states}) == len(models)
     assert batch.t == pytest.approx(0.3) and batch.steps == 300 and batch.substepped == 0
@@ -93,11 +96,14 @@ def test_a_run_makes_the_steps_of_advance_in_one_call_retries_included():
     expected = np.array([stepped.advance(5e-3, table[k], table[k + 1]).copy()
                          for k in range(40)])
     history = run.run(5e-3, table)
-    assert run.lanes                                 # run in vector lanes, advance not
+    assert run.lanes and stepped.lanes               # both in vector lanes
     assert stepped.substepped == 1                   # the case is the one it says
-    np.testing.assert_array_equal(history, expected)
+    # The others bit for bit; the one retried goes on as its single stepper in run, back
+    # to the lanes in advance: the two agree to the single stepper's f_t difference.
+    np.testing.assert_array_equal(history[:, [0, 2]], expected[:, [0, 2]])
+    np.testing.assert_array_equal(history[0, 1], expected[0, 1])
+    np.testing.assert_allclose(history[:, 1], expected[:, 1], rtol=1e-7, atol=0.0)
     assert (run.t, run.steps, run.substepped) == (stepped.t, stepped.steps, 1)
-    np.testing.assert_array_equal(run.states, stepped.states)
 
 
 @kernel

@@ -1,13 +1,12 @@
 """Table 1's airspring in vector lanes (physics/lanes.py): the scalar kernels' and steps'
 numbers, many instances at once."""
 import numpy as np
-import pytest
 
 from pneumatic_suspension.circuit_config import load_circuit
 from pneumatic_suspension.config import find_config_file, load_model
 from pneumatic_suspension.physics import lanes
 from pneumatic_suspension.physics.batch import BatchStepper, _stacked
-from pneumatic_suspension.physics.steppers import FixedStepStepper
+from pneumatic_suspension.physics.steppers import FixedStepStepper, interpolate_inputs
 
 LANES = 24
 
@@ -44,42 +43,100 @@ def test_only_table_1_s_airspring_takes_the_lanes():
     assert not BatchStepper([load_model(model='fanno_algebraic')] * 2).lanes
 
 
+def _kernels(model, x, inputs):
+    """The model's own right-hand side and Jacobian at ``x``, ``inputs`` (its scalar
+    kernels, those the single stepper calls)."""
+    rate, partials = np.empty(5), np.empty((5, 5))
+    model.kernel_into(0.0, x.copy(), inputs.copy(), model.parameters,
+                      np.empty(model.scratch_size), rate)
+    floats, integers = model.jacobian_work(5)
+    model.jacobian_into(0.0, x.copy(), inputs.copy(), model.parameters, np.arange(5), partials,
+                        np.empty(floats), np.empty(integers, dtype=np.int64))
+    return rate, partials
+
+
 def test_the_lanes_right_hand_side_and_jacobian_are_the_scalar_kernels():
     models = _airsprings()
     values, knots, coefficients = lanes.lane_parameters(_stacked(models))
-    work, out = np.empty((lanes.WORK_ROWS, LANES)), np.empty((5, LANES))
+    work, out, at_start = np.empty((lanes.WORK_ROWS, LANES)), np.empty((5, LANES)), np.empty(
+        (5, LANES))
     jacobian = np.empty((5, 5, LANES))
     rng = np.random.default_rng(11)
     for _ in range(4):
         x, inputs = _states_and_inputs(models, rng)
-        lanes.rhs_lanes(x, inputs, values, knots, coefficients, work,
-                        np.zeros(LANES, dtype=np.int64), out)
-        lanes._jacobian(x, values, work, jacobian)      # at the right-hand side's pressures
+        intervals = np.zeros(LANES, dtype=np.int64)
+        lanes.rhs_lanes(x, inputs, values, knots, coefficients, work, intervals, out)
+        lanes._rates_and_jacobian(x, values, work, at_start, jacobian)   # at those pressures
         for lane, model in enumerate(models):
-            rate, partials = np.empty(5), np.empty((5, 5))
-            model.kernel_into(0.0, x[:, lane].copy(), inputs[:, lane].copy(), model.parameters,
-                              np.empty(model.scratch_size), rate)
-            floats, integers = model.jacobian_work(5)
-            model.jacobian_into(0.0, x[:, lane].copy(), inputs[:, lane].copy(),
-                                model.parameters, np.arange(5), partials, np.empty(floats),
-                                np.empty(integers, dtype=np.int64))
+            rate, partials = _kernels(model, x[:, lane], inputs[:, lane])
             np.testing.assert_allclose(out[:, lane], rate, rtol=1e-14, atol=0.0)
+            np.testing.assert_allclose(at_start[:, lane], rate, rtol=1e-14, atol=0.0)
             np.testing.assert_allclose(jacobian[:, :, lane], partials, rtol=1e-13,
                                        atol=1e-13 * np.abs(partials).max())
 
 
-def test_a_lane_step_is_the_single_stepper_s_step():
-    """Every lane whose step the single stepper takes without substeps: its numbers (the
-    others are flagged, for the scalar step to take over)."""
+def _time_derivative_by_differences(model, x, inputs, inputs_next, h):
+    """``df/dt`` at fixed ``x`` along the step's Hermite motion, by central differences of
+    the model's own right-hand side (1 us apart: their error ~1e-9 of it here)."""
+    delta = 1e-6
+
+    def rate_at(tau):
+        return _kernels(model, x, interpolate_inputs(inputs, inputs_next, h, tau))[0]
+    # The motion is a cubic on [0, h]: extended past 0 by the same cubic.
+    return (rate_at(delta) - rate_at(-delta)) / (2.0 * delta)
+
+
+def _lanes_time_derivative(models, x, inputs, inputs_next, h):
+    """:func:`lanes._time_derivative` of every lane (states x lanes)."""
+    values, knots, coefficients = lanes.lane_parameters(_stacked(models))
+    count = len(models)
+    work, f0 = np.empty((lanes.WORK_ROWS, count)), np.empty((5, count))
+    jacobian, f_t = np.empty((5, 5, count)), np.empty((5, count))
+    lanes.rhs_lanes(x, inputs, values, knots, coefficients, work, np.zeros(count, np.int64), f0)
+    lanes._rates_and_jacobian(x, values, work, f0, jacobian)
+    lanes._time_derivative(x, inputs, inputs_next, h, values, work, jacobian, f_t)
+    return f_t
+
+
+def test_the_lanes_time_derivative_is_the_right_hand_side_s():
+    models = _airsprings()
+    x, inputs = _states_and_inputs(models, np.random.default_rng(15))
+    inputs_next = inputs + np.array([[2e-4], [0.05]])
+    f_t = _lanes_time_derivative(models, x, inputs, inputs_next, 1e-3)
+    for lane, model in enumerate(models):
+        expected = _time_derivative_by_differences(model, x[:, lane], inputs[:, lane],
+                                                   inputs_next[:, lane], 1e-3)
+        np.testing.assert_allclose(f_t[:, lane], expected, rtol=1e-7,
+                                   atol=1e-7 * np.abs(expected).max())
+        assert np.abs(expected[[1, 4]]).min() > 0.0         # rates that do move
+
+
+def _ros2_step(model, x, inputs, inputs_next, h, f_t):
+    """ROS2 (the step :mod:`._method_template` writes) in numpy: the model's Jacobian and
+    the time derivative ``f_t`` given, W solved by LAPACK."""
+    gamma = 1.0 + 1.0 / np.sqrt(2.0)
+    f0, jacobian = _kernels(model, x, inputs)
+    w = np.eye(5) - gamma * h * jacobian
+    k1 = np.linalg.solve(w, f0 + gamma * h * f_t)
+    f1, _ = _kernels(model, x + h * k1, inputs_next)
+    k2 = np.linalg.solve(w, f1 - 2.0 * k1 - gamma * h * f_t)
+    return x + h * (1.5 * k1 + 0.5 * k2)
+
+
+def test_a_lane_step_is_ros2_s_step():
+    """Every lane whose step the single stepper takes without substeps: ROS2's step to
+    round-off (its f_t the lanes' exact one, tested above; W's LU without row exchanges),
+    and the single stepper's to its f_t's difference (~1e-7 of it); the others are flagged,
+    for the scalar step to take over."""
     models = _airsprings()
     values, knots, coefficients = lanes.lane_parameters(_stacked(models))
-    work = np.empty((lanes.WORK_ROWS, LANES))
-    exchanges, out = np.empty((5, LANES), dtype=np.int64), np.empty((5, LANES))
+    work, out = np.empty((lanes.WORK_ROWS, LANES)), np.empty((5, LANES))
     good = np.empty(LANES, dtype=np.bool_)
     x, inputs = _states_and_inputs(models, np.random.default_rng(12))
     inputs_next = inputs + np.array([[2e-4], [0.01]])
+    f_t = _lanes_time_derivative(models, x, inputs, inputs_next, 1e-3)
     lanes.step_lanes(0.0, x, inputs, inputs_next, 1e-3, values, knots, coefficients, work,
-                     exchanges, np.zeros(LANES, dtype=np.int64), out, good)
+                     np.zeros(LANES, dtype=np.int64), out, good)
     compared = 0
     for lane, model in enumerate(models):
         single = FixedStepStepper(model, x[:, lane].copy())
@@ -88,17 +145,35 @@ def test_a_lane_step_is_the_single_stepper_s_step():
             assert not good[lane]
             continue
         assert good[lane]
-        np.testing.assert_allclose(out[:, lane], expected, rtol=1e-12, atol=0.0)
+        ros2 = _ros2_step(model, x[:, lane], inputs[:, lane], inputs_next[:, lane], 1e-3,
+                          f_t[:, lane])
+        np.testing.assert_allclose(out[:, lane], ros2, rtol=1e-13, atol=0.0)
+        # The single stepper's f_t by a difference of 1e-7 h is ~1e-7 off (its truncation,
+        # at these motions' accelerations), the flow after a step ~5e-9.
+        np.testing.assert_allclose(out[:, lane], expected, rtol=2e-8, atol=0.0)
         compared += 1
     assert compared >= LANES - 4
-    assert np.any(exchanges != np.arange(5)[:, None])   # W's rows exchanged in some lane
+
+
+def test_a_lane_whose_pivot_is_small_goes_to_the_scalar_step():
+    """W's LU without exchanges takes pivots of 1/2 at least: a Jacobian whose bellow's
+    temperature row would make W's second pivot 0 flags the lane (and its neighbour is
+    factorised as before)."""
+    jacobian = np.zeros((5, 5, 2))
+    gamma_h = 1e-3
+    jacobian[1, 1] = np.array([0.0, 1.0]) / gamma_h             # W11 = 1 - gamma h J11: 1, 0
+    good = np.ones(2, dtype=np.bool_)
+    lanes._factor(jacobian, gamma_h, good)
+    assert list(good) == [True, False]
+    assert jacobian[1, 1, 0] == 1.0                               # 1 / W11, its pivot
 
 
 def test_a_batch_in_lanes_is_its_instances_stepped_one_at_a_time():
     """A run of 70 instances (a block and a padded one) from states off rest, two of them
     with the tank at 20 times its pressure and the bellow at a twentieth of its air (their
     first step of 5 ms empties the bellow unless substepped): each instance's states, step
-    by step, the single stepper's, the two retried as it retries them."""
+    by step, the single stepper's (to its f_t's difference), the two retried as it retries
+    them."""
     models = _airsprings(70)
     x, _ = _states_and_inputs(models, np.random.default_rng(13))
     x[2, [5, 40]] *= 20.0
@@ -109,12 +184,16 @@ def test_a_batch_in_lanes_is_its_instances_stepped_one_at_a_time():
     motion = np.cumsum(rng.normal(0.0, 2e-4, (31, 70, 2)), axis=0)
     motion[..., 1] = np.gradient(motion[..., 0], 5e-3, axis=0)
     history = batch.run(5e-3, motion)
-    substepped = []
+    substepped, worst = [], []
     for i, model in enumerate(models):
         single = FixedStepStepper(model, x[:, i].copy())
-        expected = [single.advance(5e-3, motion[k, i], motion[k + 1, i]).copy()
-                    for k in range(30)]
-        np.testing.assert_allclose(history[:, i], expected, rtol=1e-12, atol=0.0)
+        expected = np.array([single.advance(5e-3, motion[k, i], motion[k + 1, i]).copy()
+                             for k in range(30)])
+        # Each state to ~1e-8 of its range, the single stepper's f_t by a difference
+        # (~1e-7 of it at these motions' accelerations).
+        ranges = np.abs(expected).max(axis=0)
+        worst.append((np.abs(history[:, i] - expected) / ranges).max())
         if single.substepped:
             substepped.append(i)
     assert substepped == [5, 40] and batch.substepped == 2
+    assert max(worst) < 1e-7, max(worst)       # 2.4e-8 here

@@ -12,8 +12,10 @@ physical domain is retried for that instance alone, in substeps, exactly as
 the single stepper does. Table 1's airspring (the paper's Fanno differential
 model, other values) is stepped by :meth:`BatchStepper.run` and
 :meth:`BatchStepper.advance` in vector lanes instead, blocks of up to
-:data:`LANE_BLOCK` instances at once (module :mod:`.lanes`): the same numbers,
-to round-off (bit for bit here, ``test/test_lanes.py``), at twice the speed.
+:data:`LANE_BLOCK` instances at once (module :mod:`.lanes`), three times as fast:
+ROS2 to round-off with its ``f_t`` exact, where the single stepper takes it by a
+finite difference (the two agree to ~1e-8 of each state's range, the method's own
+error ~1e-4 to 1e-2 of it: ``test/test_lanes.py``).
 """
 from functools import lru_cache
 import math
@@ -22,7 +24,7 @@ from typing import Optional, Sequence
 import numba
 import numpy as np
 
-from ._jit import cached_module, kernel_identity, kernel_name
+from ._jit import cached_module, kernel, kernel_identity, kernel_name
 from .lanes import fits_lanes, lane_parameters
 from .model import Model
 from .steppers import (FixedStepStepper, compiled_methods, compiled_w_size,
@@ -114,9 +116,9 @@ def share_run(first, last, times, states, inputs, h, stacked, {layout}, floats, 
 
 
 @njit(parallel=True, cache=True)
-def run(times, states, inputs, h, stacked, {layout}, float_size, integer_size, threads):
+def run(times, states, inputs, h, stacked, {layout}, float_size, integer_size, threads,
+        history):
     count, steps = states.shape[0], inputs.shape[0] - 1
-    history = np.empty((steps, count, states.shape[1]))
     reached = np.empty(count, dtype=np.int64)
     size = (count + threads - 1) // threads
     floats, integers = work_arrays(threads, float_size, integer_size)
@@ -129,52 +131,55 @@ def run(times, states, inputs, h, stacked, {layout}, float_size, integer_size, t
 
 @njit(cache=True, _nrt=False)
 def share_lanes(block, times, states, inputs, h, stacked, {layout}, floats, integers, values,
-                knots, coefficients, x, u0, u1, out, work, exchanges, intervals, good, single,
+                knots, coefficients, x, u0, u1, out, work, intervals, good, single,
                 single_out, history, reached):
     # One block of instances in the lanes (module lanes), each step at once; a lane whose
     # step is not physical is stepped again by the scalar step, and if that is not
-    # physical either, it stops (reached) and the caller takes over, as in share_run.
-    lanes, count, steps = x.shape[1], states.shape[0], inputs.shape[0] - 1
+    # physical either, it stops (reached) and the caller takes over, as in share_run. The
+    # buffers of a step's start and end (x and out, u0 and u1) trade places after it.
+    lanes, count, steps, n = x.shape[1], states.shape[0], inputs.shape[0] - 1, x.shape[0]
     first = block * lanes
+    used = min(lanes, count - first)          # the last block padded with the last one
     for lane in range(lanes):
-        i = min(first + lane, count - 1)        # the last block padded with the last one
-        for j in range(x.shape[0]):
+        i = min(first + lane, count - 1)
+        for j in range(n):
             x[j, lane] = states[i, j]
+        for j in range(u1.shape[0]):
+            u1[j, lane] = inputs[0, i, j]
     for k in range(steps):
+        u0, u1 = u1, u0                          # the last step's end is this one's start
         for lane in range(lanes):
             i = min(first + lane, count - 1)
-            for j in range(u0.shape[0]):
-                u0[j, lane], u1[j, lane] = inputs[k, i, j], inputs[k + 1, i, j]
-        step_lanes(times[k], x, u0, u1, h, values, knots, coefficients, work, exchanges,
-                   intervals, out, good)
-        for lane in range(min(lanes, count - first)):
+            for j in range(u1.shape[0]):
+                u1[j, lane] = inputs[k + 1, i, j]
+        step_lanes(times[k], x, u0, u1, h, values, knots, coefficients, work, intervals, out,
+                   good)
+        for lane in range(used):
             i = first + lane
-            if reached[i] < steps:                # stopped: the caller takes over
-                continue
-            if not good[lane]:
-                for j in range(x.shape[0]):
+            if not good[lane] and reached[i] == steps:
+                for j in range(n):
                     single[j] = x[j, lane]
-                if not step(times[k], single, inputs[k, i], inputs[k + 1, i], h, {parameters},
-                            {layout}, floats, integers, single_out):
+                if step(times[k], single, inputs[k, i], inputs[k + 1, i], h, {parameters},
+                        {layout}, floats, integers, single_out):
+                    for j in range(n):
+                        out[j, lane] = single_out[j]
+                else:
                     reached[i] = k
-                    continue
-                for j in range(x.shape[0]):
-                    out[j, lane] = single_out[j]
-            for j in range(x.shape[0]):
-                history[k, i, j] = out[j, lane]
-        for j in range(x.shape[0]):
-            for lane in range(lanes):
-                x[j, lane] = out[j, lane]
+        # Every lane's states, a stopped one's too (the caller writes its own over them).
+        for lane in range(used):
+            for j in range(n):
+                history[k, first + lane, j] = out[j, lane]
+        x, out = out, x
 
 
 @njit(parallel=True, cache=True)
 def run_lanes(times, states, inputs, h, stacked, {layout}, float_size, integer_size, values,
-              knots, coefficients, intervals):
+              knots, coefficients, intervals, history):
     # run's steps in the lanes, blocks of them spread over the threads; ``intervals``: each
-    # lane's last interval of its flow table, kept by the caller from call to call.
+    # lane's last interval of its flow table, kept by the caller from call to call. The
+    # history (steps x instances x states) is the caller's too (numpy's, see run).
     count, n, steps = states.shape[0], states.shape[1], inputs.shape[0] - 1
     blocks, lanes = values.shape[0], values.shape[2]
-    history = np.empty((steps, count, n))
     reached = np.empty(count, dtype=np.int64)
     for i in range(count):
         reached[i] = steps
@@ -182,14 +187,13 @@ def run_lanes(times, states, inputs, h, stacked, {layout}, float_size, integer_s
     x, u0, u1, out = (np.empty((blocks, n, lanes)), np.empty((blocks, 2, lanes)),
                       np.empty((blocks, 2, lanes)), np.empty((blocks, n, lanes)))
     work = np.empty((blocks, WORK_ROWS, lanes))
-    exchanges = np.empty((blocks, n, lanes), dtype=np.int64)
     good = np.empty((blocks, lanes), dtype=np.bool_)
     single, single_out = np.empty((blocks, n + 8)), np.empty((blocks, n + 8))
     for block in prange(blocks):
         share_lanes(block, times, states, inputs, h, stacked, {layout},
                     floats[block, :float_size], integers[block, :integer_size], values[block],
                     knots[block], coefficients[block], x[block], u0[block], u1[block],
-                    out[block], work[block], exchanges[block], intervals[block], good[block],
+                    out[block], work[block], intervals[block], good[block],
                     single[block, :n], single_out[block, :n], history, reached)
     return history, reached
 '''
@@ -261,6 +265,11 @@ class BatchStepper:
         Initial states; each model's rest state at zero inputs by default.
     t0 : float
         Initial time, [s].
+    lanes : bool
+        Whether to step Table 1's airsprings in vector lanes where they fit
+        (:mod:`.lanes`: three times as fast, equal to the single stepper to its
+        finite difference of ``f_t``, ~1e-8 of each state's range); False: one at
+        a time, the single stepper's steps bit for bit.
 
     Attributes
     ----------
@@ -269,6 +278,8 @@ class BatchStepper:
         bit (``FixedStepStepper(model, jacobian=...)``), its default: the model's
         own if it has one (``'model'``, W by its blocks), else coloured
         differences (``'sparse'``).
+    lanes : bool
+        Whether :meth:`run` and :meth:`advance` step the instances in vector lanes.
 
     Examples
     --------
@@ -283,7 +294,7 @@ class BatchStepper:
     """
 
     def __init__(self, models: Sequence[Model], states: Optional[np.ndarray] = None,
-                 t0: float = 0.0):
+                 t0: float = 0.0, lanes: bool = True):
         if not models:
             raise ValueError('a batch needs at least one model')
         self.models = tuple(models)
@@ -307,17 +318,22 @@ class BatchStepper:
         order, starts, columns = step_layout(first, self.jacobian)
         self._compiled = compiled_batch((first.kernel, first.kernel_into, first.jacobian_into),
                                         len(self._stacked), compiled_w_size(starts))
-        #: Whether :meth:`run` and :meth:`advance` step the instances in vector lanes
-        #: (module :mod:`.lanes`: Table 1's airspring), else one at a time.
-        self.lanes = self.jacobian == 'model' and all(fits_lanes(m) for m in self.models)
+        self.lanes = lanes and self.jacobian == 'model' and all(fits_lanes(m)
+                                                                for m in self.models)
         self._lane_blocks = (lane_blocks(self._stacked, lane_block_width(
             len(self.models), numba.get_num_threads())) if self.lanes else None)
         # Each lane's last interval of its flow table, from one call to the next.
         self._lane_intervals = (np.zeros(self._lane_blocks[0].shape[::2], dtype=np.int64)
                                 if self.lanes else None)
-        # Per instance and input pair, the crushing range its model is valid in [m].
-        ranges = np.array([m.crushing_ranges for m in self.models], dtype=float)
-        self._lowest, self._highest = ranges[..., 0], ranges[..., 1]
+        # Per instance and input, the range its model takes: a crushing's [m] (each pair's
+        # first), any finite rate [m/s].
+        largest = np.finfo(float).max
+        ranges = np.clip(np.array([m.crushing_ranges for m in self.models], dtype=float),
+                         -largest, largest)
+        low, high = np.full((2, len(self.models), 2 * ranges.shape[1]), largest)
+        low *= -1.0
+        low[:, 0::2], high[:, 0::2] = ranges[..., 0], ranges[..., 1]
+        self._input_low, self._input_high = low.ravel(), high.ravel()
         #: What every compiled call takes after the states and inputs.
         self._step_arguments = (self._stacked, first.positive_states, colours, pattern, order,
                                 starts, columns, *ros2_work_sizes(first, self.jacobian, starts))
@@ -340,7 +356,8 @@ class BatchStepper:
         if self.lanes:                            # run's lanes, for one step
             history, reached = self._compiled.run_lanes(
                 np.array([self.t]), self.states, np.stack([inputs, inputs_next]), dt,
-                *self._step_arguments, *self._lane_blocks, self._lane_intervals)
+                *self._step_arguments, *self._lane_blocks, self._lane_intervals,
+                np.empty((1, *self.states.shape)))
             states, physical = history[0], reached == 1
         else:
             states, physical = self._compiled.batch(self.t, self.states, inputs, inputs_next,
@@ -362,12 +379,11 @@ class BatchStepper:
         states after every step, ``steps x instances x states`` (memory: 8 bytes each).
 
         The same steps as :meth:`advance` over the rows of ``inputs``, in one compiled call
-        (bit for bit; in vector lanes for Table 1's airspring, :attr:`lanes`, both to
-        round-off: bit for bit on this project's machines): each core steps its
+        (bit for bit, in vector lanes or not: :attr:`lanes`): each core steps its
         instances to the end without waiting for the others. An instance whose step is
-        not physical goes on from there as its single
-        stepper (its retry in substeps; if that fails, :class:`~.steppers.StepError`,
-        and the batch is left as it was).
+        not physical goes on from there as its single stepper (its retry in substeps; if
+        that fails, :class:`~.steppers.StepError`, and the batch is left as it was);
+        :meth:`advance` takes it back into the lanes at the next step.
         """
         _check_step(dt)
         shape = np.shape(inputs)                  # checked before any copy is made
@@ -388,15 +404,20 @@ class BatchStepper:
         times[0] = self.t
         for k in range(steps):
             times[k + 1] = times[k] + dt
+        # numpy's memory, not the compiled code's: numpy asks the kernel for huge pages for
+        # a large array, where each of its 4 kB pages would cost a fault when first written
+        # (measured, 128 instances on one core: 133 -> 119 ns a step, with the history
+        # allocated in the compiled call and here).
+        history = np.empty((steps, count, len(self.models[0].state_names)))
         if self.lanes:
             history, reached = self._compiled.run_lanes(times, self.states, inputs, dt,
                                                         *self._step_arguments,
                                                         *self._lane_blocks,
-                                                        self._lane_intervals)
+                                                        self._lane_intervals, history)
         else:
             history, reached = self._compiled.run(times, self.states, inputs, dt,
                                                   *self._step_arguments,
-                                                  numba.get_num_threads())
+                                                  numba.get_num_threads(), history)
         substepped = 0
         for i in np.flatnonzero(reached < steps):
             k = int(reached[i])
@@ -413,11 +434,10 @@ class BatchStepper:
     def _check_inputs(self, inputs: np.ndarray) -> None:
         """:class:`~.model.InputError` in the model's words for the first sample of
         ``inputs`` (steps x instances x inputs) that is not finite or out of its range."""
-        crushing = inputs[..., 0::2]
-        bad = ~np.isfinite(inputs).all(axis=-1) | (
-            (crushing < self._lowest) | (crushing > self._highest)).any(axis=-1)
-        if bad.any():
-            step, i = np.argwhere(bad)[0]
+        step, value = first_bad_sample(inputs.reshape(inputs.shape[0], -1), self._input_low,
+                                       self._input_high)
+        i = value // inputs.shape[2]
+        if step >= 0:
             self.models[i].check_inputs(inputs[step, i])
 
     @property
@@ -428,6 +448,23 @@ class BatchStepper:
         """Instance ``i`` as a single stepper at state ``x``, time ``t`` [s] (its retry,
         StepError)."""
         return FixedStepStepper(self.models[i], x, t0=t, jacobian=self.jacobian)
+
+
+@kernel(nrt=False)
+def first_bad_sample(inputs, low, high):
+    """The step and the index of the first value of ``inputs`` (steps x values) outside
+    ``[low, high]`` (a bound per value; NaN is outside any), or ``(-1, -1)``. A count a
+    step, which LLVM vectorises (the same test in numpy took 4-7 ms of a 25 ms run of 256
+    instances; this 0.24, measured)."""
+    for step in range(inputs.shape[0]):
+        bad = 0
+        for j in range(inputs.shape[1]):
+            bad += not low[j] <= inputs[step, j] <= high[j]
+        if bad:
+            for j in range(inputs.shape[1]):
+                if not low[j] <= inputs[step, j] <= high[j]:
+                    return step, j
+    return -1, -1
 
 
 def _check_step(dt: float) -> None:

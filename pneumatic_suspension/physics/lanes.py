@@ -16,17 +16,27 @@ vectorise is taken out of the loops or made a select: the Fanno table's lookup
 (each lane's table is its own pipe's, a gather, which LLVM does not emit for
 every CPU: a scalar loop of its own, each lane's search started from its last
 interval), the laminar or turbulent branch (both laws evaluated, one taken) and
-W's row exchanges. The batch of 256 on two cores: 8753 airspring-s/s beside
-4179 one at a time (``bench/bench_scale.py``, README).
+W's row exchanges. The batch of 256 on two cores: ~15000 airspring-s/s beside
+~4000 one at a time (``bench/bench_scale.py``, README).
 
 The step is ROS2 as :mod:`._method_template` writes it, with the same
 Jacobian (:mod:`.unrolled`'s for this topology: the pipe's exact partials, the
-chambers' own, the chain rule through the inflows) and W's LU with partial
-pivoting (the same exchanges, by selects), so every lane's result is the single
-stepper's to round-off: bit for bit on this project's machines
-(``test/test_lanes.py``, ``test/test_batch.py``). A lane whose step is not
-physical is flagged; the batch steps it again by the scalar step, and then by
-its single stepper's retries.
+chambers' own, the chain rule through the inflows), but two of its parts
+written for this topology, both to round-off (``test/test_lanes.py``):
+
+* ``f_t``, the right-hand side's derivative in time, exactly
+  (:func:`_time_derivative`), where the scalar step takes it by a forward
+  difference of ``1e-7 h``: one right-hand side of three fewer. That difference
+  is ~1e-7 of ``f_t`` off, so the lanes agree with the single stepper to
+  ~1e-8 of each state's range over a run (its own error at 1 ms is ~1e-4 to
+  1e-2 of it; measured, the two errors against a run at a 16th of the step are
+  the same to 6 digits);
+* W's LU without row exchanges (:func:`_factor`), which partial pivoting makes
+  1.6 times a step here, a select in every lane for each.
+
+A lane whose step is not physical, or whose W has a small pivot, is flagged;
+the batch steps it again by the scalar step, and then by its single stepper's
+retries.
 """
 import math
 
@@ -40,7 +50,7 @@ from .connectors import FANNO_DIFFERENTIAL
 from .fanno import table_cubic, table_interval_from
 from .pipe import (fanno_differential_rate, fanno_laminar_flow, fanno_laminar_gradient,
                    fanno_oriented_gradient, fanno_turbulent_flow, fanno_turbulent_gradient)
-from .steppers import ROS2_GAMMA, interpolate_inputs_into
+from .steppers import ROS2_GAMMA
 
 #: The topology the lanes step: a bellow (chamber 0) and a tank (chamber 1), a Fanno
 #: differential pipe from the tank to the bellow, its flow the fifth state.
@@ -199,12 +209,14 @@ def rhs_lanes(x, inputs, values, knots, coefficients, work, intervals, out):
 
 
 @njit(cache=True, _nrt=False, error_model='numpy')
-def _jacobian(x, values, work, jacobian):
-    """``d(dx/dt)/dx`` of each lane into ``jacobian`` (states x states x lanes), as
-    :mod:`.unrolled` writes :func:`~.circuit.circuit_jacobian_into` for this topology: the
-    pipe's state its flow (d flow / d state = 1), Eq. 17's rate through the Fanno flow's
-    exact partials, the chambers' rows through their inflows and their own partials (the
-    same numbers: ``test/test_lanes.py``). In small loops, which LLVM vectorises."""
+def _rates_and_jacobian(x, values, work, out, jacobian):
+    """:func:`_rates` into ``out`` and ``d(dx/dt)/dx`` into ``jacobian`` (states x states x
+    lanes) at once, each flow computed once for both (``work``: :func:`_pressures`' and
+    :func:`_table_lookups`' rows). The Jacobian is :mod:`.unrolled`'s
+    :func:`~.circuit.circuit_jacobian_into` for this topology: the pipe's state its flow
+    (d flow / d state = 1), Eq. 17's rate through the Fanno flow's exact partials, the
+    chambers' rows through their inflows and their own partials (the same numbers:
+    ``test/test_lanes.py``). In small loops, which LLVM vectorises."""
     lanes = x.shape[1]
     for row in range(STATES):
         for column in range(STATES):
@@ -213,6 +225,7 @@ def _jacobian(x, values, work, jacobian):
     for lane in range(lanes):
         R, delay = values[R_GAS, lane], values[DELAY, lane]
         q_fanno, d_pa, d_Ta, d_pb, d_Tb = _pipe_flow(x, values, work, lane)
+        out[4, lane] = fanno_differential_rate(delay, q_fanno, x[4, lane])
         gain = 2.0 * delay * abs(q_fanno)                      # Eq. 17 in q_fanno
         # p = M R T / V (Eq. 6): the pressures' partials in each chamber's M and T.
         volume_bellow, volume_tank = work[V_BELLOW, lane], values[TANK_VOLUME, lane]
@@ -223,10 +236,17 @@ def _jacobian(x, values, work, jacobian):
         jacobian[4, 4, lane] = -2.0 * delay * abs(x[4, lane])
     for lane in range(lanes):
         m_in, e_in, _, _ = _inflows(x, values, lane)
+        heat = values[BELLOW_CONDUCTANCE, lane] * (values[BELLOW_WALL_T, lane] - x[1, lane])
+        out[0, lane], out[1, lane] = chamber_rates(
+            values[CV, lane], x[0, lane], x[1, lane], work[P_BELLOW, lane], work[V_RATE, lane],
+            m_in, e_in, heat)
         _chamber_rows(x, values, lane, 0, 1.0, work[V_BELLOW, lane], work[V_RATE, lane], m_in,
                       e_in, jacobian)
     for lane in range(lanes):
         _, _, m_in, e_in = _inflows(x, values, lane)
+        out[2, lane], out[3, lane] = chamber_rates(
+            values[CV, lane], x[2, lane], x[3, lane], work[P_TANK, lane], 0.0, m_in, e_in,
+            values[TANK_CONDUCTANCE, lane] * (values[TANK_WALL_T, lane] - x[3, lane]))
         _chamber_rows(x, values, lane, 1, -1.0, values[TANK_VOLUME, lane], 0.0, m_in, e_in,
                       jacobian)
 
@@ -258,79 +278,93 @@ def _chamber_rows(x, values, lane, chamber, sign, volume, volume_rate, m_in, e_i
     jacobian[rows + 1, rows + 1, lane] += d_temperature_own
 
 
-@njit(cache=True, _nrt=False, error_model='numpy')
-def _factor(w, exchanges):
-    """W's LU in place per lane with partial pivoting (:func:`~.steppers._lu_factor_into`:
-    the same operations, its skipped zeros included, the pivots' reciprocals on the
-    diagonal), its row exchanges done by selects, not branches: ``exchanges[k, lane]`` the
-    row exchanged with row k (k itself for none). Each sweep a loop over the lanes."""
-    lanes = w.shape[2]
-    for k in range(STATES):
-        for lane in range(lanes):
-            p, largest = k, abs(w[k, k, lane])
-            for i in range(k + 1, STATES):
-                magnitude = abs(w[i, k, lane])
-                bigger = magnitude > largest
-                p = i if bigger else p
-                largest = magnitude if bigger else largest
-            exchanges[k, lane] = p
-        for i in range(k + 1, STATES):
-            for j in range(STATES):
-                for lane in range(lanes):
-                    exchange = exchanges[k, lane] == i
-                    a, b = w[k, j, lane], w[i, j, lane]
-                    w[k, j, lane] = b if exchange else a
-                    w[i, j, lane] = a if exchange else b
-        for lane in range(lanes):
-            w[k, k, lane] = 1.0 / w[k, k, lane]            # its reciprocal, as the scalar LU
-        for i in range(k + 1, STATES):
-            for lane in range(lanes):
-                w[i, k, lane] *= w[k, k, lane]
-            for j in range(k + 1, STATES):
-                for lane in range(lanes):
-                    w[i, j, lane] -= w[i, k, lane] * w[k, j, lane]
+#: The smallest pivot W's LU takes without exchanging rows (:func:`_factor`); a lane with a
+#: smaller one is stepped by the scalar step, which pivots.
+SMALLEST_PIVOT = 0.5
 
 
 @njit(cache=True, _nrt=False, error_model='numpy')
-def _solve(lu, exchanges, b, y):
-    """``W y = b`` per lane with :func:`_factor`'s LU and row exchanges
-    (:func:`~.steppers._lu_solve_into`), each sweep a loop over the lanes."""
-    lanes = b.shape[1]
-    for i in range(STATES):
-        for lane in range(lanes):
-            y[i, lane] = b[i, lane]
-    for k in range(STATES):
-        for i in range(k + 1, STATES):
-            for lane in range(lanes):
-                exchange = exchanges[k, lane] == i
-                a, c = y[k, lane], y[i, lane]
-                y[k, lane] = c if exchange else a
-                y[i, lane] = a if exchange else c
-    for i in range(STATES):
-        for j in range(i):
-            for lane in range(lanes):
-                y[i, lane] -= lu[i, j, lane] * y[j, lane]
-    for i in range(STATES - 1, -1, -1):
-        for j in range(i + 1, STATES):
-            for lane in range(lanes):
-                y[i, lane] -= lu[i, j, lane] * y[j, lane]
-        for lane in range(lanes):
-            y[i, lane] *= lu[i, i, lane]
+def _factor(w, gamma_h, good):
+    """``W = I - gamma h J`` (``w`` J on entry) and its LU in place, per lane, without row
+    exchanges, the pivots' reciprocals on the diagonal (as :func:`~.steppers._lu_factor_into`
+    stores them); ``good[lane]`` False where a pivot is under :data:`SMALLEST_PIVOT`.
+
+    Written out for this topology's J: the chambers' masses move with the flow alone
+    (rows 0 and 2: W's diagonal 1 and column 4), the bellow's temperature not with the
+    tank's mass nor the tank's with the bellow's, and nothing fills in. W's diagonal is
+    ``1 - gamma h J_ii``, J's diagonal Eq. 17's ``-2 delta |q| <= 0`` and the chambers' own
+    partials (~1/s at these motions, beside ``1 / (gamma h)`` = 590/s at 1 ms): its pivots
+    stay near 1 or above, and the multipliers (the temperatures' rows in the masses, ~3 at
+    1 ms) grow nothing. Partial pivoting, which the scalar LU does, exchanges rows there
+    for the states' units (a kilogram against a kelvin), 1.6 times a step (measured), for
+    the same solution to round-off; here each exchange would cost its selects in every
+    lane (26 of the step's 143 ns, measured)."""
+    for lane in range(w.shape[2]):
+        g = -gamma_h
+        w04, w24 = g * w[0, 4, lane], g * w[2, 4, lane]
+        w10, w11, w13, w14 = (g * w[1, 0, lane], 1.0 + g * w[1, 1, lane], g * w[1, 3, lane],
+                              g * w[1, 4, lane])
+        w31, w32, w33, w34 = (g * w[3, 1, lane], g * w[3, 2, lane], 1.0 + g * w[3, 3, lane],
+                              g * w[3, 4, lane])
+        w40, w41, w42, w43, w44 = (g * w[4, 0, lane], g * w[4, 1, lane], g * w[4, 2, lane],
+                                   g * w[4, 3, lane], 1.0 + g * w[4, 4, lane])
+        # Column 0 (pivot 1): rows 1 and 4, through row 0's column 4.
+        w14 -= w10 * w04
+        w44 -= w40 * w04
+        # Column 1: rows 3 and 4, through row 1's columns 3 and 4.
+        r1 = 1.0 / w11
+        l31, l41 = w31 * r1, w41 * r1
+        w33, w34 = w33 - l31 * w13, w34 - l31 * w14
+        w43, w44 = w43 - l41 * w13, w44 - l41 * w14
+        # Column 2 (pivot 1): rows 3 and 4, through row 2's column 4.
+        w34 -= w32 * w24
+        w44 -= w42 * w24
+        # Column 3: row 4.
+        r3 = 1.0 / w33
+        l43 = w43 * r3
+        w44 -= l43 * w34
+        r4 = 1.0 / w44
+        smallest = min(abs(w11), abs(w33), abs(w44))
+        good[lane] = smallest >= SMALLEST_PIVOT          # False for a NaN too
+        w[0, 0, lane], w[0, 4, lane] = 1.0, w04
+        w[1, 0, lane], w[1, 1, lane], w[1, 3, lane], w[1, 4, lane] = w10, r1, w13, w14
+        w[2, 2, lane], w[2, 4, lane] = 1.0, w24
+        w[3, 1, lane], w[3, 2, lane], w[3, 3, lane], w[3, 4, lane] = l31, w32, r3, w34
+        w[4, 0, lane], w[4, 1, lane], w[4, 2, lane], w[4, 3, lane], w[4, 4, lane] = (
+            w40, l41, w42, l43, r4)
+
+
+@njit(cache=True, _nrt=False, error_model='numpy')
+def _solve(lu, b, y):
+    """``W y = b`` per lane with :func:`_factor`'s LU: forward through L's non-zeros, back
+    through U's, multiplied by the pivots' reciprocals."""
+    for lane in range(b.shape[1]):
+        y0, y2 = b[0, lane], b[2, lane]
+        y1 = b[1, lane] - lu[1, 0, lane] * y0
+        y3 = b[3, lane] - lu[3, 1, lane] * y1 - lu[3, 2, lane] * y2
+        y4 = (b[4, lane] - lu[4, 0, lane] * y0 - lu[4, 1, lane] * y1 - lu[4, 2, lane] * y2
+              - lu[4, 3, lane] * y3)
+        y4 *= lu[4, 4, lane]
+        y3 = (y3 - lu[3, 4, lane] * y4) * lu[3, 3, lane]
+        y2 = y2 - lu[2, 4, lane] * y4
+        y1 = (y1 - lu[1, 3, lane] * y3 - lu[1, 4, lane] * y4) * lu[1, 1, lane]
+        y0 = y0 - lu[0, 4, lane] * y4
+        y[0, lane], y[1, lane], y[2, lane], y[3, lane], y[4, lane] = y0, y1, y2, y3, y4
 
 
 #: Rows of :func:`step_lanes`' work array (its lanes wide).
-WORK_ROWS = 16 + 6 * STATES + 2 + STATES * STATES
+WORK_ROWS = 16 + 6 * STATES + STATES * STATES
 
 
 @njit(cache=True, _nrt=False)
-def step_lanes(t, x, inputs, inputs_next, h, values, knots, coefficients, work,
-               exchanges, intervals, out, good):
-    """ROS2's step (:func:`~._method_template.step_ros2`, its W the model's Jacobian) of
-    every lane into ``out`` (states x lanes), on ``work``
-    (:data:`WORK_ROWS` x lanes, ``exchanges``, states x lanes integers, and
-    ``intervals``, each lane's last interval of its flow table, kept between steps);
-    ``good[lane]`` False where the result is not physical (the scalar step's retry takes
-    that lane over)."""
+def step_lanes(t, x, inputs, inputs_next, h, values, knots, coefficients, work, intervals,
+               out, good):
+    """ROS2's step (:func:`~._method_template.step_ros2`, its W the model's Jacobian, its
+    ``f_t`` exact) of every lane into ``out`` (states x lanes), on ``work``
+    (:data:`WORK_ROWS` x lanes, and ``intervals``, each lane's last interval of its flow
+    table, kept between steps); ``good[lane]`` False where the result is not physical or
+    W's pivots small (the scalar step's retry takes that lane over). ``t`` [s], the scalar
+    step's argument, is not read: the airspring's rates see time through its inputs."""
     # The right-hand side's pressures and lookups at (t, x): kept for the Jacobian there.
     at_start, scratch = work[0:8], work[8:16]
     f0, f_t, shifted = work[16:16 + STATES], work[16 + STATES:16 + 2 * STATES], work[
@@ -338,20 +372,17 @@ def step_lanes(t, x, inputs, inputs_next, h, values, knots, coefficients, work,
     k1, k2, derivative = work[16 + 3 * STATES:16 + 4 * STATES], work[
         16 + 4 * STATES:16 + 5 * STATES], work[16 + 5 * STATES:16 + 6 * STATES]
     at = 16 + 6 * STATES
-    u_mid = work[at:at + 2]
-    w = work[at + 2:at + 2 + STATES * STATES].reshape((STATES, STATES, work.shape[1]))
+    w = work[at:at + STATES * STATES].reshape((STATES, STATES, work.shape[1]))
     gamma_h = ROS2_GAMMA * h
-    delta_t = 1e-7 * h
-    for lane in range(x.shape[1]):
-        good[lane] = True                       # until its result says otherwise
-        interpolate_inputs_into(inputs[:, lane], inputs_next[:, lane], h, delta_t,
-                                u_mid[:, lane])
-    rhs_lanes(x, inputs, values, knots, coefficients, at_start, intervals, f0)
-    rhs_lanes(x, u_mid, values, knots, coefficients, scratch, intervals, f_t)
-    _jacobian(x, values, at_start, w)
-    _w_and_first_stage(w, f0, f_t, gamma_h, delta_t, shifted)
-    _factor(w, exchanges)
-    _solve(w, exchanges, shifted, k1)
+    _pressures(x, inputs, values, at_start)
+    _table_lookups(knots, coefficients, at_start, intervals)
+    _rates_and_jacobian(x, values, at_start, f0, w)
+    _time_derivative(x, inputs, inputs_next, h, values, at_start, w, f_t)
+    for i in range(STATES):
+        for lane in range(x.shape[1]):
+            shifted[i, lane] = f0[i, lane] + gamma_h * f_t[i, lane]
+    _factor(w, gamma_h, good)
+    _solve(w, shifted, k1)
     for i in range(STATES):
         for lane in range(x.shape[1]):
             shifted[i, lane] = x[i, lane] + h * k1[i, lane]
@@ -360,21 +391,37 @@ def step_lanes(t, x, inputs, inputs_next, h, values, knots, coefficients, work,
     for i in range(STATES):
         for lane in range(x.shape[1]):
             shifted[i, lane] = derivative[i, lane] - 2.0 * k1[i, lane] - gamma_h * f_t[i, lane]
-    _solve(w, exchanges, shifted, k2)
+    _solve(w, shifted, k2)
     _update(x, h, k1, k2, out, good)
 
 
 @njit(cache=True, _nrt=False, error_model='numpy')
-def _w_and_first_stage(w, f0, f_t, gamma_h, delta_t, shifted):
-    """``f_t`` by its forward difference, ``W = I - gamma h J`` in place of J
-    (:func:`~._method_template.w_by_model`), and the first stage's ``f0 + gamma h f_t``."""
-    for i in range(STATES):
-        for lane in range(f0.shape[1]):
-            f_t[i, lane] = (f_t[i, lane] - f0[i, lane]) / delta_t
-            shifted[i, lane] = f0[i, lane] + gamma_h * f_t[i, lane]
-            for c in range(STATES):
-                w[i, c, lane] *= -gamma_h
-            w[i, i, lane] += 1.0
+def _time_derivative(x, inputs, inputs_next, h, values, work, jacobian, f_t):
+    """``df/dt`` at fixed state [state units / s^2] of each lane, ROS2's ``f_t``, exactly:
+    time moves the bellow alone, its volume ``V`` at ``dV/dt`` and ``dV/dt`` at ``d2V/dt2``
+    (the Hermite cubic's second derivative at the step's start, the motion
+    :func:`~.steppers.interpolate_inputs` gives the scalar step). Of the rates only two
+    move (the masses' are the flow, the tank's temperature sees the state alone):
+
+    * Eq. 17's, through the Fanno flow's pressure drop: the bellow's pressure at fixed
+      mass moves as ``dp/dt = -p dV/dt / V``, which its mass would move by
+      ``-M dV/dt / V``: ``jacobian[4, 0] (-M dV/dt / V)``;
+    * the bellow's temperature (Eq. 5, ``dT/dt = N / (M c_v)``, ``N`` holding
+      ``-p dV/dt``): ``(p (dV/dt)^2 / V - p d2V/dt2) / (M c_v)``.
+
+    The scalar step takes ``f_t`` by a forward difference of ``1e-7 h``, which rounds
+    to ~1e-7 of it (``test/test_lanes.py``): the steps agree to ~1e-12."""
+    for lane in range(x.shape[1]):
+        gradient = values[BELLOW_GRADIENT, lane]
+        acceleration = (6.0 * (inputs_next[0, lane] - inputs[0, lane]) / h
+                        - 4.0 * inputs[1, lane] - 2.0 * inputs_next[1, lane]) / h
+        volume, volume_rate = work[V_BELLOW, lane], work[V_RATE, lane]
+        volume_acceleration = -gradient * acceleration
+        pressure = work[P_BELLOW, lane]
+        f_t[0, lane], f_t[2, lane], f_t[3, lane] = 0.0, 0.0, 0.0
+        f_t[4, lane] = jacobian[4, 0, lane] * (-x[0, lane] * volume_rate / volume)
+        f_t[1, lane] = ((pressure * volume_rate * volume_rate / volume
+                         - pressure * volume_acceleration) / (x[0, lane] * values[CV, lane]))
 
 
 @njit(cache=True, _nrt=False, error_model='numpy')
