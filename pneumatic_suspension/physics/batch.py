@@ -183,27 +183,29 @@ def run_lanes(times, states, inputs, h, stacked, {layout}, float_size, integer_s
     reached = np.empty(count, dtype=np.int64)
     for i in range(count):
         reached[i] = steps
-    floats, integers = work_arrays(blocks, float_size, integer_size)
-    x, u0, u1, out = (np.empty((blocks, n, lanes)), np.empty((blocks, 2, lanes)),
-                      np.empty((blocks, 2, lanes)), np.empty((blocks, n, lanes)))
-    work = np.empty((blocks, WORK_ROWS, lanes))
-    good = np.empty((blocks, lanes), dtype=np.bool_)
-    single, single_out = np.empty((blocks, n + 8)), np.empty((blocks, n + 8))
     for block in prange(blocks):
-        share_lanes(block, times, states, inputs, h, stacked, {layout},
-                    floats[block, :float_size], integers[block, :integer_size], values[block],
-                    knots[block], coefficients[block], x[block], u0[block], u1[block],
-                    out[block], work[block], intervals[block], good[block],
-                    single[block, :n], single_out[block, :n], history, reached)
+        # Each block's buffers its own allocation, apart from the others' (written every
+        # step: blocks of one array on two threads would share cache lines at their edges).
+        floats, integers = np.empty(float_size), np.empty(integer_size, dtype=np.int64)
+        x, u0, u1, out = (np.empty((n, lanes)), np.empty((2, lanes)), np.empty((2, lanes)),
+                          np.empty((n, lanes)))
+        work, good = np.empty((WORK_ROWS, lanes)), np.empty(lanes, dtype=np.bool_)
+        single, single_out = np.empty(n), np.empty(n)
+        own_intervals = intervals[block].copy()
+        share_lanes(block, times, states, inputs, h, stacked, {layout}, floats, integers,
+                    values[block], knots[block], coefficients[block], x, u0, u1, out, work,
+                    own_intervals, good, single, single_out, history, reached)
+        intervals[block] = own_intervals
     return history, reached
 '''
     return cached_module(source, kernel_identity(*kernels))
 
 
 #: The most instances a block of lanes holds (:func:`lane_blocks`), a thread's share at a
-#: time (measured, 256 instances on one core: blocks of 16 lanes 291 ns a step, 32 235,
-#: 64 209, 128 199).
-LANE_BLOCK = 64
+#: time (measured, 256 instances on one core: blocks of 32 lanes 119 ns a step, 64 104,
+#: 128 99, 256 95; a block of 128 is some 90 kB of work, past L1, but each loop's
+#: overhead is shared by more lanes).
+LANE_BLOCK = 128
 
 
 def lane_block_width(count: int, threads: int) -> int:

@@ -428,9 +428,9 @@ def _time_derivative(x, inputs, inputs_next, h, values, work, jacobian, f_t):
 def _update(x, h, k1, k2, out, good):
     """``x + h (3 k1 + k2) / 2`` and whether it is physical (every value finite, the masses
     and temperatures, the first four states, > 0: :func:`~.model.is_physical`)."""
-    for lane in range(x.shape[1]):
-        for i in range(STATES):
+    for i in range(STATES):
+        lowest = 0.0 if i < 4 else -math.inf          # each value above it, and finite
+        for lane in range(x.shape[1]):
             value = x[i, lane] + h * (1.5 * k1[i, lane] + 0.5 * k2[i, lane])
             out[i, lane] = value
-            if not math.isfinite(value) or (i < 4 and value <= 0.0):
-                good[lane] = False
+            good[lane] &= lowest < value < math.inf     # False for a NaN too
