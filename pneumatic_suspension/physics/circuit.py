@@ -114,14 +114,16 @@ def chamber_own_partials(conductance, wall_temperature, R, cv, mass, temperature
     - p dV/dt`` and ``dT/dt = N / (M c_v)``, ``dN/dM = -R T dV/dt / V``, ``dN/dT = -c_v
     M_in - h A - M R dV/dt / V``. (Eq. 4's ``dM/dt``, the net inflow, moves with neither.)
     """
-    pressure = mass * R * temperature / volume
+    # Two divisions, not five (a division costs some ten multiplications' time).
+    per_volume, per_heat_capacity = 1.0 / volume, 1.0 / (mass * cv)
+    pressure = mass * R * temperature * per_volume
     numerator = (enthalpy_in - cv * temperature * mass_in
                  + conductance * (wall_temperature - temperature)
                  - pressure * volume_rate)
-    per_heat_capacity = 1.0 / (mass * cv)
-    d_numerator_d_mass = -R * temperature * volume_rate / volume
-    d_numerator_d_temperature = -cv * mass_in - conductance - mass * R * volume_rate / volume
-    return ((d_numerator_d_mass - numerator / mass) * per_heat_capacity,
+    d_numerator_d_mass = -R * temperature * volume_rate * per_volume
+    d_numerator_d_temperature = -cv * mass_in - conductance - mass * R * volume_rate * per_volume
+    per_mass = cv * per_heat_capacity
+    return ((d_numerator_d_mass - numerator * per_mass) * per_heat_capacity,
             d_numerator_d_temperature * per_heat_capacity)
 
 

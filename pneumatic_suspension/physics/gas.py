@@ -18,6 +18,7 @@ P_ATMOSPHERIC = 101325.0
 _SUTHERLAND_MU_REF = 1.716e-5   # [Pa s] at _SUTHERLAND_T_REF
 _SUTHERLAND_T_REF = 273.15      # [K]
 _SUTHERLAND_S = 110.4           # [K]
+_PER_SUTHERLAND_T_REF = 1.0 / _SUTHERLAND_T_REF   # [1/K]
 
 
 @dataclass(frozen=True)
@@ -82,7 +83,7 @@ def air_viscosity(temperature: float) -> float:
     >>> round(air_viscosity(293.0) * 1e5, 3)
     1.813
     """
-    ratio = temperature / _SUTHERLAND_T_REF
+    ratio = temperature * _PER_SUTHERLAND_T_REF              # a product, not a division
     return (_SUTHERLAND_MU_REF * ratio * math.sqrt(ratio)
             * (_SUTHERLAND_T_REF + _SUTHERLAND_S) / (temperature + _SUTHERLAND_S))
 
@@ -98,4 +99,6 @@ def air_viscosity_slope(temperature: float) -> float:
     >>> abs(air_viscosity_slope(293.0) / slope - 1.0) < 1e-8
     True
     """
-    return air_viscosity(temperature) * (1.5 / temperature - 1.0 / (temperature + _SUTHERLAND_S))
+    # 1.5 / T - 1 / (T + S) over one denominator: a division, not two.
+    return air_viscosity(temperature) * ((0.5 * temperature + 1.5 * _SUTHERLAND_S)
+                                         / (temperature * (temperature + _SUTHERLAND_S)))

@@ -228,11 +228,11 @@ def _rates_and_jacobian(x, values, work, out, jacobian):
         out[4, lane] = fanno_differential_rate(delay, q_fanno, x[4, lane])
         gain = 2.0 * delay * abs(q_fanno)                      # Eq. 17 in q_fanno
         # p = M R T / V (Eq. 6): the pressures' partials in each chamber's M and T.
-        volume_bellow, volume_tank = work[V_BELLOW, lane], values[TANK_VOLUME, lane]
-        jacobian[4, 2, lane] = gain * d_pa * (R * x[3, lane] / volume_tank)
-        jacobian[4, 3, lane] = gain * d_pa * (R * x[2, lane] / volume_tank) + gain * d_Ta
-        jacobian[4, 0, lane] = gain * d_pb * (R * x[1, lane] / volume_bellow)
-        jacobian[4, 1, lane] = gain * d_pb * (R * x[0, lane] / volume_bellow) + gain * d_Tb
+        per_bellow, per_tank = R / work[V_BELLOW, lane], R / values[TANK_VOLUME, lane]
+        jacobian[4, 2, lane] = gain * d_pa * (x[3, lane] * per_tank)
+        jacobian[4, 3, lane] = gain * d_pa * (x[2, lane] * per_tank) + gain * d_Ta
+        jacobian[4, 0, lane] = gain * d_pb * (x[1, lane] * per_bellow)
+        jacobian[4, 1, lane] = gain * d_pb * (x[0, lane] * per_bellow) + gain * d_Tb
         jacobian[4, 4, lane] = -2.0 * delay * abs(x[4, lane])
     for lane in range(lanes):
         m_in, e_in, _, _ = _inflows(x, values, lane)
@@ -411,10 +411,11 @@ def _time_derivative(x, inputs, inputs_next, h, values, work, jacobian, f_t):
 
     The scalar step takes ``f_t`` by a forward difference of ``1e-7 h``, which rounds
     to ~1e-7 of it (``test/test_lanes.py``): the steps agree to ~1e-12."""
+    per_h = 1.0 / h
     for lane in range(x.shape[1]):
         gradient = values[BELLOW_GRADIENT, lane]
-        acceleration = (6.0 * (inputs_next[0, lane] - inputs[0, lane]) / h
-                        - 4.0 * inputs[1, lane] - 2.0 * inputs_next[1, lane]) / h
+        acceleration = (6.0 * (inputs_next[0, lane] - inputs[0, lane]) * per_h
+                        - 4.0 * inputs[1, lane] - 2.0 * inputs_next[1, lane]) * per_h
         volume, volume_rate = work[V_BELLOW, lane], work[V_RATE, lane]
         volume_acceleration = -gradient * acceleration
         pressure = work[P_BELLOW, lane]

@@ -104,8 +104,8 @@ def transition_pressure_drop(density, viscosity, laminar, distributed, lumped):
     """The pressure drop [Pa] at which friction turns from laminar to turbulent."""
     if distributed == 0.0:
         return math.inf
-    q_t = laminar * viscosity / distributed           # R_lam / K_lambda
-    return (distributed + lumped) * q_t * q_t / density
+    r_laminar = laminar * viscosity                   # q_t = R_lam / K_lambda
+    return (distributed + lumped) * r_laminar * r_laminar / (distributed * distributed * density)
 
 
 @kernel(inline=True)
@@ -257,10 +257,12 @@ def laminar_mass_flow_gradient(pressure_difference, density, viscosity, laminar,
     root = math.sqrt(r_lam * r_lam + 4.0 * lumped * magnitude)
     denominator = r_lam + root
     q = math.copysign(2.0 * magnitude / denominator, pressure_difference)
-    # |q| = 2 m / (r + sqrt(r^2 + 4 K m)), m = |dp| rho, r = laminar mu; q odd in dp.
-    dq_dm = 2.0 / denominator - 2.0 * magnitude / (denominator * denominator) * (
-        2.0 * lumped / root)
-    dq_dr = -2.0 * magnitude / (denominator * denominator) * (1.0 + r_lam / root)
+    # |q| = 2 m / (r + sqrt(r^2 + 4 K m)), m = |dp| rho, r = laminar mu; q odd in dp. The
+    # partials by reciprocals: two divisions, not four.
+    per_denominator, per_root = 1.0 / denominator, 1.0 / root
+    slope = 2.0 * magnitude * per_denominator * per_denominator
+    dq_dm = 2.0 * per_denominator - slope * (2.0 * lumped * per_root)
+    dq_dr = -slope * (1.0 + r_lam * per_root)
     sign = math.copysign(1.0, pressure_difference)
     return (q, dq_dm * density, sign * dq_dm * abs(pressure_difference),
             sign * dq_dr * laminar)
@@ -333,8 +335,9 @@ def fanno_laminar_gradient(gas_constant, laminar, distributed, exit_loss, p_up, 
                                                            distributed, exit_loss)
     q, d_dp, d_rho, d_mu = laminar_mass_flow_gradient(pressure_difference, density, viscosity,
                                                       laminar, exit_loss)
-    d_p = d_rho * density / p_up                               # rho = p / (R T)
-    d_T = -d_rho * density / T_up + d_mu * air_viscosity_slope(T_up)
+    per_RT = 1.0 / (gas_constant * T_up)                        # rho = p / (R T)
+    d_p = d_rho * per_RT
+    d_T = -d_rho * density * (gas_constant * per_RT) + d_mu * air_viscosity_slope(T_up)
     return below, q, d_p, d_T, d_dp
 
 
