@@ -3,7 +3,8 @@
 * Batch: ``--instances`` Table 1 airsprings (Fanno differential pipe, pipe
   lengths from 0.5 to 3 m, each its own 10 mm sine from 0.5 to 10 Hz) stepped
   together by :class:`~pneumatic_suspension.physics.batch.BatchStepper` at
-  1 ms, the whole motion in one call (``run``) and a call a step
+  1 ms, the whole motion in one call (``run``: in vector lanes, and one
+  instance at a time, ``lanes=False``) and a call a step
   (``advance``), beside the same instances each stepped by its own
   ``FixedStepStepper`` in a Python loop: airspring-seconds simulated per wall
   second.
@@ -67,8 +68,8 @@ def bench_batch(count: int, seconds: float, repeats: int) -> dict:
     steps = int(round(seconds / STEP_S))
     table = input_table(signals, steps)
 
-    def batch_run():                              # the whole motion in one call
-        batch = BatchStepper(models)
+    def batch_run(lanes=True):                    # the whole motion in one call
+        batch = BatchStepper(models, lanes=lanes)
         started = time.perf_counter()
         batch.run(STEP_S, table)
         return batch, time.perf_counter() - started
@@ -89,12 +90,14 @@ def bench_batch(count: int, seconds: float, repeats: int) -> dict:
                 single.advance(STEP_S, table[k, i], table[k + 1, i])
         return singles, time.perf_counter() - started
 
-    batch_run(), batch_advance()                  # compile outside the timing
+    batch_run(), batch_run(lanes=False), batch_advance()      # compile outside the timing
     _, batch_wall = best_of(repeats, batch_run)
+    _, one_at_a_time_wall = best_of(repeats, lambda: batch_run(lanes=False))
     _, advance_wall = best_of(repeats, batch_advance)
     _, single_wall = best_of(repeats, single_run)
     return {'instances': count, 'simulated_s': seconds,
             'batch_airspring_s_per_s': count * seconds / batch_wall,
+            'batch_one_at_a_time_airspring_s_per_s': count * seconds / one_at_a_time_wall,
             'batch_advance_airspring_s_per_s': count * seconds / advance_wall,
             'single_loop_airspring_s_per_s': count * (steps // 10) * STEP_S / single_wall}
 
@@ -167,9 +170,11 @@ def main(argv=None) -> int:
           f"numpy {info['numpy']}")
     batch = bench_batch(args.instances, args.seconds, args.repeats)
     print(f'batch of {batch["instances"]} airsprings at 1 ms: '
-          f'{batch["batch_airspring_s_per_s"]:.0f} airspring-s per s in one run, '
-          f'{batch["batch_advance_airspring_s_per_s"]:.0f} a call a step; the same stepped one '
-          f'by one in Python: {batch["single_loop_airspring_s_per_s"]:.0f}', flush=True)
+          f'{batch["batch_airspring_s_per_s"]:.0f} airspring-s per s in one run (vector '
+          f'lanes), {batch["batch_one_at_a_time_airspring_s_per_s"]:.0f} one instance at a '
+          f'time, {batch["batch_advance_airspring_s_per_s"]:.0f} a call a step; the same '
+          f'stepped one by one in Python: {batch["single_loop_airspring_s_per_s"]:.0f}',
+          flush=True)
     train = bench_train(args.repeats)
     from bench_nodes import bench_timers
     node = bench_timers(args.seconds_node, {'config_file': str(find_config_file('train.yaml'))})

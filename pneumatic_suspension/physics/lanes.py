@@ -353,7 +353,7 @@ def _solve(lu, b, y):
 
 
 #: Rows of :func:`step_lanes`' work array (its lanes wide).
-WORK_ROWS = 16 + 6 * STATES + STATES * STATES
+WORK_ROWS = 8 + 4 * STATES + STATES * STATES
 
 
 @njit(cache=True, _nrt=False)
@@ -365,19 +365,21 @@ def step_lanes(t, x, inputs, inputs_next, h, values, knots, coefficients, work, 
     table, kept between steps); ``good[lane]`` False where the result is not physical or
     W's pivots small (the scalar step's retry takes that lane over). ``t`` [s], the scalar
     step's argument, is not read: the airspring's rates see time through its inputs."""
-    # The right-hand side's pressures and lookups at (t, x): kept for the Jacobian there.
-    at_start, scratch = work[0:8], work[8:16]
-    f0, f_t, shifted = work[16:16 + STATES], work[16 + STATES:16 + 2 * STATES], work[
-        16 + 2 * STATES:16 + 3 * STATES]
-    k1, k2, derivative = work[16 + 3 * STATES:16 + 4 * STATES], work[
-        16 + 4 * STATES:16 + 5 * STATES], work[16 + 5 * STATES:16 + 6 * STATES]
-    at = 16 + 6 * STATES
+    # Rows reused once read for the last time (the work's lanes, some 100 kB of a block of
+    # 128 with the values, are past L1 already): the right-hand side's pressures and
+    # lookups at (t, x), kept for the Jacobian there, then the second stage's; f0, then
+    # the second stage's right-hand side; f_t, then k2.
+    rates, f0, f_t, shifted, k1 = (work[0:8], work[8:8 + STATES],
+                                   work[8 + STATES:8 + 2 * STATES],
+                                   work[8 + 2 * STATES:8 + 3 * STATES],
+                                   work[8 + 3 * STATES:8 + 4 * STATES])
+    at = 8 + 4 * STATES
     w = work[at:at + STATES * STATES].reshape((STATES, STATES, work.shape[1]))
     gamma_h = ROS2_GAMMA * h
-    _pressures(x, inputs, values, at_start)
-    _table_lookups(knots, coefficients, at_start, intervals)
-    _rates_and_jacobian(x, values, at_start, f0, w)
-    _time_derivative(x, inputs, inputs_next, h, values, at_start, w, f_t)
+    _pressures(x, inputs, values, rates)
+    _table_lookups(knots, coefficients, rates, intervals)
+    _rates_and_jacobian(x, values, rates, f0, w)
+    _time_derivative(x, inputs, inputs_next, h, values, rates, w, f_t)
     for i in range(STATES):
         for lane in range(x.shape[1]):
             shifted[i, lane] = f0[i, lane] + gamma_h * f_t[i, lane]
@@ -386,8 +388,8 @@ def step_lanes(t, x, inputs, inputs_next, h, values, knots, coefficients, work, 
     for i in range(STATES):
         for lane in range(x.shape[1]):
             shifted[i, lane] = x[i, lane] + h * k1[i, lane]
-    rhs_lanes(shifted, inputs_next, values, knots, coefficients, scratch, intervals,
-              derivative)
+    derivative, k2 = f0, f_t
+    rhs_lanes(shifted, inputs_next, values, knots, coefficients, rates, intervals, derivative)
     for i in range(STATES):
         for lane in range(x.shape[1]):
             shifted[i, lane] = derivative[i, lane] - 2.0 * k1[i, lane] - gamma_h * f_t[i, lane]
