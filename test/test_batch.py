@@ -228,3 +228,26 @@ def test_a_batch_refuses_mixed_topologies_and_wrong_inputs():
         batch.advance(1e-3, np.zeros((3, 2)))
     with pytest.raises(ValueError, match='must be > 0'):
         batch.advance(0.0, np.zeros((2, 2)))
+
+
+def test_a_store_past_the_caches_stores_the_value():
+    """The history's stores (physics/_jit.py): non-temporal, the same values."""
+    from numba import njit
+    from pneumatic_suspension.physics._jit import store_streaming, streaming_fence
+
+    @njit
+    def copy_into(source, target):
+        for i in range(source.shape[0]):
+            for j in range(source.shape[1]):
+                store_streaming(target, (i, j), source[i, j])
+        streaming_fence()
+
+    source, target = np.random.default_rng(3).normal(size=(7, 5)), np.zeros((7, 5))
+    copy_into(source, target)
+    np.testing.assert_array_equal(target, source)
+    assert 'movnti' in next(iter(copy_into.inspect_asm().values())) or not _x86()
+
+
+def _x86():
+    import platform
+    return platform.machine() in ('x86_64', 'AMD64')

@@ -60,7 +60,7 @@ def test_the_lanes_right_hand_side_and_jacobian_are_the_scalar_kernels():
     values, knots, coefficients = lanes.lane_parameters(_stacked(models))
     work, out, at_start = np.empty((lanes.WORK_ROWS, LANES)), np.empty((5, LANES)), np.empty(
         (5, LANES))
-    jacobian = np.empty((5, 5, LANES))
+    jacobian = np.zeros((5, 5, LANES))             # its structural zeros are not written
     rng = np.random.default_rng(11)
     for _ in range(4):
         x, inputs = _states_and_inputs(models, rng)

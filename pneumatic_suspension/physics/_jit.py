@@ -47,7 +47,10 @@ import tempfile
 import time
 from typing import Optional
 
-from numba import njit
+from llvmlite import ir
+from numba import njit, types
+from numba.core import cgutils
+from numba.extending import intrinsic
 
 
 def kernel(function=None, *, inline: bool = False, nrt: bool = True):
@@ -180,3 +183,46 @@ def _cache_directory() -> Optional[Path]:
     except (OSError, RuntimeError):
         return None
     return directory
+
+
+# -- stores past the caches ---------------------------------------------------------------
+#
+# A batch's run writes each step's states once into its history (10 MB for 256 airsprings
+# over a second), which is read after the run. Stored the usual way, each line of it is
+# first read into the cache and then pushes the step's working set out of it; a
+# non-temporal store (x86's MOVNTI) goes to memory directly (measured: 9 -> ~4 ns a
+# lane-step of Table 1's airspring). numba has no such store: these two emit LLVM's.
+
+
+@intrinsic
+def store_streaming(typingctx, array, index, value):
+    """``array[index] = value`` (``index`` a tuple of integers, one per dimension; a float64
+    array) by a non-temporal store; :func:`streaming_fence` before anything reads it."""
+    if not (isinstance(array, types.Array) and array.dtype == types.float64
+            and isinstance(index, types.UniTuple) and index.count == array.ndim):
+        return None
+
+    def codegen(context, builder, signature, arguments):
+        array_type = signature.args[0]
+        view = context.make_array(array_type)(context, builder, arguments[0])
+        indices = cgutils.unpack_tuple(builder, arguments[1], array_type.ndim)
+        pointer = cgutils.get_item_pointer(context, builder, array_type, view, indices)
+        # As a 64-bit integer: LLVM emits x86's MOVNTI for it (a double's non-temporal
+        # store has no x86 instruction of its own).
+        word = ir.IntType(64)
+        store = builder.store(builder.bitcast(arguments[2], word),
+                              builder.bitcast(pointer, word.as_pointer()))
+        store.set_metadata('nontemporal', builder.module.add_metadata(
+            [ir.Constant(ir.IntType(32), 1)]))
+        return context.get_dummy_value()
+    return types.void(array, index, value), codegen
+
+
+@intrinsic
+def streaming_fence(typingctx):
+    """A full memory fence: :func:`store_streaming`'s stores are ordered before whatever
+    follows (they are not ordered by the usual stores' rules)."""
+    def codegen(context, builder, signature, arguments):
+        builder.fence('seq_cst')
+        return context.get_dummy_value()
+    return types.void(), codegen

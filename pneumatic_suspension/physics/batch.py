@@ -60,7 +60,8 @@ from numba import njit, prange
 import numpy as np
 
 from {getattr(step, 'py_func', step).__module__} import step_ros2 as step
-from pneumatic_suspension.physics.lanes import WORK_ROWS, step_lanes
+from pneumatic_suspension.physics._jit import store_streaming, streaming_fence
+from pneumatic_suspension.physics.lanes import STATES, WORK_ROWS, step_lanes
 
 
 @njit(cache=True)
@@ -148,10 +149,9 @@ def share_lanes(block, times, states, inputs, h, stacked, {layout}, floats, inte
             u1[j, lane] = inputs[0, i, j]
     for k in range(steps):
         u0, u1 = u1, u0                          # the last step's end is this one's start
-        for lane in range(lanes):
+        for lane in range(lanes):                # the bellow's (z, z_dot): the lanes' inputs
             i = min(first + lane, count - 1)
-            for j in range(u1.shape[0]):
-                u1[j, lane] = inputs[k + 1, i, j]
+            u1[0, lane], u1[1, lane] = inputs[k + 1, i, 0], inputs[k + 1, i, 1]
         step_lanes(times[k], x, u0, u1, h, values, knots, coefficients, work, intervals, out,
                    good)
         for lane in range(used):
@@ -165,11 +165,13 @@ def share_lanes(block, times, states, inputs, h, stacked, {layout}, floats, inte
                         out[j, lane] = single_out[j]
                 else:
                     reached[i] = k
-        # Every lane's states, a stopped one's too (the caller writes its own over them).
+        # Every lane's states, a stopped one's too (the caller writes its own over them),
+        # past the caches (module _jit).
         for lane in range(used):
-            for j in range(n):
-                history[k, first + lane, j] = out[j, lane]
+            for j in range(STATES):
+                store_streaming(history, (k, first + lane, j), out[j, lane])
         x, out = out, x
+    streaming_fence()
 
 
 @njit(parallel=True, cache=True)

@@ -216,12 +216,9 @@ def _rates_and_jacobian(x, values, work, out, jacobian):
     :func:`~.circuit.circuit_jacobian_into` for this topology: the pipe's state its flow
     (d flow / d state = 1), Eq. 17's rate through the Fanno flow's exact partials, the
     chambers' rows through their inflows and their own partials (the same numbers:
-    ``test/test_lanes.py``). In small loops, which LLVM vectorises."""
+    ``test/test_lanes.py``). Only J's non-zeros are written (:func:`_factor` reads no
+    other; zeroing the rest took 2.4 ns a lane). In small loops, which LLVM vectorises."""
     lanes = x.shape[1]
-    for row in range(STATES):
-        for column in range(STATES):
-            for lane in range(lanes):
-                jacobian[row, column, lane] = 0.0
     for lane in range(lanes):
         R, delay = values[R_GAS, lane], values[DELAY, lane]
         q_fanno, d_pa, d_Ta, d_pb, d_Tb = _pipe_flow(x, values, work, lane)
@@ -274,7 +271,7 @@ def _chamber_rows(x, values, lane, chamber, sign, volume, volume_rate, m_in, e_i
     d_mass_own, d_temperature_own = chamber_own_partials(
         conductance, wall_temperature, values[R_GAS, lane], cv, mass, temperature, volume,
         volume_rate, m_in, e_in)
-    jacobian[rows + 1, rows, lane] += d_mass_own
+    jacobian[rows + 1, rows, lane] = d_mass_own               # its first term
     jacobian[rows + 1, rows + 1, lane] += d_temperature_own
 
 
