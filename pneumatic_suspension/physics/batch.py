@@ -404,10 +404,8 @@ class BatchStepper:
                              f'{MAX_HISTORY_BYTES / 1e9:.0f} GB: run it in parts')
         inputs = np.ascontiguousarray(inputs, dtype=float)
         self._check_inputs(inputs)
-        times = np.empty(steps + 1)               # the clock as advance keeps it
-        times[0] = self.t
-        for k in range(steps):
-            times[k + 1] = times[k] + dt
+        # The clock as advance keeps it, dt added step by step (accumulate adds in order).
+        times = np.add.accumulate(np.concatenate([[self.t], np.full(steps, dt)]))
         # numpy's memory, not the compiled code's: numpy asks the kernel for huge pages for
         # a large array, where each of its 4 kB pages would cost a fault when first written
         # (measured, 128 instances on one core: 133 -> 119 ns a step, with the history
