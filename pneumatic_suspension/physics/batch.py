@@ -12,7 +12,7 @@ physical domain is retried for that instance alone, in substeps, exactly as
 the single stepper does. Table 1's airspring (the paper's Fanno differential
 model, other values) is stepped by :meth:`BatchStepper.run` and
 :meth:`BatchStepper.advance` in vector lanes instead, blocks of up to
-:data:`LANE_BLOCK` instances at once (module :mod:`.lanes`), three times as fast:
+:data:`LANE_BLOCK` instances at once (module :mod:`.lanes`), five times as fast:
 ROS2 to round-off with its ``f_t`` exact, where the single stepper takes it by a
 finite difference (the two agree to ~1e-8 of each state's range, the method's own
 error ~1e-4 to 1e-2 of it: ``test/test_lanes.py``).
@@ -271,7 +271,7 @@ class BatchStepper:
         Initial time, [s].
     lanes : bool
         Whether to step Table 1's airsprings in vector lanes where they fit
-        (:mod:`.lanes`: three times as fast, equal to the single stepper to its
+        (:mod:`.lanes`: five times as fast, equal to the single stepper to its
         finite difference of ``f_t``, ~1e-8 of each state's range); False: one at
         a time, the single stepper's steps bit for bit.
 
