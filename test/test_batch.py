@@ -36,7 +36,9 @@ def test_a_batch_equals_its_instances_stepped_one_at_a_time():
             single.advance(1e-3, now[i], later[i])
     expected = np.array([single.x for single in singles])
     np.testing.assert_array_equal(batch.states, expected)
-    np.testing.assert_allclose(in_lanes.states, expected, rtol=1e-7, atol=0.0)
+    # Each state to ~1e-8 of its largest value (the flow crosses zero: no relative test).
+    largest = np.abs(expected).max(axis=0)
+    assert np.all(np.abs(in_lanes.states - expected) <= 1e-7 * largest)
     # Different instances, different answers: the batch did not step one six times.
     assert len({round(float(x[0]), 9) for x in batch.states}) == len(models)
     assert batch.t == pytest.approx(0.3) and batch.steps == 300 and batch.substepped == 0
@@ -102,8 +104,10 @@ def test_a_run_makes_the_steps_of_advance_in_one_call_retries_included():
     # to the lanes in advance: the two agree to the single stepper's f_t difference.
     np.testing.assert_array_equal(history[:, [0, 2]], expected[:, [0, 2]])
     np.testing.assert_array_equal(history[0, 1], expected[0, 1])
-    np.testing.assert_allclose(history[:, 1], expected[:, 1], rtol=1e-7, atol=0.0)
+    largest = np.abs(expected[:, 1]).max(axis=0)
+    assert np.all(np.abs(history[:, 1] - expected[:, 1]) <= 1e-7 * largest)
     assert (run.t, run.steps, run.substepped) == (stepped.t, stepped.steps, 1)
+    np.testing.assert_array_equal(run.states, history[-1])
 
 
 @kernel
@@ -198,16 +202,17 @@ def test_a_run_refuses_a_motion_of_the_wrong_shape():
     assert batch.steps == 0
 
 
-@pytest.mark.parametrize('crushing_m, message', [
-    (math.nan, 'expected finite numbers'), (math.inf, 'expected finite numbers'),
-    (-1.0, 'outside the range'), (1e300, 'outside the range')])
-def test_a_batch_refuses_a_motion_its_models_do_not_take(crushing_m, message):
-    """One sample of one instance, in a run and in a step: the model's own sentence
-    (InputError), before anything is stepped."""
+@pytest.mark.parametrize('value, column, message', [
+    (math.nan, 0, 'expected finite numbers'), (math.inf, 0, 'expected finite numbers'),
+    (-1.0, 0, 'outside the range'), (1e300, 0, 'outside the range'),
+    (math.nan, 1, 'expected finite numbers'), (-math.inf, 1, 'expected finite numbers')])
+def test_a_batch_refuses_a_motion_its_models_do_not_take(value, column, message):
+    """One sample of one instance, its crushing (column 0) or its rate (1), in a run and
+    in a step: the model's own sentence (InputError), before anything is stepped."""
     from pneumatic_suspension.physics.model import InputError
     batch = BatchStepper([load_model(), load_model()])
     motion = np.zeros((4, 2, 2))
-    motion[2, 1, 0] = crushing_m
+    motion[2, 1, column] = value
     with pytest.raises(InputError, match=message):
         batch.run(1e-3, motion)
     with pytest.raises(InputError, match=message):

@@ -77,13 +77,14 @@ def test_the_lanes_right_hand_side_and_jacobian_are_the_scalar_kernels():
 
 def _time_derivative_by_differences(model, x, inputs, inputs_next, h):
     """``df/dt`` at fixed ``x`` along the step's Hermite motion, by central differences of
-    the model's own right-hand side (1 us apart: their error ~1e-9 of it here)."""
-    delta = 1e-6
-
+    the model's own right-hand side 2 and 1 us apart, extrapolated (Richardson: their
+    O(delta^2) errors cancel, ~1e-5 of row 4 here at these motions' accelerations)."""
     def rate_at(tau):
         return _kernels(model, x, interpolate_inputs(inputs, inputs_next, h, tau))[0]
-    # The motion is a cubic on [0, h]: extended past 0 by the same cubic.
-    return (rate_at(delta) - rate_at(-delta)) / (2.0 * delta)
+
+    def central(delta):        # the motion is a cubic on [0, h], extended past 0 by itself
+        return (rate_at(delta) - rate_at(-delta)) / (2.0 * delta)
+    return (4.0 * central(1e-6) - central(2e-6)) / 3.0
 
 
 def _lanes_time_derivative(models, x, inputs, inputs_next, h):
@@ -106,9 +107,10 @@ def test_the_lanes_time_derivative_is_the_right_hand_side_s():
     for lane, model in enumerate(models):
         expected = _time_derivative_by_differences(model, x[:, lane], inputs[:, lane],
                                                    inputs_next[:, lane], 1e-3)
-        np.testing.assert_allclose(f_t[:, lane], expected, rtol=1e-7,
-                                   atol=1e-7 * np.abs(expected).max())
+        # The masses' rates are the flow, the tank's temperature sees the state alone.
+        assert np.all(f_t[[0, 2, 3], lane] == 0.0) and np.all(expected[[0, 2, 3]] == 0.0)
         assert np.abs(expected[[1, 4]]).min() > 0.0         # rates that do move
+        np.testing.assert_allclose(f_t[[1, 4], lane], expected[[1, 4]], rtol=1e-8, atol=0.0)
 
 
 def _ros2_step(model, x, inputs, inputs_next, h, f_t):
@@ -155,17 +157,19 @@ def test_a_lane_step_is_ros2_s_step():
     assert compared >= LANES - 4
 
 
-def test_a_lane_whose_pivot_is_small_goes_to_the_scalar_step():
-    """W's LU without exchanges takes pivots of 1/2 at least: a Jacobian whose bellow's
-    temperature row would make W's second pivot 0 flags the lane (and its neighbour is
-    factorised as before)."""
-    jacobian = np.zeros((5, 5, 2))
+def test_a_lane_whose_pivot_is_small_or_not_finite_goes_to_the_scalar_step():
+    """W's LU without exchanges takes pivots of 1/2 at least, finite: lanes whose bellow's
+    temperature row makes W's second pivot 1, 0.51, 0.49 or 0, or whose Eq. 17 row makes
+    the last one NaN or infinite; the others factorised as before."""
     gamma_h = 1e-3
-    jacobian[1, 1] = np.array([0.0, 1.0]) / gamma_h             # W11 = 1 - gamma h J11: 1, 0
-    good = np.ones(2, dtype=np.bool_)
+    pivots = np.array([1.0, 0.51, 0.49, 0.0, 1.0, 1.0])
+    jacobian = np.zeros((5, 5, len(pivots)))
+    jacobian[1, 1] = (1.0 - pivots) / gamma_h                   # W11 = 1 - gamma h J11
+    jacobian[4, 4, 4:] = [np.nan, -np.inf]                      # W44 NaN, +inf
+    good = np.ones(len(pivots), dtype=np.bool_)
     lanes._factor(jacobian, gamma_h, good)
-    assert list(good) == [True, False]
-    assert jacobian[1, 1, 0] == 1.0                               # 1 / W11, its pivot
+    assert list(good) == [True, True, False, False, False, False]
+    np.testing.assert_allclose(jacobian[1, 1, :2], 1.0 / pivots[:2])   # its reciprocals
 
 
 def test_a_batch_in_lanes_is_its_instances_stepped_one_at_a_time():

@@ -196,10 +196,12 @@ def _cache_directory() -> Optional[Path]:
 
 @intrinsic
 def store_streaming(typingctx, array, index, value):
-    """``array[index] = value`` (``index`` a tuple of integers, one per dimension; a float64
-    array) by a non-temporal store; :func:`streaming_fence` before anything reads it."""
+    """``array[index] = value`` (a float64 array and value, ``index`` a tuple of integers
+    from 0, one per dimension: no negative index, no bounds check) by a non-temporal store;
+    :func:`streaming_fence` before anything reads it."""
     if not (isinstance(array, types.Array) and array.dtype == types.float64
-            and isinstance(index, types.UniTuple) and index.count == array.ndim):
+            and isinstance(index, types.UniTuple) and isinstance(index.dtype, types.Integer)
+            and index.count == array.ndim and value == types.float64):
         return None
 
     def codegen(context, builder, signature, arguments):

@@ -14,8 +14,8 @@ model, other values) is stepped by :meth:`BatchStepper.run` and
 :meth:`BatchStepper.advance` in vector lanes instead, blocks of up to
 :data:`LANE_BLOCK` instances at once (module :mod:`.lanes`), five times as fast:
 ROS2 to round-off with its ``f_t`` exact, where the single stepper takes it by a
-finite difference (the two agree to ~1e-8 of each state's range, the method's own
-error ~1e-4 to 1e-2 of it: ``test/test_lanes.py``).
+finite difference (the two agree to ~1e-8 of each state's largest value, the
+method's own error ~1e-4 to 1e-2 of it: ``test/test_lanes.py``).
 """
 from functools import lru_cache
 import math
@@ -34,15 +34,19 @@ from .steppers import (FixedStepStepper, compiled_methods, compiled_w_size,
 @lru_cache(maxsize=None)
 def compiled_batch(kernels: tuple, arity: int, w_size: int):
     """ROS2 over a batch (:func:`~.steppers.compiled_methods`' step of these ``kernels``):
-    a module of two compiled functions,
+    a module of three compiled functions,
 
     * ``batch(t, states, inputs, inputs_next, h, stacked, positive, colours, pattern,
       order, starts, columns, float_size, integer_size, threads) -> (states,
       physical)``: one step of every instance;
-    * ``run(times, states, inputs, h, ...) -> (history, reached)``: every instance
-      through every step of ``inputs`` (steps + 1 x instances x inputs), starting at
-      ``times``, each until its first step that is not physical (``reached``: the steps
-      it made).
+    * ``run(times, states, inputs, h, ..., threads, history) -> (history, reached)``:
+      every instance through every step of ``inputs`` (steps + 1 x instances x inputs),
+      starting at ``times``, each until its first step that is not physical
+      (``reached``: the steps it made), into the caller's ``history`` (steps x instances
+      x states);
+    * ``run_lanes(times, states, inputs, h, ..., values, knots, coefficients, intervals,
+      history)``: the same in vector lanes (:mod:`.lanes`, :func:`lane_blocks`' blocks),
+      a lane the scalar step cannot take stopped as in ``run``.
 
     ``w_size``: W's size if the step is compiled for it (:func:`~.steppers.compiled_w_size`),
     else 0. Each of ``threads`` threads steps its share of the instances on work arrays
@@ -145,8 +149,7 @@ def share_lanes(block, times, states, inputs, h, stacked, {layout}, floats, inte
         i = min(first + lane, count - 1)
         for j in range(n):
             x[j, lane] = states[i, j]
-        for j in range(u1.shape[0]):
-            u1[j, lane] = inputs[0, i, j]
+        u1[0, lane], u1[1, lane] = inputs[0, i, 0], inputs[0, i, 1]
     for k in range(steps):
         u0, u1 = u1, u0                          # the last step's end is this one's start
         for lane in range(lanes):                # the bellow's (z, z_dot): the lanes' inputs
@@ -205,7 +208,7 @@ def run_lanes(times, states, inputs, h, stacked, {layout}, float_size, integer_s
 
 #: The most instances a block of lanes holds (:func:`lane_blocks`), a thread's share at a
 #: time (measured, 256 instances on one core: blocks of 32 lanes 119 ns a step, 64 104,
-#: 128 99, 256 95; a block of 128 is some 90 kB of work, past L1, but each loop's
+#: 128 99, 256 95; a block of 128 is some 85 kB of work, past L1, but each loop's
 #: overhead is shared by more lanes).
 LANE_BLOCK = 128
 
@@ -272,8 +275,8 @@ class BatchStepper:
     lanes : bool
         Whether to step Table 1's airsprings in vector lanes where they fit
         (:mod:`.lanes`: five times as fast, equal to the single stepper to its
-        finite difference of ``f_t``, ~1e-8 of each state's range); False: one at
-        a time, the single stepper's steps bit for bit.
+        finite difference of ``f_t``, ~1e-8 of each state's largest value); False:
+        one at a time, the single stepper's steps bit for bit.
 
     Attributes
     ----------
@@ -386,8 +389,9 @@ class BatchStepper:
         (bit for bit, in vector lanes or not: :attr:`lanes`): each core steps its
         instances to the end without waiting for the others. An instance whose step is
         not physical goes on from there as its single stepper (its retry in substeps; if
-        that fails, :class:`~.steppers.StepError`, and the batch is left as it was);
-        :meth:`advance` takes it back into the lanes at the next step.
+        that fails, :class:`~.steppers.StepError`, and the batch is left as it was), where
+        :meth:`advance` takes it back into the lanes at the next step: from there the two
+        agree to the single stepper's difference for ``f_t`` (~1e-8).
         """
         _check_step(dt)
         shape = np.shape(inputs)                  # checked before any copy is made
@@ -436,11 +440,11 @@ class BatchStepper:
     def _check_inputs(self, inputs: np.ndarray) -> None:
         """:class:`~.model.InputError` in the model's words for the first sample of
         ``inputs`` (steps x instances x inputs) that is not finite or out of its range."""
-        step, value = first_bad_sample(inputs.reshape(inputs.shape[0], -1), self._input_low,
-                                       self._input_high)
-        i = value // inputs.shape[2]
-        if step >= 0:
-            self.models[i].check_inputs(inputs[step, i])
+        step, column = first_bad_sample(inputs.reshape(inputs.shape[0], -1), self._input_low,
+                                        self._input_high)
+        if step >= 0:                     # column: of instances x inputs, flattened
+            self.models[column // inputs.shape[2]].check_inputs(
+                inputs[step, column // inputs.shape[2]])
 
     @property
     def _input_shape(self) -> tuple[int, int]:

@@ -83,7 +83,7 @@ def air_viscosity(temperature: float) -> float:
     >>> round(air_viscosity(293.0) * 1e5, 3)
     1.813
     """
-    ratio = temperature * _PER_SUTHERLAND_T_REF              # a product, not a division
+    ratio = temperature * _PER_SUTHERLAND_T_REF   # a product: a tenth of a division's time
     return (_SUTHERLAND_MU_REF * ratio * math.sqrt(ratio)
             * (_SUTHERLAND_T_REF + _SUTHERLAND_S) / (temperature + _SUTHERLAND_S))
 

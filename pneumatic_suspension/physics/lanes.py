@@ -22,17 +22,18 @@ The batch of 256 on two cores: 23227 airspring-s/s beside 4423 one at a time
 The step is ROS2 as :mod:`._method_template` writes it, with the same
 Jacobian (:mod:`.unrolled`'s for this topology: the pipe's exact partials, the
 chambers' own, the chain rule through the inflows), but two of its parts
-written for this topology, both to round-off (``test/test_lanes.py``):
+written for this topology (``test/test_lanes.py``):
 
 * ``f_t``, the right-hand side's derivative in time, exactly
   (:func:`_time_derivative`), where the scalar step takes it by a forward
   difference of ``1e-7 h``: one right-hand side of three fewer. That difference
-  is ~1e-7 of ``f_t`` off, so the lanes agree with the single stepper to
-  ~1e-8 of each state's range over a run (its own error at 1 ms is ~1e-4 to
-  1e-2 of it; measured, the two errors against a run at a 16th of the step are
-  the same to 6 digits);
-* W's LU without row exchanges (:func:`_factor`), which partial pivoting makes
-  1.6 times a step here, a select in every lane for each.
+  is ~1e-7 of ``f_t`` off (its truncation), so the lanes agree with the single
+  stepper to ~1e-8 of each state's largest magnitude over a run (its own error
+  at 1 ms is ~1e-4 to 1e-2 of it; measured, the two errors against a run at a
+  16th of the step are the same to 6 digits);
+* W's LU without row exchanges (:func:`_factor`), the same solution to
+  round-off, where partial pivoting would exchange rows 1.6 times a step here,
+  each exchange a select in every lane.
 
 A lane whose step is not physical, or whose W has a small pivot, is flagged;
 the batch steps it again by the scalar step, and then by its single stepper's
@@ -50,7 +51,7 @@ from .connectors import FANNO_DIFFERENTIAL
 from .fanno import table_cubic, table_interval_from
 from .pipe import (fanno_differential_rate, fanno_laminar_flow, fanno_laminar_gradient,
                    fanno_oriented_gradient, fanno_turbulent_flow, fanno_turbulent_gradient)
-from .steppers import ROS2_GAMMA
+from .steppers import ROS2_GAMMA, hermite_acceleration_at_start
 
 #: The topology the lanes step: a bellow (chamber 0) and a tank (chamber 1), a Fanno
 #: differential pipe from the tank to the bellow, its flow the fifth state.
@@ -67,6 +68,7 @@ FIELDS = ('bellow_volume', 'bellow_volume_gradient', 'bellow_wall_conductance',
 #: bellow's and the tank's pressures [Pa], the bellow's volume [m^3] and its rate [m^3/s],
 #: the pipe's ``s = sqrt(dp / p_up)`` [-], the flow table's value and slope there.
 P_BELLOW, P_TANK, V_BELLOW, V_RATE, S, PHI, SLOPE = range(7)
+RHS_ROWS = SLOPE + 1
 #: The airspring's states: the bellow's and the tank's mass [kg] and temperature [K], the
 #: pipe's flow [kg/s] (its model's state_names).
 STATES = 5
@@ -188,21 +190,34 @@ def _rates(x, values, work, out):
         q_fanno = _pipe_flow_only(x, values, work, lane)
         out[4, lane] = fanno_differential_rate(values[DELAY, lane], q_fanno, x[4, lane])
         m_bellow, e_bellow, _, _ = _inflows(x, values, lane)
-        heat = values[BELLOW_CONDUCTANCE, lane] * (values[BELLOW_WALL_T, lane] - x[1, lane])
-        out[0, lane], out[1, lane] = chamber_rates(
-            values[CV, lane], x[0, lane], x[1, lane], work[P_BELLOW, lane], work[V_RATE, lane],
-            m_bellow, e_bellow, heat)
+        _bellow_rates(x, values, work, lane, m_bellow, e_bellow, out)
     for lane in range(x.shape[1]):
         _, _, m_tank, e_tank = _inflows(x, values, lane)
-        out[2, lane], out[3, lane] = chamber_rates(
-            values[CV, lane], x[2, lane], x[3, lane], work[P_TANK, lane], 0.0, m_tank, e_tank,
-            values[TANK_CONDUCTANCE, lane] * (values[TANK_WALL_T, lane] - x[3, lane]))
+        _tank_rates(x, values, work, lane, m_tank, e_tank, out)
+
+
+@njit(cache=True, _nrt=False, error_model='numpy', inline='always')
+def _bellow_rates(x, values, work, lane, m_in, e_in, out):
+    """Eqs. 4-5 of the bellow (:func:`~.chamber.chamber_rates`) into ``out`` rows 0, 1,
+    its inflows given, its wall's heat its own."""
+    heat = values[BELLOW_CONDUCTANCE, lane] * (values[BELLOW_WALL_T, lane] - x[1, lane])
+    out[0, lane], out[1, lane] = chamber_rates(
+        values[CV, lane], x[0, lane], x[1, lane], work[P_BELLOW, lane], work[V_RATE, lane],
+        m_in, e_in, heat)
+
+
+@njit(cache=True, _nrt=False, error_model='numpy', inline='always')
+def _tank_rates(x, values, work, lane, m_in, e_in, out):
+    """Eqs. 4-5 of the tank (rigid) into ``out`` rows 2, 3, as :func:`_bellow_rates`."""
+    heat = values[TANK_CONDUCTANCE, lane] * (values[TANK_WALL_T, lane] - x[3, lane])
+    out[2, lane], out[3, lane] = chamber_rates(
+        values[CV, lane], x[2, lane], x[3, lane], work[P_TANK, lane], 0.0, m_in, e_in, heat)
 
 
 @njit(cache=True, _nrt=False)
 def rhs_lanes(x, inputs, values, knots, coefficients, work, intervals, out):
-    """``dx/dt`` of every lane into ``out`` (states x lanes), on ``work`` (at least 7 x
-    lanes) and each lane's last interval of its flow table (``intervals``)."""
+    """``dx/dt`` of every lane into ``out`` (states x lanes), on ``work`` (at least
+    :data:`RHS_ROWS` x lanes) and each lane's last interval of its flow table (``intervals``)."""
     _pressures(x, inputs, values, work)
     _table_lookups(knots, coefficients, work, intervals)
     _rates(x, values, work, out)
@@ -233,17 +248,12 @@ def _rates_and_jacobian(x, values, work, out, jacobian):
         jacobian[4, 4, lane] = -2.0 * delay * abs(x[4, lane])
     for lane in range(lanes):
         m_in, e_in, _, _ = _inflows(x, values, lane)
-        heat = values[BELLOW_CONDUCTANCE, lane] * (values[BELLOW_WALL_T, lane] - x[1, lane])
-        out[0, lane], out[1, lane] = chamber_rates(
-            values[CV, lane], x[0, lane], x[1, lane], work[P_BELLOW, lane], work[V_RATE, lane],
-            m_in, e_in, heat)
+        _bellow_rates(x, values, work, lane, m_in, e_in, out)
         _chamber_rows(x, values, lane, 0, 1.0, work[V_BELLOW, lane], work[V_RATE, lane], m_in,
                       e_in, jacobian)
     for lane in range(lanes):
         _, _, m_in, e_in = _inflows(x, values, lane)
-        out[2, lane], out[3, lane] = chamber_rates(
-            values[CV, lane], x[2, lane], x[3, lane], work[P_TANK, lane], 0.0, m_in, e_in,
-            values[TANK_CONDUCTANCE, lane] * (values[TANK_WALL_T, lane] - x[3, lane]))
+        _tank_rates(x, values, work, lane, m_in, e_in, out)
         _chamber_rows(x, values, lane, 1, -1.0, values[TANK_VOLUME, lane], 0.0, m_in, e_in,
                       jacobian)
 
@@ -284,7 +294,8 @@ SMALLEST_PIVOT = 0.5
 def _factor(w, gamma_h, good):
     """``W = I - gamma h J`` (``w`` J on entry) and its LU in place, per lane, without row
     exchanges, the pivots' reciprocals on the diagonal (as :func:`~.steppers._lu_factor_into`
-    stores them); ``good[lane]`` False where a pivot is under :data:`SMALLEST_PIVOT`.
+    stores them); ``good[lane]`` made False where a pivot is under :data:`SMALLEST_PIVOT`
+    or not finite.
 
     Written out for this topology's J: the chambers' masses move with the flow alone
     (rows 0 and 2: W's diagonal 1 and column 4), the bellow's temperature not with the
@@ -295,7 +306,7 @@ def _factor(w, gamma_h, good):
     1 ms) grow nothing. Partial pivoting, which the scalar LU does, exchanges rows there
     for the states' units (a kilogram against a kelvin), 1.6 times a step (measured), for
     the same solution to round-off; here each exchange would cost its selects in every
-    lane (26 of the step's 143 ns, measured)."""
+    lane (26 ns a lane of a step of 143, measured, when the lanes pivoted)."""
     for lane in range(w.shape[2]):
         g = -gamma_h
         w04, w24 = g * w[0, 4, lane], g * w[2, 4, lane]
@@ -321,8 +332,10 @@ def _factor(w, gamma_h, good):
         l43 = w43 * r3
         w44 -= l43 * w34
         r4 = 1.0 / w44
-        smallest = min(abs(w11), abs(w33), abs(w44))
-        good[lane] = smallest >= SMALLEST_PIVOT          # False for a NaN too
+        # Each pivot finite and not small (False for a NaN: its comparisons are False).
+        good[lane] &= ((SMALLEST_PIVOT <= abs(w11) < math.inf)
+                       & (SMALLEST_PIVOT <= abs(w33) < math.inf)
+                       & (SMALLEST_PIVOT <= abs(w44) < math.inf))
         w[0, 0, lane], w[0, 4, lane] = 1.0, w04
         w[1, 0, lane], w[1, 1, lane], w[1, 3, lane], w[1, 4, lane] = w10, r1, w13, w14
         w[2, 2, lane], w[2, 4, lane] = 1.0, w24
@@ -350,7 +363,7 @@ def _solve(lu, b, y):
 
 
 #: Rows of :func:`step_lanes`' work array (its lanes wide).
-WORK_ROWS = 8 + 4 * STATES + STATES * STATES
+WORK_ROWS = RHS_ROWS + 4 * STATES + STATES * STATES
 
 
 @njit(cache=True, _nrt=False)
@@ -362,21 +375,24 @@ def step_lanes(t, x, inputs, inputs_next, h, values, knots, coefficients, work, 
     table, kept between steps); ``good[lane]`` False where the result is not physical or
     W's pivots small (the scalar step's retry takes that lane over). ``t`` [s], the scalar
     step's argument, is not read: the airspring's rates see time through its inputs."""
-    # Rows reused once read for the last time (the work's lanes, some 100 kB of a block of
-    # 128 with the values, are past L1 already): the right-hand side's pressures and
-    # lookups at (t, x), kept for the Jacobian there, then the second stage's; f0, then
-    # the second stage's right-hand side; f_t, then k2.
-    rates, f0, f_t, shifted, k1 = (work[0:8], work[8:8 + STATES],
-                                   work[8 + STATES:8 + 2 * STATES],
-                                   work[8 + 2 * STATES:8 + 3 * STATES],
-                                   work[8 + 3 * STATES:8 + 4 * STATES])
-    at = 8 + 4 * STATES
+    # Rows reused once read for the last time (a block of 128 lanes' work, values and
+    # states, some 85 kB, is past L1 already): the pressures and lookups at the state
+    # (x, then the second stage's), f0 (then the second stage's right-hand side), f_t
+    # (then k2).
+    at_state, f0, f_t, shifted, k1 = (
+        work[0:RHS_ROWS], work[RHS_ROWS:RHS_ROWS + STATES],
+        work[RHS_ROWS + STATES:RHS_ROWS + 2 * STATES],
+        work[RHS_ROWS + 2 * STATES:RHS_ROWS + 3 * STATES],
+        work[RHS_ROWS + 3 * STATES:RHS_ROWS + 4 * STATES])
+    at = RHS_ROWS + 4 * STATES
     w = work[at:at + STATES * STATES].reshape((STATES, STATES, work.shape[1]))
     gamma_h = ROS2_GAMMA * h
-    _pressures(x, inputs, values, rates)
-    _table_lookups(knots, coefficients, rates, intervals)
-    _rates_and_jacobian(x, values, rates, f0, w)
-    _time_derivative(x, inputs, inputs_next, h, values, rates, w, f_t)
+    for lane in range(x.shape[1]):
+        good[lane] = True                          # until a part of the step says otherwise
+    _pressures(x, inputs, values, at_state)
+    _table_lookups(knots, coefficients, at_state, intervals)
+    _rates_and_jacobian(x, values, at_state, f0, w)
+    _time_derivative(x, inputs, inputs_next, h, values, at_state, w, f_t)
     for i in range(STATES):
         for lane in range(x.shape[1]):
             shifted[i, lane] = f0[i, lane] + gamma_h * f_t[i, lane]
@@ -386,7 +402,8 @@ def step_lanes(t, x, inputs, inputs_next, h, values, knots, coefficients, work, 
         for lane in range(x.shape[1]):
             shifted[i, lane] = x[i, lane] + h * k1[i, lane]
     derivative, k2 = f0, f_t
-    rhs_lanes(shifted, inputs_next, values, knots, coefficients, rates, intervals, derivative)
+    rhs_lanes(shifted, inputs_next, values, knots, coefficients, at_state, intervals,
+              derivative)
     for i in range(STATES):
         for lane in range(x.shape[1]):
             shifted[i, lane] = derivative[i, lane] - 2.0 * k1[i, lane] - gamma_h * f_t[i, lane]
@@ -408,13 +425,14 @@ def _time_derivative(x, inputs, inputs_next, h, values, work, jacobian, f_t):
     * the bellow's temperature (Eq. 5, ``dT/dt = N / (M c_v)``, ``N`` holding
       ``-p dV/dt``): ``(p (dV/dt)^2 / V - p d2V/dt2) / (M c_v)``.
 
-    The scalar step takes ``f_t`` by a forward difference of ``1e-7 h``, which rounds
-    to ~1e-7 of it (``test/test_lanes.py``): the steps agree to ~1e-12."""
+    The scalar step takes ``f_t`` by a forward difference of ``1e-7 h``, ~1e-7 of it
+    off (its truncation, ``test/test_lanes.py``): a step of the two agrees to ~1e-8."""
     per_h = 1.0 / h
     for lane in range(x.shape[1]):
         gradient = values[BELLOW_GRADIENT, lane]
-        acceleration = (6.0 * (inputs_next[0, lane] - inputs[0, lane]) * per_h
-                        - 4.0 * inputs[1, lane] - 2.0 * inputs_next[1, lane]) * per_h
+        acceleration = hermite_acceleration_at_start(inputs[0, lane], inputs[1, lane],
+                                                     inputs_next[0, lane], inputs_next[1, lane],
+                                                     per_h)
         volume, volume_rate = work[V_BELLOW, lane], work[V_RATE, lane]
         volume_acceleration = -gradient * acceleration
         pressure = work[P_BELLOW, lane]

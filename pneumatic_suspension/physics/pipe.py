@@ -101,11 +101,16 @@ def loss_pressure_drop(mass_flow, density, viscosity, laminar, distributed, lump
 
 @kernel(inline=True)
 def transition_pressure_drop(density, viscosity, laminar, distributed, lumped):
-    """The pressure drop [Pa] at which friction turns from laminar to turbulent."""
-    if distributed == 0.0:
+    """The pressure drop [Pa] at which friction turns from laminar to turbulent: at the
+    flow ``q_t = R_lam / K_lambda`` [kg/s] (``R_lam = laminar mu``, ``K_lambda`` the
+    distributed loss), ``dp_t = (K_lambda + K_zeta) q_t^2 / rho``, written with one
+    division (a division costs some ten multiplications, and this runs in every
+    right-hand side)."""
+    r_laminar = laminar * viscosity
+    denominator = distributed * distributed * density
+    if denominator == 0.0:                            # no distributed friction: laminar always
         return math.inf
-    r_laminar = laminar * viscosity                   # q_t = R_lam / K_lambda
-    return (distributed + lumped) * r_laminar * r_laminar / (distributed * distributed * density)
+    return (distributed + lumped) * r_laminar * r_laminar / denominator
 
 
 @kernel(inline=True)

@@ -69,6 +69,14 @@ def interpolate_inputs_into(inputs, inputs_next, dt, tau, out):
         out[k + 1] = d00 * z0 + d10 * v0 + d01 * z1 + d11 * v1
 
 
+@kernel(inline=True)
+def hermite_acceleration_at_start(z0, v0, z1, v1, per_dt):
+    """The second derivative [m/s^2] at the start of :func:`interpolate_inputs`' cubic
+    through ``(z0, v0)`` and ``(z1, v1)`` a step ``1 / per_dt`` [s] apart:
+    ``(6 (z1 - z0) / dt - 4 v0 - 2 v1) / dt``."""
+    return (6.0 * (z1 - z0) * per_dt - 4.0 * v0 - 2.0 * v1) * per_dt
+
+
 @kernel
 def hold(inputs, dt):
     """The end of a step of ``dt`` [s] under a first-order hold: ``(z + z_dot dt, z_dot)``."""
