@@ -359,10 +359,11 @@ class BatchStepper:
         if inputs.shape != expected or inputs_next.shape != expected:
             raise ValueError(f'inputs of shapes {inputs.shape} and {inputs_next.shape}, '
                              f'expected {expected} (instances x inputs)')
-        self._check_inputs(np.stack([inputs, inputs_next]))
+        both = np.stack([inputs, inputs_next])
+        self._check_inputs(both)
         if self.lanes:                            # run's lanes, for one step
             history, reached = self._compiled.run_lanes(
-                np.array([self.t]), self.states, np.stack([inputs, inputs_next]), dt,
+                np.array([self.t]), self.states, both, dt,
                 *self._step_arguments, *self._lane_blocks, self._lane_intervals,
                 np.empty((1, *self.states.shape)))
             states, physical = history[0], reached == 1
