@@ -3,8 +3,8 @@
 * Batch: ``--instances`` Table 1 airsprings (Fanno differential pipe, pipe
   lengths from 0.5 to 3 m, each its own 10 mm sine from 0.5 to 10 Hz) stepped
   together by :class:`~pneumatic_suspension.physics.batch.BatchStepper` at
-  1 ms, the whole motion in one call (``run``: in vector lanes, and one
-  instance at a time, ``lanes=False``) and a call a step
+  1 ms, the whole motion in one call (``run``: in vector lanes, on every
+  thread and on one, and one instance at a time, ``lanes=False``) and a call a step
   (``advance``), beside the same instances each stepped by its own
   ``FixedStepStepper`` in a Python loop: airspring-seconds simulated per wall
   second.
@@ -33,6 +33,7 @@ from pathlib import Path
 import sys
 import time
 
+import numba
 import numpy as np
 
 from bench_physics import best_of, machine
@@ -92,11 +93,18 @@ def bench_batch(count: int, seconds: float, repeats: int) -> dict:
 
     batch_run(), batch_run(lanes=False), batch_advance()      # compile outside the timing
     _, batch_wall = best_of(repeats, batch_run)
+    threads = numba.get_num_threads()
+    numba.set_num_threads(1)               # the same on one core: what the second one adds
+    try:
+        _, one_thread_wall = best_of(repeats, batch_run)
+    finally:
+        numba.set_num_threads(threads)
     _, one_at_a_time_wall = best_of(repeats, lambda: batch_run(lanes=False))
     _, advance_wall = best_of(repeats, batch_advance)
     _, single_wall = best_of(repeats, single_run)
     return {'instances': count, 'simulated_s': seconds,
             'batch_airspring_s_per_s': count * seconds / batch_wall,
+            'batch_one_thread_airspring_s_per_s': count * seconds / one_thread_wall,
             'batch_one_at_a_time_airspring_s_per_s': count * seconds / one_at_a_time_wall,
             'batch_advance_airspring_s_per_s': count * seconds / advance_wall,
             'single_loop_airspring_s_per_s': count * (steps // 10) * STEP_S / single_wall}
@@ -171,7 +179,8 @@ def main(argv=None) -> int:
     batch = bench_batch(args.instances, args.seconds, args.repeats)
     print(f'batch of {batch["instances"]} airsprings at 1 ms: '
           f'{batch["batch_airspring_s_per_s"]:.0f} airspring-s per s in one run (vector '
-          f'lanes), {batch["batch_one_at_a_time_airspring_s_per_s"]:.0f} one instance at a '
+          f'lanes; {batch["batch_one_thread_airspring_s_per_s"]:.0f} on one thread), '
+          f'{batch["batch_one_at_a_time_airspring_s_per_s"]:.0f} one instance at a '
           f'time, {batch["batch_advance_airspring_s_per_s"]:.0f} a call a step; the same '
           f'stepped one by one in Python: {batch["single_loop_airspring_s_per_s"]:.0f}',
           flush=True)
