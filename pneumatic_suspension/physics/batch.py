@@ -444,8 +444,8 @@ class BatchStepper:
         step, column = first_bad_sample(inputs.reshape(inputs.shape[0], -1), self._input_low,
                                         self._input_high)
         if step >= 0:                     # column: of instances x inputs, flattened
-            self.models[column // inputs.shape[2]].check_inputs(
-                inputs[step, column // inputs.shape[2]])
+            instance = column // inputs.shape[2]
+            self.models[instance].check_inputs(inputs[step, instance])
 
     @property
     def _input_shape(self) -> tuple[int, int]:

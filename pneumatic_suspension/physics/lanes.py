@@ -178,7 +178,7 @@ def _inflows(x, values, lane):
     ``(mass, enthalpy)`` inflows."""
     q, cp = x[4, lane], values[CP, lane]
     enthalpy = q * cp * (x[3, lane] if q >= 0.0 else x[1, lane])
-    return 0.0 + q, 0.0 + enthalpy, 0.0 - q, 0.0 - enthalpy
+    return q, enthalpy, -q, -enthalpy
 
 
 @njit(cache=True, _nrt=False, error_model='numpy')
@@ -267,9 +267,9 @@ def _chamber_rows(x, values, lane, chamber, sign, volume, volume_rate, m_in, e_i
     cp, cv, q = values[CP, lane], values[CV, lane], x[4, lane]
     mass, temperature = x[2 * chamber, lane], x[2 * chamber + 1, lane]
     upstream_T = x[3, lane] if q >= 0.0 else x[1, lane]
-    d_h_flow = cp * upstream_T * 1.0
-    d_h_tank_T = cp * upstream_T * 0.0 + (cp * q if q >= 0.0 else 0.0)
-    d_h_bellow_T = cp * upstream_T * 0.0 + (0.0 if q >= 0.0 else cp * q)
+    d_h_flow = cp * upstream_T                         # the enthalpy flow q cp T_upstream
+    d_h_tank_T = cp * q if q >= 0.0 else 0.0
+    d_h_bellow_T = 0.0 if q >= 0.0 else cp * q
     per_heat_capacity, cv_temperature = 1.0 / (mass * cv), cv * temperature
     rows = 2 * chamber
     conductance = values[BELLOW_CONDUCTANCE if chamber == 0 else TANK_CONDUCTANCE, lane]
@@ -336,9 +336,9 @@ def _factor(w, gamma_h, good):
         good[lane] &= ((SMALLEST_PIVOT <= abs(w11) < math.inf)
                        & (SMALLEST_PIVOT <= abs(w33) < math.inf)
                        & (SMALLEST_PIVOT <= abs(w44) < math.inf))
-        w[0, 0, lane], w[0, 4, lane] = 1.0, w04
+        w[0, 4, lane] = w04                      # rows 0 and 2: pivots of 1, not stored
         w[1, 0, lane], w[1, 1, lane], w[1, 3, lane], w[1, 4, lane] = w10, r1, w13, w14
-        w[2, 2, lane], w[2, 4, lane] = 1.0, w24
+        w[2, 4, lane] = w24
         w[3, 1, lane], w[3, 2, lane], w[3, 3, lane], w[3, 4, lane] = l31, w32, r3, w34
         w[4, 0, lane], w[4, 1, lane], w[4, 2, lane], w[4, 3, lane], w[4, 4, lane] = (
             w40, l41, w42, l43, r4)
