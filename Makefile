@@ -21,10 +21,15 @@ $(STAMP): setup.py $(INTERFACES)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet $(EDITABLE) '.[test,plots,ros,ros-build]'
 	msg_defs/build-into-venv.sh $(VENV)
+	$(BIN)/pneumatic-suspension compile
 	touch $(STAMP)
 
+# compile: the kernels of the shipped configurations into numba's cache (seconds when it is
+# warm; after a change of the physics, a fresh machine's 2-3 minutes), so that the graph's
+# first run is a real one.
 demo: $(STAMP)
 	rm -rf out/demo
+	$(BIN)/pneumatic-suspension compile
 	ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST $(BIN)/pneumatic-suspension graph \
 		--duration 2 --frequency 2 --bag out/demo/graph_bag --png out/demo/graph.png
 	$(BIN)/pneumatic-suspension simulate --model all --frequency 10 --cycles 5 \

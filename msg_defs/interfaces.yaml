@@ -14,6 +14,12 @@ qos_profiles:
   # Samples of a continuous signal: reliable so that a recorder or a
   # co-simulation master sees every one, volatile (no latching), a short queue.
   signal: {history: keep_last, depth: 100, reliability: reliable, durability: volatile}
+  # The model's input: a co-simulation loses no sample while the model's process is
+  # held up for up to 5 s at 1 kHz. 5000 is also Fast DDS's own limit on a reader's
+  # samples (its default max_samples, measured: a deeper queue holds no more), so a
+  # deeper one buys nothing; a sender needs reliable, any depth. What is lost even so
+  # the model counts from the gaps in the stamps (samples_missing).
+  input: {history: keep_last, depth: 5000, reliability: reliable, durability: volatile}
   # A node's health, about once a second (diagnostic_aggregator's habits).
   status: {history: keep_last, depth: 10, reliability: reliable, durability: volatile}
 
@@ -22,7 +28,7 @@ topics:
     type: sensor_msgs/msg/JointState
     publisher: excitation_node
     subscriber: pneumatic_model_node
-    qos: signal
+    qos: input
     description: >-
       The imposed bellow motion, the airspring seen as a prismatic joint. One
       message may carry all airsprings of a car: each model node takes the

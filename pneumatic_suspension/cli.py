@@ -425,17 +425,14 @@ def command_graph(args) -> int:
         model_parameters['config_file'] = str(args.config.resolve())
     excitation = {'signal': args.signal, 'amplitude_m': args.amplitude,
                   'frequency_Hz': args.frequency, 'rate_hz': args.rate}
-    print(f'graph: excitation ({args.signal}, {args.rate:g} Hz) -> pneumatic model '
+    pacing = 'closed-loop' if args.closed_loop else f'{args.rate:g} Hz'
+    print(f'graph: excitation ({args.signal}, {pacing}) -> pneumatic model '
           f'(lockstep) -> recorder, {args.duration:g} s, real DDS', file=sys.stderr)
     result = run_graph(args.bag, args.duration, model_parameters, excitation,
                        namespace=args.namespace,
-                       progress=_progress_printer('excitation', args.quiet))
+                       progress=_progress_printer('excitation', args.quiet),
+                       closed_loop=args.closed_loop)
     print(result.summary)
-    reached_hz = (result.samples - 1) / args.duration
-    if reached_hz < 0.9 * args.rate:
-        print(f'warning: the excitation reached {reached_hz:.0f} Hz of the {args.rate:g} Hz '
-              'asked (this machine\'s limit for one process): fewer samples, same duration',
-              file=sys.stderr)
     if result.refused:
         print(f'warning: the model refused {result.refused} samples: {result.last_problem}',
               file=sys.stderr)
@@ -447,6 +444,11 @@ def command_graph(args) -> int:
                                 f'{args.amplitude * 1e3:g} mm, {args.frequency:g} Hz'))
     print(f'{result.samples} samples, {result.answers} answers; wrote '
           + ', '.join(map(str, written)))
+    shortfall = result.shortfall()
+    if shortfall:
+        print(f'pneumatic-suspension graph: {shortfall}; under load, --closed-loop loses none',
+              file=sys.stderr)
+        return 1
     return 0
 
 
@@ -679,6 +681,24 @@ def command_keys(args) -> int:
     return 0
 
 
+def command_compile(args) -> int:
+    from .compilation import compile_models, shipped_models
+    from .config import load_model
+    models = ([(str(path), load_model(path) if 'circuit' not in read_config(path)
+                else _circuit(path)) for path in args.config] if args.config
+              else shipped_models())
+    print('compiling into numba\'s cache (seconds each; a warm cache takes a fraction of one):',
+          file=sys.stderr)
+    seconds = compile_models(models, say=lambda line: print(line, file=sys.stderr))
+    print(f'compiled in {seconds:.1f} s')
+    return 0
+
+
+def _circuit(path):
+    from .circuit_config import build_circuit
+    return build_circuit(read_config(path)['circuit']).circuit
+
+
 class _Parser(argparse.ArgumentParser):
     """argparse, but a mistake is one line (the usage stays in --help)."""
 
@@ -813,6 +833,10 @@ def build_parser() -> argparse.ArgumentParser:
                        help='figure of the recording (default: beside the bag, <bag>.png)')
     graph.add_argument('--namespace', default='/airspring', metavar='NS',
                        help='namespace of the three nodes (default /airspring)')
+    graph.add_argument('--closed-loop', action='store_true',
+                       help='send each sample when the model has answered the one before, as '
+                            'fast as it answers, instead of at --rate by the clock (stamps '
+                            'still --rate apart): no sample lost at any load')
     _add_output_options(graph, 'the figure')
     graph.set_defaults(run=command_graph)
 
@@ -842,6 +866,18 @@ def build_parser() -> argparse.ArgumentParser:
                     'reindex` does. Complete files are left as they are.')
     reindex_parser.add_argument('bag', type=Path, metavar='BAG_DIR', help='the bag directory')
     reindex_parser.set_defaults(run=command_reindex)
+
+    compile_parser = commands.add_parser(
+        'compile', help='compile the models\' kernels into numba\'s cache (make does)',
+        description='Compile every kernel a node or command steps for these configurations '
+                    '(default: the shipped ones: Table 1 with each model, the car, the train) '
+                    'into numba\'s on-disk cache, so that their first run starts at once. A '
+                    'cold cache takes some 20 s a model; nodes and commands compile what they '
+                    'need themselves, before their first sample, and say so.')
+    compile_parser.add_argument('--config', type=Path, action='append', metavar='FILE',
+                                help='a configuration file, one airspring or a circuit '
+                                     '(repeatable; default: the shipped ones)')
+    compile_parser.set_defaults(run=command_compile)
 
     keys = commands.add_parser('keys', help='list every configuration key with its unit and range')
     keys.set_defaults(run=command_keys)

@@ -31,22 +31,74 @@ class GraphResult:
     #: Samples the model refused, and the latest problem it met.
     refused: int = 0
     last_problem: Optional[str] = None
+    #: Samples the model counted as lost on the way (gaps in the stamps), and the latest gap.
+    missing: int = 0
+    last_gap: Optional[str] = None
+
+    @property
+    def unanswered(self) -> int:
+        """Samples published that the model neither answered nor refused."""
+        return self.samples - self.answers - self.refused
+
+    def shortfall(self) -> Optional[str]:
+        """A sentence if some samples were neither answered nor refused, else None."""
+        if self.unanswered <= 0:
+            return None
+        return (f'the model answered {self.answers} of the {self.samples} samples published '
+                f'({self.refused} refused, {self.unanswered} lost; the model counted '
+                f'{self.missing} missing from the gaps in the stamps'
+                + (f': {self.last_gap}' if self.last_gap else '') + ')')
+
+
+#: How long a graph whose excitation ended may stay quiet before the run ends [s]: samples
+#: lost on the way are never answered.
+QUIET_S = 2.0
 
 
 def _parameters(values: dict) -> list:
     return [Parameter(name, value=value) for name, value in values.items()]
 
 
+class _Watch:
+    """A graph's progress: reported at most once a second, and how long it stood still."""
+
+    def __init__(self, progress, duration_s: float):
+        self._progress, self._duration_s = progress, duration_s
+        self._reported = None           # when progress was last reported (monotonic) [s]
+        self._counts, self._changed = None, time.monotonic()
+
+    def report(self, excitation) -> None:
+        if not (self._progress and excitation.started):
+            return
+        now = time.monotonic()
+        if self._reported is None:
+            self._progress(0.0)         # the excitation starts now
+            self._reported = now
+        elif now - self._reported > 1.0:
+            self._reported = now
+            self._progress(min(excitation.elapsed_s() / self._duration_s, 1.0))
+
+    def quiet_for(self, seconds: float, *counts) -> bool:
+        """Whether ``counts`` stood still for ``seconds`` of wall-clock time."""
+        now = time.monotonic()
+        if counts != self._counts:
+            self._counts, self._changed = counts, now
+        return now - self._changed > seconds
+
+
 def run_graph(bag: Path, duration_s: float, model_parameters: Optional[dict] = None,
               excitation_parameters: Optional[dict] = None, namespace: str = '/airspring',
               domain_id: Optional[int] = None, timeout_s: float = 60.0,
-              progress=None) -> GraphResult:
+              progress=None, closed_loop: bool = False) -> GraphResult:
     """Excitation -> model (lockstep) -> recorder, for ``duration_s`` of excitation.
 
     The model answers every displacement sample (lockstep), so the bag holds
-    one output of each kind per input sample. The excitation starts once the
-    model and the recorder listen, and the run ends when every answer is
-    recorded; the bag is then closed.
+    one output of each kind per input sample. The model is compiled when it
+    is built (:mod:`.compilation`), and the excitation starts once the model
+    and the recorder listen; the run ends when every answer is recorded, or
+    when the graph has been quiet for :data:`QUIET_S` after the excitation
+    ended (samples were lost: :meth:`GraphResult.shortfall` says how many).
+    The bag is then closed.
 
     Parameters
     ----------
@@ -65,7 +117,10 @@ def run_graph(bag: Path, duration_s: float, model_parameters: Optional[dict] = N
         after the excitation's ``duration_s``; a graph that does not finish
         is a TimeoutError.
     progress : callable, optional
-        Called with the fraction of the excitation done.
+        Called with the fraction of the excitation done (0 when it starts).
+    closed_loop : bool
+        The excitation waits for the model's answer to each sample before it
+        sends the next (its ``lockstep``), instead of pacing them by the clock.
     """
     context = rclpy.Context()
     rclpy.init(context=context, **({} if domain_id is None else {'domain_id': domain_id}))
@@ -94,30 +149,37 @@ def run_graph(bag: Path, duration_s: float, model_parameters: Optional[dict] = N
         spin_until(model.outputs_reach, 'connection of the model\'s outputs to the recorder')
         excitation = ExcitationNode(parameter_overrides=_parameters(
             {**(excitation_parameters or {}), 'duration_s': duration_s,
-             'wait_for_subscribers': 2}), **common)
+             'wait_for_subscribers': 2, 'lockstep': closed_loop,
+             'answer_topic': model.binding.conflict_topic if closed_loop else ''}), **common)
         nodes.append(excitation)
         executor.add_node(excitation)
-        last_report = [0.0]
-
         displacement = recorder.resolve_topic_name('bellow_displacement')
 
-        def finished():
-            if progress and excitation.started and time.monotonic() - last_report[0] > 1.0:
-                last_report[0] = time.monotonic()
-                progress(min(excitation.elapsed_s() / duration_s, 1.0))
-            if not (excitation.done and model.handled_samples >= excitation.published):
-                return False
-            # Every sample recorded, and every answer (a refused sample has none).
+        def recorded() -> bool:
+            """Every sample recorded, and every answer (a refused sample has none)."""
             topics = recorder.bag.topics
             return all(name in topics and topics[name].message_count >= (
                 excitation.published if name == displacement else model.published)
                 for name in wanted)
+
+        watch = _Watch(progress, duration_s)
+
+        def finished():
+            watch.report(excitation)
+            if not excitation.done:
+                return False
+            if model.handled_samples >= excitation.published and recorded():
+                return True
+            # Samples lost on the way never come: quiet for QUIET_S is the end.
+            return watch.quiet_for(QUIET_S, model.handled_samples, recorder.received)
         # The excitation runs in real time: its duration, then the limit.
         spin_until(finished, 'answer to every sample recorded', duration_s + timeout_s)
         recorder.close()
+        airspring = model.airspring
         return GraphResult(Path(bag), excitation.published, model.published,
-                           recorder.bag.summary(), sum(model.airspring.rejected.values()),
-                           model.airspring.last_problem)
+                           recorder.bag.summary(), sum(airspring.rejected.values()),
+                           airspring.last_problem, airspring.gaps.missing,
+                           airspring.gaps.last_gap)
     except BaseException:
         # A graph that failed before anything was recorded leaves no empty bag behind.
         recorders = [node for node in nodes if isinstance(node, RecorderNode)]

@@ -81,7 +81,7 @@ class Contract:
 
     def signal_topics(self) -> list:
         """Names of the topics that carry the simulation's signals (not the nodes' status)."""
-        return [t.name for t in self.topics.values() if t.profile == 'signal']
+        return [t.name for t in self.topics.values() if t.profile != 'status']
 
     def topics_of(self, node: str, role: str, configuration: Optional[str] = None) -> list:
         """The topics of a node (``'pneumatic_model_node'``) in a role (``'publisher'``),

@@ -44,8 +44,9 @@ range. A step that fails even in substeps
 counted; outputs are checked before they are given out
 (:meth:`RealTimeModel.checked_outputs`).
 """
-from collections import Counter
+from collections import Counter, deque
 import math
+from statistics import median_low
 from typing import Optional
 
 import numpy as np
@@ -56,6 +57,70 @@ from .physics.steppers import FixedStepStepper, interpolate_inputs
 #: Refused samples in a row, each after the one before within ``max_sample_gap_s``,
 #: that make a new timeline: the model restarts at rest on the last.
 RESYNC_SAMPLES = 3
+
+
+#: An interval between two samples' stamps longer than this many times the stream's own
+#: (the median of its last :data:`STREAM_INTERVALS`) is a gap: samples are missing.
+GAP_FACTOR = 1.5
+STREAM_INTERVALS = 16
+
+
+class GapCounter:
+    """Samples missing from a stream, counted from the gaps between the stamps that arrive.
+
+    A stream at a fixed rate (the excitation node's, a co-simulation
+    master's) has stamps a fixed interval apart; a sample lost on the way
+    leaves an interval of two. The stream's interval is the median of its
+    last :data:`STREAM_INTERVALS` (so one gap does not move it); an interval
+    over :data:`GAP_FACTOR` times that misses ``round(interval / usual) - 1``
+    samples (at least one). Stamps that do not move forwards are no
+    interval (a repeated or stray stamp, counted where it is refused); an
+    interval over ``longest_s`` is a jump to another timeline, not a gap.
+
+    Examples
+    --------
+    >>> gaps = GapCounter()
+    >>> [gaps.observe(k * 1e-3) for k in (0, 1, 2, 3, 4, 7, 8)]
+    [0, 0, 0, 0, 0, 2, 0]
+    >>> gaps.missing
+    2
+    >>> print(gaps.last_gap)
+    2 samples missing before the one at 0.007000 s: 0.003 s after the one before, in a stream of 0.001 s
+    """
+
+    def __init__(self):
+        #: Samples missing so far, and the latest gap in a sentence.
+        self.missing = 0
+        self.last_gap: Optional[str] = None
+        self.restart()
+
+    def restart(self) -> None:
+        """A new timeline: its stamps are not compared with the old one's."""
+        self._latest = None
+        self._intervals = deque(maxlen=STREAM_INTERVALS)
+
+    def observe(self, t: float, longest_s: float = math.inf) -> int:
+        """The stamp ``t`` [s] of a sample that arrived; returns the samples missing before it."""
+        latest = self._latest
+        if not math.isfinite(t) or (latest is not None and t <= latest):
+            return 0
+        if latest is not None and t - latest > longest_s:
+            self.restart()
+        latest, self._latest = self._latest, t
+        if latest is None:
+            return 0
+        interval = t - latest
+        missing = 0
+        if len(self._intervals) >= 3:
+            usual = median_low(self._intervals)
+            if interval > GAP_FACTOR * usual:
+                missing = max(round(interval / usual) - 1, 1)
+                self.missing += missing
+                self.last_gap = (f'{missing} samples missing before the one at {t:.6f} s: '
+                                 f'{interval:.6g} s after the one before, in a stream of '
+                                 f'{usual:.6g} s')
+        self._intervals.append(interval)
+        return missing
 
 
 def monotone_rates(z0, v0, z1, v1, span: float) -> tuple:
@@ -120,6 +185,8 @@ class RealTimeModel:
         Steps that failed even in substeps; the state was kept.
     samples : int
         Samples accepted.
+    gaps : GapCounter
+        Samples that never arrived, from the gaps in the stamps of those that did.
 
     The counters run on across restarts (``reset``, a new model).
     """
@@ -133,6 +200,7 @@ class RealTimeModel:
         self.max_sample_gap_s = max_sample_gap_s
         self.overruns = self.failed_steps = self.samples = self.resynchronised = 0
         self.rejected = Counter()
+        self.gaps = GapCounter()
         self.last_problem: Optional[str] = None
         self._finished_steps = self._finished_substeps = 0    # of steppers replaced
         self.stepper = None
@@ -240,6 +308,8 @@ class RealTimeModel:
         self.resynchronised += 1
         self.last_problem = f'{why}: restarted at rest at {t:.6f} s'
         self.restart(t, z, z_dot)
+        self.gaps.restart()
+        self.gaps.observe(t)
 
     def _on_new_timeline(self, t: float) -> bool:
         """Whether a sample refused for its stamp completes RESYNC_SAMPLES on a new timeline."""
@@ -256,6 +326,7 @@ class RealTimeModel:
         before any tick, puts the model at rest at its stamp and position.
         """
         z, z_dot = self._pair(z, z_dot)
+        self.gaps.observe(t, self.max_sample_gap_s)
         refusal = self._refusal(t, z, z_dot, lockstep=False)
         if refusal is not None:
             return self._refuse(*refusal)
@@ -348,6 +419,7 @@ class RealTimeModel:
         accepted.
         """
         z, z_dot = self._pair(z, z_dot)
+        self.gaps.observe(t, self.max_sample_gap_s)
         refusal = self._refusal(t, z, z_dot, lockstep=True)
         if refusal is not None:
             if refusal[0] == 'invalid' or not self._on_new_timeline(t):

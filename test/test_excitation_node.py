@@ -76,3 +76,48 @@ def test_bag_signal_replays_a_recording_faster(ros, tmp_path):
         assert message.position[0] == pytest.approx(
             expected(_signal_time(node, message))[0], abs=1e-12)
     assert received[-1].position[0] == pytest.approx(Sine(0.02, 4.0)(0.4)[0], abs=1e-9)
+
+
+def test_samples_are_stamped_on_the_rate_s_grid_with_none_skipped(ros):
+    # Paced by a timer whose ticks come late on a loaded machine: a late tick
+    # sends the samples it owes, so the stamps are k / rate_hz, k = 0, 1, 2 ...
+    received = []
+    _listen(ros, received)
+    node = ros.add(ExcitationNode, parameter_overrides=[
+        Parameter('rate_hz', value=2000.0), Parameter('duration_s', value=0.3)])
+    ros.spin_until(lambda: node.done and len(received) == node.published, 'the signal to end')
+    times = [_signal_time(node, m) for m in received]
+    assert node.published == 601 and node.skipped == 0
+    assert times == pytest.approx([k / 2000.0 for k in range(601)], abs=1e-9)
+
+
+def test_closed_loop_waits_for_each_answer_and_gives_up_on_a_missing_one(ros):
+    # A stand-in model that answers every sample but the third, on bellow_force.
+    from geometry_msgs.msg import WrenchStamped
+    probe = ros.probe('stand_in_model')
+    answers = probe.create_publisher(WrenchStamped, f'{ros.namespace}/bellow_force',
+                                     qos_of(CONTRACT.topics['bellow_force']))
+    received = []
+
+    def answer(message):
+        received.append(message)
+        if len(received) != 3:
+            answers.publish(WrenchStamped(header=message.header))
+    probe.create_subscription(JointState, f'{ros.namespace}/bellow_displacement', answer,
+                              qos_of(CONTRACT.topics['bellow_displacement']))
+    node = ros.add(ExcitationNode, parameter_overrides=[
+        Parameter('lockstep', value=True), Parameter('rate_hz', value=100.0),
+        Parameter('duration_s', value=0.1), Parameter('answer_timeout_s', value=0.2)])
+    assert node.answer_topic == 'bellow_force'
+    ros.spin_until(lambda: node.done, 'the closed loop to end')
+    assert node.published == len(received) == 11
+    assert (node.answers, node.unanswered, node.timed_out) == (10, 1, 1)
+    assert [_signal_time(node, m) for m in received] == pytest.approx(
+        [k / 100.0 for k in range(11)], abs=1e-9)
+    assert node.summary() == '11 samples published, 10 answered, 1 unanswered'
+
+
+def test_an_unknown_answer_topic_is_refused(ros):
+    with pytest.raises(ValueError, match="answer_topic 'bellow_pressure'"):
+        ros.add(ExcitationNode, parameter_overrides=[
+            Parameter('answer_topic', value='bellow_pressure')])

@@ -106,3 +106,21 @@ def test_recorded_graph_agrees_with_the_offline_simulation(tmp_path):
         offered = connection.ext.offered_qos_profiles
         assert [(q.reliability.name, q.durability.name) for q in offered] == [
             ('RELIABLE', 'VOLATILE')], connection.topic
+
+
+def test_a_graph_on_a_cold_numba_cache_answers_every_sample(tmp_path):
+    # A fresh machine: nothing compiled. The model compiles before it
+    # subscribes, so the wall-clock paced excitation starts only when the
+    # model can answer at once, and says so.
+    import os
+    import subprocess
+    import sys
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / 'numba'),
+               ROS_DOMAIN_ID=str(_domain_id()))
+    run = subprocess.run(
+        [sys.executable, '-m', 'pneumatic_suspension.cli', 'graph', '--duration', '0.5',
+         '--bag', str(tmp_path / 'bag'), '--no-plots', '--namespace', f'/cold_{_domain_id()}'],
+        env=env, capture_output=True, text=True, timeout=600)
+    assert run.returncode == 0, run.stderr
+    assert '501 samples, 501 answers' in run.stdout
+    assert "compiling the model's kernels: done in" in run.stderr

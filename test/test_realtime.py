@@ -279,3 +279,28 @@ def test_a_new_model_keeps_the_time_the_place_and_the_counters():
     assert airspring.t == 9 * 1e-3 and np.array_equal(airspring.inputs, inputs)
     assert airspring.steps == steps and airspring.rejected == {'stale': 1}
     assert airspring.samples == 10
+
+
+def test_samples_lost_on_the_way_are_counted_from_the_gaps_in_the_stamps():
+    airspring = RealTimeModel(load_model(model='fanno_differential'), 1e-3)
+    stamps = [k * 1e-3 for k in range(10) if k not in (5, 6)]      # two lost
+    for t in stamps:
+        assert airspring.lockstep(t, 0.0, 0.0) is None
+    assert airspring.gaps.missing == 2
+    assert '2 samples missing before the one at 0.007000 s' in airspring.gaps.last_gap
+    # A refused sample arrived: no gap after it. A repeated stamp is no interval.
+    assert airspring.lockstep(0.010, 1.0, 0.0) is not None          # past the stroke
+    assert airspring.lockstep(0.011, 0.0, 0.0) is None
+    assert airspring.lockstep(0.011, 0.0, 0.0) is None
+    assert airspring.gaps.missing == 2
+    # A new timeline (a restarted co-simulation) is no gap either, forwards or back.
+    for t in (0.0, 0.001, 0.002, 100.0, 100.001, 100.002):
+        airspring.lockstep(t, 0.0, 0.0)
+    assert airspring.resynchronised == 2 and airspring.gaps.missing == 2
+
+
+def test_timer_mode_counts_lost_samples_too():
+    airspring = RealTimeModel(load_model(model='fanno_differential'), 1e-3)
+    for k in (0, 1, 2, 3, 4, 8, 9):
+        assert airspring.set_input(k * 1e-3, 0.0, 0.0) is None
+    assert airspring.gaps.missing == 3

@@ -10,6 +10,22 @@ exact velocity, and bag: a recorded displacement replayed (``bag_path``,
 with their recorded rates (module :mod:`pneumatic_suspension.excitation`). Finite
 signals (a chirp, a step, or any with ``duration_s`` > 0) publish their last
 sample and end: the node stops, and its process exits with status 0.
+
+Sample ``k`` is the signal at ``k / rate_hz`` and is stamped so: the stamps
+are a fixed grid, whatever the load, and a receiver can count a lost sample
+from the gap it leaves. Two ways to send them:
+
+* paced (default): each tick of a timer at ``rate_hz`` publishes every
+  sample whose time has come, so a late tick sends the samples it owed
+  (more than a second behind, the rest is skipped, counted and said);
+* closed-loop (``lockstep: true``): the next sample goes out as soon as the
+  model's answer to the previous one arrives on ``answer_topic``, as fast
+  as the model answers: a replay through a live graph is then exact at any
+  load. An answer that does not come within ``answer_timeout_s`` is counted
+  as missing and the replay goes on.
+
+With an ``answer_topic`` the node counts the answers in both ways, and its
+summary says how many samples were not answered.
 """
 if __name__ == '__main__':      # python -m: a signal during the imports below ends it quietly
     from pneumatic_suspension.nodes.entry_points import quiet_start
@@ -17,12 +33,22 @@ if __name__ == '__main__':      # python -m: a signal during the imports below e
 
 import math
 import sys
+import time
 
 from rclpy.node import Node
 from rclpy.time import Time
 
 from ..excitation import SIGNAL_KINDS, make_signal
-from .ros_common import create_contract_publisher, declare_parameters, publish, spin_node
+from ..interfaces import stamp_nanoseconds
+from .ros_common import (CONTRACT, create_contract_publisher, create_contract_subscription,
+                         declare_parameters, publish, spin_node)
+
+#: How far behind its clock the paced excitation catches up, [s]; beyond, it skips.
+MAX_CATCH_UP_S = 1.0
+#: The topics a model answers on: one airspring's force, or a circuit's forces.
+ANSWER_TOPICS = ('bellow_force', 'airspring_forces')
+#: How often a closed-loop excitation looks for a start or a late answer, [s].
+WATCH_PERIOD_S = 0.05
 
 #: Parameters: name -> (default, description with unit[, (min, max)]).
 PARAMETERS = {
@@ -36,6 +62,15 @@ PARAMETERS = {
     'frame_id': ('', 'frame_id of the messages'),
     'wait_for_subscribers': (0, 'start the signal (t = 0) only once this many subscriptions '
                                 'listen, so that none misses its beginning', (0, 10000)),
+    'lockstep': (False, 'closed loop: publish the next sample as soon as the model has '
+                        'answered the previous one on answer_topic (stamps still rate_hz '
+                        'apart); false: paced by the clock at rate_hz'),
+    'answer_topic': ('', 'where the model answers each sample: ' + ' or '.join(ANSWER_TOPICS)
+                         + ' (a circuit); empty: not listened to, or in lockstep '
+                         + ANSWER_TOPICS[0] + ' for one airspring name, ' + ANSWER_TOPICS[1]
+                         + ' for several'),
+    'answer_timeout_s': (5.0, 'how long an answer may take before its sample counts as '
+                              'unanswered [s]', (0.001, 3600.0)),
     'amplitude_m': (0.02, 'sine and chirp semi-amplitude [m]'),
     'frequency_Hz': (1.0, 'sine frequency [Hz]'),
     'offset_m': (0.0, 'constant crushing added to every signal [m]'),
@@ -74,8 +109,18 @@ def _check_finite(values: dict) -> None:
         raise ValueError('airspring_names: give at least one name')
 
 
+def _answer_topic(values: dict) -> str:
+    """The topic of the model's answers, or '' (none listened to)."""
+    topic = values['answer_topic']
+    if not topic and values['lockstep']:
+        topic = ANSWER_TOPICS[len(values['airspring_names']) > 1]
+    if topic and topic not in ANSWER_TOPICS:
+        raise ValueError(f'answer_topic {topic!r}: expected ' + ' or '.join(ANSWER_TOPICS))
+    return topic
+
+
 class ExcitationNode(Node):
-    """Publishes ``signal(t)`` as a JointState at ``rate_hz``, ``t`` from the node's start."""
+    """Publishes ``signal(k / rate_hz)`` as a JointState, paced by the clock or closed-loop."""
 
     #: What ``--help`` lists.
     PARAMETERS = PARAMETERS
@@ -94,18 +139,34 @@ class ExcitationNode(Node):
                              'give one, or one per airspring')
         self.gains = gains * len(self.names) if len(gains) == 1 else gains
         self.frame_id = values['frame_id']
-        self.published = 0
+        self.rate_hz = values['rate_hz']
+        self.lockstep = values['lockstep']
+        #: Samples published; answers received; samples skipped (paced, far behind its clock)
+        #: or given up on (closed-loop, no answer in answer_timeout_s).
+        self.published = self.answers = self.skipped = self.timed_out = 0
         self.done = False
         self.failure = None     # why the signal had to stop, if it did (the process exits 2)
         self._publisher = create_contract_publisher(self, 'bellow_displacement')
         self._message = self._publisher.msg_type()
         self._message.name = self.names
-        self.wait_for_subscribers = values['wait_for_subscribers']
+        self.answer_topic = _answer_topic(values)
+        # As deep as the model's input: answers are lost no more than samples are.
+        self._answers = None if not self.answer_topic else create_contract_subscription(
+            self, self.answer_topic, self._on_answer,
+            depth=CONTRACT.topics['bellow_displacement'].qos.depth)
+        self._answer_timeout_s = values['answer_timeout_s']
+        self.wait_for_subscribers = max(values['wait_for_subscribers'], int(self.lockstep))
         self._start_ns = None if self.wait_for_subscribers else self.get_clock().now().nanoseconds
-        self._timer = self.create_timer(1.0 / values['rate_hz'], self._on_tick)
+        self._next = 0                  # the index of the next sample
+        self._ended = False             # the last sample is out
+        self._awaiting = None           # closed-loop: the stamp [ns] of the sample unanswered
+        self._sent_at = 0.0             # when the latest sample went out (monotonic) [s]
+        self._timer = self.create_timer(WATCH_PERIOD_S if self.lockstep else 1.0 / self.rate_hz,
+                                        self._on_tick)
         self.get_logger().info(
-            f'{values["signal"]} to {len(self.names)} airspring(s) at {values["rate_hz"]:g} Hz'
-            + (f' for {self.duration_s:g} s' if self.duration_s else ''))
+            f'{values["signal"]} to {len(self.names)} airspring(s) at {self.rate_hz:g} Hz'
+            + (f' for {self.duration_s:g} s' if self.duration_s else '')
+            + (f', closed-loop on {self._answers.topic_name}' if self.lockstep else ''))
 
     @property
     def started(self) -> bool:
@@ -116,24 +177,98 @@ class ExcitationNode(Node):
         return (stamp.sec * 1_000_000_000 + stamp.nanosec - self._start_ns) * 1e-9
 
     def elapsed_s(self) -> float:
-        """Signal time now [s]; 0 before the start."""
+        """Signal time sent so far [s] (closed-loop), or of the clock (paced); 0 before the start."""
         if self._start_ns is None:
             return 0.0
+        if self.lockstep:
+            return self._next / self.rate_hz
         return (self.get_clock().now().nanoseconds - self._start_ns) * 1e-9
 
+    @property
+    def unanswered(self) -> int:
+        """Samples published that no answer came for (with an answer topic)."""
+        return self.published - self.answers if self._answers is not None else 0
+
+    # -- the start ---------------------------------------------------------------------
+    def _ready(self) -> bool:
+        """Whether the listeners are there: the subscriptions asked for, and in closed loop
+        the model's answers matched (its first answer must not be lost to discovery)."""
+        if self._publisher.get_subscription_count() < self.wait_for_subscribers:
+            return False
+        return not self.lockstep or self._answers.get_publisher_count() > 0
+
     def _on_tick(self):
-        now = self.get_clock().now()
         if self._start_ns is None:
-            if self._publisher.get_subscription_count() < self.wait_for_subscribers:
+            if not self._ready():
                 return
-            self._start_ns = now.nanoseconds
-        t = (now.nanoseconds - self._start_ns) * 1e-9
-        stamp = now.to_msg()
-        if self.duration_s and t >= self.duration_s:
-            # The last sample: the signal at its end, stamped with the end.
-            t = self.duration_s
-            stamp = Time(nanoseconds=self._start_ns + int(round(t * 1e9))).to_msg()
+            self._start_ns = self.get_clock().now().nanoseconds
+            if self.lockstep:
+                self._publish_next()
+                return
+        if self._ended:
+            self._finish_when_answered()
+        elif self.lockstep:
+            self._give_up_on_a_late_answer()
+        else:
+            self._publish_due()
+
+    # -- paced ----------------------------------------------------------------------------
+    def _publish_due(self):
+        """Every sample whose time has come; more than MAX_CATCH_UP_S behind, skip to now."""
+        due = int((self.get_clock().now().nanoseconds - self._start_ns) * self.rate_hz // 1e9)
+        behind = due - self._next
+        if behind > MAX_CATCH_UP_S * self.rate_hz:
+            self.skipped += behind
+            self._next = due
+            self.get_logger().warning(
+                f'{behind / self.rate_hz:.3g} s behind the clock: skipped {behind} samples '
+                f'({self.skipped} so far); the machine is too loaded for {self.rate_hz:g} Hz, '
+                'or replay closed-loop (lockstep)')
+        while self._next <= due and not self._ended:
+            self._publish_next()
+
+    # -- closed-loop ----------------------------------------------------------------------
+    def _on_answer(self, message):
+        self.answers += 1
+        # The model stamps its answer with the sample's stamp (to the nanosecond's rounding).
+        if self._awaiting is not None and (stamp_nanoseconds(message.header.stamp)
+                                           >= self._awaiting - 500e6 / self.rate_hz):
+            self._awaiting = None
+            if not self._ended:
+                self._publish_next()
+        if self._ended and not self.done:
+            self._finish_when_answered()
+
+    def _give_up_on_a_late_answer(self):
+        if self._awaiting is not None and self._late():
+            self.timed_out += 1
+            self.get_logger().warning(
+                f'no answer on {self._answers.topic_name} within {self._answer_timeout_s:g} s '
+                f'to the sample at {(self._next - 1) / self.rate_hz:.6f} s ({self.timed_out} so '
+                'far): going on with the next (a refused sample has no answer)')
+            self._publish_next()
+
+    def _late(self) -> bool:
+        """Whether the latest sample went out longer than ``answer_timeout_s`` ago."""
+        return time.monotonic() - self._sent_at > self._answer_timeout_s
+
+    def _finish_when_answered(self):
+        """After the last sample: done when every answer came, or the last is late."""
+        if self._answers is None or self.unanswered <= 0 or self._late():
             self.done = True
+            self._timer.cancel()
+            if self.unanswered > 0:
+                self.get_logger().warning(f'{self.unanswered} of {self.published} samples '
+                                          f'unanswered on {self._answers.topic_name}')
+
+    # -- a sample -------------------------------------------------------------------------
+    def _publish_next(self):
+        """Publish sample ``k`` (the signal at ``k / rate_hz``, stamped so), or the signal's end."""
+        t = self._next / self.rate_hz
+        if self.duration_s and t >= self.duration_s:
+            t = self.duration_s         # the last sample: the signal at its end
+            self._ended = True
+        stamp_ns = self._start_ns + int(round(t * 1e9))
         z, z_dot = self.signal(t)
         positions = [g * z for g in self.gains]
         velocities = [g * z_dot for g in self.gains]
@@ -142,21 +277,30 @@ class ExcitationNode(Node):
             self.failure = (f'the signal gave crushing {z!r} m, rate {z_dot!r} m/s at {t:g} s '
                             '(times the gains): not finite; check its amplitude, frequency, '
                             'offset and gains')
-            self.done = True
+            self.done = self._ended = True
             self._timer.cancel()
             return
         message = self._message
-        message.header.stamp = stamp
+        message.header.stamp = Time(nanoseconds=stamp_ns).to_msg()
         message.header.frame_id = self.frame_id
         message.position, message.velocity = positions, velocities
         publish(self, self._publisher, message)
         self.published += 1
-        if self.done:
-            self._timer.cancel()
+        self._next += 1
+        self._sent_at = time.monotonic()
+        if self.lockstep:
+            self._awaiting = stamp_ns
+        if self._ended:
             self.get_logger().info(f'signal ended after {t:g} s')
+            self._finish_when_answered()
 
     def summary(self) -> str:
-        return f'{self.published} samples published'
+        parts = [f'{self.published} samples published']
+        if self._answers is not None:
+            parts.append(f'{self.answers} answered, {self.unanswered} unanswered')
+        if self.skipped:
+            parts.append(f'{self.skipped} skipped (behind the clock)')
+        return ', '.join(parts)
 
 
 def main(args=None):

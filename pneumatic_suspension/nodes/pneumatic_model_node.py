@@ -38,6 +38,7 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.time import Time
 
+from ..compilation import announced, exercise
 from ..config import ConfigError, read_config
 from ..interfaces import SelectionError, stamp_nanoseconds
 from ..monitoring import ThermalRunawayMonitor
@@ -79,7 +80,8 @@ def diagnostic_status(name: str, airspring: RealTimeModel, withheld: int,
     counters = {'simulation_time_s': f'{airspring.t:.6f}', 'steps': airspring.steps,
                 'overruns': airspring.overruns, 'substepped_steps': airspring.substepped,
                 'failed_steps': airspring.failed_steps, 'withheld_outputs': withheld,
-                'samples': airspring.samples, 'holding_input': airspring.holding,
+                'samples': airspring.samples, 'samples_missing': airspring.gaps.missing,
+                'holding_input': airspring.holding,
                 'restarts_on_a_new_timeline': airspring.resynchronised}
     for reason, count in airspring.rejected.items():
         counters[f'refused_samples_{reason.replace(" ", "_")}'] = count
@@ -98,12 +100,15 @@ class PneumaticModelNode(Node):
         super().__init__('pneumatic_model', **kwargs)
         declare_parameters(self, NODE_PARAMETERS)
         config_file = self.get_parameter('config_file').value or None
-        self.binding = binding_for(self, read_config(config_file))
         # Simulation time runs in seconds from an origin, the time of the first
         # tick or input (a float of seconds since 1970 would round every step
         # to 0.2 us; with use_sim_time the clock may still read 0 here).
         self._origin_ns = None
-        self.airspring = self._new_airspring(self.binding.model)
+        # Compiled before the node subscribes: never inside its first callback.
+        with announced(self.get_logger().info, 'compiling the model\'s kernels'):
+            self.binding = binding_for(self, read_config(config_file))
+            self.airspring = self._new_airspring(self.binding.model)
+            exercise(self.binding.model, self.airspring.step_s, self.binding.checked_outputs)
         self._output_publishers = {name: create_contract_publisher(self, name)
                                    for name in self.binding.output_topics}
         self._subscription = create_contract_subscription(self, 'bellow_displacement',
@@ -226,6 +231,7 @@ class PneumaticModelNode(Node):
         if lockstep and not self.airspring.started:
             self._origin_ns = stamp_ns      # the co-simulation's time, from its first sample
         t = self._seconds(stamp_ns)
+        missing = self.airspring.gaps.missing
         if lockstep:
             refusal = self.airspring.lockstep(t, *sample)
             if refusal is None:
@@ -234,6 +240,12 @@ class PneumaticModelNode(Node):
             refusal = self.airspring.set_input(t, *sample)
         if refusal is not None:
             self._warn(DiagnosticStatus.WARN, f'displacement refused: {refusal}', 'refused')
+        if self.airspring.gaps.missing > missing:
+            self._warn(DiagnosticStatus.WARN, (
+                f'displacement samples lost on the way: {self.airspring.gaps.last_gap} '
+                f'({self.airspring.gaps.missing} so far); the sender must publish reliable '
+                '(README: which QoS), or replay closed-loop (excitation_node lockstep)'),
+                'missing')
 
     def _select(self, message):
         """``(z, z_dot)`` of this airspring (arrays of a circuit's) in a JointState, or None."""
@@ -333,6 +345,7 @@ class PneumaticModelNode(Node):
         refused = sum(self.airspring.rejected.values())
         return (f'{self.airspring.steps} steps to {self.airspring.t:.3f} s of simulated time, '
                 f'{self.airspring.overruns} overruns, {refused} samples refused, '
+                f'{self.airspring.gaps.missing} samples missing, '
                 f'{self.airspring.failed_steps} failed steps, {self.withheld_outputs} outputs '
                 'withheld')
 

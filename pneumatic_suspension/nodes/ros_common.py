@@ -2,6 +2,7 @@
 import io
 import signal
 import sys
+from typing import Optional
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 import rclpy
@@ -49,10 +50,11 @@ def declare_parameters(node, table: dict) -> dict:
     return {name: node.get_parameter(name).value for name in table}
 
 
-def qos_of(topic) -> QoSProfile:
-    """The rclpy QoS of a contract topic."""
+def qos_of(topic, depth: Optional[int] = None) -> QoSProfile:
+    """The rclpy QoS of a contract topic (``depth``: a deeper queue, for a subscription that
+    must lose nothing while its process is held up)."""
     q = topic.qos
-    return QoSProfile(history=_HISTORY[q.history], depth=q.depth,
+    return QoSProfile(history=_HISTORY[q.history], depth=depth or q.depth,
                       reliability=_RELIABILITY[q.reliability], durability=_DURABILITY[q.durability])
 
 
@@ -62,11 +64,12 @@ def create_contract_publisher(node, topic_name: str):
     return node.create_publisher(topic.message_class(), topic.name, qos_of(topic))
 
 
-def create_contract_subscription(node, topic_name: str, callback, raw: bool = False):
-    """A subscription to a contract topic, with its type and QoS."""
+def create_contract_subscription(node, topic_name: str, callback, raw: bool = False,
+                                 depth: Optional[int] = None):
+    """A subscription to a contract topic, with its type and QoS (``depth``: see :func:`qos_of`)."""
     topic = CONTRACT.topics[topic_name]
     return node.create_subscription(topic.message_class(), topic.name, callback,
-                                    qos_of(topic), raw=raw)
+                                    qos_of(topic, depth), raw=raw)
 
 
 def publish(node, publisher, message) -> None:
