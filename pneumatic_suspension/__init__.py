@@ -17,3 +17,5 @@ Layout:
 __path__ = __import__('pkgutil').extend_path(__path__, __name__)
 
 __version__ = '0.1.0'
+#: The ROS 2 package's name (its share directory, its ament index entry).
+PACKAGE = 'pneumatic_suspension'

@@ -652,9 +652,15 @@ def command_replay(args) -> int:
 
 def command_reindex(args) -> int:
     from .recording.reindex import reindex
-    for repair in reindex(args.bag):
+    repairs = reindex(args.bag)
+    for repair in repairs:
         print(repair.describe())
     print(f'wrote {args.bag / "metadata.yaml"}')
+    if not any(repair.messages for repair in repairs):
+        print(f'pneumatic-suspension reindex: {args.bag} holds no message: nothing was '
+              'published to it, or its recorder was stopped before its first chunk reached '
+              'the disk (half a second after its first message)', file=sys.stderr)
+        return 1
     return 0
 
 

@@ -20,6 +20,7 @@ from typing import Any, Mapping, Optional
 
 import yaml
 
+from . import PACKAGE
 from .physics.chamber import (DEFAULT_BELLOW_HEAT_TRANSFER_COEFFICIENT,
                               DEFAULT_TANK_HEAT_TRANSFER_COEFFICIENT, Bellow, Chamber,
                               WallHeatExchange, equivalent_wall_area)
@@ -31,8 +32,6 @@ from .physics.monolithic import (AirspringGeometry, BergParameters, EquivalentMe
                                  OscillatingAirMass)
 from .physics.pipe import PipeGeometry
 from .physics.pipe_models import PIPE_MODELS
-
-PACKAGE = 'pneumatic_suspension'
 DEFAULT_CONFIG = 'paper_table1.yaml'
 MONOLITHIC_MODELS = ('oscillating_air_mass', 'equivalent_mechanical')
 #: Every model name a configuration may select: the four pipe models, then the monolithic two.

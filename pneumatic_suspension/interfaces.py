@@ -14,7 +14,7 @@ from typing import Optional
 
 import yaml
 
-from .config import PACKAGE
+from . import PACKAGE
 
 CONTRACT_FILE = 'interfaces.yaml'
 

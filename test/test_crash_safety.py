@@ -8,6 +8,8 @@ reader. Every message that was on disk at the kill must come back, in order.
 """
 import resource
 import signal
+import subprocess
+import sys
 from pathlib import Path
 
 from mcap.reader import make_reader
@@ -100,17 +102,19 @@ def test_kill_9_then_reindex_keeps_every_message_on_disk(ros, tmp_path, moment):
     recording.kill()
     with pytest.raises(BagError, match='reindex'):      # unreadable until reindexed
         list(read_messages(bag))
-    assert cli(['reindex', str(bag)]) == 0
+    # A bag that holds no message says so, and its status says it too.
+    assert cli(['reindex', str(bag)]) == (1 if moment == 'before any message' else 0)
     positions = _open_everywhere(bag)
     assert len(positions) >= on_disk
     assert positions == [float(k) for k in range(len(positions))]   # a prefix, in order
     assert (bag / 'metadata.yaml').is_file()
 
 
-def _limit_file_size():
-    """A disk that takes 3 MB per file: writes beyond fail with EFBIG, as on a full disk."""
+def _limit_file_size(limit: int = 3_000_000):
+    """A disk that takes ``limit`` bytes per file: writes beyond fail with EFBIG, as on a full
+    disk."""
     signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
-    resource.setrlimit(resource.RLIMIT_FSIZE, (3_000_000, 3_000_000))
+    resource.setrlimit(resource.RLIMIT_FSIZE, (limit, limit))
 
 
 def test_a_full_disk_stops_the_recorder_with_one_message_and_a_recoverable_bag(ros, tmp_path):
@@ -125,6 +129,15 @@ def test_a_full_disk_stops_the_recorder_with_one_message_and_a_recoverable_bag(r
     assert 'Traceback' not in stderr
     [error] = [line for line in stderr.splitlines() if line.startswith('RecorderNode:')]
     assert 'could not write' in error and 'File too large' in error and 'reindex' in error
+    assert 'once there is room' in error
+    # reindex on the same full disk: one line naming the file, and nothing left behind.
+    full = subprocess.run([sys.executable, '-m', 'pneumatic_suspension.cli', 'reindex', str(bag)],
+                          preexec_fn=lambda: _limit_file_size(10_000), capture_output=True,
+                          text=True)
+    assert full.returncode == 2 and 'Traceback' not in full.stderr, full.stderr
+    assert f'{bag}/bag_0.mcap.reindex: could not write the repaired file' in full.stderr
+    assert 'free space on that disk, or copy the bag' in full.stderr
+    assert not list(bag.glob('*.reindex')) and not list(bag.glob('*.orig'))
     assert cli(['reindex', str(bag)]) == 0
     positions = _open_everywhere(bag)
     assert len(positions) > 10_000
@@ -138,7 +151,7 @@ def test_reindex_keeps_the_damaged_file_and_refuses_what_is_not_mcap(tmp_path):
     path = tmp_path / 'bag' / 'bag_0.mcap'
     original = path.read_bytes()
     path.write_bytes(original[:-30])                  # its footer cut
-    assert cli(['reindex', str(tmp_path / 'bag')]) == 0
+    assert cli(['reindex', str(tmp_path / 'bag')]) == 1     # repaired, and it holds nothing
     assert (tmp_path / 'bag' / 'bag_0.mcap.orig').read_bytes() == original[:-30]
     other = tmp_path / 'other'
     other.mkdir()

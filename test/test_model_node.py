@@ -130,6 +130,22 @@ def test_rejected_parameter_names_key_and_range_and_keeps_the_node_running(ros):
     assert len(harness.forces()) == 3
 
 
+def test_a_set_of_an_undeclared_parameter_is_refused_with_its_name(ros):
+    # As `ros2 param set` asks: rclpy's own reason named nothing ("...(s): []").
+    from rcl_interfaces.srv import SetParameters
+    node = _lockstep_node(ros)
+    client = ros.probe().create_client(SetParameters, f'{node.get_fully_qualified_name()}'
+                                                      '/set_parameters')
+    ros.spin_until(client.service_is_ready, 'the parameter service')
+    future = client.call_async(SetParameters.Request(
+        parameters=[Parameter('lockstp', value=False).to_parameter_msg()]))
+    ros.spin_until(future.done, 'the answer')
+    result = future.result().results[0]
+    assert not result.successful
+    assert 'no parameter lockstp (did you mean lockstep?)' in result.reason
+    assert node.get_parameter('lockstep').value is True
+
+
 def test_two_namespaced_airsprings_share_one_displacement_message(ros):
     shared = f'{ros.namespace}/car/bellow_displacement'
     nodes = {}

@@ -40,7 +40,8 @@ def test_ctrl_c_and_sigterm_exit_0_without_a_traceback(ros, tmp_path, module, si
     for trial, moment in enumerate(['while it starts', 'while it runs', 'while it runs']):
         bag = tmp_path / f'bag{trial}'
         namespace = f'{ros.namespace}/trial{trial}'
-        process = node_process(module, namespace, '-p', f'bag:={bag}')
+        bag_parameter = ['-p', f'bag:={bag}'] if module == 'recorder_node' else []
+        process = node_process(module, namespace, *bag_parameter)
         if moment == 'while it starts':      # in the graph, its constructor not done
             ready = lambda: (NODES[module], namespace) in probe.get_node_names_and_namespaces()
         else:
@@ -81,6 +82,13 @@ def _truncated_bag(tmp_path):
     ('pneumatic_model_node', ['bellow.volume_m3:=-1.0'], 'bellow.volume_m3 out of range'),
     ('pneumatic_model_node', ['rate_hz:=500'], "'rate_hz' to '500' of type 'INTEGER'"),
     ('pneumatic_model_node', ['rate_hz:=1e6'], 'rate_hz out of range Min: 1.0, Max: 20000.0'),
+    # A misspelt parameter is refused, not ignored, with the names it was near.
+    ('pneumatic_model_node', ['lockstp:=true'], 'no parameter lockstp (did you mean lockstep?); '
+                                                'pneumatic_model_node --help lists'),
+    ('pneumatic_model_node', ['bellow.volum_m3:=0.02'], 'did you mean bellow.volume_m3'),
+    ('excitation_node', ['amplitud_m:=0.001'], 'no parameter amplitud_m (did you mean '
+                                               'amplitude_m or amplitudes_m?)'),
+    ('recorder_node', ['bagg:={tmp}/x'], 'no parameter bagg (did you mean bag?)'),
 ])
 def test_a_mistake_at_start_up_is_one_line_and_status_2(ros, tmp_path, module, parameters,
                                                         message):
@@ -97,3 +105,4 @@ def test_a_mistake_at_start_up_is_one_line_and_status_2(ros, tmp_path, module, p
     assert 'Traceback' not in stderr, stderr
     lines = [line for line in stderr.splitlines() if not line.startswith('[')]
     assert len(lines) == 1 and message in lines[0], stderr
+    assert not (tmp_path / 'x').exists()          # nothing written where it was not asked

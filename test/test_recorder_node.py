@@ -110,3 +110,18 @@ def test_offered_qos_is_written_with_rosbag2s_names(reliability, durability):
     profile = offered_profile(qos)
     assert (profile['reliability'], profile['durability'], profile['depth']) == (
         reliability, durability, 7)
+
+
+def test_without_a_bag_it_records_into_a_dated_directory_that_git_ignores(ros, tmp_path,
+                                                                          monkeypatch):
+    import re
+    from pathlib import Path
+    monkeypatch.chdir(tmp_path)
+    node = ros.add(RecorderNode)
+    node.close()
+    [bag] = tmp_path.glob('rosbag2_*')
+    assert re.fullmatch(r'rosbag2_\d{4}_\d\d_\d\d-\d\d_\d\d_\d\d', bag.name)
+    repository = Path(__file__).resolve().parent.parent
+    ignored = subprocess.run(['git', 'check-ignore', '-q', f'{bag.name}/{bag.name}_0.mcap'],
+                             cwd=repository)
+    assert ignored.returncode == 0          # a bag left in the checkout is never committed

@@ -35,13 +35,13 @@ import math
 import sys
 import time
 
-from rclpy.node import Node
 from rclpy.time import Time
 
 from ..excitation import SIGNAL_KINDS, make_signal
 from ..interfaces import stamp_nanoseconds
-from .ros_common import (CONTRACT, create_contract_publisher, create_contract_subscription,
-                         declare_parameters, publish, spin_node)
+from .ros_common import (CONTRACT, SuiteNode, create_contract_publisher,
+                         create_contract_subscription, declare_parameters, publish,
+                         spin_node)
 
 #: How far behind its clock the paced excitation catches up, [s]; beyond, it skips.
 MAX_CATCH_UP_S = 1.0
@@ -119,7 +119,7 @@ def _answer_topic(values: dict) -> str:
     return topic
 
 
-class ExcitationNode(Node):
+class ExcitationNode(SuiteNode):
     """Publishes ``signal(k / rate_hz)`` as a JointState, paced by the clock or closed-loop."""
 
     #: What ``--help`` lists.
@@ -128,6 +128,7 @@ class ExcitationNode(Node):
     def __init__(self, **kwargs):
         super().__init__('excitation', **kwargs)
         values = declare_parameters(self, PARAMETERS)
+        self.refuse_undeclared()
         _check_finite(values)
         self.signal = make_signal(values['signal'], values)
         own_duration = getattr(self.signal, 'duration_s', 0.0)

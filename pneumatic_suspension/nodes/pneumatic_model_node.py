@@ -35,7 +35,6 @@ import time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
-from rclpy.node import Node
 from rclpy.time import Time
 
 from ..compilation import announced, exercise
@@ -45,8 +44,9 @@ from ..monitoring import ThermalRunawayMonitor
 from ..physics.steppers import FixedStepStepper
 from ..realtime import RealTimeModel
 from .model_bindings import binding_for
-from .ros_common import (CONTRACT, create_contract_publisher, create_contract_subscription,
-                         declare_parameters, publish, spin_node)
+from .ros_common import (CONTRACT, SuiteNode, create_contract_publisher,
+                         create_contract_subscription, declare_parameters, publish,
+                         spin_node)
 
 #: The node's own parameters: name -> (default, description with unit[, (min, max)]).
 NODE_PARAMETERS = {
@@ -90,7 +90,7 @@ def diagnostic_status(name: str, airspring: RealTimeModel, withheld: int,
                             values=[KeyValue(key=k, value=str(v)) for k, v in counters.items()])
 
 
-class PneumaticModelNode(Node):
+class PneumaticModelNode(SuiteNode):
     """An airspring (bellow, pipe, tank) or a circuit, integrated at a fixed rate or in lockstep."""
 
     #: What ``--help`` lists.
@@ -104,9 +104,10 @@ class PneumaticModelNode(Node):
         # tick or input (a float of seconds since 1970 would round every step
         # to 0.2 us; with use_sim_time the clock may still read 0 here).
         self._origin_ns = None
+        self.binding = binding_for(self, read_config(config_file))    # declares the model's
+        self.refuse_undeclared()
         # Compiled before the node subscribes: never inside its first callback.
         with announced(self.get_logger().info, 'compiling the model\'s kernels'):
-            self.binding = binding_for(self, read_config(config_file))
             self.airspring = self._new_airspring(self.binding.model)
             exercise(self.binding.model, self.airspring.step_s, self.binding.checked_outputs)
         self._output_publishers = {name: create_contract_publisher(self, name)

@@ -17,18 +17,18 @@ if __name__ == '__main__':      # python -m: a signal during the imports below e
     quiet_start()
 
 from datetime import datetime
+from pathlib import Path
 import re
 import sys
 import time
 
 from rclpy.exceptions import NameValidationException
-from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from ..interfaces import import_type
 from ..recording import BagError
 from ..recording.writer import BagWriter, qos_profile
-from .ros_common import CONTRACT, declare_parameters, spin_node
+from .ros_common import CONTRACT, SuiteNode, declare_parameters, spin_node
 
 PARAMETERS = {
     'bag': ('', 'bag directory to create [path]; empty: rosbag2_<date>_<time>'),
@@ -84,7 +84,7 @@ def _topic_pattern(text: str):
         raise ValueError(f'topic_regex {text!r}: not a regular expression ({error})') from None
 
 
-class RecorderNode(Node):
+class RecorderNode(SuiteNode):
     """Subscribes raw to the chosen topics and writes every message to a bag."""
 
     #: What ``--help`` lists.
@@ -93,11 +93,15 @@ class RecorderNode(Node):
     def __init__(self, **kwargs):
         super().__init__('recorder', **kwargs)
         value = declare_parameters(self, PARAMETERS)
+        self.refuse_undeclared()
         self._regex = _topic_pattern(value['topic_regex'])
         self._wanted = set() if self._regex else self._resolved(value['topics'])
         directory = value['bag'] or datetime.now().strftime('rosbag2_%Y_%m_%d-%H_%M_%S')
         self.bag = BagWriter(directory, value['split_size_bytes'], value['split_duration_s'],
                              value['compression'])
+        self.get_logger().info(f'recording to {self.bag.directory}' + ('' if value['bag'] else (
+            f' in {Path.cwd()} (no bag given: named by the date, as ros2 bag record does; '
+            '-p bag:=DIR names it)')))
         self.paused = False
         #: Messages received, written or not (paused).
         self.received = 0
@@ -112,7 +116,6 @@ class RecorderNode(Node):
         for name, callback in services.items():
             self.create_service(CONTRACT.services[name].service_class(), name, callback)
         self.discover()
-        self.get_logger().info(f'recording to {self.bag.directory}')
 
     def _resolved(self, topics) -> set:
         names = set()
@@ -153,6 +156,7 @@ class RecorderNode(Node):
             self._subscriptions_by_topic[topic] = self.create_subscription(
                 message_class, topic, lambda data, topic=topic: self._on_message(topic, data),
                 request_for(offers, self._queue_depth), raw=True)
+            self.get_logger().info(f'subscribed to {topic} ({types[0]})')
 
     def _on_message(self, topic, data: bytes):
         self.received += 1

@@ -1,13 +1,18 @@
 """What every node of the suite shares: contract endpoints, QoS, time conversions, main()."""
+import difflib
+import inspect
 import io
+from pathlib import Path
 import signal
 import sys
 from typing import Optional
 
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
+                                SetParametersResult)
 import rclpy
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy)
 from rclpy.signals import SignalHandlerOptions
 from rclpy.time import Time
@@ -48,6 +53,51 @@ def declare_parameters(node, table: dict) -> dict:
         node.declare_parameter(name, default,
                                parameter_descriptor(description, *value_range))
     return {name: node.get_parameter(name).value for name in table}
+
+
+class SuiteNode(Node):
+    """A node of the suite: it refuses a parameter it does not declare, naming the nearest.
+
+    rclpy keeps a parameter given at start-up (``-p``, ``--params-file``, a
+    constructor's ``parameter_overrides``) that the node never declares
+    without a word, so a misspelt one (``-p lockstp:=true``) leaves the
+    default in force; and it refuses a set of an undeclared name at run time
+    with "Invalid access to undeclared parameter(s): []". Each node calls
+    :meth:`refuse_undeclared` once it has declared its parameters (before
+    any long work), and a set at run time names what it refuses.
+    """
+
+    def refuse_undeclared(self) -> None:
+        """ValueError naming the parameters given at start-up that this node does not declare."""
+        # rclpy's overrides of this node: -p, --params-file and parameter_overrides together
+        # (Node._parameter_overrides, rclpy's own since Dashing; no public accessor).
+        unknown = sorted(name for name in getattr(self, '_parameter_overrides', {})
+                         if not self.has_parameter(name))
+        if unknown:
+            raise ValueError(self._undeclared(unknown))
+
+    def set_parameters_atomically(self, parameter_list):
+        """rclpy's, but an undeclared name is refused with its name and the nearest ones."""
+        unknown = [p.name for p in parameter_list if not self.has_parameter(p.name)]
+        if unknown:
+            return SetParametersResult(successful=False, reason=self._undeclared(unknown))
+        return super().set_parameters_atomically(parameter_list)
+
+    def _undeclared(self, names) -> str:
+        declared = self.list_parameters([], 0).names
+        described = []
+        for name in names:
+            nearest = difflib.get_close_matches(name, declared, n=3, cutoff=0.6)
+            described.append(name + (f' (did you mean {" or ".join(nearest)}?)' if nearest
+                                     else ''))
+        return (f'{self.get_name()} has no parameter {", ".join(described)}; '
+                f'{executable_of(type(self))} --help lists its parameters')
+
+
+def executable_of(node_class) -> str:
+    """The executable of a node class (``ros2 run pneumatic_suspension <it>``): its module's
+    file name (the module is ``__main__`` under ``python -m``)."""
+    return Path(inspect.getfile(node_class)).stem
 
 
 def qos_of(topic, depth: Optional[int] = None) -> QoSProfile:

@@ -84,6 +84,27 @@ def _rewrite(path: Path) -> FileRepair:
     if magic and magic != MCAP_MAGIC[:len(magic)]:
         raise BagError(f'{path}: not an MCAP file (its first bytes are {magic!r}); left as it is')
     temporary = path.with_name(path.name + '.reindex')
+    try:
+        messages = _copy_readable_records(path, temporary)
+    except OSError as error:          # a full disk, most often: the bag's own, still full
+        temporary.unlink(missing_ok=True)
+        raise BagError(f'{temporary}: could not write the repaired file '
+                       f'({error.strerror or error}); nothing was changed: free space on '
+                       'that disk, or copy the bag to one with room and reindex it there') \
+            from error
+    original = path.with_name(path.name + '.orig')
+    for k in itertools.count(1):     # an earlier reindex's original is kept too
+        if not original.exists():
+            break
+        original = path.with_name(f'{path.name}.orig{k}')
+    os.replace(path, original)
+    os.replace(temporary, path)
+    return FileRepair(path.name, False, messages, original.name)
+
+
+def _copy_readable_records(path: Path, temporary: Path) -> int:
+    """Write the readable records of ``path`` into a complete file ``temporary``; returns
+    how many messages it holds."""
     schema_ids, channel_ids, messages = {}, {}, 0
     with open(temporary, 'wb') as stream:
         writer = Writer(stream, compression=CompressionType.ZSTD)
@@ -108,14 +129,7 @@ def _rewrite(path: Path) -> FileRepair:
         if not started:                            # killed before its header: an empty bag
             writer.start(profile='ros2', library='pneumatic_suspension reindex')
         writer.finish()
-    original = path.with_name(path.name + '.orig')
-    for k in itertools.count(1):     # an earlier reindex's original is kept too
-        if not original.exists():
-            break
-        original = path.with_name(f'{path.name}.orig{k}')
-    os.replace(path, original)
-    os.replace(temporary, path)
-    return FileRepair(path.name, False, messages, original.name)
+    return messages
 
 
 def _file_record(path: Path, summary, topics: dict) -> FileRecord:
@@ -156,5 +170,10 @@ def reindex(directory, ros_distro: str = '') -> list:
             repairs.append(FileRepair(path.name, True, summary.statistics.message_count))
         files.append(_file_record(path, summary, topics))
     distro = ros_distro or os.environ.get('ROS_DISTRO', 'jazzy')
-    write_metadata_file(directory, bag_metadata(topics.values(), files, distro))
+    try:
+        write_metadata_file(directory, bag_metadata(topics.values(), files, distro))
+    except OSError as error:
+        raise BagError(f'{directory / "metadata.yaml"}: could not write it '
+                       f'({error.strerror or error}): free space on that disk, or copy the '
+                       'bag to one with room and reindex it there') from error
     return repairs

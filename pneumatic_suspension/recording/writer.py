@@ -273,9 +273,9 @@ class BagWriter:
 
     def _fail(self, what: str, error: OSError):
         self._abandon()
-        recovery = (' The bag keeps what reached the disk: '
-                    f'`pneumatic-suspension reindex {self.directory}` makes it readable.'
-                    if self._closed_files else '')
+        recovery = (' The bag keeps what reached the disk: once there is room (free some, or '
+                    f'copy {self.directory} to a disk with room), `pneumatic-suspension reindex '
+                    'BAG` makes it readable.' if self._closed_files else '')
         raise BagError(f'{self.directory}: could not {what} ({error.strerror or error}); '
                        f'recording stopped.{recovery}') from error
 
