@@ -99,6 +99,24 @@ class SelectionError(LookupError):
     """A JointState carries no usable entry for the airspring asked for."""
 
 
+def joint_state_problem(message) -> Optional[str]:
+    """What makes a ``sensor_msgs/JointState`` unreadable as the contract's displacement
+    (a name repeated, positions or velocities not one per name), or None. No velocity at
+    all is read as rates of 0."""
+    names = list(message.name)
+    if len(set(names)) != len(names):
+        repeated = sorted({name for name in names if names.count(name) > 1})
+        return f'a JointState naming {", ".join(map(repr, repeated))} more than once'
+    positions, velocities = len(message.position), len(message.velocity)
+    if positions != len(names):
+        return (f'a JointState of {len(names)} names and {positions} positions: one position '
+                'per name')
+    if velocities not in (0, len(names)):
+        return (f'a JointState of {len(names)} names and {velocities} velocities: one per name, '
+                'or none (rates 0)')
+    return None
+
+
 def joint_state_sample(message, airspring_name: str = '') -> tuple:
     """``(z, z_dot)`` [m, m/s] of one airspring in a ``sensor_msgs/JointState``.
 
@@ -106,8 +124,12 @@ def joint_state_sample(message, airspring_name: str = '') -> tuple:
     its velocity (0 if the message has none): the contract's carrier of the
     bellow motion, read the same way by the model node, ``replay`` and the
     replayed excitation. Works on rclpy messages and on decoded bag records.
-    Raises :class:`SelectionError` saying what is missing.
+    Raises :class:`SelectionError` saying what is missing or malformed
+    (:func:`joint_state_problem`).
     """
+    problem = joint_state_problem(message)
+    if problem is not None:
+        raise SelectionError(problem)
     names = list(message.name)
     if airspring_name:
         if airspring_name not in names:
@@ -116,10 +138,9 @@ def joint_state_sample(message, airspring_name: str = '') -> tuple:
         index = names.index(airspring_name)
     else:
         index = 0
-    if index >= len(message.position):
-        raise SelectionError(f'a JointState with {len(message.position)} positions for entry '
-                             f'{index} ({airspring_name or "the first"})')
-    velocity = message.velocity[index] if index < len(message.velocity) else 0.0
+    if not names:
+        raise SelectionError('a JointState with no entry')
+    velocity = message.velocity[index] if message.velocity else 0.0
     return float(message.position[index]), float(velocity)
 
 

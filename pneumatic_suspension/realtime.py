@@ -54,6 +54,11 @@ import numpy as np
 from .physics.model import Model
 from .physics.steppers import FixedStepStepper, interpolate_inputs
 
+#: The fastest crushing a sample may ask for [m/s]. A car's airspring moves well below
+#: 1 m/s in service (the paper's 20 mm at 10 Hz is 1.26 m/s); a rate beyond this is a mistake
+#: of units or of the sender, and would make every step fail (1e9 m/s did, measured).
+MAX_CRUSHING_RATE_M_S = 50.0
+
 #: Refused samples in a row, each after the one before within ``max_sample_gap_s``,
 #: that make a new timeline: the model restarts at rest on the last.
 RESYNC_SAMPLES = 3
@@ -278,7 +283,7 @@ class RealTimeModel:
     # -- samples -------------------------------------------------------------
     def _refusal(self, t: float, z, z_dot, lockstep: bool) -> Optional[tuple]:
         """``(reason, sentence)`` if the sample ``(t, z, z_dot)`` cannot be used, else None."""
-        problem = self.model.input_problem(interleaved(z, z_dot))
+        problem = self.model.input_problem(interleaved(z, z_dot)) or self._rate_problem(z_dot)
         if problem is not None:
             return 'invalid', f'sample at {t:.6f} s: {problem}'
         if not math.isfinite(t):
@@ -298,7 +303,19 @@ class RealTimeModel:
                 + ('' if lockstep else ': do the samples and this clock agree (use_sim_time)?'))
         return None
 
-    def _refuse(self, reason: str, sentence: str) -> str:
+    def _rate_problem(self, z_dot) -> Optional[str]:
+        """A crushing rate beyond :data:`MAX_CRUSHING_RATE_M_S`, in a sentence, or None."""
+        fast = np.flatnonzero(np.abs(z_dot) > MAX_CRUSHING_RATE_M_S)
+        if not fast.size:
+            return None
+        k = int(fast[0])
+        name = self.model.input_names[k]
+        return (f'{name + ": " if name else ""}crushing rate {float(z_dot[k]):.6g} m/s: beyond '
+                f'{MAX_CRUSHING_RATE_M_S:g} m/s, faster than any bellow moves (mm/s for m/s?)')
+
+    def refuse(self, reason: str, sentence: str) -> str:
+        """Count a sample refused for ``reason`` (also one the caller could not read); returns
+        ``sentence``, kept as the latest problem."""
         self.rejected[reason] += 1
         self.last_problem = sentence
         return sentence
@@ -329,7 +346,7 @@ class RealTimeModel:
         self.gaps.observe(t, self.max_sample_gap_s)
         refusal = self._refusal(t, z, z_dot, lockstep=False)
         if refusal is not None:
-            return self._refuse(*refusal)
+            return self.refuse(*refusal)
         self.samples += 1
         if not self.started:
             self.restart(t, z, z_dot)
@@ -423,7 +440,7 @@ class RealTimeModel:
         refusal = self._refusal(t, z, z_dot, lockstep=True)
         if refusal is not None:
             if refusal[0] == 'invalid' or not self._on_new_timeline(t):
-                return self._refuse(*refusal)
+                return self.refuse(*refusal)
             self._resynchronise(t, z, z_dot, f'{RESYNC_SAMPLES} samples in a row on another '
                                              f'timeline than the model\'s {self.t:.6f} s')
         self._timeline.clear()

@@ -102,3 +102,23 @@ def test_a_bag_with_two_joint_state_topics_needs_the_topic_named(tmp_path):
         bag.add_topic('/b', 'sensor_msgs/msg/JointState')
     with pytest.raises(BagError, match='2 JointState topics'):
         recorded_signal(tmp_path / 'bag')
+
+
+@pytest.mark.parametrize('names, positions, velocities, problem', [
+    (['1L', '1R', '1L'], [0.0] * 3, [0.0] * 3, "naming '1L' more than once"),
+    (['1L', '1R'], [0.0, 0.0], [0.0], '2 names and 1 velocities: one per name, or none'),
+    (['1L'], [0.0, 0.0], [0.0], '1 names and 2 positions: one position per name'),
+    (['1L', '1R'], [0.0, 0.01], [], None),                    # no rates: 0
+])
+def test_a_malformed_joint_state_is_refused_saying_why(names, positions, velocities, problem):
+    from types import SimpleNamespace
+    from pneumatic_suspension.interfaces import (SelectionError, joint_state_problem,
+                                                 joint_state_sample)
+    message = SimpleNamespace(name=names, position=positions, velocity=velocities)
+    if problem is None:
+        assert joint_state_problem(message) is None
+        assert joint_state_sample(message, '1R') == (0.01, 0.0)
+    else:
+        assert problem in joint_state_problem(message)
+        with pytest.raises(SelectionError, match=problem.split(':')[0]):
+            joint_state_sample(message, '1L')

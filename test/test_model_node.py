@@ -305,6 +305,7 @@ def _hostile_messages(t):
         message(['airspring'], [0.0], [math.inf]),
         message(['airspring'], [-math.inf], [0.0]),
         message(['airspring'], [1e300], [1e300]),
+        message(['airspring'], [0.0], [1e9]),              # faster than any bellow
         message(['airspring'], [0.5], [0.0]),              # past the bellow's end
         message([], [], []),                               # empty
         message(['airspring', 'other'], [], [0.0, 0.0]),   # mismatched arrays
@@ -338,13 +339,14 @@ def test_lockstep_refuses_hostile_samples_and_answers_the_good_ones(ros):
             harness.publisher.publish(message)
         harness.send(t, ['airspring'], *zip(signal(k * 1e-3)))
         ros.spin_until(lambda: len(harness.forces()) > k, f'the answer to good sample {k}')
-    ros.spin_until(lambda: node.handled_samples == 20 + 4 * 9, 'every message handled')
+    ros.spin_until(lambda: node.handled_samples == 20 + 4 * 10, 'every message handled')
     assert len(harness.forces()) == 20          # an answer to each good sample, none to the bad
     assert _all_finite(harness)
     offline = simulate(load_model(), signal, 0.019, 1e-3)
     assert harness.forces() == pytest.approx(list(offline.outputs['bellow_force_N']), rel=1e-9)
     rejected = node.airspring.rejected
-    assert rejected == {'invalid': 4 * 5, 'stale': 4, 'too far ahead': 4}
+    # The two malformed messages (no entry, arrays not one per name) are counted too.
+    assert rejected == {'invalid': 4 * 6, 'malformed': 4 * 2, 'stale': 4, 'too far ahead': 4}
 
 
 def test_timer_mode_stays_finite_and_alive_under_hostile_samples(ros):
@@ -355,13 +357,14 @@ def test_timer_mode_stays_finite_and_alive_under_hostile_samples(ros):
     start = stamp_to_seconds(harness.received['bellow_force'][-1].header.stamp)
     for message in _hostile_messages(start):
         harness.publisher.publish(message)
-    ros.spin_until(lambda: node.handled_samples == 9, 'every hostile message handled')
+    ros.spin_until(lambda: node.handled_samples == 10, 'every hostile message handled')
     harness.send(start + 0.001, ['airspring'], [0.01], [0.0])
     ros.spin_until(lambda: node.airspring.samples == 1, 'the good sample taken')
     published = len(harness.forces())
     ros.spin_until(lambda: len(harness.forces()) >= published + 20, 'twenty more ticks')
     assert _all_finite(harness)
-    assert sum(node.airspring.rejected.values()) == 6    # 2 of the 9 lack a position
+    # All but the backwards stamp, which is the first sample here: 2 of them malformed.
+    assert node.airspring.rejected == {'invalid': 6, 'malformed': 2, 'too far ahead': 1}
     assert node.airspring.failed_steps == 0 and node.withheld_outputs == 0
 
 

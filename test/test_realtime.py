@@ -304,3 +304,12 @@ def test_timer_mode_counts_lost_samples_too():
     for k in (0, 1, 2, 3, 4, 8, 9):
         assert airspring.set_input(k * 1e-3, 0.0, 0.0) is None
     assert airspring.gaps.missing == 3
+
+
+def test_a_crushing_rate_faster_than_any_bellow_is_refused():
+    airspring = RealTimeModel(load_model(model='fanno_differential'), 1e-3)
+    assert airspring.lockstep(0.0, 0.0, 0.0) is None
+    refusal = airspring.lockstep(0.001, 0.0, 1e9)
+    assert 'crushing rate 1e+09 m/s: beyond 50 m/s' in refusal
+    assert airspring.rejected == {'invalid': 1} and airspring.t == 0.0
+    assert airspring.lockstep(0.001, 0.0, 1.26) is None        # the paper's 10 Hz test

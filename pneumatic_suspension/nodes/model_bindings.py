@@ -23,7 +23,7 @@ from sensor_msgs.msg import JointState
 
 from ..circuit_config import CONNECTOR_KEYS, build_circuit
 from ..config import MONOLITHIC_MODELS, SCHEMA, ConfigError, build_model, validate
-from ..interfaces import SelectionError, joint_state_sample
+from ..interfaces import SelectionError, joint_state_problem, joint_state_sample
 from .messages import OUTPUT_TOPICS, CircuitStateFiller, output_messages
 from .ros_common import parameter_descriptor
 
@@ -177,14 +177,19 @@ class CircuitBinding:
 
     def select(self, message, airspring_name: str = '') -> tuple:
         """``(z, z_dot)`` arrays of every airspring, by name; SelectionError if one is missing."""
+        problem = joint_state_problem(message)
+        if problem is not None:
+            raise SelectionError(problem)
         names = list(message.name)
         missing = [name for name in self.vehicle.airspring_names if name not in names]
         if missing:
             raise SelectionError(f'no JointState entry for airsprings {missing} (the message '
                                  f'names {names}): one message carries all the circuit\'s '
                                  'airsprings')
-        pairs = [joint_state_sample(message, name) for name in self.vehicle.airspring_names]
-        return [z for z, _ in pairs], [z_dot for _, z_dot in pairs]
+        index = [names.index(name) for name in self.vehicle.airspring_names]
+        positions, velocities = message.position, message.velocity
+        return ([float(positions[i]) for i in index],
+                [float(velocities[i]) if velocities else 0.0 for i in index])
 
     def checked_outputs(self, realtime) -> tuple:
         """``(arrays, None)``, or ``(None, why)``: the circuit's outputs as arrays

@@ -253,7 +253,8 @@ class PneumaticModelNode(SuiteNode):
         try:
             return self.binding.select(message, self._airspring_name)
         except SelectionError as error:
-            self._warn(DiagnosticStatus.WARN, f'displacement ignored: {error}', 'selection')
+            self._warn(DiagnosticStatus.WARN, 'displacement refused: '
+                       + self.airspring.refuse('malformed', str(error)), 'selection')
             return None
 
     def _on_tick(self):

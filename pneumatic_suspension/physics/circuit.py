@@ -655,6 +655,18 @@ class PneumaticCircuit(Model):
         return np.concatenate([blocks, np.array(states, dtype=np.int64)]).astype(np.int64)
 
     @cached_property
+    def input_names(self) -> tuple:
+        """Per input pair, the bellows it moves (``bellow_1L``; joined by ``+`` if several);
+        ``''`` for a circuit of one pair (its bellow needs no name)."""
+        names = [[] for _ in range(self.input_size // 2)]
+        if len(names) == 1:
+            return ('',)
+        for chamber in self.chambers:
+            if isinstance(chamber, Bellow):
+                names[chamber.input_index].append(chamber.name)
+        return tuple('+'.join(moved) for moved in names)
+
+    @cached_property
     def crushing_ranges(self) -> tuple:
         """Per input pair, the crushing range [m] that every bellow it moves accepts."""
         ranges = [[-math.inf, math.inf] for _ in range(self.input_size // 2)]

@@ -145,18 +145,24 @@ class Model(ABC):
         """Per bellow, the crushing ``(lowest, highest)`` [m] inside which the model is valid."""
         return ((-math.inf, math.inf),) * (self.input_size // 2)
 
+    @property
+    def input_names(self) -> tuple:
+        """Per input pair, what it moves (a circuit's bellows), or ``''`` (the one bellow)."""
+        return ('',) * (self.input_size // 2)
+
     def input_problem(self, inputs: Sequence[float]) -> Optional[str]:
         """What is wrong with ``inputs`` (non-finite, crushing out of range), or None."""
         if len(inputs) != self.input_size:
             return (f'{len(inputs)} inputs, expected {self.input_size} '
                     '(crushing and rate per bellow)')
-        for k, (low, high) in enumerate(self.crushing_ranges):
-            z, z_dot = inputs[2 * k], inputs[2 * k + 1]
+        for k, ((low, high), name) in enumerate(zip(self.crushing_ranges, self.input_names)):
+            z, z_dot = float(inputs[2 * k]), float(inputs[2 * k + 1])
+            which = f'{name}: ' if name else ''
             if not (math.isfinite(z) and math.isfinite(z_dot)):
-                return f'crushing {z!r} m, rate {z_dot!r} m/s: expected finite numbers'
+                return f'{which}crushing {z!r} m, rate {z_dot!r} m/s: expected finite numbers'
             if not low <= z <= high:
-                return (f'crushing {z:.6g} m: outside the range [{low:.6g}, {high:.6g}] m '
-                        f'where the {self.name} model is valid')
+                return (f'{which}crushing {z:.6g} m: outside the range [{low:.6g}, {high:.6g}] '
+                        f'm where the {self.name} model is valid')
         return None
 
     def check_inputs(self, inputs: Sequence[float]) -> None:
