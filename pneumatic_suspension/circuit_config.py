@@ -28,7 +28,8 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Mapping
 
-from .config import (FRICTION_MODELS, ConfigError, Key, _between, _positive, read_config)
+from .config import (FRICTION_MODELS, ConfigError, Key, _between, _positive, excerpt,
+                     name_problem, read_config)
 from .physics.chamber import (DEFAULT_BELLOW_HEAT_TRANSFER_COEFFICIENT,
                               DEFAULT_TANK_HEAT_TRANSFER_COEFFICIENT, Bellow, BellowTable,
                               Boundary, Chamber, WallHeatExchange, equivalent_wall_area)
@@ -161,7 +162,7 @@ class VehicleCircuit:
 def _checked(keys, prefix: str, values: Mapping) -> dict:
     """``values`` validated against ``keys``, every message naming ``prefix.key``."""
     if not isinstance(values, Mapping):
-        raise ConfigError(f'{prefix}: expected a mapping of keys, got {values!r}')
+        raise ConfigError(f'{prefix}: expected a mapping of keys, got {excerpt(values)}')
     known = {key.path: key for key in keys}
     unknown = sorted(set(values) - set(known) - {'kind'})
     if unknown:
@@ -182,7 +183,7 @@ def _checked(keys, prefix: str, values: Mapping) -> dict:
 def _kind(prefix: str, values, kinds: Mapping) -> str:
     kind = values.get('kind') if isinstance(values, Mapping) else None
     if kind not in kinds:
-        raise ConfigError(f'{prefix}.kind = {kind!r}: expected one of ' + ', '.join(kinds))
+        raise ConfigError(f'{prefix}.kind = {excerpt(kind)}: expected one of ' + ', '.join(kinds))
     return kind
 
 
@@ -241,8 +242,8 @@ def _chamber(name: str, values, defaults: dict, input_index: int) -> Chamber:
 
 
 def _port(prefix: str, key: str, value, chambers: dict) -> int:
-    if value not in chambers:
-        raise ConfigError(f'{prefix}.{key}: {value!r} is not a chamber; the chambers are '
+    if not isinstance(value, str) or value not in chambers:
+        raise ConfigError(f'{prefix}.{key}: {excerpt(value)} is not a chamber; the chambers are '
                           + ', '.join(chambers))
     return list(chambers).index(value)
 
@@ -299,10 +300,10 @@ def _connector_of_kind(name: str, values, chambers: dict, airsprings: list, gas:
         return Leak(name, a, b, *iso, c['open_time_s'], c['rise_time_s'], **lam)
     sensors = c['sensors']
     if not (isinstance(sensors, list) and 1 <= len(sensors) <= 2 and
-            all(str(s) in airsprings for s in sensors)):
-        raise ConfigError(f'{prefix}.sensors = {sensors!r}: expected a list of one or two '
+            all(isinstance(s, str) and s in airsprings for s in sensors)):
+        raise ConfigError(f'{prefix}.sensors = {excerpt(sensors)}: expected a list of one or two '
                           'airsprings among ' + ', '.join(map(str, airsprings)))
-    indices = [airsprings.index(str(s)) for s in sensors]
+    indices = [airsprings.index(s) for s in sensors]
     if c['hysteresis_m'] > c['dead_band_m']:
         raise ConfigError(f'{prefix}.hysteresis_m = {c["hysteresis_m"]!r}: expected at most '
                           f'dead_band_m {c["dead_band_m"]!r}')
@@ -312,10 +313,15 @@ def _connector_of_kind(name: str, values, chambers: dict, airsprings: list, gas:
                           hysteresis_m=c['hysteresis_m'])
 
 
-def _section(raw: Mapping, name: str) -> Mapping:
+def _section(raw: Mapping, name: str, prefix: str = 'circuit') -> Mapping:
+    """The mapping ``raw[name]`` of named components, every name a string."""
     section = raw.get(name)
     if not isinstance(section, Mapping) or not section:
-        raise ConfigError(f'circuit.{name}: expected a mapping of named {name}')
+        raise ConfigError(f'{prefix}.{name}: expected a mapping of named {name}')
+    for component in section:
+        problem = name_problem(component)
+        if problem is not None:
+            raise ConfigError(f'{prefix}.{name}: {problem}')
     return section
 
 
@@ -334,11 +340,12 @@ def build_circuit(raw: Mapping) -> VehicleCircuit:
     for name, values in chambers_raw.items():      # kinds first: the airsprings name bellows
         _kind(f'chambers.{name}', values, CHAMBER_KEYS)
     airsprings = _section(raw, 'airsprings')
-    names = [str(name) for name in airsprings]
+    names = list(airsprings)
     for airspring, bellow in airsprings.items():
-        if bellow not in chambers_raw or chambers_raw[bellow].get('kind') != 'bellow':
-            raise ConfigError(f'airsprings.{airspring}: {bellow!r} is not a bellow among the '
-                              'chambers')
+        if not isinstance(bellow, str) or bellow not in chambers_raw or \
+                chambers_raw[bellow].get('kind') != 'bellow':
+            raise ConfigError(f'airsprings.{airspring}: {excerpt(bellow)} is not a bellow among '
+                              'the chambers')
     if len(set(airsprings.values())) != len(airsprings):
         raise ConfigError('airsprings: two airsprings share one bellow')
     index_of_bellow = {bellow: k for k, bellow in enumerate(airsprings.values())}
@@ -351,17 +358,26 @@ def build_circuit(raw: Mapping) -> VehicleCircuit:
                                defaults['atmospheric_pressure_Pa'], name='circuit')
     kinds = {name: values['kind'] for name, values in chambers_raw.items()}
     return VehicleCircuit(circuit, tuple(names),
-                          {str(a): chambers[b] for a, b in airsprings.items()},
+                          {a: chambers[b] for a, b in airsprings.items()},
                           tuple(n for n, k in kinds.items() if k == 'supply'),
                           tuple(n for n, k in kinds.items() if k == 'atmosphere'))
 
 
+def circuit_section(raw: Mapping) -> Mapping:
+    """The ``circuit:`` mapping of a configuration, whose one top-level key it must be (a
+    ``model:`` beside it would be ignored)."""
+    if set(raw) != {'circuit'}:
+        raise ConfigError('a circuit configuration has one top-level key, circuit; this one '
+                          f'also has {", ".join(map(str, sorted(set(raw) - {"circuit"}, key=str)))}')
+    return raw['circuit']
+
+
 def load_circuit(path) -> VehicleCircuit:
     """Read a YAML file whose top level is ``circuit:`` and build it."""
-    raw = read_config(path)
-    if set(raw) != {'circuit'}:
-        raise ConfigError(f'{path}: a circuit configuration has one top-level key, circuit')
-    return build_circuit(raw['circuit'])
+    try:
+        return build_circuit(circuit_section(read_config(path)))
+    except ConfigError as error:
+        raise ConfigError(f'{path}: {error}') from None
 
 
 #: What the cars of one circuit share: one gas, one atmosphere, one initial temperature.
@@ -393,6 +409,9 @@ def cars_in_one_circuit(cars: Mapping) -> dict:
     for car, raw in cars.items():
         if not isinstance(raw, Mapping):
             raise ConfigError(f'{car}: expected a circuit mapping')
+        if '.' in car:        # car a's b.tank and car a.b's tank would both be a.b.tank
+            raise ConfigError(f'train.cars.{car}: a car\'s name has no dot (its components are '
+                              'named <car>.<name>)')
         defaults = _checked(_CIRCUIT_KEYS, f'{car}.circuit', {
             k: v for k, v in raw.items() if k not in ('chambers', 'connectors', 'airsprings')})
         common = {k: defaults[k] for k in _SHARED_KEYS}
@@ -402,31 +421,37 @@ def cars_in_one_circuit(cars: Mapping) -> dict:
         elif common != shared:
             raise ConfigError(f'{car}: its ' + ', '.join(_SHARED_KEYS) + ' must be the first '
                               f'car\'s ({shared})')
-        for name, values in _section(raw, 'chambers').items():
+        for name, values in _section(raw, 'chambers', car).items():
             if not isinstance(values, Mapping):
                 raise ConfigError(f'{car}.chambers.{name}: expected a mapping of keys (kind, '
-                                  f'...), got {values!r}')
+                                  f'...), got {excerpt(values)}')
             values = dict(values)
             if values.get('kind') in ('tank', 'bellow'):
                 values.setdefault('initial_pressure_Pa', defaults['initial_pressure_Pa'])
                 values.setdefault('wall_temperature_K', defaults['initial_temperature_K'])
             joined['chambers'][f'{car}.{name}'] = values
-        for name, values in _section(raw, 'connectors').items():
+        for name, values in _section(raw, 'connectors', car).items():
             if not isinstance(values, Mapping):
                 raise ConfigError(f'{car}.connectors.{name}: expected a mapping of keys (kind, '
-                                  f'from, to, ...), got {values!r}')
+                                  f'from, to, ...), got {excerpt(values)}')
             values = dict(values)
             for port in ('from', 'to', 'vent'):
-                if port in values:
+                if isinstance(values.get(port), str):     # else refused, as it is, by _port
                     values[port] = f'{car}.{values[port]}'
             if 'sensors' in values and isinstance(values['sensors'], list):
-                values['sensors'] = [f'{car}.{s}' for s in values['sensors']]
+                values['sensors'] = [f'{car}.{s}' if isinstance(s, str) else s
+                                     for s in values['sensors']]
             joined['connectors'][f'{car}.{name}'] = values
-        for airspring, bellow in _section(raw, 'airsprings').items():
-            joined['airsprings'][f'{car}.{airspring}'] = f'{car}.{bellow}'
+        for airspring, bellow in _section(raw, 'airsprings', car).items():
+            joined['airsprings'][f'{car}.{airspring}'] = (f'{car}.{bellow}'
+                                                          if isinstance(bellow, str) else bellow)
     joined['initial_pressure_Pa'] = 5.0e5        # unused: every chamber has its own
     return joined
 
+
+#: The most cars a train may have: 32 cars step in some 200 us (bench_circuit), and a long
+#: passenger train has some 20; beyond, a file is refused before its cars are built.
+MAX_TRAIN_CARS = 32
 
 #: The keys of a train's main pipe besides those of its connector kind.
 _MAIN_PIPE_KEYS = ('chamber', 'kind')
@@ -454,18 +479,25 @@ def train_circuit(train: Mapping, directory: Path) -> dict:
     unknown = sorted(set(train) - {'cars', 'main_pipe'})
     if unknown:
         raise ConfigError(f'train.{unknown[0]}: unknown key (cars, main_pipe)')
-    cars = train.get('cars')
-    if not isinstance(cars, Mapping) or not cars:
-        raise ConfigError('train.cars: expected a mapping of car names to circuit files')
-    circuits = {}
+    cars = _section(train, 'cars', 'train')
+    if len(cars) > MAX_TRAIN_CARS:
+        raise ConfigError(f'train.cars: {len(cars)} cars, over the {MAX_TRAIN_CARS} a train may '
+                          'have (a long passenger train has some 20)')
+    circuits, files = {}, {}
     for name, file in cars.items():
         if not isinstance(file, str):
             raise ConfigError(f'train.cars.{name}: expected the path of a circuit file')
-        raw = read_config(Path(directory) / file, expand_train=False)
+        path = (Path(directory) / file).resolve()
+        if path not in files:           # each car file read once, however many cars it makes
+            try:
+                files[path] = read_config(path, expand_train=False)
+            except ConfigError as error:
+                raise ConfigError(f'train.cars.{name}: {error}') from None
+        raw = files[path]
         if set(raw) != {'circuit'}:
             raise ConfigError(f'train.cars.{name}: {file} is not a circuit configuration'
                               + (' (a car cannot be a train)' if 'train' in raw else ''))
-        circuits[str(name)] = raw['circuit']
+        circuits[name] = raw['circuit']
     joined = cars_in_one_circuit(circuits)
     pipe = train.get('main_pipe')
     if pipe is None:

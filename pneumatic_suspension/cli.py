@@ -249,7 +249,7 @@ def _per_airspring(values, option: str, count: int, default: float) -> list:
 
 def _simulate_circuit(args, raw) -> int:
     """``simulate`` of a circuit configuration: one sine per airspring, gains and phases."""
-    from .circuit_config import build_circuit
+    from .circuit_config import build_circuit, circuit_section
     from .excitation import PerAirspring
     from .simulation import circuit_summary
     for option, given in (('--model', args.model), ('--pipe-length', args.pipe_length),
@@ -257,7 +257,7 @@ def _simulate_circuit(args, raw) -> int:
         if given:
             raise ConfigError(f'{option}: for a one-airspring configuration; a circuit\'s '
                               'values are in its file')
-    vehicle = build_circuit(raw['circuit'])
+    vehicle = build_circuit(circuit_section(raw))
     count = len(vehicle.airspring_names)
     gains = _per_airspring(args.gains, '--gains', count, 1.0)
     phases = _per_airspring(args.phases, '--phases', count, 0.0)

@@ -10,11 +10,14 @@ and the accepted range.
 >>> model.name, model.connectors[0].pipe.length_m
 ('incompressible_differential', 0.5)
 """
+from collections.abc import Hashable
 from dataclasses import dataclass
 import math
 import os
-import re
 from pathlib import Path
+import re
+import reprlib
+import stat
 import sys
 from typing import Any, Mapping, Optional
 
@@ -81,16 +84,16 @@ class Key:
                               f'({self.description})')
         if self.choices:
             if value not in self.choices:
-                raise ConfigError(f'{self.path} = {value!r}: expected {self.accepted()}')
+                raise ConfigError(f'{self.path} = {excerpt(value)}: expected {self.accepted()}')
             return value
         if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise ConfigError(f'{self.path} = {value!r}: expected {self.accepted()}')
+            raise ConfigError(f'{self.path} = {excerpt(value)}: expected {self.accepted()}')
         value = float(value)
         too_low = self.minimum is not None and (
             value <= self.minimum if self.exclusive_minimum else value < self.minimum)
         too_high = self.maximum is not None and value > self.maximum
         if not math.isfinite(value) or too_low or too_high:
-            raise ConfigError(f'{self.path} = {value!r}: expected {self.accepted()} '
+            raise ConfigError(f'{self.path} = {excerpt(value)}: expected {self.accepted()} '
                               f'({self.description})')
         return value
 
@@ -210,6 +213,36 @@ def validate(raw: Mapping, overrides: Optional[Mapping[str, Any]] = None) -> dic
     return config
 
 
+#: The largest configuration file read [bytes]: a car's is some 5 kB, a train's a few
+#: hundred bytes; beyond this a file is a mistake (or a hostile one), refused before it is read.
+MAX_CONFIG_BYTES = 1 << 20
+
+_EXCERPT = reprlib.Repr()
+_EXCERPT.maxstring = _EXCERPT.maxother = 60
+_EXCERPT.maxlist = _EXCERPT.maxdict = _EXCERPT.maxtuple = 4
+_EXCERPT.maxlevel = 2
+
+
+def excerpt(value) -> str:
+    """A short repr of ``value`` for a message: at most some 60 characters of a string, four
+    items of a list or mapping, two levels deep (a YAML bomb's value is not expanded)."""
+    return _EXCERPT.repr(value)
+
+
+def name_problem(name) -> Optional[str]:
+    """What is wrong with a name of a configuration's component (a chamber, a connector, an
+    airspring, a car), or None: names are strings (YAML reads ``1:`` as a number, ``on:`` as
+    true), non-empty."""
+    if isinstance(name, (bool, int, float)):
+        kind = 'true or false' if isinstance(name, bool) else 'a number'
+        return f'the name {name!r} is read as {kind}, not a string: quote it (\'{name}\')'
+    if not isinstance(name, str):
+        return f'the name {excerpt(name)} is a {type(name).__name__}, not a string'
+    if not name:
+        return 'an empty name'
+    return None
+
+
 class YamlLoader(yaml.SafeLoader):
     """YAML as engineers write it, and refusing what would silently lose a value.
 
@@ -222,9 +255,13 @@ class YamlLoader(yaml.SafeLoader):
         seen = set()
         for key_node, _ in node.value:
             key = self.construct_object(key_node, deep=deep)
+            if not isinstance(key, Hashable):
+                raise yaml.constructor.ConstructorError(
+                    None, None, f'a key that is a {type(key).__name__}: keys are names',
+                    key_node.start_mark)
             if key in seen:
                 raise yaml.constructor.ConstructorError(
-                    None, None, f'duplicate key {key!r}', key_node.start_mark)
+                    None, None, f'duplicate key {excerpt(key)}', key_node.start_mark)
             seen.add(key)
         return super().construct_mapping(node, deep=deep)
 
@@ -263,15 +300,13 @@ def read_config(path: Optional[os.PathLike] = None, expand_train: bool = True) -
     """
     path = Path(path) if path is not None else find_config_file()
     try:
-        with open(path, encoding='utf-8') as stream:
-            raw = yaml.load(stream, Loader=YamlLoader) or {}
+        raw = yaml.load(_config_text(path), Loader=YamlLoader) or {}
     except yaml.YAMLError as error:
-        raise ConfigError(f'{path}: not valid YAML: {" ".join(str(error).split())}') from error
-    except UnicodeDecodeError:
-        raise ConfigError(f'{path}: not a text file (a YAML configuration is expected)') from None
-    except OSError as error:
-        raise ConfigError(f'{path}: cannot read it ({error.strerror or error}); '
-                          '--config takes a YAML file') from None
+        raise ConfigError(f'{path}: not valid YAML: {" ".join(str(error).split())[:300]}') \
+            from error
+    except RecursionError:
+        raise ConfigError(f'{path}: nested too deeply (a configuration is a few levels of '
+                          'mappings)') from None
     if not isinstance(raw, Mapping):
         raise ConfigError(f'{path}: expected a mapping of keys, got {type(raw).__name__}')
     if 'train' in raw and expand_train:     # the circuit of its cars (circuit_config.py)
@@ -280,6 +315,29 @@ def read_config(path: Optional[os.PathLike] = None, expand_train: bool = True) -
             raise ConfigError(f'{path}: a train configuration has one top-level key, train')
         return {'circuit': train_circuit(raw['train'], path.parent)}
     return raw
+
+
+def _config_text(path: Path) -> str:
+    """The text of a configuration file, refused in one sentence if it is no regular file (a
+    directory, a FIFO that would block), too large, unreadable or not text."""
+    try:
+        status = path.stat()
+        if not stat.S_ISREG(status.st_mode):
+            raise ConfigError(f'{path}: not a regular file; --config takes a YAML file')
+        if status.st_size > MAX_CONFIG_BYTES:
+            raise ConfigError(f'{path}: {status.st_size} bytes, over the {MAX_CONFIG_BYTES} '
+                              'a configuration may have (a car\'s is some 5 kB)')
+        with open(path, 'rb') as stream:
+            data = stream.read(MAX_CONFIG_BYTES + 1)     # it may have grown since
+    except OSError as error:
+        raise ConfigError(f'{path}: cannot read it ({error.strerror or error}); '
+                          '--config takes a YAML file') from None
+    if len(data) > MAX_CONFIG_BYTES:
+        raise ConfigError(f'{path}: over the {MAX_CONFIG_BYTES} bytes a configuration may have')
+    try:
+        return data.decode('utf-8')
+    except UnicodeDecodeError:
+        raise ConfigError(f'{path}: not a text file (a YAML configuration is expected)') from None
 
 
 def _friction_factor(c: dict) -> float:

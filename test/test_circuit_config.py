@@ -4,6 +4,8 @@ The car (config/car.yaml) at its set height and static load is an
 equilibrium: nothing moves for seconds. Each configuration error names the
 component and the key.
 """
+import re
+
 import numpy as np
 import pytest
 import yaml
@@ -159,6 +161,15 @@ def test_simulate_refuses_what_a_circuit_does_not_take(tmp_path, capsys, extra, 
     assert message in capsys.readouterr().err
 
 
+def test_simulate_refuses_a_key_beside_circuit_as_the_node_does(tmp_path, capsys):
+    from pneumatic_suspension.cli import main
+    path = tmp_path / 'car.yaml'
+    path.write_text(find_config_file('car.yaml').read_text() + 'model: fanno_algebraic\n')
+    assert main(['simulate', '--config', str(path), '--no-plots', '--quiet',
+                 '--out-dir', str(tmp_path)]) == 2
+    assert 'one top-level key, circuit; this one also has model' in capsys.readouterr().err
+
+
 @pytest.mark.parametrize('command', [['steady'], ['replay', 'no_bag', '--out', 'x']])
 def test_commands_for_one_airspring_say_so_for_a_circuit(command, capsys):
     from pneumatic_suspension.cli import main
@@ -185,9 +196,12 @@ def test_the_shipped_train_is_eight_cars_joined_by_the_main_pipe():
 
 
 @pytest.mark.parametrize('train, message', [
-    ({'cars': {}}, 'train.cars: expected a mapping of car names to circuit files'),
+    ({'cars': {}}, 'train.cars: expected a mapping of named cars'),
+    ({'cars': {1: 'car.yaml'}}, "train.cars: the name 1 is read as a number, not a string: quote it ('1')"),
+    ({'cars': {'a.b': 'car.yaml'}}, 'train.cars.a.b: a car\'s name has no dot'),
+    ({'cars': {f'car{k}': 'car.yaml' for k in range(33)}}, 'train.cars: 33 cars, over the 32'),
     ({'cars': {'car1': 'car.yaml'}, 'locomotive': 1}, 'train.locomotive: unknown key'),
-    ({'cars': {'car1': 'nowhere.yaml'}}, 'nowhere.yaml: cannot read it'),
+    ({'cars': {'car1': 'nowhere.yaml'}}, 'train.cars.car1: '),
     ({'cars': {'car1': 'paper_table1.yaml'}}, 'is not a circuit configuration'),
     ({'cars': {'car1': 'car.yaml', 'car2': 'car.yaml'},
       'main_pipe': {'chamber': 'boiler', 'length_m': 1.0, 'diameter_m': 0.02}},
@@ -328,3 +342,64 @@ def test_a_train_s_jacobian_stored_by_blocks_holds_the_blocks_of_the_whole():
     # Nothing of the whole joins the cars: the main pipe's partials are left out.
     assert not np.any(whole[blocks[:, None] != blocks[None, :]])
     assert np.count_nonzero(whole) > 100
+
+
+def _with_chamber(line: str) -> str:
+    """config/car.yaml's text with one more chamber line."""
+    text = find_config_file('car.yaml').read_text()
+    return text.replace('  chambers:\n', f'  chambers:\n    {line}\n', 1)
+
+
+@pytest.mark.parametrize('text, message', [
+    # A name YAML reads as a number or a boolean: refused, not a SIGABRT in the node.
+    (_with_chamber('1: {kind: tank, volume_m3: 0.1}'),
+     "circuit.chambers: the name 1 is read as a number, not a string: quote it ('1')"),
+    (_with_chamber('on: {kind: tank, volume_m3: 0.1}'),
+     'circuit.chambers: the name True is read as true or false'),
+    # A list or mapping where a name or a key is expected.
+    (_with_chamber('[a, b]: {kind: tank}'), 'a key that is a list: keys are names'),
+    ("circuit: " + "[" * 2000 + "]" * 2000 + "\n", 'nested too deeply'),
+])
+def test_a_hostile_circuit_file_is_one_line(tmp_path, text, message):
+    path = tmp_path / 'car.yaml'
+    path.write_text(text)
+    with pytest.raises(ConfigError) as error:
+        load_circuit(path)
+    assert message in str(error.value) and '\n' not in str(error.value)
+
+
+@pytest.mark.parametrize('changes, message', [
+    ({'connectors.levelling_1L.from': ['main_reservoir']},
+     "connectors.levelling_1L.from: ['main_reservoir'] is not a chamber"),
+    ({'connectors.levelling_1L.vent': {'atmosphere': 1}},
+     "connectors.levelling_1L.vent: {'atmosphere': 1} is not a chamber"),
+    ({'airsprings.1L': ['bellow_1L']}, "airsprings.1L: ['bellow_1L'] is not a bellow"),
+    ({'connectors.levelling_1L.sensors': [['1L']]}, "sensors = [['1L']]: expected a list"),
+])
+def test_a_list_where_a_name_is_expected_is_one_line(changes, message):
+    with pytest.raises(ConfigError, match=re.escape(message)):
+        build_circuit(_car(**changes))
+
+
+def test_a_yaml_bomb_is_quoted_by_an_excerpt_only(tmp_path):
+    # Seven levels of nine aliases: a value of 9^7 strings whose repr is 39 MB.
+    lines = ['a: &a ["lol", "lol", "lol", "lol", "lol", "lol", "lol", "lol", "lol"]']
+    for previous, name in zip('abcdef', 'bcdefg'):
+        lines.append(f'{name}: &{name} [' + ', '.join([f'*{previous}'] * 9) + ']')
+    path = tmp_path / 'bomb.yaml'
+    path.write_text('\n'.join(lines) + '\nmodel: *g\n')
+    with pytest.raises(ConfigError) as error:
+        load_model(path)
+    assert len(str(error.value)) < 1000
+
+
+def test_what_is_not_a_small_regular_file_is_refused_before_it_is_read(tmp_path):
+    import os
+    fifo = tmp_path / 'fifo.yaml'
+    os.mkfifo(fifo)                  # open() would block forever
+    with pytest.raises(ConfigError, match='not a regular file'):
+        read_config(fifo)
+    huge = tmp_path / 'huge.yaml'
+    huge.write_text('circuit:\n  note: "' + 'x' * (2 << 20) + '"\n')
+    with pytest.raises(ConfigError, match='bytes, over the 1048576'):
+        read_config(huge)

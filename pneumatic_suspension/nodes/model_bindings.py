@@ -21,7 +21,7 @@ import copy
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 
-from ..circuit_config import CONNECTOR_KEYS, build_circuit
+from ..circuit_config import CONNECTOR_KEYS, build_circuit, circuit_section
 from ..config import MONOLITHIC_MODELS, SCHEMA, ConfigError, build_model, validate
 from ..interfaces import SelectionError, joint_state_problem, joint_state_sample
 from .messages import OUTPUT_TOPICS, CircuitStateFiller, output_messages
@@ -224,7 +224,5 @@ def binding_for(node, raw: dict):
     """The binding of a configuration: a circuit if it has ``circuit:``, else one airspring."""
     if 'circuit' not in raw:
         return AirspringBinding(node, raw)
-    if set(raw) != {'circuit'}:
-        raise ConfigError('a circuit configuration has one top-level key, circuit; this one '
-                          f'also has {sorted(set(raw) - {"circuit"})}')
+    circuit_section(raw)                # refuses a key beside circuit:
     return CircuitBinding(node, raw)
