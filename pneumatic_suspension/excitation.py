@@ -245,6 +245,13 @@ class PerAirspring:
     """
 
     signals: tuple
+    #: The JointState names of the airsprings, where the signals come with theirs (a bag's).
+    names: tuple = ()
+
+    @property
+    def duration_s(self) -> float:
+        """The longest of the signals' durations [s]; 0 if none ends."""
+        return max(getattr(signal, 'duration_s', 0.0) for signal in self.signals)
 
     def __call__(self, t: float) -> tuple:
         values = []
@@ -275,8 +282,11 @@ def make_signal(kind: str, p: dict):
     if kind == 'bag':
         if not p['bag_path']:
             raise ValueError('signal bag: set bag_path to a bag directory or .mcap file')
-        return recorded_signal(p['bag_path'], p['bag_topic'], p['bag_airspring_name'],
-                               p['time_scale'], p['loop'])
+        if p['bag_airspring_name']:     # that entry, for every airspring
+            return recorded_signal(p['bag_path'], p['bag_topic'], p['bag_airspring_name'],
+                                   p['time_scale'], p['loop'])
+        return recorded_airsprings(p['bag_path'], p['bag_topic'], p['airspring_names'],
+                                   p['time_scale'], p['loop'])
     raise ValueError(f'signal {kind!r}: expected one of {", ".join(SIGNAL_KINDS)}')
 
 
@@ -351,6 +361,69 @@ class RecordedSignal:
         return float(z), float(dz_du / h * self.time_scale)
 
 
+def _recorded_samples(bag, topic: str, names) -> tuple:
+    """``(topic, stamps [ns], {name: (positions, velocities)})`` of a bag's JointStates;
+    ``names`` None: every entry of the first message."""
+    from .interfaces import SelectionError, joint_state_sample, stamp_nanoseconds
+    from .recording import BagError
+    from .recording.reader import joint_state_topic, read_messages
+    topic = joint_state_topic(bag, topic)
+    times, channels = [], None
+    for k, (_, _, message) in enumerate(read_messages(bag, topics=[topic])):
+        if channels is None:
+            channels = {name: ([], []) for name in (list(message.name) if names is None
+                                                     else names)}
+        try:
+            for name, (positions, velocities) in channels.items():
+                z, z_dot = joint_state_sample(message, name)
+                positions.append(z)
+                velocities.append(z_dot)
+        except SelectionError as error:
+            raise BagError(f'{bag}: {topic} sample {k}: {error}') from None
+        times.append(stamp_nanoseconds(message.header.stamp))
+    if len(times) < 2:
+        raise BagError(f'{bag}: {len(times)} samples on {topic}, need two or more')
+    return topic, times, channels
+
+
+def _replayed(bag, topic: str, times, positions, velocities, time_scale, loop):
+    from .recording import BagError
+    try:
+        return RecordedSignal([(t - times[0]) * 1e-9 for t in times], positions, velocities,
+                              time_scale, loop)
+    except ValueError as error:
+        raise BagError(f'{bag}: {topic}: {error}') from None
+
+
+def recorded_airsprings(bag, topic: str = '', airspring_names=('airspring',),
+                        time_scale: float = 1.0, loop: bool = False) -> PerAirspring:
+    """Every airspring of a recorded JointState replayed by name (a car's four channels).
+
+    The airsprings ``airspring_names`` from their own entries. Where the bag
+    has none of those names: every entry of the bag, by its own names (the
+    excitation node's default ``['airspring']`` replays a car's bag whole), or
+    its one entry for every airspring. A bag that has some of the names but
+    not all is refused, naming those missing.
+    """
+    from .recording import BagError
+    from .recording.reader import joint_state_topic, read_messages
+    topic = joint_state_topic(bag, topic)
+    first = next(iter(read_messages(bag, topics=[topic])), None)
+    recorded = list(first[2].name) if first is not None else []
+    wanted = list(airspring_names)
+    missing = [name for name in wanted if name not in recorded]
+    if missing and len(missing) < len(wanted):
+        raise BagError(f'{bag}: {topic} has no entry {", ".join(map(repr, missing))} (it names '
+                       f'{", ".join(map(repr, recorded))}): give airspring_names that it has, '
+                       'or bag_airspring_name to replay one entry for all')
+    topic, times, channels = _recorded_samples(bag, topic, wanted if not missing else None)
+    signals = [_replayed(bag, topic, times, *channel, time_scale, loop)
+               for channel in channels.values()]
+    if missing and len(channels) == 1:                # one entry, for every airspring
+        return PerAirspring(tuple(signals) * len(wanted), tuple(wanted))
+    return PerAirspring(tuple(signals), tuple(channels))
+
+
 def recorded_signal(bag, topic: str = '', airspring_name: str = '', time_scale: float = 1.0,
                     loop: bool = False) -> RecordedSignal:
     """The displacement of one airspring recorded in a bag (JointState samples) as a signal.
@@ -364,24 +437,5 @@ def recorded_signal(bag, topic: str = '', airspring_name: str = '', time_scale: 
     airspring_name : str
         The JointState entry; empty: the first.
     """
-    from .interfaces import SelectionError, joint_state_sample, stamp_nanoseconds
-    from .recording import BagError
-    from .recording.reader import joint_state_topic, read_messages
-    topic = joint_state_topic(bag, topic)
-    times, positions, velocities = [], [], []
-    for k, (_, _, message) in enumerate(read_messages(bag, topics=[topic])):
-        try:
-            z, z_dot = joint_state_sample(message, airspring_name)
-        except SelectionError as error:
-            raise BagError(f'{bag}: {topic} sample {k}: {error}') from None
-        times.append(stamp_nanoseconds(message.header.stamp))
-        positions.append(z)
-        velocities.append(z_dot)
-    if len(times) < 2:
-        raise BagError(f'{bag}: {len(times)} samples on {topic}, need two or more')
-    start = times[0]
-    try:
-        return RecordedSignal([(t - start) * 1e-9 for t in times], positions, velocities,
-                              time_scale, loop)
-    except ValueError as error:
-        raise BagError(f'{bag}: {topic}: {error}') from None
+    topic, times, channels = _recorded_samples(bag, topic, [airspring_name])
+    return _replayed(bag, topic, times, *channels[airspring_name], time_scale, loop)

@@ -121,3 +121,36 @@ def test_an_unknown_answer_topic_is_refused(ros):
     with pytest.raises(ValueError, match="answer_topic 'bellow_pressure'"):
         ros.add(ExcitationNode, parameter_overrides=[
             Parameter('answer_topic', value='bellow_pressure')])
+
+
+def test_a_car_s_recorded_bag_is_replayed_by_airspring_names(ros, tmp_path):
+    # A bag of a car's two recorded channels, 'right' and 'left' in opposite phase.
+    from test_excitation import _sine_bag
+    from pneumatic_suspension.excitation import Sine
+    sine = Sine(0.02, 4.0)
+    _sine_bag(tmp_path / 'bag', sine, duration=0.2)
+    received = []
+    _listen(ros, received)
+    node = ros.add(ExcitationNode, parameter_overrides=[
+        Parameter('signal', value='bag'), Parameter('bag_path', value=str(tmp_path / 'bag'))])
+    ros.spin_until(lambda: node.done and len(received) == node.published, 'the replay to end')
+    assert node.names == ['right', 'left'] and node.answer_topic == ''
+    for message in received[:-1]:        # the last is the end, held: at rest
+        z, z_dot = sine(_signal_time(node, message))
+        assert list(message.name) == ['right', 'left']
+        assert list(message.position) == pytest.approx([-z, z], abs=1e-9)
+        assert list(message.velocity) == pytest.approx([-z_dot, z_dot], abs=1e-6)
+    # Names it has, in another order, with gains; names it lacks are refused by name.
+    node = ros.add(ExcitationNode, parameter_overrides=[
+        Parameter('signal', value='bag'), Parameter('bag_path', value=str(tmp_path / 'bag')),
+        Parameter('airspring_names', value=['left', 'right']), Parameter('gains', value=[2.0, 1.0]),
+        Parameter('lockstep', value=True)])
+    assert node.names == ['left', 'right'] and node.answer_topic == 'airspring_forces'
+    (z, z_dot), (positions, velocities) = sine(0.05), node._motion(0.05)
+    assert positions == pytest.approx([2 * z, -z], abs=1e-9)
+    assert velocities == pytest.approx([2 * z_dot, -z_dot], abs=1e-6)
+    from pneumatic_suspension.recording import BagError
+    with pytest.raises(BagError, match="has no entry '2L'"):
+        ros.add(ExcitationNode, parameter_overrides=[
+            Parameter('signal', value='bag'), Parameter('bag_path', value=str(tmp_path / 'bag')),
+            Parameter('airspring_names', value=['left', '2L'])])

@@ -37,7 +37,7 @@ import time
 
 from rclpy.time import Time
 
-from ..excitation import SIGNAL_KINDS, make_signal
+from ..excitation import SIGNAL_KINDS, PerAirspring, make_signal
 from ..interfaces import stamp_nanoseconds
 from .ros_common import (CONTRACT, SuiteNode, create_contract_publisher,
                          create_contract_subscription, declare_parameters, publish,
@@ -56,7 +56,9 @@ PARAMETERS = {
     'rate_hz': (1000.0, 'publishing rate [Hz]', (0.001, 20000.0)),
     'duration_s': (0.0, 'how long to publish [s]; 0: the signal\'s own duration, or endless',
                    (0.0, 1e7)),
-    'airspring_names': (['airspring'], 'JointState names: one entry per airspring'),
+    'airspring_names': (['airspring'], 'JointState names: one entry per airspring (signal bag: '
+                                       'each replayed from its own entry of the bag; if the bag '
+                                       'has none of them, every entry of the bag by its name)'),
     'gains': ([1.0], 'per airspring, the factor on the signal (e.g. [1.0, -1.0]: left and '
                      'right in opposite phase); one value: the same for all'),
     'frame_id': ('', 'frame_id of the messages'),
@@ -92,7 +94,8 @@ PARAMETERS = {
     'components': (200, 'random signal number of sines'),
     'bag_path': ('', 'signal bag: the bag directory or .mcap file to replay [path]'),
     'bag_topic': ('', 'signal bag: its JointState topic; empty: the only one'),
-    'bag_airspring_name': ('', 'signal bag: which JointState entry; empty: the first'),
+    'bag_airspring_name': ('', 'signal bag: one JointState entry replayed to every airspring; '
+                               'empty: each airspring its own (airspring_names)'),
     'time_scale': (1.0, 'signal bag: playback speed (2.0: twice as fast)'),
     'loop': (False, 'signal bag: start again after the last sample'),
 }
@@ -109,11 +112,11 @@ def _check_finite(values: dict) -> None:
         raise ValueError('airspring_names: give at least one name')
 
 
-def _answer_topic(values: dict) -> str:
+def _answer_topic(values: dict, airsprings: int) -> str:
     """The topic of the model's answers, or '' (none listened to)."""
     topic = values['answer_topic']
     if not topic and values['lockstep']:
-        topic = ANSWER_TOPICS[len(values['airspring_names']) > 1]
+        topic = ANSWER_TOPICS[airsprings > 1]
     if topic and topic not in ANSWER_TOPICS:
         raise ValueError(f'answer_topic {topic!r}: expected ' + ' or '.join(ANSWER_TOPICS))
     return topic
@@ -133,7 +136,10 @@ class ExcitationNode(SuiteNode):
         self.signal = make_signal(values['signal'], values)
         own_duration = getattr(self.signal, 'duration_s', 0.0)
         self.duration_s = values['duration_s'] or own_duration
-        self.names = list(values['airspring_names'])
+        # A bag's airsprings come with their names; a signal's go to every airspring name.
+        self._per_airspring = isinstance(self.signal, PerAirspring)
+        self.names = list(self.signal.names if self._per_airspring
+                          else values['airspring_names'])
         gains = list(values['gains'])
         if len(gains) not in (1, len(self.names)):
             raise ValueError(f'gains: {len(gains)} values for {len(self.names)} airsprings; '
@@ -150,7 +156,7 @@ class ExcitationNode(SuiteNode):
         self._publisher = create_contract_publisher(self, 'bellow_displacement')
         self._message = self._publisher.msg_type()
         self._message.name = self.names
-        self.answer_topic = _answer_topic(values)
+        self.answer_topic = _answer_topic(values, len(self.names))
         # As deep as the model's input: answers are lost no more than samples are.
         self._answers = None if not self.answer_topic else create_contract_subscription(
             self, self.answer_topic, self._on_answer,
@@ -270,14 +276,12 @@ class ExcitationNode(SuiteNode):
             t = self.duration_s         # the last sample: the signal at its end
             self._ended = True
         stamp_ns = self._start_ns + int(round(t * 1e9))
-        z, z_dot = self.signal(t)
-        positions = [g * z for g in self.gains]
-        velocities = [g * z_dot for g in self.gains]
+        positions, velocities = self._motion(t)
         if not all(map(math.isfinite, positions + velocities)):
             # Finite parameters can still overflow (1e308 m at 10 Hz): stop, never publish it.
-            self.failure = (f'the signal gave crushing {z!r} m, rate {z_dot!r} m/s at {t:g} s '
-                            '(times the gains): not finite; check its amplitude, frequency, '
-                            'offset and gains')
+            self.failure = (f'the signal gave crushings {positions} m, rates {velocities} m/s '
+                            f'at {t:g} s (times the gains): not finite; check its amplitude, '
+                            'frequency, offset and gains')
             self.done = self._ended = True
             self._timer.cancel()
             return
@@ -294,6 +298,17 @@ class ExcitationNode(SuiteNode):
         if self._ended:
             self.get_logger().info(f'signal ended after {t:g} s')
             self._finish_when_answered()
+
+    def _motion(self, t: float) -> tuple:
+        """``(positions, velocities)`` of every airspring at signal time ``t`` [s], gains
+        applied."""
+        values = self.signal(t)
+        if self._per_airspring:
+            crushings, rates = values[0::2], values[1::2]
+        else:
+            crushings, rates = [values[0]] * len(self.names), [values[1]] * len(self.names)
+        return ([g * z for g, z in zip(self.gains, crushings)],
+                [g * z_dot for g, z_dot in zip(self.gains, rates)])
 
     def summary(self) -> str:
         parts = [f'{self.published} samples published']
