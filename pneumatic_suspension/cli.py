@@ -194,8 +194,10 @@ def _configuration(args, pipe_length=None) -> tuple:
 
 
 def _check_amplitude(model, amplitude: float) -> None:
-    """The sine's crushing ``[-A, A]`` inside the model's range, or a ConfigError naming --amplitude."""
-    low, high = model.crushing_ranges[0]
+    """The sine's crushing ``[-A, A]`` inside every bellow's range, or a ConfigError naming
+    --amplitude."""
+    low = max(low for low, _ in model.crushing_ranges)
+    high = min(high for _, high in model.crushing_ranges)
     if not (low <= -amplitude and amplitude <= high):
         raise ConfigError(f'--amplitude {amplitude:g} m: the crushing must stay inside '
                           f'[{low:.6g}, {high:.6g}] m, where {model.name} is valid (the '
@@ -409,6 +411,30 @@ def _check_namespace(namespace: str) -> None:
                           'digits and underscores') from None
 
 
+def _graph_circuit(args, raw: dict, excitation: dict) -> tuple:
+    """A circuit's graph: its airsprings in the excitation, the amplitude inside every
+    stroke; returns the model's parameters and each airspring's bellow name."""
+    from .circuit_config import build_circuit, circuit_section
+    for option, given in (('--model', args.model), ('--pipe-length', args.pipe_length),
+                          ('--set', args.set)):
+        if given:
+            raise ConfigError(f'{option}: for a one-airspring configuration; a circuit\'s '
+                              'values are in its file')
+    vehicle = build_circuit(circuit_section(raw))
+    _check_amplitude(vehicle.circuit, args.amplitude)
+    excitation['airspring_names'] = list(vehicle.airspring_names)
+    return {}, {a: bellow.name for a, bellow in vehicle.bellows.items()}
+
+
+def _signal_title(args) -> str:
+    """The excitation's own parameters, as its signal reads them (a chirp's are not a sine's)."""
+    if args.signal == 'sine':
+        return f'sine, {args.amplitude * 1e3:g} mm, {args.frequency:g} Hz'
+    if args.signal == 'chirp':       # the node's chirp: 0.5 to 20 Hz over 10 s by default
+        return f'chirp, {args.amplitude * 1e3:g} mm, 0.5 to 20 Hz over 10 s'
+    return f'{args.signal} (the excitation node\'s defaults)'
+
+
 def command_graph(args) -> int:
     from .graph import run_graph
     if args.bag.exists():
@@ -417,14 +443,18 @@ def command_graph(args) -> int:
     if args.model and args.model not in MODEL_NAMES:
         raise ConfigError(f'--model {args.model!r}: expected one of ' + ', '.join(MODEL_NAMES))
     _check_namespace(args.namespace)
-    overrides, config = _model_configuration(args)
-    _check_amplitude(build_model(config), args.amplitude)
-    # The validated values: a parameter declared as a double refuses the int 400000.
-    model_parameters = {key: config[key] for key in overrides}
-    if args.config:
-        model_parameters['config_file'] = str(args.config.resolve())
     excitation = {'signal': args.signal, 'amplitude_m': args.amplitude,
                   'frequency_Hz': args.frequency, 'rate_hz': args.rate}
+    raw = read_config(args.config) if args.config else {}
+    if 'circuit' in raw:
+        model_parameters, bellows = _graph_circuit(args, raw, excitation)
+    else:
+        overrides, config = _model_configuration(args)
+        _check_amplitude(build_model(config), args.amplitude)
+        # The validated values: a parameter declared as a double refuses the int 400000.
+        model_parameters, bellows = {key: config[key] for key in overrides}, None
+    if args.config:
+        model_parameters['config_file'] = str(args.config.resolve())
     pacing = 'closed-loop' if args.closed_loop else f'{args.rate:g} Hz'
     print(f'graph: excitation ({args.signal}, {pacing}) -> pneumatic model '
           f'(lockstep) -> recorder, {args.duration:g} s, real DDS', file=sys.stderr)
@@ -438,10 +468,11 @@ def command_graph(args) -> int:
               file=sys.stderr)
     written = [args.bag]
     if not args.no_plots:
-        from .plotting import plot_bag
+        from .plotting import plot_bag, plot_circuit_bag
         png = args.png or args.bag.parent / f'{args.bag.name}.png'
-        written.append(plot_bag(args.bag, png, f'Recorded graph: {args.signal}, '
-                                f'{args.amplitude * 1e3:g} mm, {args.frequency:g} Hz'))
+        title = f'Recorded graph: {_signal_title(args)}'
+        written.append(plot_circuit_bag(args.bag, png, title, bellows) if bellows
+                       else plot_bag(args.bag, png, title))
     print(f'{result.samples} samples, {result.answers} answers; wrote '
           + ', '.join(map(str, written)))
     shortfall = result.shortfall()
@@ -637,10 +668,21 @@ def command_replay(args) -> int:
     from .replay import replay
     if args.out.exists():
         raise ValueError(f'--out {args.out} exists: give a new directory')
-    model = build_model(_model_configuration(args)[1])
+    raw = read_config(args.config) if args.config else {}
+    vehicle = None
+    if 'circuit' in raw:            # a car's bag: every airspring by name
+        from .circuit_config import build_circuit, circuit_section
+        if args.model or args.pipe_length or args.set or args.airspring_name:
+            raise ConfigError('--model, --pipe-length, --set and --airspring-name are for one '
+                              'airspring; a circuit\'s airsprings are read by their names')
+        vehicle = build_circuit(circuit_section(raw))
+        model = vehicle.circuit
+    else:
+        model = build_model(_model_configuration(args)[1])
     result = replay(args.bag, args.out, model, topic=args.topic,
                     airspring_name=args.airspring_name,
-                    progress=_progress_printer('replay', args.quiet))
+                    progress=_progress_printer('replay', args.quiet), vehicle=vehicle,
+                    say=lambda line: print(line, file=sys.stderr))
     print(result.summary)
     print(f'{result.samples} samples, {result.simulated_s:.3f} s simulated in '
           f'{result.wall_s:.3f} s ({result.real_time_factor:.0f} x real time)')

@@ -140,7 +140,47 @@ def plot_bag(bag: Path, path: Path, title: str) -> Path:
     draw(axes[2], 'pipe_flow', lambda m: m.vector.x, 'q_tb')
     draw(axes[3], 'bellow_force', lambda m: m.wrench.force.z, 'F', 1e-3)
     axes[1].legend(loc='upper right')
-    labels = ('crushing [mm]', 'pressure [bar]', 'pipe mass flow [kg/s]', 'bellow force [kN]')
+    labels = ('crushing [mm]', 'pressure [bar abs]', 'pipe mass flow [kg/s]',
+              'bellow force [kN]')
+    return _finish(fig, axes, labels, 'time from the first message [s]', title, path)
+
+
+def plot_circuit_bag(bag: Path, path: Path, title: str, bellows: dict) -> Path:
+    """A circuit's recorded graph: per airspring its crushing, its bellow's absolute pressure
+    and its force against time, one colour per airspring in every panel.
+
+    ``bellows`` maps each airspring (JointState name) to its bellow's chamber name.
+    """
+    from .recording.reader import read_messages
+    series = {}
+    for topic, _, message in read_messages(bag):
+        stamp = message.header.stamp.sec + 1e-9 * message.header.stamp.nanosec
+        series.setdefault(topic.rsplit('/', 1)[1], []).append((stamp, message))
+    start = min(s[0][0] for s in series.values())
+    plt = _pyplot()
+    fig, axes = plt.subplots(3, 1, sharex=True, figsize=(9, 8))
+    # One colour and one dash per airspring in every panel: airsprings driven alike (a car's
+    # left and right) lie on each other, and the dashes show both.
+    colours = plt.rcParams['axes.prop_cycle'].by_key()['color']
+    dashes = ['-', (0, (5, 3)), (0, (1, 2)), (0, (6, 2, 1, 2))]
+    styles = {a: (colours[k % len(colours)], dashes[k % len(dashes)])
+              for k, a in enumerate(bellows)}
+
+    def draw(ax, name, value, scale):
+        for airspring, (colour, dash) in styles.items():
+            points = [(t - start, value(m, airspring)) for t, m in series.get(name, [])]
+            ax.plot([t for t, _ in points], [v * scale for _, v in points], color=colour,
+                    linestyle=dash, linewidth=1.6, label=airspring)
+
+    def entry(names, values, name):
+        return values[list(names).index(name)]
+    draw(axes[0], 'bellow_displacement', lambda m, a: entry(m.name, m.position, a), 1e3)
+    draw(axes[1], 'circuit_state',
+         lambda m, a: entry(m.chamber_names, m.pressure_pa, bellows[a]), 1e-5)
+    draw(axes[2], 'airspring_forces', lambda m, a: entry(m.name, m.effort, a), 1e-3)
+    axes[0].legend(title='airspring', loc='lower center', bbox_to_anchor=(0.5, 1.0),
+                   ncol=min(len(bellows), 8), frameon=False)
+    labels = ('crushing [mm]', 'bellow pressure [bar abs]', 'airspring force [kN]')
     return _finish(fig, axes, labels, 'time from the first message [s]', title, path)
 
 

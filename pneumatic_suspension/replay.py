@@ -15,8 +15,9 @@ from typing import Optional
 from rclpy.serialization import serialize_message
 from rclpy.time import Time
 
-from .interfaces import SelectionError, joint_state_sample, stamp_nanoseconds
-from .nodes.messages import OUTPUT_TOPICS, output_messages
+from .compilation import announced, exercise
+from .interfaces import SelectionError, stamp_nanoseconds
+from .nodes.messages import AirspringOutputs, CircuitOutputs
 from .nodes.ros_common import CONTRACT
 from .physics.model import Model
 from .realtime import RealTimeModel
@@ -43,13 +44,20 @@ class ReplayResult:
 
 def replay(bag: Path, out: Path, model: Model, topic: Optional[str] = None,
            airspring_name: str = '', step_s: float = 1e-3, frame_id: str = 'airspring',
-           progress=None) -> ReplayResult:
+           progress=None, vehicle=None, say=None) -> ReplayResult:
     """Run ``model`` over the displacement samples of ``bag``; write ``out``.
 
-    Samples the model refuses (:meth:`RealTimeModel.lockstep`: outside
-    the stroke, stamps not increasing) are copied without outputs, and
-    counted; samples with a non-finite number are left out. A replay that
-    fails or is interrupted writes nothing: ``out`` is removed.
+    One airspring's entry (``airspring_name``, the first if empty) and its
+    topics, or with ``vehicle`` (a
+    :class:`~.circuit_config.VehicleCircuit`, whose circuit ``model`` is)
+    every airspring of the car by name, and its ``circuit_state`` and
+    ``airspring_forces``, as the model node publishes them. Samples the
+    model refuses (:meth:`RealTimeModel.lockstep`: outside the stroke,
+    stamps not increasing) are copied without outputs, and counted; samples
+    with a non-finite number are left out. A replay that fails or is
+    interrupted writes nothing: ``out`` is removed. The model is compiled
+    first (:mod:`.compilation`; ``say`` hears of it if it takes long), so the
+    real-time factor is the replay's own.
     """
     bag, out = Path(bag), Path(out)
     topic = joint_state_topic(bag, topic or '')
@@ -57,11 +65,14 @@ def replay(bag: Path, out: Path, model: Model, topic: Optional[str] = None,
     records = [(data, message) for _, _, data, message in read_records(bag, topics=[topic])]
     if not records:
         raise BagError(f'{bag}: no message on {topic}')
+    io = AirspringOutputs(airspring_name) if vehicle is None else CircuitOutputs(vehicle)
+    with announced(say or (lambda line: None), 'compiling the model\'s kernels'):
+        exercise(model, step_s, io.checked_outputs)
     started = time.perf_counter()
     writer = BagWriter(out)         # refuses an existing directory: only ours is removed below
     try:
         with writer:
-            airspring, refusals = _Replay(writer, topic, model, airspring_name, step_s,
+            airspring, refusals = _Replay(writer, topic, model, io, step_s,
                                           frame_id).run(records, bag, progress)
     except BaseException:
         shutil.rmtree(out, ignore_errors=True)
@@ -77,7 +88,8 @@ class _Replay:
     writer: BagWriter
     topic: str
     model: Model
-    airspring_name: str
+    #: What the samples are read as and the outputs written as (one airspring, a circuit).
+    io: object
     step_s: float
     frame_id: str
 
@@ -85,13 +97,13 @@ class _Replay:
         """Replay ``records`` (``(bytes, message)``); returns the airspring and the refusals."""
         namespace = self.topic.rsplit('/', 1)[0]
         self.writer.add_topic(self.topic, JOINT_STATE)
-        for name in OUTPUT_TOPICS:
+        for name in self.io.output_topics:
             self.writer.add_topic(f'{namespace}/{name}', CONTRACT.topics[name].type)
         airspring = RealTimeModel(self.model, self.step_s)
         refusals, first_ns = [], None
         for k, (data, sample) in enumerate(records):
             try:
-                z, z_dot = joint_state_sample(sample, self.airspring_name)
+                z, z_dot = self.io.select(sample)
             except SelectionError as error:
                 raise BagError(f'{bag}: {self.topic} sample {k}: {error}') from None
             stamp_ns = stamp_nanoseconds(sample.header.stamp)
@@ -105,12 +117,13 @@ class _Replay:
             first_ns = stamp_ns if first_ns is None else first_ns
             self.writer.write(self.topic, data, stamp_ns)
             refusal = airspring.lockstep((stamp_ns - first_ns) * 1e-9, z, z_dot)
-            outputs, problem = (None, refusal) if refusal else airspring.checked_outputs()
+            outputs, problem = (None, refusal) if refusal else self.io.checked_outputs(airspring)
             if problem is not None:
                 refusals.append(f'sample {k}: {problem}')
                 continue
             stamp = Time(nanoseconds=stamp_ns).to_msg()
-            for name, message in output_messages(outputs, stamp, self.frame_id).items():
+            for name, message in self.io.messages(outputs, airspring.inputs, stamp,
+                                                  self.frame_id).items():
                 self.writer.write(f'{namespace}/{name}', serialize_message(message), stamp_ns)
             if progress and k % 1000 == 0:
                 progress(k / len(records))

@@ -124,3 +124,25 @@ def test_a_graph_on_a_cold_numba_cache_answers_every_sample(tmp_path):
     assert run.returncode == 0, run.stderr
     assert '501 samples, 501 answers' in run.stdout
     assert "compiling the model's kernels: done in" in run.stderr
+
+
+def test_a_car_s_graph_and_the_replay_of_its_bag_agree_bit_for_bit(tmp_path, monkeypatch):
+    # graph --config car.yaml composes the car (its four airsprings in one JointState);
+    # replay --config car.yaml replays the car's bag, every airspring by name.
+    from pneumatic_suspension.cli import main
+    from pneumatic_suspension.config import find_config_file
+    monkeypatch.setenv('ROS_DOMAIN_ID', str(_domain_id()))
+    car = str(find_config_file('car.yaml'))
+    assert main(['graph', '--config', car, '--duration', '0.2', '--frequency', '2',
+                 '--amplitude', '0.01', '--bag', str(tmp_path / 'bag'), '--quiet',
+                 '--namespace', f'/car_{_domain_id()}']) == 0
+    assert (tmp_path / 'bag.png').is_file()
+    assert main(['replay', str(tmp_path / 'bag'), '--config', car,
+                 '--out', str(tmp_path / 'replayed'), '--quiet']) == 0
+
+    def forces(bag):
+        return [list(m.effort) for topic, _, m in read_messages(bag)
+                if topic.endswith('airspring_forces')]
+    live = forces(tmp_path / 'bag')
+    assert len(live) == 201 and all(len(f) == 4 for f in live)
+    assert forces(tmp_path / 'replayed') == live

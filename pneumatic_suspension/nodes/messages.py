@@ -1,14 +1,18 @@
 """The model's outputs as the contract's messages: one place for the field mapping.
 
 ``output_messages`` fills the one-airspring topics, :class:`CircuitStateFiller`
-a circuit's ``circuit_state``.
+a circuit's ``circuit_state``; :class:`AirspringOutputs` and
+:class:`CircuitOutputs` read a model's samples from a JointState and give
+its checked outputs as messages, for one airspring and for a circuit.
 
 Used by pneumatic_model_node to publish and by ``pneumatic-suspension replay``
 to write bags, so both fill the same fields with the same units.
 """
 import numpy as np
+from sensor_msgs.msg import JointState
 
 from ..config import ConfigError
+from ..interfaces import SelectionError, joint_state_problem, joint_state_sample
 from .ros_common import CONTRACT
 
 ZERO_CELSIUS_K = 273.15
@@ -92,3 +96,77 @@ class CircuitStateFiller:
             air_drawn_kg=-float(arrays.masses[self._supplies].sum()),
             air_vented_kg=float(arrays.masses[self._atmospheres].sum()))
 
+
+
+class AirspringOutputs:
+    """One airspring of the paper's models: its JointState entry in, its topics out."""
+
+    output_topics = OUTPUT_TOPICS
+
+    def __init__(self, airspring_name: str = ''):
+        self.airspring_name = airspring_name
+
+    def select(self, message) -> tuple:
+        """``(z, z_dot)`` of this airspring; SelectionError if the message lacks it."""
+        return joint_state_sample(message, self.airspring_name)
+
+    @staticmethod
+    def checked_outputs(realtime) -> tuple:
+        """``(outputs, None)``, or ``(None, why)``: the model's named outputs."""
+        return realtime.checked_outputs()
+
+    @staticmethod
+    def messages(outputs: dict, inputs, stamp, frame_id: str) -> dict:
+        return output_messages(outputs, stamp, frame_id)
+
+
+class CircuitOutputs:
+    """A vehicle's circuit: all its airsprings from one JointState by name, one
+    ``circuit_state`` and the forces as a JointState out."""
+
+    output_topics = ('circuit_state', 'airspring_forces')
+
+    def __init__(self, vehicle):
+        self.vehicle = vehicle
+        self._filler = CircuitStateFiller(vehicle)
+
+    def select(self, message) -> tuple:
+        """``(z, z_dot)`` lists of every airspring, by name; SelectionError if one is missing."""
+        problem = joint_state_problem(message)
+        if problem is not None:
+            raise SelectionError(problem)
+        names = list(message.name)
+        missing = [name for name in self.vehicle.airspring_names if name not in names]
+        if missing:
+            raise SelectionError(f'no JointState entry for airsprings {missing} (the message '
+                                 f'names {names}): one message carries all the circuit\'s '
+                                 'airsprings')
+        index = [names.index(name) for name in self.vehicle.airspring_names]
+        positions, velocities = message.position, message.velocity
+        return ([float(positions[i]) for i in index],
+                [float(velocities[i]) if velocities else 0.0 for i in index])
+
+    def checked_outputs(self, realtime) -> tuple:
+        """``(arrays, None)``, or ``(None, why)``: the circuit's outputs as arrays
+        (:meth:`~..physics.circuit.PneumaticCircuit.state_arrays`), checked as named ones are."""
+        circuit = realtime.model
+        try:
+            arrays = circuit.state_arrays(realtime.t, realtime.stepper.x, realtime.inputs)
+            problem = circuit.arrays_problem(arrays)
+        except (ValueError, ArithmeticError) as error:
+            problem = f'outputs not computed: {error}'
+        if problem is not None:
+            realtime.last_problem = f'at {realtime.t:.6f} s: {problem}'
+            return None, realtime.last_problem
+        return arrays, None
+
+    def messages(self, outputs, inputs, stamp, frame_id: str) -> dict:
+        state = self._filler.message_of_arrays(outputs)
+        forces = JointState(name=list(self.vehicle.airspring_names),
+                            position=list(state.crushing_m),
+                            velocity=[float(v) for v in inputs[1::2]],
+                            effort=list(state.force_n))
+        for message in (state, forces):
+            message.header.stamp = stamp
+            message.header.frame_id = frame_id
+        return {'circuit_state': state, 'airspring_forces': forces}

@@ -19,12 +19,11 @@ both; a binding says what differs:
 import copy
 
 from rclpy.parameter import Parameter
-from sensor_msgs.msg import JointState
 
 from ..circuit_config import CONNECTOR_KEYS, build_circuit, circuit_section
 from ..config import MONOLITHIC_MODELS, SCHEMA, ConfigError, build_model, validate
-from ..interfaces import SelectionError, joint_state_problem, joint_state_sample
-from .messages import OUTPUT_TOPICS, CircuitStateFiller, output_messages
+from ..interfaces import joint_state_sample
+from .messages import OUTPUT_TOPICS, AirspringOutputs, CircuitOutputs
 from .ros_common import parameter_descriptor
 
 #: The keys of a circuit's connectors that are not numbers to tune at run time.
@@ -104,12 +103,8 @@ class AirspringBinding:
         """``(z, z_dot)`` of this airspring; SelectionError if the message lacks it."""
         return joint_state_sample(message, airspring_name)
 
-    def checked_outputs(self, realtime) -> tuple:
-        """``(outputs, None)``, or ``(None, why)``: the model's named outputs."""
-        return realtime.checked_outputs()
-
-    def messages(self, outputs: dict, inputs, stamp, frame_id: str) -> dict:
-        return output_messages(outputs, stamp, frame_id)
+    checked_outputs = staticmethod(AirspringOutputs.checked_outputs)
+    messages = staticmethod(AirspringOutputs.messages)
 
     def temperatures(self, outputs: dict) -> dict:
         return {'bellow': outputs['bellow_temperature_K'], 'tank': outputs['tank_temperature_K']}
@@ -118,7 +113,7 @@ class AirspringBinding:
 class CircuitBinding:
     """A vehicle's circuit (``circuit:`` configuration), all its airsprings in one message."""
 
-    output_topics = ('circuit_state', 'airspring_forces')
+    output_topics = CircuitOutputs.output_topics
     conflict_topic = 'circuit_state'
     #: A connector's new parameters keep the state: same chambers, same connectors.
     keeps_state = True
@@ -143,7 +138,7 @@ class CircuitBinding:
         given = [node.get_parameter_or(name) for name in self._tunable]
         (self._raw, self.vehicle), self.model = self.rebuilt(
             [p for p in given if p.type_ != Parameter.Type.NOT_SET])
-        self._filler = CircuitStateFiller(self.vehicle)
+        self._io = CircuitOutputs(self.vehicle)
         # The chambers the thermal monitor watches (supplies and atmospheres are fixed).
         self._chamber_names = [c.name for c in self.model.chambers]
         self._chambers = [i for i, c in enumerate(self.model.chambers)
@@ -164,6 +159,7 @@ class CircuitBinding:
     def use(self, config, model) -> None:
         self._raw, self.vehicle = config
         self.model = model
+        self._io = CircuitOutputs(self.vehicle)
 
     @property
     def description(self) -> str:
@@ -176,44 +172,15 @@ class CircuitBinding:
         return []
 
     def select(self, message, airspring_name: str = '') -> tuple:
-        """``(z, z_dot)`` arrays of every airspring, by name; SelectionError if one is missing."""
-        problem = joint_state_problem(message)
-        if problem is not None:
-            raise SelectionError(problem)
-        names = list(message.name)
-        missing = [name for name in self.vehicle.airspring_names if name not in names]
-        if missing:
-            raise SelectionError(f'no JointState entry for airsprings {missing} (the message '
-                                 f'names {names}): one message carries all the circuit\'s '
-                                 'airsprings')
-        index = [names.index(name) for name in self.vehicle.airspring_names]
-        positions, velocities = message.position, message.velocity
-        return ([float(positions[i]) for i in index],
-                [float(velocities[i]) if velocities else 0.0 for i in index])
+        """``(z, z_dot)`` lists of every airspring, by name (``airspring_name`` is the one
+        airspring's parameter: a circuit has them all)."""
+        return self._io.select(message)
 
     def checked_outputs(self, realtime) -> tuple:
-        """``(arrays, None)``, or ``(None, why)``: the circuit's outputs as arrays
-        (:meth:`~..physics.circuit.PneumaticCircuit.state_arrays`), checked as named ones are."""
-        try:
-            arrays = self.model.state_arrays(realtime.t, realtime.stepper.x, realtime.inputs)
-            problem = self.model.arrays_problem(arrays)
-        except (ValueError, ArithmeticError) as error:
-            problem = f'outputs not computed: {error}'
-        if problem is not None:
-            realtime.last_problem = f'at {realtime.t:.6f} s: {problem}'
-            return None, realtime.last_problem
-        return arrays, None
+        return self._io.checked_outputs(realtime)
 
     def messages(self, outputs, inputs, stamp, frame_id: str) -> dict:
-        state = self._filler.message_of_arrays(outputs)
-        forces = JointState(name=list(self.vehicle.airspring_names),
-                            position=list(state.crushing_m),
-                            velocity=[float(v) for v in inputs[1::2]],
-                            effort=list(state.force_n))
-        for message in (state, forces):
-            message.header.stamp = stamp
-            message.header.frame_id = frame_id
-        return {'circuit_state': state, 'airspring_forces': forces}
+        return self._io.messages(outputs, inputs, stamp, frame_id)
 
     def temperatures(self, outputs) -> dict:
         temperatures = outputs.temperatures.tolist()

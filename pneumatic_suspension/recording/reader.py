@@ -78,8 +78,14 @@ def topic_types(path) -> dict:
     return types
 
 
+#: The contract's topic of the bellow motion (msg_defs/interfaces.yaml).
+DISPLACEMENT = 'bellow_displacement'
+
+
 def joint_state_topic(path, topic: str = '') -> str:
-    """``topic`` if the bag has it as a ``sensor_msgs/msg/JointState``, or the bag's only one.
+    """``topic`` if the bag has it as a ``sensor_msgs/msg/JointState``, or the bag's only one,
+    or its only one named ``.../bellow_displacement`` (a car's graph also records its forces as
+    a JointState, ``airspring_forces``).
 
     A BagError says what the bag has instead.
     """
@@ -91,6 +97,9 @@ def joint_state_topic(path, topic: str = '') -> str:
             raise BagError(f'{path}: {topic} is a {types[topic]}, not a {JOINT_STATE}')
         return topic
     topics = sorted(name for name, kind in types.items() if kind == JOINT_STATE)
+    displacements = [name for name in topics if name.rsplit('/', 1)[-1] == DISPLACEMENT]
+    if len(topics) > 1 and len(displacements) == 1:
+        return displacements[0]
     if len(topics) != 1:
         raise BagError(f'{path}: {len(topics)} JointState topics ({", ".join(topics)}); '
                        'name the one to use')
