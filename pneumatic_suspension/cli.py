@@ -692,6 +692,12 @@ def command_replay(args) -> int:
     return 0
 
 
+def command_info(args) -> int:
+    from .recording.info import bag_info
+    print(bag_info(args.bag).describe())
+    return 0
+
+
 def command_reindex(args) -> int:
     from .recording.reindex import reindex
     repairs = reindex(args.bag)
@@ -904,6 +910,15 @@ def build_parser() -> argparse.ArgumentParser:
     replay_parser.add_argument('--model', metavar='NAME', help='model: ' + ', '.join(MODEL_NAMES))
     replay_parser.add_argument('--quiet', action='store_true', help='no progress output')
     replay_parser.set_defaults(run=command_replay)
+
+    info_parser = commands.add_parser(
+        'info', help='what a bag holds: files, size, duration, topics and counts',
+        description='Print what a bag directory (or .mcap file) holds, as `ros2 bag info` does '
+                    '(rosbag2 has no PyPI wheel): its files and size, its first and last '
+                    'message, and each topic with its type and message count, from the files\' '
+                    'summaries. A bag whose recorder was killed has none: `reindex` mends it.')
+    info_parser.add_argument('bag', type=Path, metavar='BAG', help='the bag directory or .mcap')
+    info_parser.set_defaults(run=command_info)
 
     reindex_parser = commands.add_parser(
         'reindex', help='make a bag readable again after its recorder was killed',

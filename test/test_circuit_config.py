@@ -170,7 +170,7 @@ def test_simulate_refuses_a_key_beside_circuit_as_the_node_does(tmp_path, capsys
     assert 'one top-level key, circuit; this one also has model' in capsys.readouterr().err
 
 
-@pytest.mark.parametrize('command', [['steady'], ['replay', 'no_bag', '--out', 'x']])
+@pytest.mark.parametrize('command', [['steady']])     # replay and graph take a circuit
 def test_commands_for_one_airspring_say_so_for_a_circuit(command, capsys):
     from pneumatic_suspension.cli import main
     assert main([*command, '--config', str(find_config_file('car.yaml'))]) == 2

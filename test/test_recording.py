@@ -134,3 +134,19 @@ def test_an_independent_rosbag2_reader_opens_the_bag(tmp_path):
         stamps = [store.deserialize_cdr(raw, connection.msgtype).header.stamp.sec
                   for _, _, raw in reader.messages()]
     assert stamps == list(range(50))
+
+
+def test_info_says_what_a_bag_holds_as_ros2_bag_info_does(tmp_path, capsys):
+    from pneumatic_suspension.cli import main
+    with BagWriter(tmp_path / 'bag') as bag:
+        bag.add_topic(TOPIC, 'sensor_msgs/msg/JointState', [qos_profile(depth=100)])
+        for k in range(3):
+            bag.write(TOPIC, serialize_message(JointState(name=['a'])), (10 + k) * 10**9)
+    assert main(['info', str(tmp_path / 'bag')]) == 0
+    out = capsys.readouterr().out
+    assert 'Duration:          2.000000000s' in out and 'Messages:          3' in out
+    assert f'Topic: {TOPIC} | Type: sensor_msgs/msg/JointState | Count: 3' in out
+    path = tmp_path / 'bag' / 'bag_0.mcap'
+    path.write_bytes(path.read_bytes()[:-200])         # its recorder killed: no summary
+    assert main(['info', str(tmp_path / 'bag')]) == 2
+    assert 'reindex' in capsys.readouterr().err
