@@ -18,6 +18,11 @@
 #   package's __init__ adds to its __path__; the libraries into VENV/lib,
 #   which the wheels' start-up puts on LD_LIBRARY_PATH; the .msg files into
 #   VENV/share/pneumatic_suspension/msg, where the recorder reads them.
+# * The package is registered in the environment's ament index, as a colcon
+#   install has it (get_package_share_directory finds it): its marker, and in
+#   its share directory links to package.xml, config/ and msg_defs/ (the
+#   sources stay editable); a .pth sets AMENT_PREFIX_PATH to the environment
+#   where nothing else set it (a colcon install's setup.bash would).
 set -euo pipefail
 VENV=$(cd "$1" && pwd)
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
@@ -47,4 +52,11 @@ mkdir -p "$SITE/$PACKAGE" "$VENV/share/$PACKAGE"
 cp -r $GENERATED/msg $GENERATED/*.so "$SITE/$PACKAGE/"
 cp "$INSTALL"/lib/lib${PACKAGE}__*.so "$VENV/lib/"
 cp -r "$INSTALL/share/$PACKAGE/msg" "$VENV/share/$PACKAGE/"
+mkdir -p "$VENV/share/ament_index/resource_index/packages"
+touch "$VENV/share/ament_index/resource_index/packages/$PACKAGE"
+for entry in package.xml config msg_defs; do
+  ln -sfn "$ROOT/$entry" "$VENV/share/$PACKAGE/$entry"
+done
+echo "import os, sys; os.environ.setdefault('AMENT_PREFIX_PATH', sys.prefix)" \
+  > "$SITE/${PACKAGE}_ament_prefix.pth"
 echo "interfaces built and installed into $VENV: $(cd "$INSTALL/share/$PACKAGE/msg" && echo *.msg)"

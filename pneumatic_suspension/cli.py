@@ -25,6 +25,7 @@ from . import __version__
 from .config import (MODEL_NAMES, SCHEMA, ConfigError, YamlLoader, build_model, read_config,
                      validate)
 from .excitation import SIGNAL_KINDS, Sine
+from .extras import missing_extra
 from .recording.errors import BagError
 from .physics.model import SUSPENSION_OUTPUTS, StateError
 from .physics.pipe_models import PIPE_MODELS
@@ -980,6 +981,12 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print(f'pneumatic-suspension {args.command}: interrupted', file=sys.stderr)
         return 130
+    except ModuleNotFoundError as error:
+        sentence = missing_extra(error)
+        if sentence is None:
+            raise
+        print(f'pneumatic-suspension {args.command}: {sentence}', file=sys.stderr)
+        return 2
     finally:
         signal.signal(signal.SIGTERM, previous)
 

@@ -145,3 +145,23 @@ def test_graph_command_writes_the_bag_and_its_figure(tmp_path, capsys, monkeypat
     assert 'exists' in capsys.readouterr().err
     assert main(['replay', str(bag), '--out', str(tmp_path / 'again'), '--quiet']) == 0
     assert 'x real time' in capsys.readouterr().out
+
+
+def test_a_missing_extra_is_one_line_naming_it(tmp_path, capsys, monkeypatch):
+    # pip install without [plots]: the figures' import fails, named, no traceback.
+    import sys
+    monkeypatch.setitem(sys.modules, 'matplotlib', None)
+    assert main(['steady', '--out-dir', str(tmp_path)]) == 2
+    assert ("needs matplotlib, which the extra 'plots' installs: "
+            "pip install 'pneumatic_suspension[plots]'") in capsys.readouterr().err
+
+
+def test_a_node_without_the_ros_extra_is_one_line_naming_it():
+    import subprocess
+    import sys
+    run = subprocess.run([sys.executable, '-c',
+                          "import sys; sys.modules['rclpy'] = None\n"
+                          'from pneumatic_suspension.nodes.entry_points import recorder_node\n'
+                          'sys.exit(recorder_node())'], capture_output=True, text=True)
+    assert run.returncode == 2 and 'Traceback' not in run.stderr, run.stderr
+    assert "recorder_node: needs rclpy, which the extra 'ros' installs" in run.stderr

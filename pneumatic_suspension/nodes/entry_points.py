@@ -11,6 +11,9 @@ same through :func:`quiet_start` at the top of each node module.
 import importlib
 import os
 import signal
+import sys
+
+from ..extras import missing_extra
 
 
 def _quit(number, frame):
@@ -25,7 +28,15 @@ def quiet_start() -> None:
 
 def _run(module: str) -> int:
     quiet_start()
-    return importlib.import_module(f'pneumatic_suspension.nodes.{module}').main()
+    try:
+        node = importlib.import_module(f'pneumatic_suspension.nodes.{module}')
+    except ModuleNotFoundError as error:      # a pip install without the 'ros' extra
+        sentence = missing_extra(error)
+        if sentence is None:
+            raise
+        print(f'{module}: {sentence}', file=sys.stderr)
+        return 2
+    return node.main()
 
 
 def pneumatic_model_node() -> int:
