@@ -101,32 +101,48 @@ def bench_timers(seconds: float, model_parameters=None) -> dict:
     return results
 
 
-def echo_main():
-    """A bare echo node: every JointState answered with a WrenchStamped of the same stamp."""
+def echo_main(joint_state: bool = False):
+    """A bare echo node: every JointState answered with a WrenchStamped of the same stamp
+    (one airspring's answer), or with ``joint_state`` a JointState of the same names and an
+    effort each on airspring_forces (a circuit's: names in, forces out)."""
     from geometry_msgs.msg import WrenchStamped
     from sensor_msgs.msg import JointState
     from pneumatic_suspension.nodes.ros_common import CONTRACT, qos_of
     rclpy.init()
     node = Node('echo', namespace='/echo')
     qos = qos_of(CONTRACT.topics['bellow_force'])
-    publisher = node.create_publisher(WrenchStamped, 'bellow_force', qos)
+    if joint_state:
+        publisher = node.create_publisher(JointState, 'airspring_forces', qos)
 
-    def answer(message):
-        out = WrenchStamped()
-        out.header.stamp = message.header.stamp
-        publisher.publish(out)
-    node.create_subscription(JointState, 'bellow_displacement', answer, qos)
+        def answer(message):
+            out = JointState(name=list(message.name), position=list(message.position),
+                             velocity=list(message.velocity),
+                             effort=[1.0e5] * len(message.name))
+            out.header.stamp = message.header.stamp
+            publisher.publish(out)
+    else:
+        publisher = node.create_publisher(WrenchStamped, 'bellow_force', qos)
+
+        def answer(message):
+            out = WrenchStamped()
+            out.header.stamp = message.header.stamp
+            publisher.publish(out)
+    node.create_subscription(JointState, 'bellow_displacement', answer,
+                             qos_of(CONTRACT.topics['bellow_displacement']))
     try:
         rclpy.spin(node)
     except Exception:  # noqa: BLE001 -- stopped by the benchmark
         pass
 
 
-def bench_round_trips(count: int, config_file=None, names=('airspring',)) -> dict:
+def bench_round_trips(count: int, config_file=None, names=('airspring',),
+                      burner: bool = False) -> dict:
     """Lockstep model node vs echo node, each in its own process; this process sends and waits.
 
     With a circuit's ``config_file``, the displacement carries ``names`` and the model
-    node's answer is its ``airspring_forces``; the echo answers as for one airspring.
+    node's answer is its ``airspring_forces``; the echo answers the same message types (a
+    JointState of the names in, a JointState of their forces out). ``burner``: a process
+    spinning a core beside them, as on a shared machine.
     """
     from geometry_msgs.msg import WrenchStamped
     from sensor_msgs.msg import JointState
@@ -137,47 +153,61 @@ def bench_round_trips(count: int, config_file=None, names=('airspring',)) -> dic
     if config_file:
         model += ['-p', f'config_file:={config_file}']
         model_answer = ('airspring_forces', JointState)
+    echo = [sys.executable, __file__, '--echo'] + (['--echo-joint-state'] if config_file else [])
     servers = {
-        'echo_node': ([sys.executable, __file__, '--echo'], '/echo',
-                      ('bellow_force', WrenchStamped)),
+        'echo_node': (echo, '/echo', model_answer),
         'model_node_lockstep': (model, '/lockstep', model_answer),
     }
     results = {}
-    for name, (command, namespace, (answer_topic, answer_type)) in servers.items():
-        process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-        rclpy.init()
-        node = Node('client')
-        qos = qos_of(CONTRACT.topics['bellow_displacement'])
-        publisher = node.create_publisher(JointState, f'{namespace}/bellow_displacement', qos)
-        answers = []
-        node.create_subscription(answer_type, f'{namespace}/{answer_topic}',
-                                 lambda m: answers.append(time.perf_counter()), qos)
-        executor = SingleThreadedExecutor()
-        executor.add_node(node)
-        while publisher.get_subscription_count() == 0 or node.count_publishers(
-                f'{namespace}/{answer_topic}') == 0:
-            executor.spin_once(timeout_sec=0.05)
-        latencies = []
-        for k in range(count + 50):
-            message = JointState(name=list(names), position=[0.0] * len(names),
-                                 velocity=[0.0] * len(names))
-            message.header.stamp = seconds_to_stamp(1.0 + k * 1e-3)
-            sent = time.perf_counter()
-            publisher.publish(message)
-            while len(answers) <= k:
-                executor.spin_once(timeout_sec=1.0)
-            if k >= 50:                 # the first ones include discovery and warm-up
-                latencies.append((answers[k] - sent) * 1e6)
-        process.send_signal(signal.SIGINT)
-        process.wait(timeout=30)
-        node.destroy_node()
-        executor.shutdown()
-        rclpy.shutdown()
-        lat = np.array(latencies)
-        results[name] = {'round_trip_us': {'p50': float(np.percentile(lat, 50)),
-                                           'p99': float(np.percentile(lat, 99)),
-                                           'max': float(np.max(lat))}, 'count': len(lat)}
+    spinning = subprocess.Popen([sys.executable, '-c', 'while True: pass']) if burner else None
+    try:
+        for name, server in servers.items():
+            results[name] = _round_trips(count, names, *server)
+    finally:
+        if spinning is not None:
+            spinning.kill()
+            spinning.wait()
     return results
+
+
+def _round_trips(count: int, names, command, namespace, answer) -> dict:
+    """``count`` round trips to the server ``command`` (started here, stopped after)."""
+    from sensor_msgs.msg import JointState
+    from pneumatic_suspension.nodes.ros_common import CONTRACT, qos_of, seconds_to_stamp
+    answer_topic, answer_type = answer
+    process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    rclpy.init()
+    node = Node('client')
+    qos = qos_of(CONTRACT.topics['bellow_displacement'])
+    publisher = node.create_publisher(JointState, f'{namespace}/bellow_displacement', qos)
+    answers = []
+    node.create_subscription(answer_type, f'{namespace}/{answer_topic}',
+                             lambda m: answers.append(time.perf_counter()), qos)
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    while publisher.get_subscription_count() == 0 or node.count_publishers(
+            f'{namespace}/{answer_topic}') == 0:
+        executor.spin_once(timeout_sec=0.05)
+    latencies = []
+    for k in range(count + 50):
+        message = JointState(name=list(names), position=[0.0] * len(names),
+                             velocity=[0.0] * len(names))
+        message.header.stamp = seconds_to_stamp(1.0 + k * 1e-3)
+        sent = time.perf_counter()
+        publisher.publish(message)
+        while len(answers) <= k:
+            executor.spin_once(timeout_sec=1.0)
+        if k >= 50:                 # the first ones include discovery and warm-up
+            latencies.append((answers[k] - sent) * 1e6)
+    process.send_signal(signal.SIGINT)
+    process.wait(timeout=30)
+    node.destroy_node()
+    executor.shutdown()
+    rclpy.shutdown()
+    lat = np.array(latencies)
+    return {'round_trip_us': {'p50': float(np.percentile(lat, 50)),
+                              'p99': float(np.percentile(lat, 99)),
+                              'max': float(np.max(lat))}, 'count': len(lat)}
 
 
 def _record_at(rate_hz: float, messages: int) -> dict:
@@ -238,9 +268,10 @@ def main(argv=None):
     parser.add_argument('--messages', type=int, default=20000, help='recorder load')
     parser.add_argument('--json', type=Path, default=Path('out/bench_nodes.json'))
     parser.add_argument('--echo', action='store_true', help=argparse.SUPPRESS)
+    parser.add_argument('--echo-joint-state', action='store_true', help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.echo:
-        return echo_main()
+        return echo_main(args.echo_joint_state)
     print(f'machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, '
           f'Python {platform.python_version()}, ROS_DOMAIN_ID {os.environ["ROS_DOMAIN_ID"]}')
     timers = bench_timers(args.seconds)
