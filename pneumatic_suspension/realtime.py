@@ -253,8 +253,12 @@ class RealTimeModel:
     def _pair(self, z, z_dot) -> tuple:
         """``(z, z_dot)`` as arrays of one entry per airspring (a scalar applies to all)."""
         shape = (self.airsprings,)
-        return (np.broadcast_to(np.asarray(z, dtype=float), shape).copy(),
-                np.broadcast_to(np.asarray(z_dot, dtype=float), shape).copy())
+        z, z_dot = np.array(z, dtype=float), np.array(z_dot, dtype=float)   # copies
+        if z.shape != shape:
+            z = np.broadcast_to(z, shape).copy()
+        if z_dot.shape != shape:
+            z_dot = np.broadcast_to(z_dot, shape).copy()
+        return z, z_dot
 
     def restart(self, t: float, z=0.0, z_dot=0.0) -> None:
         """Rest state at time ``t`` [s] with the bellows at ``z`` [m]."""
@@ -283,7 +287,7 @@ class RealTimeModel:
     # -- samples -------------------------------------------------------------
     def _refusal(self, t: float, z, z_dot, lockstep: bool) -> Optional[tuple]:
         """``(reason, sentence)`` if the sample ``(t, z, z_dot)`` cannot be used, else None."""
-        problem = self.model.input_problem(interleaved(z, z_dot)) or self._rate_problem(z_dot)
+        problem = self.model.input_problem(interleaved(z, z_dot), MAX_CRUSHING_RATE_M_S)
         if problem is not None:
             return 'invalid', f'sample at {t:.6f} s: {problem}'
         if not math.isfinite(t):
@@ -302,16 +306,6 @@ class RealTimeModel:
                 f'beyond max_sample_gap_s = {self.max_sample_gap_s:g} s'
                 + ('' if lockstep else ': do the samples and this clock agree (use_sim_time)?'))
         return None
-
-    def _rate_problem(self, z_dot) -> Optional[str]:
-        """A crushing rate beyond :data:`MAX_CRUSHING_RATE_M_S`, in a sentence, or None."""
-        fast = np.flatnonzero(np.abs(z_dot) > MAX_CRUSHING_RATE_M_S)
-        if not fast.size:
-            return None
-        k = int(fast[0])
-        name = self.model.input_names[k]
-        return (f'{name + ": " if name else ""}crushing rate {float(z_dot[k]):.6g} m/s: beyond '
-                f'{MAX_CRUSHING_RATE_M_S:g} m/s, faster than any bellow moves (mm/s for m/s?)')
 
     def refuse(self, reason: str, sentence: str) -> str:
         """Count a sample refused for ``reason`` (also one the caller could not read); returns
@@ -407,12 +401,14 @@ class RealTimeModel:
             self.stepper.t += h
         self._motion = end
 
-    def advance_to(self, t: float) -> int:
+    def advance_to(self, t: float, after_each_step=None) -> int:
         """Whole steps up to ``t`` [s] (timer mode); returns how many were taken.
 
-        A clock that jumps back, or ahead by more than ``max_sample_gap_s``,
-        restarts the model at rest at ``t`` instead (counted in
-        :attr:`resynchronised`): no tick integrates for hours.
+        ``after_each_step()`` is called after each (a node publishes every
+        step's state, however many a late tick takes). A clock that jumps
+        back, or ahead by more than ``max_sample_gap_s``, restarts the model
+        at rest at ``t`` instead (counted in :attr:`resynchronised`): no tick
+        integrates for hours.
         """
         span = t - self.t
         if span < -self.step_s or span > self.max_sample_gap_s:
@@ -422,6 +418,8 @@ class RealTimeModel:
         for _ in range(n):
             end = interleaved(*self.prediction(self.t + self.step_s))
             self._step(self.step_s, self._motion, end)
+            if after_each_step is not None:
+                after_each_step()
         if n > 1:
             self.overruns += 1
         return n

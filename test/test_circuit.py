@@ -210,3 +210,21 @@ def test_coloured_differences_give_the_dense_jacobian_steps_bit_for_bit():
     # entries (forward differences of 1e-7 of a state): after 50 steps of the burst the same
     # states to 2e-8 (the method's own error is ~1e-3, README), not to round-off.
     assert runs['model'] == pytest.approx(runs['dense'], rel=1e-7)
+
+
+@pytest.mark.parametrize('field, index, value, problem', [
+    ('q_bc', 0, float('nan'), 'a flow is not finite'),
+    ('forces', 3, float('inf'), 'a force is not finite'),
+    ('pressures', 3, -1.0, "bellow_1L's pressure -1.0, expected > 0"),
+    ('masses', 0, -0.5, None),            # the supply's net mass given: a boundary's, any sign
+])
+def test_a_circuit_s_outputs_are_checked_compiled_and_said_in_words(field, index, value,
+                                                                     problem):
+    from pneumatic_suspension.circuit_config import build_circuit
+    from pneumatic_suspension.config import find_config_file, read_config
+    circuit = build_circuit(read_config(find_config_file('car.yaml'))['circuit']).circuit
+    rest = np.zeros(circuit.input_size)
+    arrays = circuit.state_arrays(0.0, circuit.initial_state(rest), rest)
+    assert circuit.arrays_problem(arrays) is None
+    getattr(arrays, field)[index] = value
+    assert circuit.arrays_problem(arrays) == problem

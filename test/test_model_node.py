@@ -394,3 +394,17 @@ def test_diagnostics_report_refusals_and_a_second_node_of_the_same_name(ros):
     assert first.conflicts() == [f'2 nodes are named {first.get_fully_qualified_name()}',
                                  f'2 publishers on {ros.namespace}/bellow_force: two airsprings '
                                  'publish on one topic; give each its namespace']
+
+
+def test_timer_mode_publishes_every_step_s_state_even_from_a_late_tick(ros):
+    from geometry_msgs.msg import WrenchStamped
+    node = ros.add(PneumaticModelNode)
+    forces = []
+    # Deep: this test's one executor takes a message a callback, behind the node's ticks.
+    ros.probe().create_subscription(WrenchStamped, f'{ros.namespace}/bellow_force',
+                                    forces.append, qos_of(CONTRACT.topics['bellow_force'], 5000))
+    ros.spin_until(lambda: len(forces) >= 300, 'three hundred steps')
+    # A tick the loaded executor takes late steps twice or more: each step is published.
+    stamps = np.array([m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for m in forces])
+    assert np.all(np.abs(np.diff(stamps) - 1_000_000) <= 1)
+    assert node.published == node.airspring.steps

@@ -261,8 +261,8 @@ class PneumaticModelNode(SuiteNode):
         now = self._now_s()
         if not self.airspring.started:      # at rest, bellow at 0, from the first tick
             self.airspring.restart(now)
-        if self.airspring.advance_to(now) > 0:
-            self._publish()
+        # Every step's state, stamped with its time: a late tick's several steps each.
+        self.airspring.advance_to(now, self._publish)
 
     def _on_reset(self, request, response):
         self.airspring.restart(self.airspring.t, *self.airspring.motion())

@@ -384,6 +384,24 @@ def circuit_jacobian_into(t, x, inputs, parameters, columns, jacobian, floats, i
         jacobian[2 * i + 1, columns[2 * i + 1]] += d_temperature_own
 
 
+@kernel
+def arrays_physical(pressures, temperatures, masses, q_ab, q_bc, forces, boundaries) -> bool:
+    """Whether a circuit's outputs are finite, and each chamber's (not a boundary's) pressure
+    [Pa], temperature [K] and mass [kg] positive: :meth:`PneumaticCircuit.arrays_problem`'s
+    test, without a sentence."""
+    for i in range(pressures.shape[0]):
+        p, T, m = pressures[i], temperatures[i], masses[i]
+        if not (math.isfinite(p) and math.isfinite(T) and math.isfinite(m)):
+            return False
+        if not boundaries[i] and (p <= 0.0 or T <= 0.0 or m <= 0.0):
+            return False
+    for values in (q_ab, q_bc, forces):
+        for value in values:
+            if not math.isfinite(value):
+                return False
+    return True
+
+
 @dataclass
 class CircuitArrays:
     """A circuit's outputs at one time, as arrays in the order of its chambers, its
@@ -542,7 +560,14 @@ class PneumaticCircuit(Model):
                              inputs[0::2].copy())
 
     def arrays_problem(self, arrays: 'CircuitArrays') -> Optional[str]:
-        """What :meth:`~.model.Model.output_problem` would say of the same outputs, or None."""
+        """What :meth:`~.model.Model.output_problem` would say of the same outputs, or None.
+
+        Checked compiled first (a message at every step: numpy's checks took 60 us of a
+        car's step); the sentence is made only for outputs that fail.
+        """
+        if arrays_physical(arrays.pressures, arrays.temperatures, arrays.masses, arrays.q_ab,
+                           arrays.q_bc, arrays.forces, self._boundaries):
+            return None
         for name, values in (('pressure', arrays.pressures), ('temperature', arrays.temperatures),
                              ('flow', arrays.q_ab), ('flow', arrays.q_bc),
                              ('force', arrays.forces), ('mass', arrays.masses)):

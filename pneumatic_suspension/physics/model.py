@@ -150,8 +150,10 @@ class Model(ABC):
         """Per input pair, what it moves (a circuit's bellows), or ``''`` (the one bellow)."""
         return ('',) * (self.input_size // 2)
 
-    def input_problem(self, inputs: Sequence[float]) -> Optional[str]:
-        """What is wrong with ``inputs`` (non-finite, crushing out of range), or None."""
+    def input_problem(self, inputs: Sequence[float],
+                      max_rate_m_s: float = math.inf) -> Optional[str]:
+        """What is wrong with ``inputs`` (non-finite, crushing out of range, a crushing rate
+        beyond ``max_rate_m_s`` [m/s]), or None."""
         if len(inputs) != self.input_size:
             return (f'{len(inputs)} inputs, expected {self.input_size} '
                     '(crushing and rate per bellow)')
@@ -163,6 +165,9 @@ class Model(ABC):
             if not low <= z <= high:
                 return (f'{which}crushing {z:.6g} m: outside the range [{low:.6g}, {high:.6g}] '
                         f'm where the {self.name} model is valid')
+            if abs(z_dot) > max_rate_m_s:
+                return (f'{which}crushing rate {z_dot:.6g} m/s: beyond {max_rate_m_s:g} m/s, '
+                        'faster than any bellow moves (mm/s for m/s?)')
         return None
 
     def check_inputs(self, inputs: Sequence[float]) -> None:
