@@ -123,7 +123,7 @@ class _Replay:
                 continue
             stamp = Time(nanoseconds=stamp_ns).to_msg()
             for name, message in self.io.messages(outputs, airspring.inputs, stamp,
-                                                  self.frame_id).items():
+                                                  self.frame_id):
                 self.writer.write(f'{namespace}/{name}', serialize_message(message), stamp_ns)
             if progress and k % 1000 == 0:
                 progress(k / len(records))

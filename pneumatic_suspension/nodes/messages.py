@@ -82,6 +82,10 @@ class CircuitStateFiller:
         self._atmospheres = np.array([self.chambers.index(n) for n in vehicle.atmospheres],
                                      dtype=np.int64)
 
+    def airspring_forces(self, arrays) -> list:
+        """Each airspring's force [N], in the order of the airspring names."""
+        return arrays.forces[self._bellow_index].tolist()
+
     def message_of_arrays(self, arrays):
         """The message of a circuit's
         :class:`~pneumatic_suspension.physics.circuit.CircuitArrays` (no names looked up)."""
@@ -92,7 +96,7 @@ class CircuitStateFiller:
             connector_names=self.connectors, mass_flow_kg_s=flows.tolist(),
             valve_names=self.valves, valve_opening=arrays.openings[self._valve_index].tolist(),
             airspring_names=self.airsprings, crushing_m=arrays.crushings.tolist(),
-            force_n=arrays.forces[self._bellow_index].tolist(),
+            force_n=self.airspring_forces(arrays),
             air_drawn_kg=-float(arrays.masses[self._supplies].sum()),
             air_vented_kg=float(arrays.masses[self._atmospheres].sum()))
 
@@ -116,8 +120,9 @@ class AirspringOutputs:
         return realtime.checked_outputs()
 
     @staticmethod
-    def messages(outputs: dict, inputs, stamp, frame_id: str) -> dict:
-        return output_messages(outputs, stamp, frame_id)
+    def messages(outputs: dict, inputs, stamp, frame_id: str):
+        """``(topic, message)`` pairs of the outputs at ``stamp``."""
+        return output_messages(outputs, stamp, frame_id).items()
 
 
 class CircuitOutputs:
@@ -129,6 +134,7 @@ class CircuitOutputs:
     def __init__(self, vehicle):
         self.vehicle = vehicle
         self._filler = CircuitStateFiller(vehicle)
+        self._airspring_names = list(vehicle.airspring_names)
 
     def select(self, message) -> tuple:
         """``(z, z_dot)`` lists of every airspring, by name; SelectionError if one is missing."""
@@ -160,13 +166,14 @@ class CircuitOutputs:
             return None, realtime.last_problem
         return arrays, None
 
-    def messages(self, outputs, inputs, stamp, frame_id: str) -> dict:
+    def messages(self, outputs, inputs, stamp, frame_id: str):
+        """``(topic, message)`` pairs, made one at a time: the forces first (what a
+        co-simulation waits for), then the whole circuit's state."""
+        forces = JointState(name=self._airspring_names, position=outputs.crushings.tolist(),
+                            velocity=inputs[1::2].tolist(),
+                            effort=self._filler.airspring_forces(outputs))
+        forces.header.stamp, forces.header.frame_id = stamp, frame_id
+        yield 'airspring_forces', forces
         state = self._filler.message_of_arrays(outputs)
-        forces = JointState(name=list(self.vehicle.airspring_names),
-                            position=list(state.crushing_m),
-                            velocity=[float(v) for v in inputs[1::2]],
-                            effort=list(state.force_n))
-        for message in (state, forces):
-            message.header.stamp = stamp
-            message.header.frame_id = frame_id
-        return {'circuit_state': state, 'airspring_forces': forces}
+        state.header.stamp, state.header.frame_id = stamp, frame_id
+        yield 'circuit_state', state

@@ -276,9 +276,11 @@ class PneumaticModelNode(SuiteNode):
             self.withheld_outputs += 1
             self._warn(DiagnosticStatus.ERROR, f'outputs withheld: {problem}', 'withheld')
             return
-        messages = self.binding.messages(outputs, self.airspring.inputs,
-                                         self._stamp(self.airspring.t), self._frame_id)
-        for name, message in messages.items():
+        # Each message goes out as soon as it is made: a circuit's forces, which a
+        # co-simulation waits for, before its larger circuit_state.
+        for name, message in self.binding.messages(outputs, self.airspring.inputs,
+                                                   self._stamp(self.airspring.t),
+                                                   self._frame_id):
             publish(self, self._output_publishers[name], message)
         self.published += 1
         runaway = self._thermal.update(self.airspring.t, self.binding.temperatures(outputs))

@@ -157,17 +157,21 @@ class Model(ABC):
         if len(inputs) != self.input_size:
             return (f'{len(inputs)} inputs, expected {self.input_size} '
                     '(crushing and rate per bellow)')
-        for k, ((low, high), name) in enumerate(zip(self.crushing_ranges, self.input_names)):
-            z, z_dot = float(inputs[2 * k]), float(inputs[2 * k + 1])
-            which = f'{name}: ' if name else ''
+        values = inputs.tolist() if isinstance(inputs, np.ndarray) else [float(v) for v in inputs]
+        for k, (low, high) in enumerate(self.crushing_ranges):
+            z, z_dot = values[2 * k], values[2 * k + 1]
             if not (math.isfinite(z) and math.isfinite(z_dot)):
-                return f'{which}crushing {z!r} m, rate {z_dot!r} m/s: expected finite numbers'
-            if not low <= z <= high:
-                return (f'{which}crushing {z:.6g} m: outside the range [{low:.6g}, {high:.6g}] '
-                        f'm where the {self.name} model is valid')
-            if abs(z_dot) > max_rate_m_s:
-                return (f'{which}crushing rate {z_dot:.6g} m/s: beyond {max_rate_m_s:g} m/s, '
-                        'faster than any bellow moves (mm/s for m/s?)')
+                problem = f'crushing {z!r} m, rate {z_dot!r} m/s: expected finite numbers'
+            elif not low <= z <= high:
+                problem = (f'crushing {z:.6g} m: outside the range [{low:.6g}, {high:.6g}] m '
+                           f'where the {self.name} model is valid')
+            elif abs(z_dot) > max_rate_m_s:
+                problem = (f'crushing rate {z_dot:.6g} m/s: beyond {max_rate_m_s:g} m/s, faster '
+                           'than any bellow moves (mm/s for m/s?)')
+            else:
+                continue
+            name = self.input_names[k]
+            return f'{name}: {problem}' if name else problem
         return None
 
     def check_inputs(self, inputs: Sequence[float]) -> None:
