@@ -280,9 +280,12 @@ def _simulate_circuit(args, raw) -> int:
     written = [csv_path]
     if not args.no_plots:
         from .plotting import plot_circuit
+        shown = (f'gain {gains[0]:g} for all {len(gains)} airsprings' if len(set(gains)) == 1
+                 else f'gains {", ".join(f"{g:g}" for g in gains)}' if len(gains) <= 8 else
+                 f'gains from {min(gains):g} to {max(gains):g} over {len(gains)} airsprings')
         written.append(plot_circuit(result, vehicle, args.out_dir / 'circuit.png',
                                     f'{args.amplitude * 1e3:g} mm at {args.frequency:g} Hz, '
-                                    f'gains {gains}'))
+                                    + shown))
     _write_summary(args.summary_json, {
         'excitation': {'amplitude_m': args.amplitude, 'frequency_Hz': args.frequency,
                        'cycles': args.cycles, 'step_s': args.step, 'gains': gains,

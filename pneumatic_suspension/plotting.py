@@ -6,6 +6,8 @@ the physics and the nodes do not need it.
 from pathlib import Path
 from typing import Sequence
 
+import numpy as np
+
 from .simulation import SimulationResult
 
 _PANELS = (
@@ -51,23 +53,75 @@ def plot_simulation(result: SimulationResult, path: Path, title: str) -> Path:
     return _finish(fig, axes, [label for _, label in _PANELS], 'time [s]', title, path)
 
 
+#: Up to this many airsprings a circuit's figure draws each; beyond (a train), each car's
+#: mean with its spread.
+MOST_CURVES = 8
+
+
+def _styles(names) -> dict:
+    """One colour and one dash per name, the same in every panel of a figure: curves that
+    lie on each other (a car's left and right) both show."""
+    plt = _pyplot()
+    colours = plt.rcParams['axes.prop_cycle'].by_key()['color']
+    dashes = ['-', (0, (5, 3)), (0, (1, 2)), (0, (6, 2, 1, 2))]
+    # The dashed above the solid: a solid curve drawn later would hide a dotted one under it.
+    return {name: {'color': colours[k % len(colours)], 'linestyle': dashes[k % len(dashes)],
+                   'linewidth': 1.6, 'zorder': 2 if k % len(dashes) == 0 else 3}
+            for k, name in enumerate(names)}
+
+
+def _groups(names) -> dict:
+    """Names by the group they draw in: themselves, or for many, their car (``car2.1L``)."""
+    if len(names) <= MOST_CURVES:
+        return {name: [name] for name in names}
+    groups = {}
+    for name in names:
+        groups.setdefault(name.split('.', 1)[0], []).append(name)
+    return groups
+
+
+def _draw_groups(ax, t, series: dict, groups: dict, styles: dict) -> None:
+    """Each group's curve: its one series, or its mean with the band of its spread."""
+    for group, members in groups.items():
+        values = np.array([series[m] for m in members if m in series])
+        if not len(values):
+            continue
+        ax.plot(t, values.mean(axis=0), label=group, **styles[group])
+        if len(values) > 1:
+            # Light, so that the bands of many cars that lie on each other stay light.
+            ax.fill_between(t, values.min(axis=0), values.max(axis=0),
+                            alpha=max(0.03, 0.3 / len(groups)), color=styles[group]['color'],
+                            linewidth=0)
+
+
 def plot_circuit(result: SimulationResult, vehicle, path: Path, title: str) -> Path:
-    """A circuit's run: every airspring's crushing, bellow pressure and force, the valves."""
+    """A circuit's run: every airspring's crushing, bellow pressure (abs) and force, the valves'
+    openings; one colour per airspring in every panel. A train of more than
+    :data:`MOST_CURVES` airsprings is drawn a car a curve (the mean of its airsprings or
+    valves, and the band of their spread)."""
     plt = _pyplot()
     fig, axes = plt.subplots(4, 1, sharex=True, figsize=(9, 11))
     t, out = result.time_s, result.outputs
-    for k, (name, bellow) in enumerate(vehicle.bellows.items()):
-        axes[0].plot(t, result.inputs[:, 2 * k] * 1e3, label=name)
-        axes[1].plot(t, out[f'{bellow.name}_pressure_Pa'] / 1e5, label=name)
-        axes[2].plot(t, out[f'{bellow.name}_force_N'] / 1e3, label=name)
-    for name, values in out.items():
-        if name.endswith('_opening'):
-            axes[3].plot(t, values, label=name.removesuffix('_opening'))
-    for ax in axes:
-        if ax.get_legend_handles_labels()[0]:
-            ax.legend(loc='upper right', fontsize='small')
-    return _finish(fig, axes, ['crushing [mm]', 'bellow pressure [bar]', 'bellow force [kN]',
-                               'valve opening [-]'], 'time [s]', title, path)
+    groups = _groups(list(vehicle.bellows))
+    styles = _styles(groups)
+    for ax, (series, scale) in zip(axes, (
+            ({a: result.inputs[:, 2 * k] for k, a in enumerate(vehicle.bellows)}, 1e3),
+            ({a: out[f'{b.name}_pressure_Pa'] for a, b in vehicle.bellows.items()}, 1e-5),
+            ({a: out[f'{b.name}_force_N'] for a, b in vehicle.bellows.items()}, 1e-3))):
+        _draw_groups(ax, t, {a: v * scale for a, v in series.items()}, groups, styles)
+    valves = {n.removesuffix('_opening'): v for n, v in out.items() if n.endswith('_opening')}
+    valve_groups = _groups(list(valves))
+    _draw_groups(axes[3], t, valves, valve_groups, _styles(valve_groups))
+    kind = 'airspring' if len(groups) == len(vehicle.bellows) else 'car (mean and spread)'
+    axes[0].legend(title=kind, loc='lower center', bbox_to_anchor=(0.5, 1.0),
+                   ncol=min(len(groups), 8), frameon=False)
+    if valve_groups:
+        axes[3].legend(title='valve' if len(valve_groups) == len(valves) else 'car',
+                       loc='upper left', bbox_to_anchor=(1.0, 1.0), frameon=False,
+                       fontsize='small')
+    return _finish(fig, axes, ['crushing [mm]', 'bellow pressure [bar abs]',
+                               'bellow force [kN]', 'valve opening [-]'], 'time [s]', title,
+                   path)
 
 
 def plot_comparison(results: Sequence[SimulationResult], path: Path, title: str,
@@ -159,18 +213,13 @@ def plot_circuit_bag(bag: Path, path: Path, title: str, bellows: dict) -> Path:
     start = min(s[0][0] for s in series.values())
     plt = _pyplot()
     fig, axes = plt.subplots(3, 1, sharex=True, figsize=(9, 8))
-    # One colour and one dash per airspring in every panel: airsprings driven alike (a car's
-    # left and right) lie on each other, and the dashes show both.
-    colours = plt.rcParams['axes.prop_cycle'].by_key()['color']
-    dashes = ['-', (0, (5, 3)), (0, (1, 2)), (0, (6, 2, 1, 2))]
-    styles = {a: (colours[k % len(colours)], dashes[k % len(dashes)])
-              for k, a in enumerate(bellows)}
+    styles = _styles(bellows)
 
     def draw(ax, name, value, scale):
-        for airspring, (colour, dash) in styles.items():
+        for airspring, style in styles.items():
             points = [(t - start, value(m, airspring)) for t, m in series.get(name, [])]
-            ax.plot([t for t, _ in points], [v * scale for _, v in points], color=colour,
-                    linestyle=dash, linewidth=1.6, label=airspring)
+            ax.plot([t for t, _ in points], [v * scale for _, v in points], label=airspring,
+                    **style)
 
     def entry(names, values, name):
         return values[list(names).index(name)]
