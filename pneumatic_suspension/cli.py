@@ -427,7 +427,12 @@ def _graph_circuit(args, raw: dict, excitation: dict) -> tuple:
     vehicle = build_circuit(circuit_section(raw))
     _check_amplitude(vehicle.circuit, args.amplitude)
     excitation['airspring_names'] = list(vehicle.airspring_names)
-    return {}, {a: bellow.name for a, bellow in vehicle.bellows.items()}
+    return {}, _bellow_names(vehicle)
+
+
+def _bellow_names(vehicle) -> dict:
+    """Each airspring's bellow chamber name, for a circuit's figures."""
+    return {a: bellow.name for a, bellow in vehicle.bellows.items()}
 
 
 def _signal_title(args) -> str:
@@ -690,6 +695,12 @@ def command_replay(args) -> int:
     print(result.summary)
     print(f'{result.samples} samples, {result.simulated_s:.3f} s simulated in '
           f'{result.wall_s:.3f} s ({result.real_time_factor:.0f} x real time)')
+    if args.png:
+        from .plotting import plot_bag, plot_circuit_bag
+        title = f'Replayed: {args.bag.name}, {model.name}'
+        written = (plot_circuit_bag(args.out, args.png, title, _bellow_names(vehicle))
+                   if vehicle else plot_bag(args.out, args.png, title))
+        print(f'wrote {written}')
     if result.refused:
         print(f'warning: {result.refused} samples refused, without outputs in {args.out} '
               f'(the first: {result.first_refusal})', file=sys.stderr)
@@ -912,6 +923,9 @@ def build_parser() -> argparse.ArgumentParser:
                                help='which JointState entry (default: the first)')
     _add_config_options(replay_parser)
     replay_parser.add_argument('--model', metavar='NAME', help='model: ' + ', '.join(MODEL_NAMES))
+    replay_parser.add_argument('--png', type=Path, metavar='PATH',
+                               help='also a figure of the replayed bag (holes in the samples '
+                                    'shaded)')
     replay_parser.add_argument('--quiet', action='store_true', help='no progress output')
     replay_parser.set_defaults(run=command_replay)
 

@@ -171,29 +171,64 @@ def plot_steady(pipes: Sequence[dict], path: Path, title: str) -> Path:
                    'pressure ratio p2/p0 [-] (dotted: critical ratio)', title, path)
 
 
-def plot_bag(bag: Path, path: Path, title: str) -> Path:
-    """The recorded displacement, pressures, pipe flow and force of a bag against time."""
+def _bag_series(bag: Path) -> tuple:
+    """``({topic's last name: [(stamp [s], message)]}, first stamp [s])`` of a bag."""
     from .recording.reader import read_messages
     series = {}
     for topic, _, message in read_messages(bag):
-        name = topic.rsplit('/', 1)[1]
         stamp = message.header.stamp.sec + 1e-9 * message.header.stamp.nanosec
-        series.setdefault(name, []).append((stamp, message))
-    start = min(s[0][0] for s in series.values())
+        series.setdefault(topic.rsplit('/', 1)[1], []).append((stamp, message))
+    return series, min(s[0][0] for s in series.values())
+
+
+def _broken_at_gaps(times, values) -> tuple:
+    """``(times, values)`` with a NaN in each gap of the samples (an interval over
+    :data:`~.realtime.GAP_FACTOR` times their median): a curve is not drawn across a hole."""
+    times, values = np.asarray(times, dtype=float), np.asarray(values, dtype=float)
+    gaps = _gap_indices(times)
+    return np.insert(times, gaps + 1, np.nan), np.insert(values, gaps + 1, np.nan)
+
+
+def _gap_indices(times) -> np.ndarray:
+    """Indices ``k`` of the samples after which a gap opens."""
+    from .realtime import GAP_FACTOR
+    intervals = np.diff(times)
+    if len(intervals) < 3:
+        return np.zeros(0, dtype=int)
+    return np.flatnonzero(intervals > GAP_FACTOR * np.median(intervals))
+
+
+def _mark_gaps(axes, times) -> int:
+    """Shade each gap of the samples ``times`` [s] in every panel; returns how many."""
+    times = np.asarray(times, dtype=float)
+    gaps = _gap_indices(times)
+    for k in gaps:
+        for ax in axes:
+            ax.axvspan(times[k], times[k + 1], color='red', alpha=0.12, linewidth=0,
+                       label='samples missing' if ax is axes[0] and k == gaps[0] else None)
+    return len(gaps)
+
+
+def plot_bag(bag: Path, path: Path, title: str) -> Path:
+    """The recorded displacement, pressures, pipe flow and force of a bag against time; holes
+    in the samples shaded, not drawn across."""
+    series, start = _bag_series(bag)
     plt = _pyplot()
     fig, axes = plt.subplots(4, 1, sharex=True, figsize=(9, 10))
 
     def draw(ax, name, value, label, scale=1.0, style='-'):
         points = series.get(name, [])
-        ax.plot([t - start for t, _ in points], [value(m) * scale for _, m in points], style,
-                label=label)
+        ax.plot(*_broken_at_gaps([t - start for t, _ in points],
+                                 [value(m) * scale for _, m in points]), style, label=label)
 
     draw(axes[0], 'bellow_displacement', lambda m: m.position[0], 'crushing z', 1e3)
     draw(axes[1], 'bellow_pressure', lambda m: m.fluid_pressure, 'bellow', 1e-5)
     draw(axes[1], 'tank_pressure', lambda m: m.fluid_pressure, 'tank', 1e-5, '--')
     draw(axes[2], 'pipe_flow', lambda m: m.vector.x, 'q_tb')
     draw(axes[3], 'bellow_force', lambda m: m.wrench.force.z, 'F', 1e-3)
-    axes[1].legend(loc='upper right')
+    if _mark_gaps(axes, [t - start for t, _ in series.get('bellow_displacement', [])]):
+        axes[0].legend(loc='best')
+    axes[1].legend(loc='best')
     labels = ('crushing [mm]', 'pressure [bar abs]', 'pipe mass flow [kg/s]',
               'bellow force [kN]')
     return _finish(fig, axes, labels, 'time from the first message [s]', title, path)
@@ -201,16 +236,12 @@ def plot_bag(bag: Path, path: Path, title: str) -> Path:
 
 def plot_circuit_bag(bag: Path, path: Path, title: str, bellows: dict) -> Path:
     """A circuit's recorded graph: per airspring its crushing, its bellow's absolute pressure
-    and its force against time, one colour per airspring in every panel.
+    and its force against time, one colour per airspring in every panel; holes in the
+    samples shaded, not drawn across.
 
     ``bellows`` maps each airspring (JointState name) to its bellow's chamber name.
     """
-    from .recording.reader import read_messages
-    series = {}
-    for topic, _, message in read_messages(bag):
-        stamp = message.header.stamp.sec + 1e-9 * message.header.stamp.nanosec
-        series.setdefault(topic.rsplit('/', 1)[1], []).append((stamp, message))
-    start = min(s[0][0] for s in series.values())
+    series, start = _bag_series(bag)
     plt = _pyplot()
     fig, axes = plt.subplots(3, 1, sharex=True, figsize=(9, 8))
     styles = _styles(bellows)
@@ -218,8 +249,8 @@ def plot_circuit_bag(bag: Path, path: Path, title: str, bellows: dict) -> Path:
     def draw(ax, name, value, scale):
         for airspring, style in styles.items():
             points = [(t - start, value(m, airspring)) for t, m in series.get(name, [])]
-            ax.plot([t for t, _ in points], [v * scale for _, v in points], label=airspring,
-                    **style)
+            ax.plot(*_broken_at_gaps([t for t, _ in points], [v * scale for _, v in points]),
+                    label=airspring, **style)
 
     def entry(names, values, name):
         return values[list(names).index(name)]
@@ -227,8 +258,9 @@ def plot_circuit_bag(bag: Path, path: Path, title: str, bellows: dict) -> Path:
     draw(axes[1], 'circuit_state',
          lambda m, a: entry(m.chamber_names, m.pressure_pa, bellows[a]), 1e-5)
     draw(axes[2], 'airspring_forces', lambda m, a: entry(m.name, m.effort, a), 1e-3)
+    _mark_gaps(axes, [t - start for t, _ in series.get('bellow_displacement', [])])
     axes[0].legend(title='airspring', loc='lower center', bbox_to_anchor=(0.5, 1.0),
-                   ncol=min(len(bellows), 8), frameon=False)
+                   ncol=min(len(bellows) + 1, 8), frameon=False)
     labels = ('crushing [mm]', 'bellow pressure [bar abs]', 'airspring force [kN]')
     return _finish(fig, axes, labels, 'time from the first message [s]', title, path)
 

@@ -3,6 +3,7 @@ import csv
 import json
 import re
 
+import numpy as np
 import pytest
 
 from pneumatic_suspension.cli import main
@@ -165,3 +166,24 @@ def test_a_node_without_the_ros_extra_is_one_line_naming_it():
                           'sys.exit(recorder_node())'], capture_output=True, text=True)
     assert run.returncode == 2 and 'Traceback' not in run.stderr, run.stderr
     assert "recorder_node: needs rclpy, which the extra 'ros' installs" in run.stderr
+
+
+def test_replay_draws_a_hole_in_the_samples_as_a_hole(tmp_path, capsys):
+    from rclpy.serialization import serialize_message
+    from sensor_msgs.msg import JointState
+    from pneumatic_suspension.plotting import _broken_at_gaps, _gap_indices
+    from pneumatic_suspension.recording.writer import BagWriter
+    kept = [k for k in range(400) if not 200 <= k < 250]         # 50 samples lost
+    with BagWriter(tmp_path / 'bag') as bag:
+        bag.add_topic('/r/bellow_displacement', 'sensor_msgs/msg/JointState')
+        for k in kept:
+            message = JointState(name=['airspring'], position=[0.001 * (k % 7)], velocity=[0.0])
+            message.header.stamp.sec, message.header.stamp.nanosec = 5, k * 10**6
+            bag.write('/r/bellow_displacement', serialize_message(message), 5 * 10**9 + k * 10**6)
+    times = [k * 1e-3 for k in kept]
+    assert list(_gap_indices(times)) == [199]
+    broken_times, broken_values = _broken_at_gaps(times, times)
+    assert len(broken_times) == len(times) + 1 and np.isnan(broken_values[200])
+    assert main(['replay', str(tmp_path / 'bag'), '--out', str(tmp_path / 'out'),
+                 '--png', str(tmp_path / 'replayed.png'), '--quiet']) == 0
+    assert (tmp_path / 'replayed.png').stat().st_size > 10_000
