@@ -250,16 +250,21 @@ def _per_airspring(values, option: str, count: int, default: float) -> list:
     return values * count if len(values) == 1 else list(values)
 
 
-def _simulate_circuit(args, raw) -> int:
-    """``simulate`` of a circuit configuration: one sine per airspring, gains and phases."""
-    from .circuit_config import build_circuit, circuit_section
-    from .excitation import PerAirspring
-    from .simulation import circuit_summary
+def _refuse_one_airspring_options(args) -> None:
+    """A ConfigError for an option of the paper's one airspring given with a circuit."""
     for option, given in (('--model', args.model), ('--pipe-length', args.pipe_length),
                           ('--set', args.set)):
         if given:
             raise ConfigError(f'{option}: for a one-airspring configuration; a circuit\'s '
                               'values are in its file')
+
+
+def _simulate_circuit(args, raw) -> int:
+    """``simulate`` of a circuit configuration: one sine per airspring, gains and phases."""
+    from .circuit_config import build_circuit, circuit_section
+    from .excitation import PerAirspring
+    from .simulation import circuit_summary
+    _refuse_one_airspring_options(args)
     vehicle = build_circuit(circuit_section(raw))
     count = len(vehicle.airspring_names)
     gains = _per_airspring(args.gains, '--gains', count, 1.0)
@@ -419,11 +424,7 @@ def _graph_circuit(args, raw: dict, excitation: dict) -> tuple:
     """A circuit's graph: its airsprings in the excitation, the amplitude inside every
     stroke; returns the model's parameters and each airspring's bellow name."""
     from .circuit_config import build_circuit, circuit_section
-    for option, given in (('--model', args.model), ('--pipe-length', args.pipe_length),
-                          ('--set', args.set)):
-        if given:
-            raise ConfigError(f'{option}: for a one-airspring configuration; a circuit\'s '
-                              'values are in its file')
+    _refuse_one_airspring_options(args)
     vehicle = build_circuit(circuit_section(raw))
     _check_amplitude(vehicle.circuit, args.amplitude)
     excitation['airspring_names'] = list(vehicle.airspring_names)
@@ -681,13 +682,16 @@ def command_replay(args) -> int:
     vehicle = None
     if 'circuit' in raw:            # a car's bag: every airspring by name
         from .circuit_config import build_circuit, circuit_section
-        if args.model or args.pipe_length or args.set or args.airspring_name:
-            raise ConfigError('--model, --pipe-length, --set and --airspring-name are for one '
-                              'airspring; a circuit\'s airsprings are read by their names')
+        _refuse_one_airspring_options(args)
+        if args.airspring_name:
+            raise ConfigError('--airspring-name: for one airspring; a circuit\'s airsprings '
+                              'are read by their names')
         vehicle = build_circuit(circuit_section(raw))
         model = vehicle.circuit
     else:
         model = build_model(_model_configuration(args)[1])
+    if args.png:
+        _make_directory(args.png.parent, '--png')
     result = replay(args.bag, args.out, model, topic=args.topic,
                     airspring_name=args.airspring_name,
                     progress=_progress_printer('replay', args.quiet), vehicle=vehicle,
