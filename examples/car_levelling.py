@@ -257,23 +257,31 @@ def plot(results: dict, path: Path) -> Path:
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
+    from pneumatic_suspension.plotting import line_styles
     figure, axes = plt.subplots(3, len(results), figsize=(6 * len(results), 9), sharex='col',
                                 squeeze=False)
+    # One style per airspring, chamber and valve in both columns: a colour means one thing.
+    chambers = line_styles(sorted({c for s in results.values() for c in s['chambers']
+                                   if c.startswith(('bellow', 'main'))}))
+    valves = line_styles(sorted({v for s in results.values() for v in s['valves']
+                                 if v.startswith(('levelling', 'dpv'))}))
+    airsprings = line_styles(AIRSPRINGS)
     for column, (name, s) in enumerate(results.items()):
         top, middle, bottom = axes[:, column]
         for k, airspring in enumerate(AIRSPRINGS):
-            top.plot(s['t'], 1e3 * s['height'][:, k], label=airspring)
+            top.plot(s['t'], 1e3 * s['height'][:, k], label=airspring, **airsprings[airspring])
         top.set_title(name)
         top.set_ylabel('height error [mm]')
         top.legend(ncol=4, fontsize='small')
         for k, chamber in enumerate(s['chambers']):
-            if chamber.startswith(('bellow', 'main')):
-                middle.plot(s['t'], s['pressure'][:, k] / 1e5, label=chamber)
+            if chamber in chambers:
+                middle.plot(s['t'], s['pressure'][:, k] / 1e5, label=chamber,
+                            **chambers[chamber])
         middle.set_ylabel('pressure [bar abs]')
         middle.legend(ncol=2, fontsize='small')
         for k, valve in enumerate(s['valves']):
-            if valve.startswith(('levelling', 'dpv')):
-                bottom.plot(s['t'], s['opening'][:, k], label=valve)
+            if valve in valves:
+                bottom.plot(s['t'], s['opening'][:, k], label=valve, **valves[valve])
         bottom.set_ylabel('opening [-]')
         bottom.set_xlabel('time [s]')
         bottom.legend(ncol=3, fontsize='small')

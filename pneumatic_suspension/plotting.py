@@ -58,9 +58,10 @@ def plot_simulation(result: SimulationResult, path: Path, title: str) -> Path:
 MOST_CURVES = 8
 
 
-def _styles(names) -> dict:
-    """One colour and one dash per name, the same in every panel of a figure: curves that
-    lie on each other (a car's left and right) both show."""
+def line_styles(names) -> dict:
+    """``{name: matplotlib line keywords}``: one colour and one dash per name, for the same
+    name to look the same in every panel and column of a figure; curves that lie on each
+    other (a car's left and right) both show."""
     plt = _pyplot()
     colours = plt.rcParams['axes.prop_cycle'].by_key()['color']
     dashes = ['-', (0, (5, 3)), (0, (1, 2)), (0, (6, 2, 1, 2))]
@@ -103,7 +104,7 @@ def plot_circuit(result: SimulationResult, vehicle, path: Path, title: str) -> P
     fig, axes = plt.subplots(4, 1, sharex=True, figsize=(9, 11))
     t, out = result.time_s, result.outputs
     groups = _groups(list(vehicle.bellows))
-    styles = _styles(groups)
+    styles = line_styles(groups)
     for ax, (series, scale) in zip(axes, (
             ({a: result.inputs[:, 2 * k] for k, a in enumerate(vehicle.bellows)}, 1e3),
             ({a: out[f'{b.name}_pressure_Pa'] for a, b in vehicle.bellows.items()}, 1e-5),
@@ -111,7 +112,7 @@ def plot_circuit(result: SimulationResult, vehicle, path: Path, title: str) -> P
         _draw_groups(ax, t, {a: v * scale for a, v in series.items()}, groups, styles)
     valves = {n.removesuffix('_opening'): v for n, v in out.items() if n.endswith('_opening')}
     valve_groups = _groups(list(valves))
-    _draw_groups(axes[3], t, valves, valve_groups, _styles(valve_groups))
+    _draw_groups(axes[3], t, valves, valve_groups, line_styles(valve_groups))
     kind = 'airspring' if len(groups) == len(vehicle.bellows) else 'car (mean and spread)'
     axes[0].legend(title=kind, loc='lower center', bbox_to_anchor=(0.5, 1.0),
                    ncol=min(len(groups), 8), frameon=False)
@@ -244,7 +245,7 @@ def plot_circuit_bag(bag: Path, path: Path, title: str, bellows: dict) -> Path:
     series, start = _bag_series(bag)
     plt = _pyplot()
     fig, axes = plt.subplots(3, 1, sharex=True, figsize=(9, 8))
-    styles = _styles(bellows)
+    styles = line_styles(bellows)
 
     def draw(ax, name, value, scale):
         for airspring, style in styles.items():
