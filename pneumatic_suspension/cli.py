@@ -633,6 +633,8 @@ def command_fit(args) -> int:
     if args.out.exists() and args.out.is_dir():
         raise ConfigError(f'--out {args.out}: a directory; give the configuration file to write')
     _make_directory(args.out.parent, '--out')
+    if args.png:
+        _make_directory(args.png.parent, '--png')
     print(f'fit: the sweep of {model} ({len(points)} points)', file=sys.stderr)
     sweep = run_sweep(raw, points, args.cycles, args.step, overrides,
                       progress=_progress_printer('sweep', args.quiet))
@@ -643,6 +645,9 @@ def command_fit(args) -> int:
     print('fit: least squares of the equivalent mechanical model', file=sys.stderr)
     fit = fit_equivalent_mechanical(raw, targets, args.cycles, args.step, overrides)
     _write_fitted_configuration(args.out, raw, overrides, fit, model, args)
+    if args.png:
+        from .plotting import plot_fit
+        print(f'wrote {plot_fit(fit.points, args.png, f"Equivalent mechanical fitted to {model}")}')
     print(f'{"f [Hz]":>8s} {"A [mm]":>7s} {"k target":>10s} {"k fit":>10s} '
           f'{"loss target":>11s} {"loss fit":>9s}   (kN/m, deg)')
     for f, a, k, fk, loss, fl in fit.points:
@@ -864,6 +869,9 @@ def build_parser() -> argparse.ArgumentParser:
     fit.add_argument('--out', type=Path, default=Path('out/fit/equivalent_mechanical.yaml'),
                      metavar='PATH', help='the fitted configuration to write '
                                           '(default out/fit/equivalent_mechanical.yaml)')
+    fit.add_argument('--png', type=Path, metavar='PATH',
+                     help='also a figure of the fit against the sweep (stiffness and loss '
+                          'angle over frequency)')
     fit.add_argument('--quiet', action='store_true', help='no progress output')
     fit.set_defaults(run=command_fit)
 

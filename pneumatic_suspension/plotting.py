@@ -266,6 +266,34 @@ def plot_circuit_bag(bag: Path, path: Path, title: str, bellows: dict) -> Path:
     return _finish(fig, axes, labels, 'time from the first message [s]', title, path)
 
 
+def plot_fit(points: Sequence[tuple], path: Path, title: str) -> Path:
+    """The fitted equivalent mechanical model against the sweep it was fitted to: dynamic
+    stiffness and loss angle over frequency, the sweep's points marked, the fit drawn, one
+    colour per amplitude. ``points``: ``(f [Hz], A [m], k, k fitted [N/m], loss, loss
+    fitted [deg])`` (:attr:`~.fit.FitResult.points`)."""
+    plt = _pyplot()
+    fig, axes = plt.subplots(2, 1, sharex=True, figsize=(8, 7))
+    amplitudes = sorted({p[1] for p in points})
+    styles = line_styles([f'{a * 1e3:g} mm' for a in amplitudes])
+    for amplitude in amplitudes:
+        rows = sorted(p for p in points if p[1] == amplitude)
+        style = styles[f'{amplitude * 1e3:g} mm']
+        f = [r[0] for r in rows]
+        for ax, target, fitted, scale in ((axes[0], 2, 3, 1e-3), (axes[1], 4, 5, 1.0)):
+            ax.plot(f, [r[target] * scale for r in rows], 'o', color=style['color'],
+                    label=f'{amplitude * 1e3:g} mm, the sweep')
+            ax.plot(f, [r[fitted] * scale for r in rows],
+                    **{**style, 'label': f'{amplitude * 1e3:g} mm, the fit (at those points)'})
+    from matplotlib.ticker import NullFormatter
+    axes[0].set_xscale('log')
+    frequencies = sorted({p[0] for p in points})      # the sweep's, as ticks
+    axes[1].set_xticks(frequencies, [f'{f:.3g}' for f in frequencies])
+    axes[1].xaxis.set_minor_formatter(NullFormatter())
+    axes[0].legend(loc='lower center', bbox_to_anchor=(0.5, 1.0), ncol=2, frameon=False)
+    return _finish(fig, axes, ['dynamic stiffness [kN/m]', 'loss angle [deg]'],
+                   'frequency [Hz]', title, path)
+
+
 def _curve_label(row: dict, varied: Sequence[str], several_amplitudes: bool,
                  several_models: bool) -> str:
     parts = [row['model']] if several_models else []

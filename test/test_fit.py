@@ -30,8 +30,9 @@ def test_the_fit_reproduces_the_sweep_better_than_the_linearisation():
 def test_fit_writes_a_configuration_the_package_takes(tmp_path, capsys):
     out = tmp_path / 'em.yaml'
     status = cli(['fit', '--frequencies', '0.5,4', '--amplitudes', '0.005', '--cycles', '2',
-                  '--quiet', '--out', str(out)])
+                  '--quiet', '--out', str(out), '--png', str(tmp_path / 'fit.png')])
     assert status == 0, capsys.readouterr().err
+    assert (tmp_path / 'fit.png').stat().st_size > 10_000
     text = out.read_text()
     assert text.startswith('# The equivalent mechanical model fitted')
     assert 'Fit error: stiffness' in text
