@@ -17,6 +17,7 @@ import math
 from pathlib import Path
 import signal
 import sys
+import tempfile
 import time
 
 import yaml
@@ -200,9 +201,11 @@ def _check_amplitude(model, amplitude: float) -> None:
     low = max(low for low, _ in model.crushing_ranges)
     high = min(high for _, high in model.crushing_ranges)
     if not (low <= -amplitude and amplitude <= high):
+        keys = ('chambers.<bellow>.crushing_min_m and crushing_max_m' if model.input_size > 2
+                else 'bellow.crushing_min_m and bellow.crushing_max_m')
         raise ConfigError(f'--amplitude {amplitude:g} m: the crushing must stay inside '
                           f'[{low:.6g}, {high:.6g}] m, where {model.name} is valid (the '
-                          'bellow\'s stroke: bellow.crushing_min_m and bellow.crushing_max_m)')
+                          f'bellow\'s stroke: {keys})')
 
 
 #: The longest offline run, in steps (about half a minute of computing; its outputs, kept
@@ -221,6 +224,25 @@ def _make_directory(path: Path, option: str) -> None:
     except OSError as error:
         raise ConfigError(f'{option} {path}: cannot make this directory '
                           f'({error.strerror or error})') from None
+
+
+def _checked_png(path: Path, option: str = '--png') -> Path:
+    """A figure's path, checked before the work: a file's name (not a directory, not
+    empty) in a directory that takes a file; ``.png`` added to a name without a suffix,
+    as matplotlib would."""
+    if path.is_dir():
+        raise ConfigError(f'{option} {path}: a directory; give the figure\'s file, e.g. '
+                          'out/run.png')
+    if not path.suffix:
+        path = path.with_suffix('.png')
+    _make_directory(path.parent, option)
+    try:
+        with tempfile.NamedTemporaryFile(dir=path.parent):
+            pass
+    except OSError as error:
+        raise ConfigError(f'{option} {path}: cannot write in {path.parent} '
+                          f'({error.strerror or error})') from None
+    return path
 
 
 def _check_sampling(args) -> None:
@@ -453,6 +475,8 @@ def command_graph(args) -> int:
     if args.model and args.model not in MODEL_NAMES:
         raise ConfigError(f'--model {args.model!r}: expected one of ' + ', '.join(MODEL_NAMES))
     _check_namespace(args.namespace)
+    if args.png:
+        args.png = _checked_png(args.png)
     excitation = {'signal': args.signal, 'amplitude_m': args.amplitude,
                   'frequency_Hz': args.frequency, 'rate_hz': args.rate}
     raw = read_config(args.config) if args.config else {}
@@ -634,7 +658,7 @@ def command_fit(args) -> int:
         raise ConfigError(f'--out {args.out}: a directory; give the configuration file to write')
     _make_directory(args.out.parent, '--out')
     if args.png:
-        _make_directory(args.png.parent, '--png')
+        args.png = _checked_png(args.png)
     print(f'fit: the sweep of {model} ({len(points)} points)', file=sys.stderr)
     sweep = run_sweep(raw, points, args.cycles, args.step, overrides,
                       progress=_progress_printer('sweep', args.quiet))
@@ -696,7 +720,7 @@ def command_replay(args) -> int:
     else:
         model = build_model(_model_configuration(args)[1])
     if args.png:
-        _make_directory(args.png.parent, '--png')
+        args.png = _checked_png(args.png)
     result = replay(args.bag, args.out, model, topic=args.topic,
                     airspring_name=args.airspring_name,
                     progress=_progress_printer('replay', args.quiet), vehicle=vehicle,
@@ -761,10 +785,8 @@ def command_keys(args) -> int:
 
 def command_compile(args) -> int:
     from .compilation import compile_models, shipped_models
-    from .config import load_model
-    models = ([(str(path), load_model(path) if 'circuit' not in read_config(path)
-                else _circuit(path)) for path in args.config] if args.config
-              else shipped_models())
+    models = [(str(path), _model_of_file(path)) for path in args.config] if args.config \
+        else shipped_models()
     print('compiling into numba\'s cache (seconds each; a warm cache takes a fraction of one):',
           file=sys.stderr)
     seconds = compile_models(models, say=lambda line: print(line, file=sys.stderr))
@@ -772,9 +794,18 @@ def command_compile(args) -> int:
     return 0
 
 
-def _circuit(path):
-    from .circuit_config import build_circuit
-    return build_circuit(read_config(path)['circuit']).circuit
+def _model_of_file(path):
+    """The model of a configuration file, one airspring or a circuit, read once; a mistake
+    names the file (several may be given)."""
+    from .circuit_config import build_circuit, circuit_section
+    try:
+        raw = read_config(path)
+        return (build_circuit(circuit_section(raw)).circuit if 'circuit' in raw
+                else build_model(validate(raw)))
+    except ConfigError as error:
+        message = str(error)
+        raise ConfigError(message if message.startswith(str(path)) else f'{path}: {message}') \
+            from None
 
 
 class _Parser(argparse.ArgumentParser):

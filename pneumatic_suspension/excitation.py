@@ -250,8 +250,9 @@ class PerAirspring:
 
     @property
     def duration_s(self) -> float:
-        """The longest of the signals' durations [s]; 0 if none ends."""
-        return max(getattr(signal, 'duration_s', 0.0) for signal in self.signals)
+        """The longest of the signals' durations [s]; 0 (endless) if any does not end."""
+        durations = [getattr(signal, 'duration_s', 0.0) for signal in self.signals]
+        return 0.0 if 0.0 in durations else max(durations)
 
     def __call__(self, t: float) -> tuple:
         values = []

@@ -150,7 +150,7 @@ def run_graph(bag: Path, duration_s: float, model_parameters: Optional[dict] = N
         excitation = ExcitationNode(parameter_overrides=_parameters(
             {**(excitation_parameters or {}), 'duration_s': duration_s,
              'wait_for_subscribers': 2, 'lockstep': closed_loop,
-             'answer_topic': model.binding.conflict_topic if closed_loop else ''}), **common)
+             'answer_topic': model.binding.answer_topic if closed_loop else ''}), **common)
         nodes.append(excitation)
         executor.add_node(excitation)
         displacement = recorder.resolve_topic_name('bellow_displacement')

@@ -185,5 +185,10 @@ def test_replay_draws_a_hole_in_the_samples_as_a_hole(tmp_path, capsys):
     broken_times, broken_values = _broken_at_gaps(times, times)
     assert len(broken_times) == len(times) + 1 and np.isnan(broken_values[200])
     assert main(['replay', str(tmp_path / 'bag'), '--out', str(tmp_path / 'out'),
-                 '--png', str(tmp_path / 'replayed.png'), '--quiet']) == 0
+                 '--png', str(tmp_path / 'replayed'), '--quiet']) == 0     # .png added
     assert (tmp_path / 'replayed.png').stat().st_size > 10_000
+    # Checked before the replay: a directory, or a place no file can be written.
+    for png, message in ((tmp_path, 'a directory'), ('/proc/x.png', 'cannot write in /proc')):
+        assert main(['replay', str(tmp_path / 'bag'), '--out', str(tmp_path / 'again'),
+                     '--png', str(png), '--quiet']) == 2
+        assert message in capsys.readouterr().err and not (tmp_path / 'again').exists()

@@ -127,7 +127,8 @@ def test_a_graph_on_a_cold_numba_cache_answers_every_sample(tmp_path):
 
 
 def test_a_car_s_graph_and_the_replay_of_its_bag_agree_bit_for_bit(tmp_path, monkeypatch):
-    # graph --config car.yaml composes the car (its four airsprings in one JointState);
+    # graph --config car.yaml composes the car (its four airsprings in one JointState),
+    # closed-loop on its forces;
     # replay --config car.yaml replays the car's bag, every airspring by name.
     from pneumatic_suspension.cli import main
     from pneumatic_suspension.config import find_config_file
@@ -135,7 +136,7 @@ def test_a_car_s_graph_and_the_replay_of_its_bag_agree_bit_for_bit(tmp_path, mon
     car = str(find_config_file('car.yaml'))
     assert main(['graph', '--config', car, '--duration', '0.2', '--frequency', '2',
                  '--amplitude', '0.01', '--bag', str(tmp_path / 'bag'), '--quiet',
-                 '--namespace', f'/car_{_domain_id()}']) == 0
+                 '--closed-loop', '--namespace', f'/car_{_domain_id()}']) == 0
     assert (tmp_path / 'bag.png').is_file()
     assert main(['replay', str(tmp_path / 'bag'), '--config', car,
                  '--out', str(tmp_path / 'replayed'), '--quiet']) == 0

@@ -408,3 +408,16 @@ def test_timer_mode_publishes_every_step_s_state_even_from_a_late_tick(ros):
     stamps = np.array([m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for m in forces])
     assert np.all(np.abs(np.diff(stamps) - 1_000_000) <= 1)
     assert node.published == node.airspring.steps
+
+
+def test_a_malformed_sample_is_refused_once_and_leaves_no_gap(ros):
+    # It arrived: refused as malformed, and not counted again as a sample lost on the way.
+    node = _lockstep_node(ros)
+    harness = Harness(ros, ros.namespace)
+    harness.wait_connected()
+    for k in range(10):
+        positions = [] if k == 5 else [0.0]
+        harness.send(100.0 + k * 1e-3, ['airspring'], positions, [0.0] * len(positions))
+    ros.spin_until(lambda: node.handled_samples == 10, 'every sample handled')
+    assert node.airspring.rejected == {'malformed': 1}
+    assert node.airspring.gaps.missing == 0 and node.airspring.samples == 9

@@ -49,6 +49,8 @@ MAX_CATCH_UP_S = 1.0
 ANSWER_TOPICS = ('bellow_force', 'airspring_forces')
 #: How often a closed-loop excitation looks for a start or a late answer, [s].
 WATCH_PERIOD_S = 0.05
+#: How long the excitation waits for its listeners before it says what it waits for, [s].
+WAIT_NOTICE_S = 2.0
 
 #: Parameters: name -> (default, description with unit[, (min, max)]).
 PARAMETERS = {
@@ -168,6 +170,7 @@ class ExcitationNode(SuiteNode):
         self._ended = False             # the last sample is out
         self._awaiting = None           # closed-loop: the stamp [ns] of the sample unanswered
         self._sent_at = 0.0             # when the latest sample went out (monotonic) [s]
+        self._created, self._waiting_said = time.monotonic(), False
         self._timer = self.create_timer(WATCH_PERIOD_S if self.lockstep else 1.0 / self.rate_hz,
                                         self._on_tick)
         self.get_logger().info(
@@ -193,10 +196,23 @@ class ExcitationNode(SuiteNode):
 
     @property
     def unanswered(self) -> int:
-        """Samples published that no answer came for (with an answer topic)."""
-        return self.published - self.answers if self._answers is not None else 0
+        """Samples published that no answer came for (with an answer topic; a model in timer
+        mode answers more often than it is sent samples: none unanswered then)."""
+        return max(self.published - self.answers, 0) if self._answers is not None else 0
 
     # -- the start ---------------------------------------------------------------------
+    def _say_what_it_waits_for(self):
+        """Once, after :data:`WAIT_NOTICE_S` of waiting to start: for what."""
+        if self._waiting_said or time.monotonic() - self._created < WAIT_NOTICE_S:
+            return
+        self._waiting_said = True
+        wanted = [f'{self.wait_for_subscribers} subscriptions on {self._publisher.topic_name} '
+                  f'(now {self._publisher.get_subscription_count()})']
+        if self.lockstep:
+            wanted.append(f'the model\'s answers on {self._answers.topic_name} (publishers '
+                          f'now {self._answers.get_publisher_count()})')
+        self.get_logger().info('waiting to start for ' + ' and '.join(wanted))
+
     def _ready(self) -> bool:
         """Whether the listeners are there: the subscriptions asked for, and in closed loop
         the model's answers matched (its first answer must not be lost to discovery)."""
@@ -207,6 +223,7 @@ class ExcitationNode(SuiteNode):
     def _on_tick(self):
         if self._start_ns is None:
             if not self._ready():
+                self._say_what_it_waits_for()
                 return
             self._start_ns = self.get_clock().now().nanoseconds
             if self.lockstep:
@@ -260,8 +277,10 @@ class ExcitationNode(SuiteNode):
         return time.monotonic() - self._sent_at > self._answer_timeout_s
 
     def _finish_when_answered(self):
-        """After the last sample: done when every answer came, or the last is late."""
-        if self._answers is None or self.unanswered <= 0 or self._late():
+        """After the last sample: done when its answer came (closed-loop) or every answer did
+        (paced), or when the last is late."""
+        answered = self.unanswered <= 0 or (self.lockstep and self._awaiting is None)
+        if self._answers is None or answered or self._late():
             self.done = True
             self._timer.cancel()
             if self.unanswered > 0:

@@ -52,6 +52,8 @@ class AirspringBinding:
     output_topics = OUTPUT_TOPICS
     #: The topic whose second publisher means two airsprings share a namespace.
     conflict_topic = 'bellow_force'
+    #: The answer a co-simulation waits for (a closed-loop excitation's answer_topic).
+    answer_topic = 'bellow_force'
     #: A parameter change restarts the model at rest (another model may have other states).
     keeps_state = False
 
@@ -115,6 +117,7 @@ class CircuitBinding:
 
     output_topics = CircuitOutputs.output_topics
     conflict_topic = 'circuit_state'
+    answer_topic = 'airspring_forces'
     #: A connector's new parameters keep the state: same chambers, same connectors.
     keeps_state = True
 

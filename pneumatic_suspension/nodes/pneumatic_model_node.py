@@ -220,19 +220,30 @@ class PneumaticModelNode(SuiteNode):
     # -- callbacks ---------------------------------------------------------
     def _on_displacement(self, message):
         self.handled_samples += 1
-        sample = self._select(message)
-        if sample is None:
-            return
         stamp_ns = stamp_nanoseconds(message.header.stamp)
         if stamp_ns < 0:
-            self._warn(DiagnosticStatus.WARN, f'displacement ignored: stamp {stamp_ns} ns is '
-                       'before 1970', 'refused')
+            self._warn(DiagnosticStatus.WARN, 'displacement refused: ' + self.airspring.refuse(
+                'invalid', f'stamp {stamp_ns} ns is before 1970'), 'refused')
             return
         lockstep = self._lockstep
         if lockstep and not self.airspring.started:
             self._origin_ns = stamp_ns      # the co-simulation's time, from its first sample
         t = self._seconds(stamp_ns)
         missing = self.airspring.gaps.missing
+        # The sample arrived, whether it can be read or not: no gap after it.
+        self.airspring.gaps.observe(t, self.airspring.max_sample_gap_s)
+        sample = self._select(message)
+        if sample is not None:
+            self._take(t, sample, lockstep)
+        if self.airspring.gaps.missing > missing:
+            self._warn(DiagnosticStatus.WARN, (
+                f'displacement samples lost on the way: {self.airspring.gaps.last_gap} '
+                f'({self.airspring.gaps.missing} so far); the sender must publish reliable '
+                '(README: which QoS), or replay closed-loop (excitation_node lockstep)'),
+                'missing')
+
+    def _take(self, t: float, sample, lockstep: bool):
+        """Step to the sample (lockstep: and answer it) or keep it for the timer."""
         if lockstep:
             refusal = self.airspring.lockstep(t, *sample)
             if refusal is None:
@@ -241,12 +252,6 @@ class PneumaticModelNode(SuiteNode):
             refusal = self.airspring.set_input(t, *sample)
         if refusal is not None:
             self._warn(DiagnosticStatus.WARN, f'displacement refused: {refusal}', 'refused')
-        if self.airspring.gaps.missing > missing:
-            self._warn(DiagnosticStatus.WARN, (
-                f'displacement samples lost on the way: {self.airspring.gaps.last_gap} '
-                f'({self.airspring.gaps.missing} so far); the sender must publish reliable '
-                '(README: which QoS), or replay closed-loop (excitation_node lockstep)'),
-                'missing')
 
     def _select(self, message):
         """``(z, z_dot)`` of this airspring (arrays of a circuit's) in a JointState, or None."""
