@@ -75,19 +75,21 @@ def announced(say: Callable[[str], None], what: str, after_s: float = ANNOUNCE_A
 def shipped_models():
     """``(label, model)`` of every model the shipped configurations make: Table 1 with each
     of the six models, the car and the train (what the demo, the nodes and the examples run)."""
-    from .circuit_config import build_circuit
+    from .circuit_config import build_circuit, circuit_section
     from .config import MODEL_NAMES, find_config_file, load_model, read_config
     for name in MODEL_NAMES:
         yield f'paper_table1.yaml, {name}', load_model(model=name)
     for file in ('car.yaml', 'train.yaml'):
-        yield file, build_circuit(read_config(find_config_file(file))['circuit']).circuit
+        yield file, build_circuit(circuit_section(read_config(find_config_file(file)))).circuit
 
 
 def _every_output(realtime: RealTimeModel) -> None:
-    """The outputs by name (offline runs), and a circuit's as arrays (its node's message)."""
+    """The outputs by name (offline runs), and a circuit's as arrays, checked as its node
+    checks them (its message at every step)."""
     realtime.checked_outputs()
-    if hasattr(realtime.model, 'state_arrays'):
-        realtime.model.state_arrays(realtime.t, realtime.stepper.x, realtime.inputs)
+    model = realtime.model
+    if hasattr(model, 'state_arrays'):
+        model.arrays_problem(model.state_arrays(realtime.t, realtime.stepper.x, realtime.inputs))
 
 
 def compile_models(models, step_s: float = 1e-3, say: Callable[[str], None] = print) -> float:
