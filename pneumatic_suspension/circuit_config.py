@@ -41,7 +41,7 @@ from .physics.gas import GAMMA_AIR, P_ATMOSPHERIC, R_AIR, PerfectGas
 from .physics.orifice import (DEFAULT_LAMINAR_RATIO, IDEAL_NOZZLE_CRITICAL_RATIO,
                               sonic_conductance_of_nozzle)
 from .physics.pipe import PipeGeometry
-from .physics.pipe_models import PIPE_MODELS
+from .physics.pipe_models import PIPE_MODELS, PipeConnector
 
 _WALL = [
     _between('heat_transfer_coefficient_W_m2K', 'inner-wall heat transfer coefficient h '
@@ -521,3 +521,65 @@ def with_main_pipe(joined: dict, names: list, pipe) -> dict:
             **{k: v for k, v in pipe.items() if k not in _MAIN_PIPE_KEYS},
             'from': f'{first}.{pipe["chamber"]}', 'to': f'{second}.{pipe["chamber"]}'}
     return joined
+
+
+def damping_path(vehicle: VehicleCircuit, airspring: str):
+    """``(connector, reservoir)``: the one pipe or plain orifice (not a valve, not a leak)
+    that joins ``airspring``'s bellow to a tank, and that tank; None if there is not
+    exactly one (a bellow without its own reservoir, or with two)."""
+    circuit = vehicle.circuit
+    index = circuit.chambers.index(vehicle.bellows[airspring])
+    joins = [c for c in circuit.connectors
+             if (isinstance(c, PipeConnector) or (isinstance(c, Orifice) and not isinstance(
+                 c, (CheckValve, Leak)))) and index in (c.upstream, c.downstream)]
+    if len(joins) != 1:
+        return None
+    other = circuit.chambers[joins[0].upstream + joins[0].downstream - index]
+    if other.boundary_pressure_Pa or other.volume_gradient_m2:
+        return None
+    return joins[0], other
+
+
+def airspring_configuration(vehicle: VehicleCircuit, airspring: str) -> dict:
+    """A one-airspring configuration (Table 1's keys) of ``airspring`` as its circuit has it:
+    its bellow, the reservoir its pipe joins to it, that pipe, the circuit's gas and
+    initial state. What a fitted equivalent mechanical model of it is written on
+    (:mod:`..fit`), the pipe giving the fit its start (Berg's linearisation).
+
+    A ConfigError if the airspring has no pipe to one reservoir, or a tabulated bellow
+    (Table 1's bellow is linear)."""
+    path = damping_path(vehicle, airspring)
+    if path is None or not isinstance(path[0], PipeConnector):
+        pipes = [name for name in vehicle.airspring_names
+                 if (p := damping_path(vehicle, name)) and isinstance(p[0], PipeConnector)]
+        what = 'an orifice' if path else 'no single connector'
+        raise ConfigError(f'airspring {airspring}: its bellow has {what} to its reservoir; the '
+                          'equivalent mechanical model starts from a pipe\'s linearisation '
+                          '(Berg), so it is fitted to an airspring joined by one pipe'
+                          + (f': {", ".join(pipes)}' if pipes else ''))
+    connector, reservoir = path
+    bellow, circuit = vehicle.bellows[airspring], vehicle.circuit
+    if bellow.table is not None:
+        raise ConfigError(f'airspring {airspring}: its bellow is tabulated; the equivalent '
+                          'mechanical model takes the linear bellow of Table 1')
+
+    def walls(chamber) -> dict:
+        exchange = chamber.heat_exchange
+        return {'heat_transfer_coefficient_W_m2K': exchange.coefficient_W_m2K,
+                'wall_area_m2': exchange.area_m2,
+                'wall_temperature_K': exchange.wall_temperature_K}
+    low, high = bellow.crushing_range_m
+    pipe = connector.pipe
+    return {
+        'initial_pressure_Pa': bellow.initial_pressure_Pa or circuit.initial_pressure_Pa,
+        'initial_temperature_K': circuit.initial_temperature_K,
+        'atmospheric_pressure_Pa': circuit.atmospheric_pressure_Pa,
+        'gas': {'gas_constant_J_kgK': circuit.gas.R, 'gamma': circuit.gas.gamma},
+        'bellow': {'volume_m3': bellow.volume_m3, 'volume_gradient_m2': bellow.volume_gradient_m2,
+                   'effective_area_m2': bellow.effective_area_m2, 'crushing_min_m': low,
+                   'crushing_max_m': high, **walls(bellow)},
+        'tank': {'volume_m3': reservoir.volume_m3, **walls(reservoir)},
+        'pipe': {'length_m': pipe.length_m, 'diameter_m': pipe.diameter_m,
+                 'friction_factor': pipe.friction_factor, 'lumped_loss': pipe.lumped_loss,
+                 'fanno_delay_per_kg': connector.delay_per_kg},
+    }

@@ -114,11 +114,28 @@ def _add_grid_options(parser, frequencies: str, cycles: int):
     parser.add_argument('--amplitudes', default='0.005', metavar='M,...',
                         help='crushing amplitudes [m], comma-separated (default 0.005)')
     parser.add_argument('--cycles', type=_number(2, 10_000, integer=True), default=cycles,
-                        metavar='N', help=f'periods per point (default {cycles}); the last is '
-                                          'reported')
+                        metavar='N', help=f'periods per point at least (default {cycles}); then '
+                                          'until the last two agree, the last reported')
+    parser.add_argument('--max-cycles', type=_number(2, 10_000, integer=True), default=50,
+                        metavar='N', help='periods per point at most (default 50): a point '
+                                          'still changing then is reported as not settled')
+    parser.add_argument('--tolerance', type=_number(0.0, 1.0), default=1e-3, metavar='REL',
+                        help='two cycles agree when their first harmonics F1/z1 differ by at '
+                             'most this share of |F1/z1| (default 0.001: 0.1 %% of the '
+                             'stiffness, 0.06 deg of the loss angle)')
     parser.add_argument('--step', type=_number(0.0, 0.01, 's', low_open=True), default=1e-3,
                         metavar='S', help='largest integration step [s] (default 0.001); a '
                                           'period is at least 200 steps')
+
+
+def _add_circuit_sweep_options(parser, airspring_help: str):
+    """A circuit's sweep: which airspring is characterised, how the others move."""
+    parser.add_argument('--airspring', metavar='NAME', help='a circuit configuration: '
+                        + airspring_help + '; its force over its crushing is reported')
+    parser.add_argument('--gain', action='append', default=[], metavar='NAME=G',
+                        help='a circuit configuration: drive airspring NAME with G times the '
+                             'characterised one\'s sine (repeatable; 1R=-1: roll of bogie 1, '
+                             '1R=1: its bounce); the others are held at rest')
 
 
 def _add_output_options(parser, what: str):
@@ -581,40 +598,144 @@ def _dask_client(args):
         yield client
 
 
-def command_sweep(args) -> int:
-    from .sweep import grid, run_sweep, steps_per_period
-    raw, overrides, base = _configuration(args)
-    if 'circuit' in raw:
-        raise ConfigError('--config: sweep takes a one-airspring configuration (Table 1 '
-                          'style); a circuit\'s characterisation is not there yet')
-    names = _model_names(args.model) if args.model else [base['model']]
+def _settling(args):
+    """The sweep's :class:`~.sweep.Settling` of --cycles, --max-cycles and --tolerance."""
+    from .sweep import Settling
+    if args.max_cycles < args.cycles:
+        raise ConfigError(f'--max-cycles {args.max_cycles}: fewer than --cycles {args.cycles}')
+    return Settling(args.cycles, args.max_cycles, args.tolerance)
+
+
+def _sweep_grid(args, raw) -> tuple:
+    """``(points, overrides, varied, gains, models)`` of a sweep's or a fit's options: the
+    grid, the changes to the configuration, the circuit's gains, and the models it builds
+    (every point's configuration and amplitude checked before the first step)."""
+    from .sweep import grid
     frequencies = _number_list(args.frequencies, '--frequencies', 1e-4, 1e3, 'Hz')
     amplitudes = _number_list(args.amplitudes, '--amplitudes', 1e-6, 1.0, 'm')
-    varied = _varied(args.vary)
+    if 'circuit' in raw:
+        return _circuit_grid(args, raw, frequencies, amplitudes)
+    if args.airspring or args.gain:
+        raise ConfigError('--airspring and --gain: for a circuit configuration (--config '
+                          'config/car.yaml); Table 1 has one airspring')
+    raw, overrides, base = _configuration(args, args.pipe_length)
+    names = _model_names(args.model) if args.model else [base['model']]
+    varied = _varied(getattr(args, 'vary', []))
     count = len(names) * len(frequencies) * len(amplitudes) * math.prod(
         len(v) for v in varied.values())
     if count > MAX_SWEEP_POINTS:
         raise ConfigError(f'{count} points: more than {MAX_SWEEP_POINTS}; fewer values')
     points = grid(names, frequencies, amplitudes, varied)
-    steps = sum(args.cycles * steps_per_period(f, args.step) for f in frequencies) * len(names)
+    models = []
+    for point in points:
+        models.append(build_model(validate(raw, {**overrides, 'model': point.model,
+                                                 **dict(point.values)})))
+        _check_amplitude(models[-1], point.amplitude_m)
+    return points, overrides, varied, {}, models
+
+
+def _circuit_grid(args, raw, frequencies, amplitudes) -> tuple:
+    """:func:`_sweep_grid` of a circuit: its airsprings of --airspring (all by default), the
+    others held or driven by --gain."""
+    from .circuit_config import build_circuit, circuit_section
+    from .sweep import CIRCUIT, grid
+    _refuse_one_airspring_options(args)
+    if getattr(args, 'vary', None):
+        raise ConfigError('--vary: for a one-airspring configuration; a circuit\'s values are '
+                          'in its file (a file per variant)')
+    vehicle = build_circuit(circuit_section(raw))
+    known = vehicle.airspring_names
+    gains = {}
+    for text in args.gain:
+        name, _, value = text.partition('=')
+        name = name.strip()
+        try:
+            gain = float(value)
+        except ValueError:
+            gain = math.nan
+        if name not in known or not (math.isfinite(gain) and abs(gain) <= 10.0):
+            raise ConfigError(f'--gain {text!r}: expected NAME=G, an airspring of this circuit '
+                              f'({", ".join(known)}) and a factor in [-10, 10]')
+        gains[name] = gain
+    # By default every airspring not driven by a gain, each in turn.
+    names = ([n.strip() for n in args.airspring.split(',') if n.strip()] if args.airspring
+             else [n for n in known if n not in gains])
+    for name in names:
+        if name not in known:
+            raise ConfigError(f'--airspring {name}: not an airspring of this circuit; its '
+                              f'airsprings are {", ".join(known)}')
+        if name in gains:
+            raise ConfigError(f'--gain {name}={gains[name]:g}: {name} is characterised '
+                              '(--airspring); a gain drives one of the others')
+    if not names:
+        raise ConfigError('--gain: every airspring has a gain; leave one to characterise')
+    largest = max([1.0, *map(abs, gains.values())])
+    for amplitude in amplitudes:
+        try:
+            _check_amplitude(vehicle.circuit, largest * amplitude)
+        except ConfigError as error:
+            if largest == 1.0:
+                raise
+            raise ConfigError(f'{error} (--amplitudes {amplitude:g} m times --gain '
+                              f'{largest:g})') from None
+    points = grid([CIRCUIT], frequencies, amplitudes, airsprings=names)
+    return points, {}, {}, gains, [vehicle.circuit]
+
+
+def _check_sweep_size(points, models: int, settling, step_s: float) -> float:
+    """The sweep's steps at most (every point to --max-cycles), refused beyond the limits."""
+    from .sweep import steps_per_period
+    frequencies = {p.frequency_Hz for p in points}
+    steps = sum(settling.max_cycles * steps_per_period(f, step_s) for f in frequencies) * models
     if steps > MAX_STEPS:
-        raise ConfigError(f'{steps:.3g} steps: more than {MAX_STEPS:.0e}; fewer --cycles or '
+        raise ConfigError(f'{steps:.3g} steps: more than {MAX_STEPS:.0e}; fewer --max-cycles or '
                           'a higher lowest frequency')
-    work = sum(args.cycles * steps_per_period(p.frequency_Hz, args.step) for p in points)
+    work = sum(settling.max_cycles * steps_per_period(p.frequency_Hz, step_s) for p in points)
     if work > MAX_SWEEP_STEPS:
         raise ConfigError(f'{len(points)} points, {work:.3g} steps in all: more than '
                           f'{MAX_SWEEP_STEPS:.0e} (hours of computing); fewer values, cycles '
                           'or points, or --scheduler a cluster and split the sweep')
-    # Every point's configuration and excitation, checked before the first step.
-    for point in points:
-        model = build_model(validate(raw, {**overrides, 'model': point.model,
-                                           **dict(point.values)}))
-        _check_amplitude(model, point.amplitude_m)
+    return steps
+
+
+def _warn_unsettled(results, settling, models) -> None:
+    """One warning for the points whose last two cycles did not agree, and why it may be."""
+    from .sweep import unsettled
+    loose = unsettled(results)
+    if not loose:
+        return
+    worst = max(loose, key=lambda r: r.row['cycle_change']).row
+    adiabatic = any(c.heat_exchange.coefficient_W_m2K == 0.0 and not c.boundary_pressure_Pa
+                    for model in models for c in getattr(model, 'chambers', ()))
+    why = ('adiabatic chambers (a heat transfer coefficient of 0, as in Table 1) heat up from '
+           'the flow\'s friction cycle after cycle and have no periodic steady state: give '
+           'them heat exchange (heat_transfer_coefficient_W_m2K), or read these as transients; '
+           if adiabatic else 'more --max-cycles, or a larger --tolerance; ')
+    print(f'warning: {len(loose)} of {len(results)} points did not settle in '
+          f'{settling.max_cycles} cycles (their last two cycles differ by up to '
+          f'{100 * worst["cycle_change"]:.2g} % of |F1/z1|, at {worst["frequency_Hz"]:g} Hz, '
+          f'{worst["amplitude_m"] * 1e3:g} mm): {why}sweep.csv says settled False',
+          file=sys.stderr)
+
+
+def _row_label(row: dict) -> str:
+    return f'airspring {row["airspring"]}' if row.get('airspring') else row['model']
+
+
+def command_sweep(args) -> int:
+    from .sweep import run_sweep
+    settling = _settling(args)
+    raw = read_config(args.config)
+    points, overrides, varied, gains, models = _sweep_grid(args, raw)
+    names = {p.model for p in points}
+    steps = _check_sweep_size(points, len(names), settling, args.step)
     _make_directory(args.out_dir, '--out-dir')
-    print(f'sweep: {len(points)} points, {steps:.3g} steps', file=sys.stderr)
+    print(f'sweep: {len(points)} points, {steps:.3g} steps at most ({settling.min_cycles} to '
+          f'{settling.max_cycles} cycles a point)', file=sys.stderr)
     with _dask_client(args) as client:
-        results = run_sweep(raw, points, args.cycles, args.step, overrides,
-                            progress=_progress_printer('sweep', args.quiet), client=client)
+        results = run_sweep(raw, points, settling, args.step, overrides,
+                            progress=_progress_printer('sweep', args.quiet), client=client,
+                            gains=gains)
     csv_path = args.out_dir / 'sweep.csv'
     columns = list(results[0].row)
     with open(csv_path, 'w', newline='', encoding='utf-8') as stream:
@@ -627,51 +748,65 @@ def command_sweep(args) -> int:
         from .plotting import plot_sweep
         written += plot_sweep(results, list(varied), args.out_dir)
     print(f'{"model":28s} {"f [Hz]":>8s} {"A [mm]":>7s} {"k_dyn [kN/m]":>12s} '
-          f'{"loss [deg]":>10s}')
+          f'{"loss [deg]":>10s} {"cycles":>6s}')
     for result in results:
         row = result.row
-        print(f'{row["model"]:28s} {row["frequency_Hz"]:8.3g} {row["amplitude_m"] * 1e3:7.3g} '
+        print(f'{_row_label(row):28s} {row["frequency_Hz"]:8.3g} {row["amplitude_m"] * 1e3:7.3g} '
               f'{_cell(row["dynamic_stiffness_N_m"], 1e3, 12, 1)} '
-              f'{_cell(row["loss_angle_deg"], 1.0, 10, 2)}'
+              f'{_cell(row["loss_angle_deg"], 1.0, 10, 2)} {row["cycles"]:6d}'
+              + ('' if row['settled'] else ' not settled')
               + ''.join(f' {k}={row[k]:g}' for k in varied))
+    _warn_unsettled(results, settling, models)
     print('wrote ' + ', '.join(map(str, written)))
     return 0
 
 
 def command_fit(args) -> int:
     from .fit import fit_equivalent_mechanical
-    from .sweep import grid, run_sweep
-    raw, overrides, base = _configuration(args)
-    if 'circuit' in raw:
-        raise ConfigError('--config: fit takes a one-airspring configuration (Table 1 style)')
-    model = args.model or base['model']
-    if model not in MODEL_NAMES or model == 'equivalent_mechanical':
-        raise ConfigError(f'--model {model!r}: expected the nonlinear model to fit to, one of '
-                          + ', '.join(n for n in MODEL_NAMES if n != 'equivalent_mechanical'))
-    frequencies = _number_list(args.frequencies, '--frequencies', 1e-4, 1e3, 'Hz')
-    amplitudes = _number_list(args.amplitudes, '--amplitudes', 1e-6, 1.0, 'm')
-    points = grid([model], frequencies, amplitudes)
-    for point in points:
-        _check_amplitude(build_model(validate(raw, {**overrides, 'model': model})),
-                         point.amplitude_m)
+    from .sweep import run_sweep
+    settling = _settling(args)
+    raw = read_config(args.config)
+    points, overrides, _, gains, models = _sweep_grid(args, raw)
+    if 'circuit' in raw:               # one airspring of the circuit, carried away
+        from .circuit_config import airspring_configuration, build_circuit, circuit_section
+        names = sorted({p.airspring for p in points})
+        if len(names) != 1:
+            raise ConfigError('--airspring: fit characterises one airspring of the circuit; '
+                              'give one of ' + ', '.join(names))
+        fitted_raw = airspring_configuration(build_circuit(circuit_section(raw)), names[0])
+        fitted_overrides, subject = {}, f'airspring {names[0]} of {args.config}'
+    else:
+        subject = points[0].model
+        if len({p.model for p in points}) != 1 or subject == 'equivalent_mechanical':
+            raise ConfigError(f'--model {args.model or subject!r}: expected the nonlinear model '
+                              'to fit to, one of ' + ', '.join(
+                                  n for n in MODEL_NAMES if n != 'equivalent_mechanical'))
+        fitted_raw, fitted_overrides = raw, overrides
+    _check_sweep_size(points, 1, settling, args.step)
     if args.out.exists() and args.out.is_dir():
         raise ConfigError(f'--out {args.out}: a directory; give the configuration file to write')
     _make_directory(args.out.parent, '--out')
     if args.png:
         args.png = _checked_png(args.png)
-    print(f'fit: the sweep of {model} ({len(points)} points)', file=sys.stderr)
-    sweep = run_sweep(raw, points, args.cycles, args.step, overrides,
-                      progress=_progress_printer('sweep', args.quiet))
+    print(f'fit: the sweep of {subject} ({len(points)} points)', file=sys.stderr)
+    sweep = run_sweep(raw, points, settling, args.step, overrides,
+                      progress=_progress_printer('sweep', args.quiet), gains=gains)
+    _warn_unsettled(sweep, settling, models)
     targets = [(r.row['frequency_Hz'], r.row['amplitude_m'], r.row['dynamic_stiffness_N_m'],
                 r.row['loss_angle_deg']) for r in sweep]
     if not all(math.isfinite(t[2]) and math.isfinite(t[3]) for t in targets):
         raise ConfigError('the sweep has points without a first harmonic: give amplitudes > 0')
+    # The equivalent model's points cycle as long as the sweep's did at their frequency.
+    cycles = {}
+    for result in sweep:
+        frequency = result.row['frequency_Hz']
+        cycles[frequency] = max(cycles.get(frequency, 0), result.row['cycles'])
     print('fit: least squares of the equivalent mechanical model', file=sys.stderr)
-    fit = fit_equivalent_mechanical(raw, targets, args.cycles, args.step, overrides)
-    _write_fitted_configuration(args.out, raw, overrides, fit, model, args)
+    fit = fit_equivalent_mechanical(fitted_raw, targets, cycles, args.step, fitted_overrides)
+    _write_fitted_configuration(args.out, fitted_raw, fitted_overrides, fit, subject, args)
     if args.png:
         from .plotting import plot_fit
-        print(f'wrote {plot_fit(fit.points, args.png, f"Equivalent mechanical fitted to {model}")}')
+        print(f'wrote {plot_fit(fit.points, args.png, f"Equivalent mechanical fitted to {subject}")}')
     print(f'{"f [Hz]":>8s} {"A [mm]":>7s} {"k target":>10s} {"k fit":>10s} '
           f'{"loss target":>11s} {"loss fit":>9s}   (kN/m, deg)')
     for f, a, k, fk, loss, fl in fit.points:
@@ -697,9 +832,11 @@ def _write_fitted_configuration(path: Path, raw: dict, overrides: dict, fit, mod
         section[key.split('.', 1)[1]] = float(f'{value:.6g}')
     header = (f'# The equivalent mechanical model fitted (pneumatic-suspension fit) to a sweep of\n'
               f'# {model}: frequencies {args.frequencies} Hz, amplitudes {args.amplitudes} m,\n'
-              f'# {args.cycles} cycles each. Fit error: stiffness '
+              f'# {args.cycles} to {args.max_cycles} cycles each. Fit error: stiffness '
               f'{100 * fit.stiffness_rms_error:.2f} % rms, loss angle '
               f'{fit.loss_angle_rms_error_deg:.2f} deg rms.\n')
+    if args.gain:
+        header += f'# The other airsprings driven: {", ".join(args.gain)} (the rest held).\n'
     path.write_text(header + yaml.safe_dump(fitted, sort_keys=False), encoding='utf-8')
 
 
@@ -871,6 +1008,8 @@ def build_parser() -> argparse.ArgumentParser:
                        help='model(s), comma-separated: ' + ', '.join(MODEL_NAMES)
                             + '; all = the four pipe models (default: the configuration\'s)')
     _add_grid_options(sweep, '0.1,0.3,1,3,10', cycles=5)
+    _add_circuit_sweep_options(sweep, 'airspring(s) to characterise, comma-separated '
+                                      '(default: each in turn)')
     sweep.add_argument('--vary', action='append', default=[], metavar='KEY=V1,V2,...',
                        help='a configuration key and its values, e.g. '
                             '--vary pipe.diameter_m=0.012,0.018,0.025 (repeatable: the grid '
@@ -897,6 +1036,8 @@ def build_parser() -> argparse.ArgumentParser:
     fit.add_argument('--model', metavar='NAME',
                      help='the nonlinear model to fit to (default: the configuration\'s)')
     _add_grid_options(fit, '0.3,1,3,10', cycles=3)
+    _add_circuit_sweep_options(fit, 'the airspring to fit, one joined to its reservoir by a '
+                                    'pipe (the fit starts from its linearisation)')
     fit.add_argument('--out', type=Path, default=Path('out/fit/equivalent_mechanical.yaml'),
                      metavar='PATH', help='the fitted configuration to write '
                                           '(default out/fit/equivalent_mechanical.yaml)')

@@ -15,13 +15,13 @@ configuration a multibody code (or this package) takes as it is.
 """
 from dataclasses import dataclass
 import math
-from typing import Optional, Sequence
+from typing import Mapping, Optional, Sequence
 
 import numpy as np
 from scipy.optimize import least_squares
 
 from .config import SCHEMA, validate
-from .sweep import SweepPoint, run_sweep
+from .sweep import Settling, SweepPoint, run_sweep
 
 #: The fitted keys (the damper's exponent stays the configuration's).
 FITTED = ('equivalent_mechanical.parallel_stiffness_N_m',
@@ -62,11 +62,22 @@ def _bounds() -> tuple:
 
 def _curves(raw, overrides, trials: Sequence[np.ndarray], targets, cycles, step_s) -> np.ndarray:
     """``(trials x points x 2)``: the equivalent model's stiffness and loss angle for each trial
-    of (log) parameters, all trials of a frequency stepped together."""
+    of (log) parameters, all trials of a frequency stepped together.
+
+    Every trial runs the same number of cycles at a frequency (``cycles``: a number, or one
+    per frequency): a trial that settled a cycle sooner than its neighbour would put a
+    step of the tolerance's size into the finite differences of the Jacobian.
+    """
     points = [SweepPoint('equivalent_mechanical', f, a,
                          tuple(zip(FITTED, np.exp(trial).tolist())))
               for trial in trials for f, a, _, _ in targets]
-    results = run_sweep(raw, points, cycles, step_s, overrides)
+    counts = [cycles[p.frequency_Hz] if isinstance(cycles, Mapping) else cycles for p in points]
+    results = [None] * len(points)
+    for count in set(counts):
+        indices = [i for i, c in enumerate(counts) if c == count]
+        for i, result in zip(indices, run_sweep(raw, [points[i] for i in indices],
+                                                Settling.fixed(count), step_s, overrides)):
+            results[i] = result
     values = np.array([[r.row['dynamic_stiffness_N_m'], r.row['loss_angle_deg']]
                        for r in results], dtype=float)
     return values.reshape(len(trials), len(targets), 2)
@@ -80,11 +91,14 @@ def _residuals(curves: np.ndarray, targets) -> np.ndarray:
                            (curves[:, 1] - loss) / LOSS_ANGLE_SCALE_DEG])
 
 
-def fit_equivalent_mechanical(raw: dict, targets: Sequence[tuple], cycles: int = 3,
+def fit_equivalent_mechanical(raw: dict, targets: Sequence[tuple], cycles=3,
                               step_s: float = 1e-3, overrides: Optional[dict] = None,
                               max_evaluations: int = 30) -> FitResult:
     """Fit :data:`FITTED` to ``targets``: ``(frequency [Hz], amplitude [m], stiffness [N/m],
-    loss angle [deg])`` of a sweep of the nonlinear model (:func:`.sweep.run_sweep`)."""
+    loss angle [deg])`` of a sweep of the nonlinear model (:func:`.sweep.run_sweep`).
+
+    ``cycles``: the periods of each of the equivalent model's points, a number or one per
+    frequency (those the sweep's points needed to settle, say)."""
     overrides = dict(overrides or {})
     start = _start(raw, overrides)
     x0 = np.log([start[k] for k in FITTED])

@@ -296,11 +296,14 @@ def plot_fit(points: Sequence[tuple], path: Path, title: str) -> Path:
 
 def _curve_label(row: dict, varied: Sequence[str], several_amplitudes: bool,
                  several_models: bool) -> str:
-    parts = [row['model']] if several_models else []
+    """What tells a curve from the others: its model (a circuit's airspring), amplitude and
+    varied values, those that change."""
+    model = f'airspring {row["airspring"]}' if row.get('airspring') else row['model']
+    parts = [model] if several_models else []
     if several_amplitudes:
         parts.append(f'{row["amplitude_m"] * 1e3:g} mm')
     parts += [f'{key} = {row[key]:g}' for key in varied]
-    return ', '.join(parts) or row['model']
+    return ', '.join(parts) or model
 
 
 def plot_sweep(results, varied: Sequence[str], directory: Path) -> list:
@@ -309,17 +312,28 @@ def plot_sweep(results, varied: Sequence[str], directory: Path) -> list:
     plt = _pyplot()
     rows = [r.row for r in results]
     several_amplitudes = len({r['amplitude_m'] for r in rows}) > 1
-    several_models = len({r['model'] for r in rows}) > 1
+    several_models = len({(r['model'], r.get('airspring')) for r in rows}) > 1
     curves = {}
     for result in results:
         label = _curve_label(result.row, varied, several_amplitudes, several_models)
         curves.setdefault(label, []).append(result)
+    styles = line_styles(curves)
     fig, (top, bottom) = plt.subplots(2, 1, figsize=(8, 7), sharex=True)
     for label, members in curves.items():
         members = sorted(members, key=lambda r: r.row['frequency_Hz'])
         f = [m.row['frequency_Hz'] for m in members]
-        top.plot(f, [m.row['dynamic_stiffness_N_m'] / 1e3 for m in members], 'o-', label=label)
-        bottom.plot(f, [m.row['loss_angle_deg'] for m in members], 'o-', label=label)
+        for ax, key, scale in ((top, 'dynamic_stiffness_N_m', 1e3),
+                               (bottom, 'loss_angle_deg', 1.0)):
+            ax.plot(f, [m.row[key] / scale for m in members], marker='o', label=label,
+                    **styles[label])
+            # A point whose last two cycles did not agree: a hollow marker.
+            loose = [m for m in members if not m.row.get('settled', True)]
+            ax.plot([m.row['frequency_Hz'] for m in loose], [m.row[key] / scale for m in loose],
+                    'o', color=styles[label]['color'], markerfacecolor='white',
+                    zorder=styles[label]['zorder'])
+    if any(not r.get('settled', True) for r in rows):
+        top.plot([], [], 'o', color='grey', markerfacecolor='white',
+                 label='not settled (last two cycles differ)')
     top.set_ylabel('dynamic stiffness [kN/m]')
     bottom.set_ylabel('loss angle [deg]')
     bottom.set_xlabel('frequency [Hz]')
@@ -341,7 +355,7 @@ def plot_sweep(results, varied: Sequence[str], directory: Path) -> list:
         for label, members in curves.items():
             for m in members:
                 if m.row['frequency_Hz'] == frequency:
-                    ax.plot(m.crushing_m * 1e3, m.force_N / 1e3, label=label)
+                    ax.plot(m.crushing_m * 1e3, m.force_N / 1e3, label=label, **styles[label])
         ax.set_title(f'{frequency:g} Hz', fontsize='medium')
         ax.set_xlabel('crushing [mm]')
         ax.set_ylabel('force [kN]')

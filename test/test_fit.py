@@ -6,7 +6,9 @@ import yaml
 from pneumatic_suspension.cli import main as cli
 from pneumatic_suspension.config import find_config_file, load_model, read_config
 from pneumatic_suspension.fit import FITTED, _curves, _residuals, fit_equivalent_mechanical
-from pneumatic_suspension.sweep import grid, run_sweep
+from pneumatic_suspension.sweep import CIRCUIT, grid, run_sweep
+
+CAR = str(find_config_file().parent / 'car.yaml')
 
 
 def test_the_fit_reproduces_the_sweep_better_than_the_linearisation():
@@ -42,7 +44,30 @@ def test_fit_writes_a_configuration_the_package_takes(tmp_path, capsys):
     assert model.berg.series_stiffness_N_m == fitted['series_stiffness_N_m']
 
 
+def test_fit_carries_away_an_airspring_of_a_car(tmp_path, capsys):
+    """config/car.yaml's airspring 1L (its pipe, its reservoir, the circuit's pressure), its
+    neighbours held: a one-airspring configuration whose model reproduces the car's."""
+    out = tmp_path / '1L.yaml'
+    status = cli(['fit', '--config', CAR, '--airspring', '1L', '--frequencies', '0.5,3',
+                  '--amplitudes', '0.01', '--quiet', '--out', str(out)])
+    assert status == 0, capsys.readouterr().err
+    text = out.read_text()
+    assert 'airspring 1L of' in text
+    model = load_model(out)
+    fitted = yaml.safe_load(text)
+    assert model.name == 'equivalent_mechanical'
+    assert fitted['initial_pressure_Pa'] == 591825.0 and fitted['tank']['volume_m3'] == 0.04
+    sweep = run_sweep(read_config(CAR), grid([CIRCUIT], [0.5, 3.0], [0.01], airsprings=['1L']),
+                      3, 1e-3)
+    again = run_sweep(fitted, grid(['equivalent_mechanical'], [0.5, 3.0], [0.01]), 3, 1e-3)
+    for car, equivalent in zip(sweep, again):
+        assert equivalent.row['dynamic_stiffness_N_m'] == pytest.approx(
+            car.row['dynamic_stiffness_N_m'], rel=0.05)
+
+
 @pytest.mark.parametrize('arguments, message', [
+    (['--config', CAR, '--airspring', '2L'], 'airspring 2L: its bellow has an orifice'),
+    (['--config', CAR], '--airspring: fit characterises one airspring'),
     (['--model', 'equivalent_mechanical'], 'the nonlinear model to fit to'),
     (['--amplitudes', '0.5'], '--amplitude 0.5 m'),
     (['--frequencies', 'fast'], '--frequencies'),
