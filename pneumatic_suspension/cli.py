@@ -698,7 +698,7 @@ def _check_sweep_size(points, models: int, settling, step_s: float) -> float:
     return steps
 
 
-def _warn_unsettled(results, settling, models) -> None:
+def _warn_unsettled(results, settling, models, where: str = 'sweep.csv says settled False') -> None:
     """One warning for the points whose last two cycles did not agree, and why it may be."""
     from .sweep import unsettled
     loose = unsettled(results)
@@ -714,7 +714,7 @@ def _warn_unsettled(results, settling, models) -> None:
     print(f'warning: {len(loose)} of {len(results)} points did not settle in '
           f'{settling.max_cycles} cycles (their last two cycles differ by up to '
           f'{100 * worst["cycle_change"]:.2g} % of |F1/z1|, at {worst["frequency_Hz"]:g} Hz, '
-          f'{worst["amplitude_m"] * 1e3:g} mm): {why}sweep.csv says settled False',
+          f'{worst["amplitude_m"] * 1e3:g} mm): {why}{where}',
           file=sys.stderr)
 
 
@@ -791,7 +791,7 @@ def command_fit(args) -> int:
     print(f'fit: the sweep of {subject} ({len(points)} points)', file=sys.stderr)
     sweep = run_sweep(raw, points, settling, args.step, overrides,
                       progress=_progress_printer('sweep', args.quiet), gains=gains)
-    _warn_unsettled(sweep, settling, models)
+    _warn_unsettled(sweep, settling, models, 'the fit takes their last cycles')
     targets = [(r.row['frequency_Hz'], r.row['amplitude_m'], r.row['dynamic_stiffness_N_m'],
                 r.row['loss_angle_deg']) for r in sweep]
     if not all(math.isfinite(t[2]) and math.isfinite(t[3]) for t in targets):

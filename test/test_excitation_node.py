@@ -55,6 +55,32 @@ def test_random_signal_is_the_seeded_one(ros):
             expected(_signal_time(node, message))[0], abs=1e-12)
 
 
+def test_per_airspring_delays_lag_each_signal_and_extend_a_finite_one(ros):
+    """A rear bogie sees the front's step 0.03 s later: held at the start until then."""
+    received = []
+    _listen(ros, received)
+    node = ros.add(ExcitationNode, parameter_overrides=[
+        Parameter('signal', value='step'), Parameter('step_start_s', value=0.01),
+        Parameter('rise_time_s', value=0.02), Parameter('step_height_m', value=0.01),
+        Parameter('airspring_names', value=['front', 'rear']),
+        Parameter('delays_s', value=[0.0, 0.03])])
+    step = Step(0.01, 0.01, 0.02)
+    assert node.duration_s == pytest.approx(step.duration_s + 0.03)
+    ros.spin_until(lambda: node.done and len(received) == node.published, 'the step to end')
+    for message in received:
+        t = _signal_time(node, message)
+        rear = step(max(t - 0.03, 0.0))
+        assert list(message.position) == pytest.approx([step(t)[0], rear[0]], abs=1e-12)
+        assert message.velocity[1] == pytest.approx(rear[1] if t >= 0.03 else 0.0, abs=1e-9)
+    assert received[-1].position[1] == pytest.approx(0.01)
+    with pytest.raises(ValueError, match='delays_s: 3 values for 2 airsprings'):
+        ros.add(ExcitationNode, parameter_overrides=[
+            Parameter('airspring_names', value=['front', 'rear']),
+            Parameter('delays_s', value=[0.0, 0.1, 0.2])])
+    with pytest.raises(ValueError, match='expected delays >= 0'):
+        ros.add(ExcitationNode, parameter_overrides=[Parameter('delays_s', value=[-0.1])])
+
+
 def test_invalid_signal_is_refused(ros):
     with pytest.raises(ValueError, match="signal 'noise'"):
         ros.add(ExcitationNode, parameter_overrides=[Parameter('signal', value='noise')])

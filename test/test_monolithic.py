@@ -60,3 +60,13 @@ def test_slow_excitation_sees_bellow_and_tank_in_series(name):
     k_series = 1.4 * 4e5 * 0.13 ** 2 / (11.6e-3 + 27e-3)
     assert summary['dynamic_stiffness_N_m'] == pytest.approx(k_series, rel=0.02)
     assert abs(summary['loss_angle_deg']) < 2.0
+
+
+def test_equivalent_mechanical_has_no_tank_pressure_once_its_mass_displaces_the_tank():
+    """A fit's trial can swing w beyond the tank: NaN, not a complex number or an error."""
+    model = load_model(overrides={'model': 'equivalent_mechanical'})
+    share = model._displaced_volume_per_w
+    beyond = 1.1 * model.geometry.tank.volume_m3 / share
+    outputs = model.outputs(0.0, [beyond, 0.0], [0.0, 0.0])
+    assert math.isnan(outputs['tank_pressure_Pa'])
+    assert math.isfinite(outputs['bellow_force_N'])

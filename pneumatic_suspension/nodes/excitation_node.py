@@ -63,6 +63,10 @@ PARAMETERS = {
                                        'has none of them, every entry of the bag by its name)'),
     'gains': ([1.0], 'per airspring, the factor on the signal (e.g. [1.0, -1.0]: left and '
                      'right in opposite phase); one value: the same for all'),
+    'delays_s': ([0.0], 'per airspring, how long its signal lags the signal [s] (a rear '
+                        'bogie: its distance behind the front one over the speed; a sine\'s '
+                        'phase lag: delay x 2 pi f), held at the signal\'s start until then; '
+                        'one value: the same for all'),
     'frame_id': ('', 'frame_id of the messages'),
     'wait_for_subscribers': (0, 'start the signal (t = 0) only once this many subscriptions '
                                 'listen, so that none misses its beginning', (0, 10000)),
@@ -114,6 +118,14 @@ def _check_finite(values: dict) -> None:
         raise ValueError('airspring_names: give at least one name')
 
 
+def _per_airspring(values: list, name: str, count: int) -> list:
+    """One value per airspring of a parameter (one value: the same for all)."""
+    if len(values) not in (1, count):
+        raise ValueError(f'{name}: {len(values)} values for {count} airsprings; give one, or '
+                         'one per airspring')
+    return values * count if len(values) == 1 else values
+
+
 def _answer_topic(values: dict, airsprings: int) -> str:
     """The topic of the model's answers, or '' (none listened to)."""
     topic = values['answer_topic']
@@ -142,11 +154,12 @@ class ExcitationNode(SuiteNode):
         self._per_airspring = isinstance(self.signal, PerAirspring)
         self.names = list(self.signal.names if self._per_airspring
                           else values['airspring_names'])
-        gains = list(values['gains'])
-        if len(gains) not in (1, len(self.names)):
-            raise ValueError(f'gains: {len(gains)} values for {len(self.names)} airsprings; '
-                             'give one, or one per airspring')
-        self.gains = gains * len(self.names) if len(gains) == 1 else gains
+        self.gains = _per_airspring(list(values['gains']), 'gains', len(self.names))
+        self.delays_s = _per_airspring(list(values['delays_s']), 'delays_s', len(self.names))
+        if min(self.delays_s) < 0.0:
+            raise ValueError(f'delays_s: {min(self.delays_s)!r} s, expected delays >= 0')
+        if not values['duration_s'] and own_duration:   # the last airspring's to its end
+            self.duration_s = own_duration + max(self.delays_s)
         self.frame_id = values['frame_id']
         self.rate_hz = values['rate_hz']
         self.lockstep = values['lockstep']
@@ -321,11 +334,16 @@ class ExcitationNode(SuiteNode):
     def _motion(self, t: float) -> tuple:
         """``(positions, velocities)`` of every airspring at signal time ``t`` [s], gains
         applied."""
-        values = self.signal(t)
-        if self._per_airspring:
-            crushings, rates = values[0::2], values[1::2]
-        else:
-            crushings, rates = [values[0]] * len(self.names), [values[1]] * len(self.names)
+        crushings, rates = [], []
+        at = {}                          # the signal at each airspring's own time
+        for k, delay in enumerate(self.delays_s):
+            own = t - delay
+            if own not in at:
+                at[own] = self.signal(max(own, 0.0))
+            values = at[own]
+            pair = values[2 * k:2 * k + 2] if self._per_airspring else values[:2]
+            crushings.append(pair[0])
+            rates.append(pair[1] if own >= 0.0 else 0.0)   # held at the start until then
         return ([g * z for g, z in zip(self.gains, crushings)],
                 [g * z_dot for g, z_dot in zip(self.gains, rates)])
 

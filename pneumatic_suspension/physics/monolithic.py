@@ -293,8 +293,11 @@ class EquivalentMechanical(Model):
         force = self._static_force + self._force_scale * (
             p.parallel_stiffness_N_m * z + p.series_stiffness_N_m * (z - float(x[0])))
         displaced = self._displaced_volume_per_w * float(x[0])
-        tank_pressure = g.initial_pressure_Pa * (
-            g.tank.volume_m3 / (g.tank.volume_m3 - displaced)) ** g.gas.gamma
+        # The air-column equivalent has no tank pressure once w displaces the whole tank
+        # (a trial of a fit can take it there): NaN, not a complex power of a negative.
+        remaining = g.tank.volume_m3 - displaced
+        tank_pressure = (g.initial_pressure_Pa * (g.tank.volume_m3 / remaining) ** g.gas.gamma
+                         if remaining > 0.0 else math.nan)
         bellow_pressure = g.atmospheric_pressure_Pa + force / g.bellow.effective_area_m2
         rho = g.initial_density
         return {
