@@ -29,8 +29,10 @@
   <exec_depend>python3-numba</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
-  <!-- Also from PyPI, declared in setup.py (no rosdep keys in every distribution):
-       mcap and mcap-ros2-support, for the recorder and bag replay. -->
+  <!-- The recorder and bag replay: rosdep's pip key mcap-ros2-support (ros/rosdistro,
+       rosdep/python.yaml), which brings mcap, its dependency; rosdep has no key of mcap
+       alone. setup.py declares both. -->
+  <exec_depend>mcap-ros2-support</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>
