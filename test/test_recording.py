@@ -150,3 +150,17 @@ def test_info_says_what_a_bag_holds_as_ros2_bag_info_does(tmp_path, capsys):
     path.write_bytes(path.read_bytes()[:-200])         # its recorder killed: no summary
     assert main(['info', str(tmp_path / 'bag')]) == 2
     assert 'reindex' in capsys.readouterr().err
+
+
+@pytest.mark.parametrize('content, message', [
+    (b'hello\n', "not an MCAP file (its first bytes are b'hello\\n')"),
+    (b'', 'empty, not an MCAP file yet'),
+    (b'\x89MCAP0\r\nxx', 'not a complete MCAP file'),     # cut short after its magic
+])
+def test_info_says_in_one_line_what_a_file_that_is_no_bag_is(tmp_path, capsys, content, message):
+    from pneumatic_suspension.cli import main
+    path = tmp_path / 'x.mcap'
+    path.write_bytes(content)
+    assert main(['info', str(path)]) == 2
+    err = capsys.readouterr().err
+    assert message in err and len(err.strip().splitlines()) == 1 and 'Errno' not in err

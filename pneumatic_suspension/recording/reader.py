@@ -1,5 +1,6 @@
 """Reading bags back: the messages of a bag directory (or one .mcap file), decoded."""
 from contextlib import contextmanager
+import errno
 from pathlib import Path
 import re
 import struct
@@ -51,17 +52,45 @@ def bag_files(path) -> list:
     return files
 
 
+#: The first bytes of every MCAP file.
+MCAP_MAGIC = b'\x89MCAP0\r\n'
+
+
+def not_mcap(path: Path):
+    """Why ``path`` is no MCAP file at all (it begins as another format does), or None (an
+    MCAP file, complete or not, or empty)."""
+    with open(path, 'rb') as stream:
+        magic = stream.read(len(MCAP_MAGIC))
+    if magic and magic != MCAP_MAGIC[:len(magic)]:
+        return f'{path}: not an MCAP file (its first bytes are {magic!r})'
+    return None
+
+
 @contextmanager
 def _reading(file: Path):
     """Open an MCAP file of a bag; a file the reader cannot read is a BagError saying what to do."""
     try:
         with open(file, 'rb') as stream:
             yield stream
+    except OSError as error:
+        if error.errno != errno.EINVAL:     # a seek before its start: a file cut short
+            raise
+        raise _unreadable(file, EOFError('it ends before its own summary')) from error
     except (McapError, ValueError, EOFError, struct.error) as error:
-        raise BagError(
-            f'{file}: not a complete MCAP file ({error or type(error).__name__}); if its '
-            f'recorder was killed, `pneumatic-suspension reindex {file.parent}` recovers '
-            'it') from error
+        raise _unreadable(file, error) from error
+
+
+def _unreadable(file: Path, error: Exception) -> BagError:
+    """What to say of a file the MCAP reader cannot read: another format's, or one cut short."""
+    problem = not_mcap(file)
+    if problem:
+        return BagError(problem)
+    if file.stat().st_size == 0:
+        return BagError(f'{file}: empty, not an MCAP file yet (its recorder stopped before it '
+                        'wrote anything)')
+    return BagError(f'{file}: not a complete MCAP file ({str(error) or type(error).__name__}); if '
+                    f'its recorder was killed, `pneumatic-suspension reindex {file.parent}` '
+                    'recovers it')
 
 
 def topic_types(path) -> dict:

@@ -23,7 +23,7 @@ from mcap.writer import CompressionType, Writer
 import yaml
 
 from .errors import BagError
-from .reader import bag_mcap_files
+from .reader import bag_mcap_files, not_mcap
 from .writer import FileRecord, TopicRecord, bag_metadata, qos_profile, write_metadata_file
 
 
@@ -41,10 +41,6 @@ class FileRepair:
             return f'{self.name}: complete, {self.messages} messages'
         return (f'{self.name}: recovered {self.messages} messages, up to its last complete '
                 f'chunk (the damaged file kept as {self.original})')
-
-
-#: The first bytes of every MCAP file.
-MCAP_MAGIC = b'\x89MCAP0\r\n'
 
 
 def _summary(path: Path):
@@ -79,10 +75,9 @@ def _rewrite(path: Path) -> FileRepair:
     The damaged original is kept beside it as ``NAME.mcap.orig``; a file that
     is not MCAP at all is refused and left as it is.
     """
-    with open(path, 'rb') as stream:
-        magic = stream.read(len(MCAP_MAGIC))
-    if magic and magic != MCAP_MAGIC[:len(magic)]:
-        raise BagError(f'{path}: not an MCAP file (its first bytes are {magic!r}); left as it is')
+    problem = not_mcap(path)
+    if problem:
+        raise BagError(f'{problem}; left as it is')
     temporary = path.with_name(path.name + '.reindex')
     try:
         messages = _copy_readable_records(path, temporary)
