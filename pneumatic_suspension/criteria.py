@@ -1,0 +1,155 @@
+"""Ride comfort and running safety: what a car body's accelerations and its wheel forces score.
+
+* Frequency weightings of ISO 2631-1 and EN 12299 (:data:`WEIGHTINGS`: ``Wk``,
+  ``Wd``, ``Wb``, ``Wc``), the product of the standards' analogue band limit,
+  acceleration-velocity transition and upward step (vehicle-notes 2.2), applied
+  exactly (:func:`weighted`: the analogue response on the record's FFT, from rest).
+* Sperling's ride index ``Wz`` (:func:`sperling_wz`, vehicle-notes 2.1).
+* EN 12299's continuous comfort ``C_Cz``: the rms of the ``Wb``-weighted vertical
+  acceleration over 5 s windows (:func:`continuous_comfort`, vehicle-notes 2.3).
+* ISO 2631-1's weighted rms acceleration (:func:`weighted_rms`, ``Wk`` vertical).
+* The wheel unloading ``dQ/Q0`` of running safety (:func:`wheel_unloading`).
+
+Accelerations in m/s^2, frequencies in Hz. The standards themselves were not
+read (vehicle-notes says so); the formulas come from the public codes it cites,
+and the weights are tested against the ISO 2631-1 table transcriptions there.
+"""
+from dataclasses import dataclass
+import math
+from typing import Optional
+
+import numpy as np
+from scipy.signal import welch
+
+
+@dataclass(frozen=True)
+class Weighting:
+    """``W(s) = H_h H_l H_t H_s`` of ISO 2631-1 / EN 12299, ``s = j 2 pi f``:
+
+    * band limit ``H_h = s^2 / (s^2 + sqrt(2) w1 s + w1^2)``, ``H_l = w2^2 / (s^2 +
+      sqrt(2) w2 s + w2^2)``;
+    * acceleration-velocity transition ``H_t = (1 + s/w3) / (1 + s/(Q4 w4) + s^2/w4^2)``
+      (none if ``f3`` is None);
+    * upward step ``H_s = K (1 + s/(Q5 w5) + s^2/w5^2) / (1 + s/(Q6 w6) + s^2/w6^2)``
+      (none if ``f5`` is None).
+
+    Frequencies in Hz; ``gain`` is ``K``.
+    """
+
+    name: str
+    f1: float
+    f2: float
+    f3: Optional[float] = None
+    f4: Optional[float] = None
+    q4: Optional[float] = None
+    f5: Optional[float] = None
+    q5: Optional[float] = None
+    f6: Optional[float] = None
+    q6: Optional[float] = None
+    gain: float = 1.0
+
+    def response(self, f):
+        """``W(j 2 pi f)``, complex, at the frequencies ``f`` [Hz]."""
+        s = 2j * math.pi * np.asarray(f, dtype=float)
+        w1, w2 = 2 * math.pi * self.f1, 2 * math.pi * self.f2
+        h = s ** 2 / (s ** 2 + math.sqrt(2) * w1 * s + w1 ** 2)
+        h = h * w2 ** 2 / (s ** 2 + math.sqrt(2) * w2 * s + w2 ** 2)
+        if self.f3 is not None:
+            w3, w4 = 2 * math.pi * self.f3, 2 * math.pi * self.f4
+            h = h * (1 + s / w3) / (1 + s / (self.q4 * w4) + (s / w4) ** 2)
+        if self.f5 is not None:
+            w5, w6 = 2 * math.pi * self.f5, 2 * math.pi * self.f6
+            h = h * self.gain * ((1 + s / (self.q5 * w5) + (s / w5) ** 2)
+                                 / (1 + s / (self.q6 * w6) + (s / w6) ** 2))
+        return h
+
+
+#: ISO 2631-1's ``Wk`` (vertical, whole body) and ``Wd`` (horizontal), EN 12299's ``Wb``
+#: (vertical, railway comfort) and ``Wc``, with the parameters of vehicle-notes 2.2
+#: (janiex ``ISO2631.m``; comfpy ``filters.py`` for ``Wb``, its gain 0.4 on the normalised
+#: step).
+WEIGHTINGS = {
+    'Wk': Weighting('Wk', 0.4, 100.0, 12.5, 12.5, 0.63, 2.37, 0.91, 3.35, 0.91,
+                    (2.37 / 3.35) ** 2),
+    'Wd': Weighting('Wd', 0.4, 100.0, 2.0, 2.0, 0.63),
+    'Wb': Weighting('Wb', 0.4, 100.0, 16.0, 16.0, 0.63, 2.5, 0.8, 4.0, 0.8, 0.4),
+    'Wc': Weighting('Wc', 0.4, 100.0, 8.0, 8.0, 0.63),
+}
+
+#: How long before a record a weighting's filter starts from rest [s]: its slowest pole,
+#: the 0.4 Hz band limit, has decayed to 1e-7 after 6.4 s.
+SETTLING_PAD_S = 10.0
+
+
+def weighted(acceleration, fs: float, weighting: Weighting) -> np.ndarray:
+    """``acceleration`` [m/s^2] sampled at ``fs`` [Hz] through ``weighting``: the analogue
+    filter applied exactly to the record from rest (its FFT, zero-padded by
+    :data:`SETTLING_PAD_S` so that the circular convolution is the linear one to 1e-7),
+    without the bilinear transform's warping near ``fs/2``."""
+    values = np.asarray(acceleration, dtype=float)
+    n = len(values) + int(SETTLING_PAD_S * fs)
+    size = 1 << int(math.ceil(math.log2(n)))
+    spectrum = np.fft.rfft(values, size) * weighting.response(np.fft.rfftfreq(size, 1 / fs))
+    return np.fft.irfft(spectrum, size)[:len(values)]
+
+
+def weighted_rms(acceleration, fs: float, weighting: str = 'Wk') -> float:
+    """ISO 2631-1's weighted rms acceleration [m/s^2] of the whole record (``Wk``: vertical,
+    seated, whole body; ``Wd`` horizontal)."""
+    return float(np.sqrt(np.mean(weighted(acceleration, fs, WEIGHTINGS[weighting]) ** 2)))
+
+
+def continuous_comfort(acceleration, fs: float, window_s: float = 5.0,
+                       step_s: float = 1.0, weighting: str = 'Wb') -> np.ndarray:
+    """EN 12299's continuous comfort values ``C_C`` [m/s^2]: the rms of the ``Wb``-weighted
+    acceleration (vertical; ``Wd`` horizontal) over each window of ``window_s`` (5 s),
+    the windows ``step_s`` apart (*assumption*: 1 s; the sources do not agree on the
+    standard's step). A record shorter than a window gives no value."""
+    values = weighted(acceleration, fs, WEIGHTINGS[weighting])
+    width, step = int(round(window_s * fs)), max(int(round(step_s * fs)), 1)
+    if len(values) < width:
+        return np.zeros(0)
+    squares = np.concatenate([[0.0], np.cumsum(values ** 2)])
+    starts = np.arange(0, len(values) - width + 1, step)
+    return np.sqrt((squares[starts + width] - squares[starts]) / width)
+
+
+def sperling_weight(f, axis: str = 'vertical'):
+    """Sperling's frequency weighting ``B_z(f)`` (vertical; lateral ``B_y = 1.25 B_z``):
+    ``0.588 sqrt((1.911 f^2 + (0.25 f^2)^2) / ((1 - 0.277 f^2)^2 + (1.563 f - 0.0368 f^3)^2))``
+    (vehicle-notes 2.1: comfpy ``filters.py``, janiex ``sperling.m``)."""
+    f = np.asarray(f, dtype=float)
+    vertical = 0.588 * np.sqrt((1.911 * f ** 2 + (0.25 * f ** 2) ** 2)
+                               / ((1 - 0.277 * f ** 2) ** 2 + (1.563 * f - 0.0368 * f ** 3) ** 2))
+    return vertical * (1.25 if axis == 'lateral' else 1.0)
+
+
+#: The band [Hz] over which Sperling's index sums its weighted spectrum (janiex sperling.m).
+SPERLING_BAND_HZ = (0.5, 30.0)
+
+
+def sperling_wz(acceleration, fs: float, axis: str = 'vertical') -> float:
+    """Sperling's ride index ``Wz = (int B(f)^2 2 G(f) df)^0.15`` of an acceleration [m/s^2]
+    at ``fs`` [Hz], ``G`` its one-sided PSD (Welch, Hann, 8192-point segments) in
+    (cm/s^2)^2/Hz over :data:`SPERLING_BAND_HZ`.
+
+    The exponent 0.15 is ``3/20``: a sine of amplitude ``A`` cm/s^2 gives ``(B(f) A)^0.3``,
+    Sperling's per-harmonic ``(A^3 B^3)^(1/10)``; the factor 2 turns the mean square of
+    the PSD into the amplitude squared of that form (comfpy and janiex both have it).
+    1: just noticeable, 2.5: pronounced, not unpleasant, 4: extremely unpleasant
+    (vehicle-notes 2.1).
+    """
+    values = np.asarray(acceleration, dtype=float) * 100.0          # cm/s^2
+    f, psd = welch(values, fs=fs, window='hann', nperseg=min(len(values), 8192),
+                   scaling='density')
+    inside = (f >= SPERLING_BAND_HZ[0]) & (f <= SPERLING_BAND_HZ[1])
+    df = f[1] - f[0]
+    return float((np.sum(sperling_weight(f[inside], axis) ** 2 * 2.0 * psd[inside]) * df)
+                 ** 0.15)
+
+
+def wheel_unloading(vertical_forces_N, static_force_N) -> np.ndarray:
+    """``dQ/Q0 = (Q0 - Q) / Q0`` of each wheel force ``Q`` [N] against its static load ``Q0``
+    [N] (the running-safety twist test's criterion; 1: the wheel lifts)."""
+    q0 = np.asarray(static_force_N, dtype=float)
+    return (q0 - np.asarray(vertical_forces_N, dtype=float)) / q0
