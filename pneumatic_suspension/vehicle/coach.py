@@ -1,0 +1,326 @@
+"""A passenger coach on its two bogies: the equations of motion of this one topology.
+
+Ten degrees of freedom, in this order (:data:`DOF_NAMES`): the car body's
+bounce ``z_c`` [m], pitch ``theta_c`` [rad], roll ``phi_c`` [rad] and first
+vertical bending ``q`` (the free-free beam's mode, its amplitude at the body's
+ends [m]); each bogie's bounce, pitch and roll. The four wheelsets follow the
+rails (each a rigid axle on two contact points ``RAIL_SPACING_M`` apart). The
+elements:
+
+* primary suspension: a spring and a damper at each axle box;
+* secondary suspension: the airsprings (their forces an input, from the
+  pneumatic model), a vertical damper beside each, an anti-roll bar per bogie
+  (a torsional spring between body and bogie), and the emergency spring and
+  the extension stop of each bellow (stiff one-sided springs beyond their
+  clearances, as ``examples/car_levelling.py`` has them);
+* in curves, the quasi-static roll moments of the unbalanced lateral
+  acceleration at the body's and the bogies' centres of gravity.
+
+Coordinates: ``x`` forward (bogie 1 at ``+l``), ``y`` to the left, ``z`` up;
+a pitch raises the front, a roll the left side. The displacements are from the
+design's static equilibrium: every spring carries its static load there, and
+the airsprings theirs (:attr:`Coach.design_airspring_forces_N`), so that a
+model answering other forces moves the body from its set height (as levelling
+valves then correct).
+
+The linear part is ``M x'' + C x' + K x = F_rails(u, u') + F(forces)``; it is
+stepped exactly (:meth:`Coach.step`: the matrix exponential of its state
+space, the rail inputs linear over a step, the forces held), so the only
+approximation of a co-simulation is the pneumatic forces' hold over a step,
+as in the ROS lockstep.
+"""
+from dataclasses import dataclass, fields
+import math
+from typing import Optional, Sequence
+
+import numpy as np
+from scipy.linalg import expm
+
+from .track import GRAVITY_M_S2, RAIL_SPACING_M, Track
+
+DOF_NAMES = ('body_bounce_m', 'body_pitch_rad', 'body_roll_rad', 'body_bending_m',
+             'bogie1_bounce_m', 'bogie1_pitch_rad', 'bogie1_roll_rad',
+             'bogie2_bounce_m', 'bogie2_pitch_rad', 'bogie2_roll_rad')
+#: The airsprings in the order of the coach's inputs: bogie 1 (front) left and right,
+#: then bogie 2.
+AIRSPRING_POSITIONS = (('1', +1), ('1', -1), ('2', +1), ('2', -1))
+#: The wheels: per wheelset (bogie 1 leading, its trailing, bogie 2 leading, trailing),
+#: left then right.
+WHEEL_NAMES = tuple(f'{axle}{side}' for axle in ('1', '2', '3', '4') for side in 'LR')
+#: A free-free uniform beam's first bending mode: ``beta L`` and the shape's constant.
+_BETA_L, _SIGMA = 4.730040745, 0.982502215
+
+
+@dataclass(frozen=True)
+class CoachParameters:
+    """A coach's masses, geometry and suspension, SI (``config/vehicle.yaml`` says where
+    each value comes from)."""
+
+    body_mass_kg: float
+    body_pitch_inertia_kg_m2: float
+    body_roll_inertia_kg_m2: float
+    body_length_m: float
+    body_bending_frequency_Hz: float
+    body_bending_damping_ratio: float
+    body_cg_height_m: float                 # above the airsprings' seats
+    bogie_mass_kg: float
+    bogie_pitch_inertia_kg_m2: float
+    bogie_roll_inertia_kg_m2: float
+    bogie_cg_height_m: float                # above the axle boxes' springs
+    wheelset_mass_kg: float
+    bogie_pivot_half_distance_m: float      # l: body centre to each bogie centre
+    half_wheelbase_m: float                 # a
+    primary_half_spacing_m: float           # b1: bogie centre to each axle box, laterally
+    secondary_half_spacing_m: float         # b2: to each airspring
+    primary_stiffness_N_m: float            # per axle box
+    primary_damping_N_s_m: float            # per axle box
+    secondary_damping_N_s_m: float          # per damper, one beside each airspring
+    anti_roll_stiffness_N_m_rad: float      # per bogie
+    emergency_clearance_m: float            # crushing where the emergency spring touches
+    extension_clearance_m: float            # extension where the stop holds the bellow
+    stop_stiffness_N_m: float               # of both
+
+    def __post_init__(self):
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0.0):
+                raise ValueError(f'{f.name} = {value!r}: expected a finite number >= 0')
+        for name in ('body_mass_kg', 'bogie_mass_kg', 'body_pitch_inertia_kg_m2',
+                     'body_roll_inertia_kg_m2', 'bogie_pitch_inertia_kg_m2',
+                     'bogie_roll_inertia_kg_m2', 'body_length_m', 'body_bending_frequency_Hz'):
+            if getattr(self, name) <= 0.0:
+                raise ValueError(f'{name} = {getattr(self, name)!r}: expected > 0')
+        if not self.bogie_pivot_half_distance_m < 0.5 * self.body_length_m:
+            raise ValueError('bogie_pivot_half_distance_m: the bogies must be under the body '
+                             f'(half its length, {0.5 * self.body_length_m:g} m)')
+
+
+def bending_shape(x, length_m: float):
+    """The free-free beam's first bending mode at ``x`` [m] from the body's centre, 1 at its
+    ends (uniform beam: *assumption*, a coach body is not one)."""
+    xi = _BETA_L * (np.asarray(x, dtype=float) / length_m + 0.5)
+
+    def raw(u):
+        return np.cosh(u) + np.cos(u) - _SIGMA * (np.sinh(u) + np.sin(u))
+    return raw(xi) / raw(0.0)
+
+
+class Coach:
+    """The coach's matrices, its exact step, and what it feels.
+
+    Parameters
+    ----------
+    parameters : CoachParameters
+    step_s : float
+        The fixed step [s] of :meth:`step`.
+    flexible : bool
+        Whether the body's bending mode is a degree of freedom (False: held at 0).
+    """
+
+    def __init__(self, parameters: CoachParameters, step_s: float = 1e-3,
+                 flexible: bool = True):
+        self.parameters = p = parameters
+        self.step_s = step_s
+        self.flexible = flexible
+        n = len(DOF_NAMES)
+        self.mass_matrix = np.diag([
+            p.body_mass_kg, p.body_pitch_inertia_kg_m2, p.body_roll_inertia_kg_m2,
+            self.bending_modal_mass_kg,
+            *[p.bogie_mass_kg, p.bogie_pitch_inertia_kg_m2, p.bogie_roll_inertia_kg_m2] * 2])
+        #: Per airspring, the row that gives its crushing from the displacements (positive
+        #: compressing: the bogie's seat up, the body's down).
+        self.airspring_rows = np.array([self._bogie_point(b, 0.0, side * p.secondary_half_spacing_m)
+                                        - self._body_point(self._bogie_x(b),
+                                                           side * p.secondary_half_spacing_m)
+                                        for b, side in AIRSPRING_POSITIONS])
+        #: Per axle box (wheel order), the row of the bogie's seat above it.
+        self.axle_box_rows = np.array([self._bogie_point(b, xi, side * p.primary_half_spacing_m)
+                                       for b, xi, side in self._axle_boxes()])
+        stiffness, damping = np.zeros((n, n)), np.zeros((n, n))
+        for row in self.axle_box_rows:
+            stiffness += p.primary_stiffness_N_m * np.outer(row, row)
+            damping += p.primary_damping_N_s_m * np.outer(row, row)
+        for row in self.airspring_rows:
+            damping += p.secondary_damping_N_s_m * np.outer(row, row)
+        for bogie in (4, 7):
+            roll = np.zeros(n)
+            roll[2], roll[bogie + 2] = 1.0, -1.0
+            stiffness += p.anti_roll_stiffness_N_m_rad * np.outer(roll, roll)
+        omega = 2 * math.pi * p.body_bending_frequency_Hz
+        stiffness[3, 3] += self.bending_modal_mass_kg * omega ** 2
+        damping[3, 3] += 2 * p.body_bending_damping_ratio * self.bending_modal_mass_kg * omega
+        self.stiffness_matrix, self.damping_matrix = stiffness, damping
+        self._discretise()
+
+    # -- geometry -------------------------------------------------------------------------
+    def _bogie_x(self, bogie: str) -> float:
+        return self.parameters.bogie_pivot_half_distance_m * (1.0 if bogie == '1' else -1.0)
+
+    def _body_point(self, x: float, y: float) -> np.ndarray:
+        """The row that gives the body's vertical displacement at ``(x, y)`` [m]."""
+        row = np.zeros(len(DOF_NAMES))
+        row[:4] = 1.0, x, y, bending_shape(x, self.parameters.body_length_m)
+        return row
+
+    @staticmethod
+    def _bogie_point(bogie: str, xi: float, y: float) -> np.ndarray:
+        """The row of bogie ``bogie``'s vertical displacement at ``(xi, y)`` from its centre."""
+        row = np.zeros(len(DOF_NAMES))
+        start = 4 if bogie == '1' else 7
+        row[start:start + 3] = 1.0, xi, y
+        return row
+
+    def _axle_boxes(self):
+        """``(bogie, xi, side)`` of each axle box, in the wheels' order."""
+        a = self.parameters.half_wheelbase_m
+        return [(bogie, xi, side) for bogie in ('1', '2') for xi in (a, -a) for side in (1, -1)]
+
+    @property
+    def wheel_offsets_m(self) -> np.ndarray:
+        """Per wheel (:data:`WHEEL_NAMES`), its distance ahead of the body's centre [m]."""
+        return np.array([self._bogie_x(b) + xi for b, xi, _ in self._axle_boxes()])
+
+    @property
+    def bending_modal_mass_kg(self) -> float:
+        """The bending mode's modal mass: the body's mass times its shape's mean square (a
+        uniform beam, the shape 1 at its ends)."""
+        p = self.parameters
+        x = np.linspace(-0.5, 0.5, 2001) * p.body_length_m
+        return float(p.body_mass_kg * np.mean(bending_shape(x, p.body_length_m) ** 2))
+
+    # -- static loads ---------------------------------------------------------------------
+    @property
+    def design_airspring_forces_N(self) -> np.ndarray:
+        """Each airspring's static force at the design height: a quarter of the body's weight
+        (its centre of gravity midway)."""
+        return np.full(4, self.parameters.body_mass_kg * GRAVITY_M_S2 / 4.0)
+
+    @property
+    def static_wheel_forces_N(self) -> np.ndarray:
+        """``Q0`` of each wheel [N]: an eighth of the coach's weight."""
+        p = self.parameters
+        weight = (p.body_mass_kg + 2 * p.bogie_mass_kg + 4 * p.wheelset_mass_kg) * GRAVITY_M_S2
+        return np.full(8, weight / 8.0)
+
+    # -- the inputs -----------------------------------------------------------------------
+    def axle_box_inputs(self, left, right):
+        """The heights of the axle boxes' seats on the wheelsets [m] from each wheel's rails
+        (``left``, ``right``: per wheel pair, the rails under it): the axle's mean plus its
+        cant, ``(left - right) / s``, times the box's lateral place ``b1``."""
+        left, right = np.asarray(left, dtype=float), np.asarray(right, dtype=float)
+        mean, cant = 0.5 * (left + right), (left - right) / RAIL_SPACING_M
+        b1 = self.parameters.primary_half_spacing_m
+        out = np.empty(left.shape[:-1] + (8,))
+        out[..., 0::2], out[..., 1::2] = mean + b1 * cant, mean - b1 * cant
+        return out
+
+    def generalised_forces(self, airspring_N, roll_acceleration_m_s2: float = 0.0):
+        """The generalised forces [N, N m] of the airsprings' forces (per airspring, positive
+        pushing body and bogie apart) less their design share, of the one-sided stops, and of
+        the unbalanced lateral acceleration [m/s^2] (positive outwards to the left) at the
+        centres of gravity."""
+        p = self.parameters
+        forces = -self.airspring_rows.T @ (np.asarray(airspring_N, dtype=float)
+                                           - self.design_airspring_forces_N)
+        forces[2] -= p.body_mass_kg * roll_acceleration_m_s2 * p.body_cg_height_m
+        forces[6] -= p.bogie_mass_kg * roll_acceleration_m_s2 * p.bogie_cg_height_m
+        forces[9] -= p.bogie_mass_kg * roll_acceleration_m_s2 * p.bogie_cg_height_m
+        return forces
+
+    def stop_forces(self, crushing_m) -> np.ndarray:
+        """The emergency springs' and extension stops' forces [N] at each airspring's
+        crushing (positive pushing apart)."""
+        p = self.parameters
+        z = np.asarray(crushing_m, dtype=float)
+        return p.stop_stiffness_N_m * (np.maximum(z - p.emergency_clearance_m, 0.0)
+                                       + np.minimum(z + p.extension_clearance_m, 0.0))
+
+    # -- the exact step -------------------------------------------------------------------
+    def _discretise(self) -> None:
+        """``s' = A s + B v``, ``s = (x, x')``, ``v = (u, u', g)``: the axle boxes' seats
+        (8), their rates (8) and the generalised forces (10); stepped exactly over ``h``
+        with ``u`` and ``u'`` linear across the step and ``g`` held."""
+        n = len(DOF_NAMES)
+        inverse = np.linalg.inv(self.mass_matrix)
+        k, c = self.stiffness_matrix.copy(), self.damping_matrix.copy()
+        rails_k = self.parameters.primary_stiffness_N_m * self.axle_box_rows.T
+        rails_c = self.parameters.primary_damping_N_s_m * self.axle_box_rows.T
+        inputs = np.hstack([rails_k, rails_c, np.eye(n)])
+        if not self.flexible:            # the bending held at 0: no force reaches it
+            k[3, :], k[:, 3], c[3, :], c[:, 3], inputs[3, :] = 0.0, 0.0, 0.0, 0.0, 0.0
+        a = np.zeros((2 * n, 2 * n))
+        a[:n, n:] = np.eye(n)
+        a[n:, :n], a[n:, n:] = -inverse @ k, -inverse @ c
+        b = np.vstack([np.zeros((n, inputs.shape[1])), inverse @ inputs])
+        self.state_matrix, self.input_matrix = a, b
+        m = b.shape[1]
+        # expm of [[A, B, 0], [0, 0, I/h], [0, 0, 0]] h: Phi, its integral and the ramp's.
+        block = np.zeros((2 * n + 2 * m, 2 * n + 2 * m))
+        block[:2 * n, :2 * n] = a * self.step_s
+        block[:2 * n, 2 * n:2 * n + m] = b * self.step_s
+        block[2 * n:2 * n + m, 2 * n + m:] = np.eye(m)
+        e = expm(block)
+        self._phi = e[:2 * n, :2 * n]
+        held = e[:2 * n, 2 * n:2 * n + m]            # int_0^h e^{A s} ds B
+        ramp = e[:2 * n, 2 * n + m:]                 # int_0^h e^{A s} (h - s)/h ds B
+        self._from_start, self._from_change = held, ramp
+
+    def step(self, state, rails_start, rails_end, forces) -> np.ndarray:
+        """The state ``(x, x')`` one step later, from ``state``: the axle boxes' seats and
+        their rates ``(u, u')`` (16) at the step's start and end, the generalised forces
+        (10, :meth:`generalised_forces`) held over it."""
+        v0 = np.concatenate([rails_start, forces])
+        change = np.concatenate([np.asarray(rails_end) - rails_start, np.zeros(len(forces))])
+        return self._phi @ state + self._from_start @ v0 + self._from_change @ change
+
+    def derivative(self, state, rails, forces) -> np.ndarray:
+        """``s' = A s + B v``, at a state and its inputs (the accelerations: its second half)."""
+        return self.state_matrix @ state + self.input_matrix @ np.concatenate([rails, forces])
+
+    # -- what it feels --------------------------------------------------------------------
+    def crushings(self, state):
+        """``(crushing [m], rate [m/s])`` of each airspring."""
+        n = len(DOF_NAMES)
+        return self.airspring_rows @ state[:n], self.airspring_rows @ state[n:]
+
+    def floor_rows(self) -> np.ndarray:
+        """The rows of the body floor's vertical displacement above bogie 1, at the centre and
+        above bogie 2 (on the centre line)."""
+        l = self.parameters.bogie_pivot_half_distance_m
+        return np.array([self._body_point(x, 0.0) for x in (l, 0.0, -l)])
+
+    def wheel_forces(self, state, rails, rail_accelerations) -> np.ndarray:
+        """``Q`` [N] of each wheel: its static load, the primary springs' and dampers' forces
+        carried through the wheelset to its two contacts (a lever ``b1 / (s/2)``), and half
+        the wheelset's mass accelerated with its rails (``rail_accelerations`` [m/s^2] per
+        wheel: the rails' heights' second derivatives in time)."""
+        p = self.parameters
+        n = len(DOF_NAMES)
+        u, u_dot = rails[:8], rails[8:16]
+        spring = (p.primary_stiffness_N_m * (u - self.axle_box_rows @ state[:n])
+                  + p.primary_damping_N_s_m * (u_dot - self.axle_box_rows @ state[n:]))
+        left, right = spring[0::2], spring[1::2]
+        lever = p.primary_half_spacing_m / (0.5 * RAIL_SPACING_M)
+        total, moment = left + right, (left - right) * lever
+        q = np.empty(8)
+        q[0::2], q[1::2] = 0.5 * (total + moment), 0.5 * (total - moment)
+        return self.static_wheel_forces_N + q + 0.5 * p.wheelset_mass_kg * np.asarray(
+            rail_accelerations)
+
+
+def rail_inputs(coach: Coach, track: Track, distance_m, speed_m_s: float) -> tuple:
+    """``(seats, accelerations)``: per time of the run, the axle boxes' seats and rates (16)
+    and each wheel's rails' vertical acceleration [m/s^2] (8), the coach's centre at
+    ``distance_m`` [m] (an array of its positions) at ``speed_m_s``."""
+    distance_m = np.asarray(distance_m, dtype=float)
+    wheels = distance_m[:, None] + coach.wheel_offsets_m[0::2][None, :]     # per wheelset
+    left, right, left_slope, right_slope = track.rails(wheels)
+    seats = coach.axle_box_inputs(left, right)
+    rates = coach.axle_box_inputs(left_slope, right_slope) * speed_m_s
+    h = 1e-3
+    curvature = [(a + b - 2 * c) / h ** 2 for a, b, c in zip(
+        track.rails(wheels + h)[:2], track.rails(wheels - h)[:2], (left, right))]
+    accelerations = np.empty(wheels.shape[:-1] + (8,))
+    accelerations[..., 0::2] = curvature[0] * speed_m_s ** 2
+    accelerations[..., 1::2] = curvature[1] * speed_m_s ** 2
+    return np.concatenate([seats, rates], axis=-1), accelerations

@@ -1,0 +1,138 @@
+"""A vehicle configuration (``config/vehicle.yaml``): the coach's values and its circuit.
+
+Read as every configuration of the package is (:func:`~..config.read_config`:
+its size, its YAML, its duplicate keys checked), each key validated with its
+range and unit (:data:`VEHICLE_KEYS`, listed by ``pneumatic-suspension keys``).
+"""
+from dataclasses import dataclass
+from pathlib import Path
+
+from ..config import ConfigError, Key, _between, _positive, excerpt, read_config
+from .coach import AIRSPRING_POSITIONS, CoachParameters
+
+#: Each key: its path under ``vehicle:``, and the CoachParameters field it fills.
+_FIELDS = {
+    'body.mass_kg': 'body_mass_kg',
+    'body.pitch_inertia_kg_m2': 'body_pitch_inertia_kg_m2',
+    'body.roll_inertia_kg_m2': 'body_roll_inertia_kg_m2',
+    'body.length_m': 'body_length_m',
+    'body.bending_frequency_Hz': 'body_bending_frequency_Hz',
+    'body.bending_damping_ratio': 'body_bending_damping_ratio',
+    'body.cg_height_m': 'body_cg_height_m',
+    'bogie.mass_kg': 'bogie_mass_kg',
+    'bogie.pitch_inertia_kg_m2': 'bogie_pitch_inertia_kg_m2',
+    'bogie.roll_inertia_kg_m2': 'bogie_roll_inertia_kg_m2',
+    'bogie.cg_height_m': 'bogie_cg_height_m',
+    'bogie.pivot_half_distance_m': 'bogie_pivot_half_distance_m',
+    'bogie.half_wheelbase_m': 'half_wheelbase_m',
+    'wheelset.mass_kg': 'wheelset_mass_kg',
+    'primary.stiffness_N_m': 'primary_stiffness_N_m',
+    'primary.damping_N_s_m': 'primary_damping_N_s_m',
+    'primary.half_spacing_m': 'primary_half_spacing_m',
+    'secondary.half_spacing_m': 'secondary_half_spacing_m',
+    'secondary.damping_N_s_m': 'secondary_damping_N_s_m',
+    'secondary.anti_roll_stiffness_N_m_rad': 'anti_roll_stiffness_N_m_rad',
+    'secondary.emergency_clearance_m': 'emergency_clearance_m',
+    'secondary.extension_clearance_m': 'extension_clearance_m',
+    'secondary.stop_stiffness_N_m': 'stop_stiffness_N_m',
+}
+
+VEHICLE_KEYS = [
+    Key('circuit', 'the airsprings\' circuit configuration, a path from this file\'s directory'),
+    Key('airsprings', 'the circuit\'s airspring names: bogie 1 (front) left, right, bogie 2 '
+                      'left, right'),
+    _positive('body.mass_kg', 'car body mass [kg]', maximum=1e6),
+    _positive('body.pitch_inertia_kg_m2', 'car body pitch inertia [kg m^2]', maximum=1e9),
+    _positive('body.roll_inertia_kg_m2', 'car body roll inertia [kg m^2]', maximum=1e9),
+    _positive('body.length_m', 'car body length [m]', maximum=100.0),
+    _positive('body.bending_frequency_Hz', 'first vertical bending frequency [Hz]',
+              maximum=100.0),
+    _between('body.bending_damping_ratio', 'its damping ratio [-]', 0.0, 1.0),
+    _between('body.cg_height_m', 'body centre of gravity above the airsprings\' seats [m]',
+             0.0, 10.0),
+    _positive('bogie.mass_kg', 'bogie frame mass [kg]', maximum=1e5),
+    _positive('bogie.pitch_inertia_kg_m2', 'bogie pitch inertia [kg m^2]', maximum=1e7),
+    _positive('bogie.roll_inertia_kg_m2', 'bogie roll inertia [kg m^2]', maximum=1e7),
+    _between('bogie.cg_height_m', 'bogie centre of gravity above the axle-box springs [m]',
+             0.0, 5.0),
+    _positive('bogie.pivot_half_distance_m', 'body centre to each bogie centre, l [m]',
+              maximum=50.0),
+    _positive('bogie.half_wheelbase_m', 'bogie centre to each wheelset, a [m]', maximum=10.0),
+    _between('wheelset.mass_kg', 'wheelset mass [kg]', 0.0, 1e5),
+    _positive('primary.stiffness_N_m', 'primary vertical stiffness per axle box [N/m]',
+              maximum=1e10),
+    _between('primary.damping_N_s_m', 'primary vertical damping per axle box [N s/m]',
+             0.0, 1e8),
+    _positive('primary.half_spacing_m', 'bogie centre to each axle box laterally, b1 [m]',
+              maximum=5.0),
+    _positive('secondary.half_spacing_m', 'bogie centre to each airspring laterally, b2 [m]',
+              maximum=5.0),
+    _between('secondary.damping_N_s_m', 'vertical damper beside each airspring [N s/m]',
+             0.0, 1e8),
+    _between('secondary.anti_roll_stiffness_N_m_rad', 'anti-roll bar per bogie [N m/rad]',
+             0.0, 1e10),
+    _between('secondary.emergency_clearance_m', 'crushing where the emergency spring '
+             'touches [m]', 0.0, 1.0),
+    _between('secondary.extension_clearance_m', 'extension where the stop holds the bellow '
+             '[m]', 0.0, 1.0),
+    _between('secondary.stop_stiffness_N_m', 'stiffness of the emergency spring and the '
+             'stop [N/m]', 0.0, 1e10),
+]
+
+
+@dataclass(frozen=True)
+class VehicleConfiguration:
+    """A coach, the file of its circuit and which of its airsprings is where."""
+
+    parameters: CoachParameters
+    circuit_path: Path
+    airspring_names: tuple
+
+
+def load_vehicle(path) -> VehicleConfiguration:
+    """The coach of a ``vehicle:`` file; a mistake is one ConfigError naming file and key."""
+    path = Path(path)
+    try:
+        return _vehicle(read_config(path), path.parent)
+    except ConfigError as error:
+        raise ConfigError(f'{path}: {error}') from None
+
+
+def _vehicle(raw, directory: Path) -> VehicleConfiguration:
+    if not isinstance(raw, dict) or set(raw) != {'vehicle'} or not isinstance(raw['vehicle'],
+                                                                              dict):
+        raise ConfigError('a vehicle configuration has one top-level key, vehicle, a mapping')
+    section = raw['vehicle']
+    known = {key.path: key for key in VEHICLE_KEYS}
+    flat = {}
+    for name, value in section.items():
+        if isinstance(value, dict) and name not in known:
+            flat.update({f'{name}.{key}': inner for key, inner in value.items()})
+        else:
+            flat[str(name)] = value
+    unknown = sorted(set(flat) - set(known), key=str)
+    if unknown:
+        raise ConfigError(f'vehicle.{unknown[0]}: unknown key (pneumatic-suspension keys lists '
+                          'them)')
+    for name, key in known.items():
+        if name not in flat:
+            raise ConfigError(f'vehicle.{name}: missing ({key.description})')
+    values = {_FIELDS[name]: Key(f'vehicle.{name}', key.description, key.default,
+                                 key.minimum, key.maximum, key.exclusive_minimum
+                                 ).validate(flat[name])
+              for name, key in known.items() if name in _FIELDS}
+    try:
+        parameters = CoachParameters(**values)
+    except ValueError as error:
+        raise ConfigError(f'vehicle.{error}') from None
+    circuit = flat['circuit']
+    if not isinstance(circuit, str) or not circuit:
+        raise ConfigError(f'vehicle.circuit = {excerpt(circuit)}: expected the path of a '
+                          'circuit configuration')
+    names = flat['airsprings']
+    if not (isinstance(names, list) and len(names) == len(AIRSPRING_POSITIONS)
+            and all(isinstance(n, str) for n in names) and len(set(names)) == len(names)):
+        raise ConfigError(f'vehicle.airsprings = {excerpt(names)}: expected '
+                          f'{len(AIRSPRING_POSITIONS)} different names, bogie 1 left and right '
+                          'then bogie 2')
+    return VehicleConfiguration(parameters, directory / circuit, tuple(names))
