@@ -28,6 +28,8 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Mapping
 
+import numpy as np
+
 from .config import (FRICTION_MODELS, ConfigError, Key, _between, _positive, excerpt,
                      name_problem, read_config)
 from .physics.chamber import (DEFAULT_BELLOW_HEAT_TRANSFER_COEFFICIENT,
@@ -157,6 +159,23 @@ class VehicleCircuit:
     #: Names of the supplies and of the atmospheres (the boundaries that give and take air).
     supplies: tuple = ()
     atmospheres: tuple = ()
+
+    def force_indices(self, airsprings) -> np.ndarray:
+        """Where each of ``airsprings`` (names) finds its force in the circuit's
+        :class:`~.physics.circuit.CircuitArrays` ``forces`` (the bellows in chamber order)."""
+        moved = {self.bellows[a].name for a in self.airsprings_named(airsprings)}
+        bellows = [c.name for c in self.circuit.chambers if c.name in moved]
+        return np.array([bellows.index(self.bellows[a].name) for a in airsprings],
+                        dtype=np.int64)
+
+    def airsprings_named(self, names) -> list:
+        """``names``, each an airspring of the circuit, or a ConfigError naming the first that
+        is not."""
+        for name in names:
+            if name not in self.bellows:
+                raise ConfigError(f'airspring {name}: not in the circuit, whose airsprings are '
+                                  + ', '.join(self.airspring_names))
+        return list(names)
 
 
 def _checked(keys, prefix: str, values: Mapping) -> dict:

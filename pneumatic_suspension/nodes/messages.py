@@ -73,10 +73,7 @@ class CircuitStateFiller:
         # Indices into the circuit's arrays (CircuitArrays).
         self._valve_index = np.array([self.connectors.index(v) for v in self.valves],
                                      dtype=np.int64)
-        bellows = [c.name for c in circuit.chambers if c.name in
-                   {vehicle.bellows[a].name for a in self.airsprings}]
-        self._bellow_index = np.array([bellows.index(vehicle.bellows[a].name)
-                                       for a in self.airsprings], dtype=np.int64)
+        self._bellow_index = vehicle.force_indices(self.airsprings)
         self._supplies = np.array([self.chambers.index(n) for n in vehicle.supplies],
                                   dtype=np.int64)
         self._atmospheres = np.array([self.chambers.index(n) for n in vehicle.atmospheres],

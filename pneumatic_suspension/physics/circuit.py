@@ -544,17 +544,29 @@ class PneumaticCircuit(Model):
         return tuple((i, c.input_index, c.effective_area_m2 if c.table is None else 0.0, c)
                      for i, c in enumerate(self.chambers) if isinstance(c, Bellow))
 
+    def _forces_of(self, pressures, inputs) -> np.ndarray:
+        """Each bellow's force [N] (Eq. 3) at its chamber's pressure."""
+        forces = np.empty(len(self._bellows))
+        for k, (i, pair, area, bellow) in enumerate(self._bellows):
+            gauge = pressures[i] - self.atmospheric_pressure_Pa
+            forces[k] = area * gauge if area else bellow.force(
+                pressures[i], self.atmospheric_pressure_Pa, float(inputs[2 * pair]))
+        return forces
+
+    def bellow_forces(self, x, inputs) -> np.ndarray:
+        """The bellows' forces [N] alone, as :meth:`state_arrays` has them (the pressures
+        without the flows: what a co-simulation's next step needs)."""
+        gas = self.parameters[5]
+        pressures, _, _ = chamber_pressures(self.parameters[0], x, inputs, gas[0])
+        return self._forces_of(pressures, inputs)
+
     def state_arrays(self, t, x, inputs) -> 'CircuitArrays':
         """The circuit's outputs as arrays (:class:`CircuitArrays`), for a message at every
         step: one compiled call, no names."""
         x, inputs = np.asarray(x, dtype=float), np.asarray(inputs, dtype=float)
         pressures, q_ab, q_bc = circuit_flows(t, x, inputs, self.parameters)
         n = len(self.chambers)
-        forces = np.empty(len(self._bellows))
-        for k, (i, pair, area, bellow) in enumerate(self._bellows):
-            gauge = pressures[i] - self.atmospheric_pressure_Pa
-            forces[k] = area * gauge if area else bellow.force(
-                pressures[i], self.atmospheric_pressure_Pa, float(inputs[2 * pair]))
+        forces = self._forces_of(pressures, inputs)
         return CircuitArrays(pressures, x[1:2 * n:2].copy(), x[0:2 * n:2].copy(), q_ab, q_bc,
                              connector_openings(t, x, pressures, self.parameters), forces,
                              inputs[0::2].copy())

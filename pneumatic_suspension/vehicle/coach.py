@@ -264,6 +264,7 @@ class Coach:
         held = e[:2 * n, 2 * n:2 * n + m]            # int_0^h e^{A s} ds B
         ramp = e[:2 * n, 2 * n + m:]                 # int_0^h e^{A s} (h - s)/h ds B
         self._from_start, self._from_change = held, ramp
+        self._airspring_drive = self.airspring_drive
 
     def step(self, state, rails_start, rails_end, forces) -> np.ndarray:
         """The state ``(x, x')`` one step later, from ``state``: the axle boxes' seats and
@@ -272,6 +273,34 @@ class Coach:
         v0 = np.concatenate([rails_start, forces])
         change = np.concatenate([np.asarray(rails_end) - rails_start, np.zeros(len(forces))])
         return self._phi @ state + self._from_start @ v0 + self._from_change @ change
+
+    # -- the same step, a run at a time ---------------------------------------------------
+    def track_drive(self, seats, roll_acceleration_m_s2) -> np.ndarray:
+        """What the rails and the curve add to each step of a run (steps x states): the
+        axle boxes' seats and rates ``seats`` (steps + 1 x 16) linear over each step, the
+        unbalanced lateral acceleration (steps + 1) held, less the airsprings' design share.
+        With :meth:`airspring_drive`, the terms of :meth:`step` that do not depend on the
+        state, for a whole run at once."""
+        seats = np.asarray(seats, dtype=float)
+        roll = np.asarray(roll_acceleration_m_s2, dtype=float)[:-1]
+        rails = self._from_start[:, :16], self._from_change[:, :16]
+        forces = self._from_start[:, 16:]
+        return (seats[:-1] @ rails[0].T + (seats[1:] - seats[:-1]) @ rails[1].T
+                + np.outer(roll, forces @ self.generalised_forces(
+                    self.design_airspring_forces_N, 1.0))
+                - self._airspring_drive @ self.design_airspring_forces_N)
+
+    @property
+    def airspring_drive(self) -> np.ndarray:
+        """``(states x 4)``: what each airspring's force above its design share adds to a
+        step (the forces held over it)."""
+        return self._from_start[:, 16:] @ -self.airspring_rows.T
+
+    def fast_step(self, state, drive, airspring_N) -> np.ndarray:
+        """:meth:`step` with the rails' and the curve's part given (a row of
+        :meth:`track_drive`, the airsprings' design share taken off there) and the
+        airsprings' (and stops') forces [N]: two products."""
+        return self._phi @ state + drive + self._airspring_drive @ airspring_N
 
     def derivative(self, state, rails, forces) -> np.ndarray:
         """``s' = A s + B v``, at a state and its inputs (the accelerations: its second half)."""
@@ -289,21 +318,34 @@ class Coach:
         l = self.parameters.bogie_pivot_half_distance_m
         return np.array([self._body_point(x, 0.0) for x in (l, 0.0, -l)])
 
-    def wheel_forces(self, state, rails, rail_accelerations) -> np.ndarray:
-        """``Q`` [N] of each wheel: its static load, the primary springs' and dampers' forces
-        carried through the wheelset to its two contacts (a lever ``b1 / (s/2)``), and half
-        the wheelset's mass accelerated with its rails (``rail_accelerations`` [m/s^2] per
-        wheel: the rails' heights' second derivatives in time)."""
+    def accelerations(self, states, seats, airspring_N, roll_acceleration_m_s2) -> np.ndarray:
+        """The degrees of freedom's accelerations (steps x 10) at each step's state (steps x
+        20), seats and rates (steps x 16), airspring and stop forces (steps x 4) and
+        unbalanced lateral acceleration (steps): :meth:`derivative`, a run at once."""
+        n = len(DOF_NAMES)
+        per_unit_roll = self.generalised_forces(self.design_airspring_forces_N, 1.0)
+        forces = ((np.asarray(airspring_N) - self.design_airspring_forces_N)
+                  @ -self.airspring_rows + np.outer(roll_acceleration_m_s2, per_unit_roll))
+        a, b = self.state_matrix[n:], self.input_matrix[n:]
+        return states @ a.T + seats @ b[:, :16].T + forces @ b[:, 16:].T
+
+    def wheel_forces(self, states, seats, rail_accelerations) -> np.ndarray:
+        """``Q`` [N] of each wheel (steps x 8, or 8 for one state): its static load, the
+        primary springs' and dampers' forces carried through the wheelset to its two
+        contacts (a lever ``b1 / (s/2)``), and half the wheelset's mass accelerated with its
+        rails (``rail_accelerations`` [m/s^2] per wheel: the rails' heights' second
+        derivatives in time)."""
         p = self.parameters
         n = len(DOF_NAMES)
-        u, u_dot = rails[:8], rails[8:16]
-        spring = (p.primary_stiffness_N_m * (u - self.axle_box_rows @ state[:n])
-                  + p.primary_damping_N_s_m * (u_dot - self.axle_box_rows @ state[n:]))
-        left, right = spring[0::2], spring[1::2]
+        states, seats = np.asarray(states, dtype=float), np.asarray(seats, dtype=float)
+        rows = self.axle_box_rows.T
+        spring = (p.primary_stiffness_N_m * (seats[..., :8] - states[..., :n] @ rows)
+                  + p.primary_damping_N_s_m * (seats[..., 8:16] - states[..., n:] @ rows))
+        left, right = spring[..., 0::2], spring[..., 1::2]
         lever = p.primary_half_spacing_m / (0.5 * RAIL_SPACING_M)
         total, moment = left + right, (left - right) * lever
-        q = np.empty(8)
-        q[0::2], q[1::2] = 0.5 * (total + moment), 0.5 * (total - moment)
+        q = np.empty(spring.shape)
+        q[..., 0::2], q[..., 1::2] = 0.5 * (total + moment), 0.5 * (total - moment)
         return self.static_wheel_forces_N + q + 0.5 * p.wheelset_mass_kg * np.asarray(
             rail_accelerations)
 

@@ -1,0 +1,204 @@
+"""A coach running on its track, its airsprings' pneumatic circuit in co-simulation, offline.
+
+The same protocol as the ROS graph's lockstep: at each step's time the coach
+gives its airsprings' crushings and rates, the pneumatic model integrates to
+that stamp (:meth:`~..realtime.RealTimeModel.lockstep`, as the model node
+does) and answers their forces, and the coach steps to the next time with
+those forces held (:meth:`.coach.Coach.step`, exact for the rest). What is
+recorded at each step: the body floor's vertical acceleration above each
+bogie and at the centre, each wheel's vertical force, the airsprings'
+crushings and forces; at the end, the air the circuit drew from its supply.
+:func:`ride_criteria` scores it (:mod:`~..criteria`).
+"""
+from dataclasses import dataclass
+import copy
+import math
+import time
+from typing import Callable, Mapping, Optional
+
+import numpy as np
+
+from ..criteria import continuous_comfort, sperling_wz, weighted_rms, wheel_unloading
+from ..physics.pipe_models import PIPE_MODELS
+from ..physics.steppers import FixedStepStepper
+from .coach import Coach, rail_inputs
+from .configuration import VehicleConfiguration
+from .track import Track
+
+#: The body floor's places, in the order of :meth:`.coach.Coach.floor_rows`.
+FLOOR_POSITIONS = ('front', 'centre', 'rear')
+#: Steps of inputs computed at once (24 numbers each).
+CHUNK_STEPS = 20_000
+
+
+@dataclass
+class RideRun:
+    """What one run recorded, a row a step (SI)."""
+
+    speed_m_s: float
+    step_s: float
+    time_s: np.ndarray
+    distance_m: np.ndarray                  # the body centre's place on the track
+    floor_acceleration_m_s2: np.ndarray     # steps x FLOOR_POSITIONS
+    wheel_forces_N: np.ndarray              # steps x 8 (coach.WHEEL_NAMES)
+    crushing_m: np.ndarray                  # steps x 4 airsprings
+    airspring_force_N: np.ndarray           # steps x 4
+    static_wheel_forces_N: np.ndarray
+    airspring_names: tuple
+    air_drawn_kg: float = 0.0
+    wall_s: float = 0.0
+
+    @property
+    def step_cost_us(self) -> float:
+        """Wall time a step, the coach and its circuit together [us]."""
+        return 1e6 * self.wall_s / max(len(self.time_s) - 1, 1)
+
+
+def with_pipe_model(raw_circuit: Mapping, model: str) -> dict:
+    """A circuit's ``circuit:`` mapping with every pipe of it modelled by ``model`` (one of
+    the four pipe models); orifices and valves as they are."""
+    if model not in PIPE_MODELS:
+        raise ValueError(f'{model!r}: expected one of {", ".join(PIPE_MODELS)}')
+    changed = copy.deepcopy(dict(raw_circuit))
+    for values in changed.get('connectors', {}).values():
+        if isinstance(values, dict) and values.get('kind') in PIPE_MODELS:
+            values['kind'] = model
+    return changed
+
+
+class RideError(ArithmeticError):
+    """The run cannot go on: the pneumatic model refused the coach's motion or failed."""
+
+
+class CircuitLink:
+    """The pneumatic circuit as the model node steps it in lockstep, a sample a step: one
+    step from the previous sample's motion to this one's (what
+    :meth:`~..realtime.RealTimeModel.lockstep` does for samples one step apart), then the
+    bellows' forces; without the node's bookkeeping of refusals and gaps, which a run
+    that steps its own samples has no use for (a sample the model cannot take stops the
+    run, :class:`RideError`)."""
+
+    def __init__(self, circuit, names, step_s: float):
+        self.circuit, self.step_s = circuit.circuit, step_s
+        self.pairs = np.array([circuit.airspring_names.index(n) for n in names])
+        self.force_index = circuit.force_indices(names)
+        self.names = tuple(names)
+        self.stepper = FixedStepStepper(self.circuit, self.circuit.initial_state(
+            np.zeros(self.circuit.input_size)))
+        ranges = np.array(self.circuit.crushing_ranges, dtype=float)[self.pairs]
+        self._low, self._high = ranges[:, 0], ranges[:, 1]
+        # Checked at every step against the narrowest stroke: two reductions, not four
+        # comparisons (the airspring at fault is found only when one is).
+        self._lowest, self._highest = float(self._low.max()), float(self._high.min())
+        self._motion = np.zeros(self.circuit.input_size)
+        self._supplies = [i for i, c in enumerate(self.circuit.chambers)
+                          if c.name in circuit.supplies]
+
+    def answer(self, t: float, crushing, rate, first: bool) -> np.ndarray:
+        """The airsprings' forces [N] at ``t`` [s], the model stepped there with this motion."""
+        if not (self._lowest <= crushing.min() and crushing.max() <= self._highest) and not (
+                np.all(crushing >= self._low) and np.all(crushing <= self._high)):
+            k = int(np.argmax((crushing < self._low) | (crushing > self._high)))
+            raise RideError(f'at {t:.3f} s airspring {self.names[k]} is crushed '
+                            f'{crushing[k]:.4g} m, outside its bellow\'s stroke '
+                            f'[{self._low[k]:g}, {self._high[k]:g}] m: the coach left its stops')
+        motion = self._motion.copy()
+        motion[2 * self.pairs], motion[2 * self.pairs + 1] = crushing, rate
+        if not first:
+            try:
+                self.stepper.advance(self.step_s, self._motion, motion)
+            except ArithmeticError as error:
+                raise RideError(f'at {t:.3f} s the pneumatic model failed: {error}') from None
+        self._motion = motion
+        return self.circuit.bellow_forces(self.stepper.x, motion)[self.force_index]
+
+    @property
+    def air_drawn_kg(self) -> float:
+        """The air its supplies gave since the start [kg]."""
+        masses = self.stepper.x[0:2 * len(self.circuit.chambers):2]
+        return -float(masses[self._supplies].sum())
+
+
+def ride(vehicle: VehicleConfiguration, circuit, track: Track, speed_m_s: float,
+         step_s: float = 1e-3, progress: Optional[Callable[[float], None]] = None) -> RideRun:
+    """Run the coach of ``vehicle`` over the whole of ``track`` at ``speed_m_s`` [m/s], its
+    airsprings the circuit ``circuit`` (a :class:`~..circuit_config.VehicleCircuit`), from its
+    rear wheels at the track's start to its front wheels at its end.
+
+    The loop does per step only what the next step needs (the crushings, the model's
+    step and forces, the coach's two products: :meth:`.coach.Coach.fast_step`); the floor's
+    accelerations and the wheel forces are computed from the recorded states after it,
+    all steps at once.
+    """
+    if not speed_m_s > 0.0:
+        raise ValueError(f'speed {speed_m_s!r} m/s: expected > 0')
+    coach = Coach(vehicle.parameters, step_s)
+    names = circuit.airsprings_named(vehicle.airspring_names)
+    reach = float(np.max(np.abs(coach.wheel_offsets_m)))
+    length = track.layout.length_m
+    if track.irregularities is not None:
+        length = min(length, track.irregularities.length_m)
+    if length <= 2 * reach:
+        raise ValueError(f'a track of {length:g} m: the coach needs more than {2 * reach:g} m')
+    steps = int(math.floor((length - 2 * reach) / (speed_m_s * step_s)))
+    times = np.arange(steps + 1) * step_s
+    distance = reach + speed_m_s * times
+    link = CircuitLink(circuit, names, step_s)
+    n = len(times)
+    states, forces = np.empty((n, 2 * len(coach.mass_matrix))), np.empty((n, 4))
+    seats, rail_accelerations = np.empty((n, 16)), np.empty((n, 8))
+    roll = track.unbalanced_lateral_acceleration(distance, speed_m_s)
+    rows, stop = coach.airspring_rows, coach.stop_forces
+    p = vehicle.parameters
+    # The stops' forces only where a bellow is beyond a clearance (most steps, none).
+    touch, stretch = p.emergency_clearance_m, -p.extension_clearance_m
+    dofs = rows.shape[1]
+    state = np.zeros(2 * dofs)
+    started = time.perf_counter()
+    for first in range(0, n, CHUNK_STEPS):
+        last = min(first + CHUNK_STEPS, n)
+        ahead = min(last + 1, n)                   # the chunk's last step needs its end
+        seats[first:ahead], rail_accelerations[first:ahead] = rail_inputs(
+            coach, track, distance[first:ahead], speed_m_s)
+        drive = coach.track_drive(seats[first:ahead], roll[first:ahead])
+        for k in range(first, last):
+            crushing, rate = rows @ state[:dofs], rows @ state[dofs:]
+            total = link.answer(times[k], crushing, rate, k == 0)
+            if crushing.max() > touch or crushing.min() < stretch:
+                total = total + stop(crushing)
+            states[k], forces[k] = state, total
+            if k + 1 < n:
+                state = coach.fast_step(state, drive[k - first], total)
+        if progress:
+            progress(last / n)
+    wall = time.perf_counter() - started
+    accelerations = coach.accelerations(states, seats, forces, roll)
+    return RideRun(speed_m_s, step_s, times, distance, accelerations @ coach.floor_rows().T,
+                   coach.wheel_forces(states, seats, rail_accelerations),
+                   states[:, :dofs] @ rows.T, forces, coach.static_wheel_forces_N,
+                   tuple(names), link.air_drawn_kg, wall)
+
+
+def ride_criteria(run: RideRun, settle_s: float = 2.0) -> dict:
+    """The run's comfort and safety, after its first ``settle_s`` [s] (the coach starts at
+    rest on a track that is not): per floor position Sperling's ``Wz`` (vertical), EN
+    12299's largest 5 s ``C_Cz`` and ISO 2631-1's ``Wk``-weighted rms [m/s^2]; the
+    largest wheel unloading ``dQ/Q0``; the air drawn per 100 km [kg]."""
+    fs = 1.0 / run.step_s
+    begin = min(int(round(settle_s * fs)), len(run.time_s) - 1)
+    values = {}
+    for k, place in enumerate(FLOOR_POSITIONS):
+        a = run.floor_acceleration_m_s2[begin:, k]
+        comfort = continuous_comfort(a, fs)
+        values[f'sperling_wz_vertical_{place}'] = sperling_wz(a, fs)
+        values[f'cc_z_max_{place}'] = float(comfort.max()) if len(comfort) else math.nan
+        values[f'iso_wk_rms_{place}'] = weighted_rms(a, fs, 'Wk')
+    unloading = wheel_unloading(run.wheel_forces_N[begin:], run.static_wheel_forces_N)
+    values['dq_over_q_max'] = float(unloading.max())
+    travelled = run.distance_m[-1] - run.distance_m[0]
+    values['air_drawn_kg'] = run.air_drawn_kg
+    values['air_drawn_kg_per_100km'] = run.air_drawn_kg / travelled * 1e5
+    values['crushing_max_m'] = float(np.abs(run.crushing_m).max())
+    values['step_cost_us'] = run.step_cost_us
+    values['real_time_factor'] = run.time_s[-1] / run.wall_s if run.wall_s else math.inf
+    return values
