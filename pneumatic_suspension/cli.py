@@ -23,7 +23,8 @@ import time
 import yaml
 
 from . import __version__
-from .config import (MODEL_NAMES, SCHEMA, ConfigError, YamlLoader, build_model, read_config,
+from .config import (MODEL_NAMES, SCHEMA, ConfigError, YamlLoader, build_model,
+                     find_config_file, read_config,
                      validate)
 from .excitation import SIGNAL_KINDS, Sine
 from .extras import missing_extra
@@ -840,6 +841,62 @@ def _write_fitted_configuration(path: Path, raw: dict, overrides: dict, fit, mod
     path.write_text(header + yaml.safe_dump(fitted, sort_keys=False), encoding='utf-8')
 
 
+def command_ride(args) -> int:
+    from .circuit_config import circuit_section
+    from .vehicle.configuration import load_vehicle
+    from .vehicle.ride import ride_layout, ride_study
+    from .vehicle.track import SPECTRA
+    vehicle = load_vehicle(args.vehicle)
+    raw = circuit_section(read_config(vehicle.circuit_path))
+    models = list(PIPE_MODELS) if args.models == 'all' else [
+        m.strip() for m in args.models.split(',') if m.strip()]
+    for model in models:
+        if model not in PIPE_MODELS:
+            planned = (' (the monolithic models in the ride are not there yet: they replace a '
+                       'bellow, its pipe and its reservoir, which a circuit with orifices and '
+                       'levelling valves does not split)' if model in MODEL_NAMES else '')
+            raise ConfigError(f'--models {model!r}: expected all or pipe models, '
+                              + ', '.join(PIPE_MODELS) + planned)
+    if args.track not in SPECTRA:
+        raise ConfigError(f'--track {args.track!r}: expected one of ' + ', '.join(SPECTRA))
+    ride_layout(args.length_m)                       # its length checked before the work
+    _make_directory(args.out_dir, '--out-dir')
+    speed = args.speed_kmh / 3.6
+    seconds = args.length_m / speed
+    print(f'ride: {len(models)} model(s) x {args.seeds} seed(s), {args.length_m:g} m of '
+          f'{args.track} track at {args.speed_kmh:g} km/h ({seconds:.0f} s each)',
+          file=sys.stderr)
+    say = None if args.quiet else (lambda line: print(line, file=sys.stderr, flush=True))
+    studies = ride_study(vehicle, raw, models, SPECTRA[args.track], args.length_m, speed,
+                         args.seeds, say=say)
+    rows = [study.summary() for study in studies]
+    csv_path = args.out_dir / 'ride.csv'
+    with open(csv_path, 'w', newline='', encoding='utf-8') as stream:
+        writer = csv.DictWriter(stream, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+    json_path = args.out_dir / 'ride.json'
+    json_path.write_text(json.dumps({
+        'vehicle': str(args.vehicle), 'circuit': str(vehicle.circuit_path),
+        'track': args.track, 'length_m': args.length_m, 'speed_kmh': args.speed_kmh,
+        'seeds': args.seeds,
+        'models': {study.model: {'summary': row, 'per_seed': study.criteria}
+                   for study, row in zip(studies, rows)}}, indent=2), encoding='utf-8')
+    written = [csv_path, json_path]
+    if not args.no_plots:
+        from .plotting import plot_ride
+        written += plot_ride(studies, ride_layout(args.length_m), args.out_dir)
+    print(f'{"model":28s} {"Wz front":>8s} {"centre":>7s} {"rear":>7s} {"Cc_z max":>8s} '
+          f'{"dQ/Q max":>8s} {"x real time":>11s}')
+    for row in rows:
+        print(f'{row["model"]:28s} {row["sperling_wz_vertical_front"]:8.3f} '
+              f'{row["sperling_wz_vertical_centre"]:7.3f} {row["sperling_wz_vertical_rear"]:7.3f} '
+              f'{max(row[f"cc_z_max_{p}"] for p in ("front", "centre", "rear")):8.3f} '
+              f'{row["dq_over_q_max"]:8.3f} {row["real_time_factor"]:11.1f}')
+    print('wrote ' + ', '.join(map(str, written)))
+    return 0
+
+
 def command_replay(args) -> int:
     from .replay import replay
     if args.out.exists():
@@ -1143,6 +1200,40 @@ def build_parser() -> argparse.ArgumentParser:
                                 help='a configuration file, one airspring or a circuit '
                                      '(repeatable; default: the shipped ones)')
     compile_parser.set_defaults(run=command_compile)
+
+    ride_parser = commands.add_parser(
+        'ride', help='a coach on a rough track with its airsprings\' circuit: comfort and '
+                     'safety per pipe model',
+        description='Run the coach of --vehicle (its circuit, config/car.yaml for the shipped '
+                    'one) over --length-m of track (a straight, a curve entered and left by '
+                    'transitions, a twist) with irregularities drawn from a published PSD, '
+                    'in co-simulation with its circuit, once per pipe model and seed; score '
+                    'each run: Sperling Wz and EN 12299 C_Cz at the floor above each bogie '
+                    'and at the centre, the wheel unloading dQ/Q0, the air drawn. Writes '
+                    'ride.csv (a row per model, the mean over the seeds and their spread), '
+                    'ride.json and three figures into --out-dir.')
+    ride_parser.add_argument('--vehicle', type=Path,
+                             default=find_config_file().parent / 'vehicle.yaml',
+                             metavar='PATH', help='the vehicle configuration (default '
+                                                  'config/vehicle.yaml)')
+    ride_parser.add_argument('--speed-kmh', type=_number(1.0, 400.0, 'km/h'), default=160.0,
+                             metavar='V', help='running speed [km/h] (default 160)')
+    ride_parser.add_argument('--track', default='erri_low', metavar='NAME',
+                             help='irregularity spectrum: erri_low, erri_high (ERRI/ORE B176), '
+                                  'fra_1 ... fra_6 (FRA classes; default erri_low)')
+    ride_parser.add_argument('--length-m', type=_number(1000.0, 100_000.0, 'm'),
+                             default=3000.0, metavar='M', help='track length [m] (default 3000)')
+    ride_parser.add_argument('--models', default='fanno_differential', metavar='NAMES|all',
+                             help='the pipe models of the circuit\'s pipes, comma-separated, or '
+                                  'all four (default fanno_differential)')
+    ride_parser.add_argument('--seeds', type=_number(1, 100, integer=True), default=1,
+                             metavar='N', help='irregularity realisations, seeds 0 to N-1 '
+                                               '(default 1); several give the spread')
+    ride_parser.add_argument('--out-dir', type=Path, default=Path('out/ride'), metavar='DIR',
+                             help='directory for ride.csv, ride.json and the figures '
+                                  '(default out/ride)')
+    _add_output_options(ride_parser, 'the figures')
+    ride_parser.set_defaults(run=command_ride)
 
     keys = commands.add_parser('keys', help='list every configuration key with its unit and range')
     keys.set_defaults(run=command_keys)

@@ -368,3 +368,96 @@ def plot_sweep(results, varied: Sequence[str], directory: Path) -> list:
     fig.savefig(paths[1], dpi=110)
     plt.close(fig)
     return paths
+
+
+def plot_ride(studies, layout, directory: Path) -> list:
+    """A ride study's figures (:func:`~.vehicle.ride.ride_study`), one style per model across
+    them: ``ride_psd.png`` (the floor's vertical acceleration PSD above bogie 1 and at the
+    centre, Welch), ``ride_track.png`` (over the distance: the airsprings' roll share of
+    bogie 1, the largest wheel unloading, and the designed curve and twist) and
+    ``ride_comfort.png`` (the comfort indices per model, the seeds' spread as bars)."""
+    from scipy.signal import welch
+    plt = _pyplot()
+    styles = line_styles([s.model for s in studies])
+    paths = []
+
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.6), sharey=True)
+    for ax, (k, place) in zip(axes, ((0, 'above bogie 1'), (1, 'at the centre'))):
+        for study in studies:
+            run = study.runs[0]
+            f, psd = welch(run.floor_acceleration_m_s2[:, k], fs=1 / run.step_s,
+                           nperseg=min(len(run.time_s), 8192))
+            keep = (f >= 0.3) & (f <= 60.0)
+            ax.loglog(f[keep], psd[keep], label=study.model, **styles[study.model])
+        ax.set_title(f'car body floor, vertical, {place}', fontsize='medium')
+        ax.set_xlabel('frequency [Hz]')
+        ax.grid(True, which='both', alpha=0.3)
+    axes[0].set_ylabel('acceleration PSD [(m/s^2)^2/Hz]')
+    axes[0].legend(fontsize='small')
+    run = studies[0].runs[0]
+    fig.suptitle(f'Ride at {run.speed_m_s * 3.6:.0f} km/h: the floor\'s vertical '
+                 'acceleration per pipe model (seed 0)')
+    fig.tight_layout()
+    paths.append(directory / 'ride_psd.png')
+    fig.savefig(paths[-1], dpi=110)
+    plt.close(fig)
+
+    fig, axes = plt.subplots(3, 1, figsize=(11, 8), sharex=True)
+    for study in studies:
+        run = study.runs[0]
+        # Over each second of the run: the roll share's mean (the curve's quasi-static
+        # part, what the levelling valves see) and the unloading's largest.
+        width = max(int(round(1.0 / run.step_s)), 1)
+        count = len(run.time_s) // width
+        x = run.distance_m[:count * width].reshape(count, width).mean(axis=1)
+        roll = 0.5 * (run.crushing_m[:, 0] - run.crushing_m[:, 1]) * 1e3
+        unloading = np.max((run.static_wheel_forces_N - run.wheel_forces_N)
+                           / run.static_wheel_forces_N, axis=1)
+        axes[0].plot(x, roll[:count * width].reshape(count, width).mean(axis=1),
+                     label=study.model, **styles[study.model])
+        axes[1].plot(x, unloading[:count * width].reshape(count, width).max(axis=1),
+                     label=study.model, **styles[study.model])
+    track_x = np.linspace(0.0, layout.length_m, 4000)
+    axes[2].plot(track_x, layout.cant(track_x) * 1e3, color='black', label='cant [mm]')
+    axes[2].plot(track_x, layout.curvature(track_x) * 1e6, color='grey', linestyle='--',
+                 label='curvature [1/(1000 km)]')
+    axes[0].set_ylabel('bogie 1 airsprings,\n(1L - 1R) / 2 [mm],\neach second\'s mean')
+    axes[1].set_ylabel('wheel unloading dQ/Q0 [-],\neach second\'s largest')
+    axes[2].set_ylabel('designed track')
+    axes[2].set_xlabel('distance of the body centre [m]')
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+    axes[0].legend(fontsize='small', ncol=2)
+    axes[2].legend(fontsize='small')
+    fig.suptitle('Curve entry and exit, and the twist at 80 % of the way (seed 0)')
+    fig.tight_layout()
+    paths.append(directory / 'ride_track.png')
+    fig.savefig(paths[-1], dpi=110)
+    plt.close(fig)
+
+    names = [f'{kind}_{place}' for kind in ('sperling_wz_vertical', 'cc_z_max')
+             for place in ('front', 'centre', 'rear')]
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.6))
+    width = 0.8 / len(studies)
+    for ax, kind, label in ((axes[0], 'sperling_wz_vertical', 'Sperling Wz, vertical [-]'),
+                            (axes[1], 'cc_z_max', 'largest C_Cz (5 s, Wb) [m/s^2]')):
+        for j, study in enumerate(studies):
+            row = study.summary()
+            keys = [n for n in names if n.startswith(kind)]
+            spread = ([row[f'{k}_seed_std'] for k in keys] if f'{keys[0]}_seed_std' in row
+                      else None)
+            ax.bar(np.arange(3) + (j - (len(studies) - 1) / 2) * width, [row[k] for k in keys],
+                   width, yerr=spread, color=styles[study.model]['color'], label=study.model,
+                   capsize=3)
+        ax.set_xticks(range(3), ['front', 'centre', 'rear'])
+        ax.set_ylabel(label)
+        ax.grid(True, axis='y', alpha=0.3)
+    axes[0].legend(fontsize='small')
+    seeds = studies[0].summary()['seeds']
+    fig.suptitle(f'Comfort per pipe model: mean over {seeds} seed(s)'
+                 + (', bars: their standard deviation' if seeds > 1 else ''))
+    fig.tight_layout()
+    paths.append(directory / 'ride_comfort.png')
+    fig.savefig(paths[-1], dpi=110)
+    plt.close(fig)
+    return paths

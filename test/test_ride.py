@@ -94,3 +94,42 @@ def test_a_coach_that_leaves_its_stroke_stops_the_run_in_a_sentence(car):
                               np.zeros_like(x))
     with pytest.raises(RideError, match='outside its bellow\'s stroke'):
         ride(VEHICLE, car, Track(Layout([Segment('straight', 80.0)]), bump), SPEED)
+
+
+def test_the_ride_command_writes_a_row_per_model_and_its_figures(tmp_path, capsys):
+    import csv
+    import json
+    from pneumatic_suspension.cli import main
+    status = main(['ride', '--models', 'incompressible_algebraic,fanno_differential',
+                   '--length-m', '1000', '--seeds', '2', '--quiet', '--out-dir', str(tmp_path)])
+    assert status == 0, capsys.readouterr().err
+    with open(tmp_path / 'ride.csv', newline='') as stream:
+        rows = list(csv.DictReader(stream))
+    assert [r['model'] for r in rows] == ['incompressible_algebraic', 'fanno_differential']
+    for name in ('sperling_wz_vertical_front', 'sperling_wz_vertical_centre',
+                 'sperling_wz_vertical_rear', 'cc_z_max_front', 'dq_over_q_max',
+                 'air_drawn_kg', 'step_cost_us', 'sperling_wz_vertical_front_seed_std'):
+        assert np.isfinite(float(rows[0][name])), name
+    # Two seeds differ: their spread is not zero.
+    assert float(rows[0]['sperling_wz_vertical_front_seed_std']) > 0.0
+    nested = json.loads((tmp_path / 'ride.json').read_text())
+    assert len(nested['models']['fanno_differential']['per_seed']) == 2
+    for figure in ('ride_psd.png', 'ride_track.png', 'ride_comfort.png'):
+        assert (tmp_path / figure).stat().st_size > 10_000
+
+
+@pytest.mark.parametrize('arguments, message', [
+    (['--models', 'equivalent_mechanical'], 'the monolithic models in the ride are not there'),
+    (['--models', 'fanno'], "--models 'fanno': expected all or pipe models"),
+    (['--track', 'bumpy'], "--track 'bumpy': expected one of erri_low"),
+    (['--length-m', '500'], '--length-m'),
+    (['--vehicle', '/nonexistent.yaml'], 'nonexistent.yaml'),
+])
+def test_ride_mistakes_are_one_line(tmp_path, capsys, arguments, message):
+    from pneumatic_suspension.cli import main
+    try:
+        status = main(['ride', '--quiet', '--out-dir', str(tmp_path), *arguments])
+    except SystemExit as stop:          # argparse's own refusal of an option's value
+        status = stop.code
+    err = capsys.readouterr().err
+    assert status == 2 and message in err and len(err.strip().splitlines()) == 1, err

@@ -352,16 +352,15 @@ class Coach:
 
 def rail_inputs(coach: Coach, track: Track, distance_m, speed_m_s: float) -> tuple:
     """``(seats, accelerations)``: per time of the run, the axle boxes' seats and rates (16)
-    and each wheel's rails' vertical acceleration [m/s^2] (8), the coach's centre at
+    and each wheel's rails' vertical acceleration [m/s^2] (8: ``v^2`` times their
+    curvature along the track, :meth:`.track.Track.rail_curvatures`), the coach's centre at
     ``distance_m`` [m] (an array of its positions) at ``speed_m_s``."""
     distance_m = np.asarray(distance_m, dtype=float)
     wheels = distance_m[:, None] + coach.wheel_offsets_m[0::2][None, :]     # per wheelset
     left, right, left_slope, right_slope = track.rails(wheels)
     seats = coach.axle_box_inputs(left, right)
     rates = coach.axle_box_inputs(left_slope, right_slope) * speed_m_s
-    h = 1e-3
-    curvature = [(a + b - 2 * c) / h ** 2 for a, b, c in zip(
-        track.rails(wheels + h)[:2], track.rails(wheels - h)[:2], (left, right))]
+    curvature = track.rail_curvatures(wheels)
     accelerations = np.empty(wheels.shape[:-1] + (8,))
     accelerations[..., 0::2] = curvature[0] * speed_m_s ** 2
     accelerations[..., 1::2] = curvature[1] * speed_m_s ** 2

@@ -23,7 +23,7 @@ from ..physics.pipe_models import PIPE_MODELS
 from ..physics.steppers import FixedStepStepper
 from .coach import Coach, rail_inputs
 from .configuration import VehicleConfiguration
-from .track import Track
+from .track import Layout, Segment, Track, generate_irregularities
 
 #: The body floor's places, in the order of :meth:`.coach.Coach.floor_rows`.
 FLOOR_POSITIONS = ('front', 'centre', 'rear')
@@ -202,3 +202,76 @@ def ride_criteria(run: RideRun, settle_s: float = 2.0) -> dict:
     values['step_cost_us'] = run.step_cost_us
     values['real_time_factor'] = run.time_s[-1] / run.wall_s if run.wall_s else math.inf
     return values
+
+
+def ride_layout(length_m: float, radius_m: float = 2000.0, cant_m: float = 0.1,
+                twist_per_mille: float = 3.0) -> Layout:
+    """The ride's designed track over ``length_m`` [m]: a straight, a transition of 150 m
+    into a right-hand curve (``radius_m``, ``cant_m``), the curve, a transition out, and a
+    straight with a twist in it (the cant up and down again at ``twist_per_mille`` over 6 m
+    each way, 80 % of the way along): curve entry and exit load the airsprings of the two
+    sides differently, the twist unloads wheels. *Assumption*: a layout for the
+    comparison, not a line's; 2000 m and 100 mm are usual for 160 km/h (0.33 m/s^2
+    unbalanced)."""
+    transition = 150.0
+    if length_m < 1000.0:
+        raise ValueError(f'a ride of {length_m:g} m: at least 1000 m (two transitions of '
+                         f'{transition:g} m, a curve, straights and a twist)')
+    twist_cant = twist_per_mille * 1e-3 * 6.0
+    entry, exit_ = 0.25 * length_m, 0.60 * length_m
+    twist = 0.80 * length_m
+    return Layout([
+        Segment('straight', entry),
+        Segment('transition', transition, radius_m, cant_m),
+        Segment('curve', exit_ - entry - transition, radius_m, cant_m),
+        Segment('transition', transition),
+        Segment('straight', twist - exit_ - transition),
+        Segment('twist', 6.0, cant_m=twist_cant), Segment('twist', 6.0, cant_m=0.0),
+        Segment('straight', length_m - twist - 12.0)])
+
+
+@dataclass
+class ModelRides:
+    """A model's runs over the seeds, and their criteria."""
+
+    model: str
+    runs: list                 # RideRun per seed (the first kept whole, others scored only)
+    criteria: list             # ride_criteria per seed
+
+    def summary(self) -> dict:
+        """Each criterion's mean over the seeds, and its spread (sample standard deviation,
+        ``_seed_std``) where there are several."""
+        names = self.criteria[0].keys()
+        row = {'model': self.model, 'seeds': len(self.criteria)}
+        for name in names:
+            values = np.array([c[name] for c in self.criteria], dtype=float)
+            row[name] = float(np.mean(values))
+            if len(values) > 1:
+                row[f'{name}_seed_std'] = float(np.std(values, ddof=1))
+        return row
+
+
+def ride_study(vehicle: VehicleConfiguration, raw_circuit: Mapping, models, spectrum,
+               length_m: float, speed_m_s: float, seeds: int = 1, step_s: float = 1e-3,
+               say: Optional[Callable[[str], None]] = None) -> list:
+    """The same coach, layout and seeded tracks with each of ``models`` (pipe models: every
+    pipe of the circuit with it): a :class:`ModelRides` per model. The first seed's run of
+    each model is kept whole (its figures); the others only scored."""
+    from ..circuit_config import build_circuit
+    layout = ride_layout(length_m)
+    tracks = [Track(layout, generate_irregularities(spectrum, length_m, seed=seed))
+              for seed in range(seeds)]
+    studies = []
+    for model in models:
+        circuit = build_circuit(with_pipe_model(raw_circuit, model))
+        study = ModelRides(model, [], [])
+        for seed, track in enumerate(tracks):
+            run = ride(vehicle, circuit, track, speed_m_s, step_s)
+            study.criteria.append(ride_criteria(run))
+            if seed == 0:
+                study.runs.append(run)
+            if say:
+                say(f'ride: {model}, seed {seed}: {run.time_s[-1]:.1f} s of track in '
+                    f'{run.wall_s:.1f} s ({run.time_s[-1] / run.wall_s:.1f}x real time)')
+        studies.append(study)
+    return studies

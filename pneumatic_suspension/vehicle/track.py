@@ -153,6 +153,13 @@ class RailIrregularities:
                        self.half_spacing_m * self._cross_level(x, 1))
         return z + lift, z - lift, dz + dlift, dz - dlift
 
+    def curvatures(self, x) -> tuple:
+        """``(left, right)`` second derivatives [1/m] of the rails' heights along the track at
+        ``x`` [m] (the cubic's: piecewise linear between the grid points)."""
+        x = np.clip(x, 0.0, self.length_m)
+        z, lift = self._profile(x, 2), self.half_spacing_m * self._cross_level(x, 2)
+        return z + lift, z - lift
+
 
 def spectral_components(spectrum, length_m: float, spacing_m: float,
                         wavelengths_m: Sequence[float]) -> tuple:
@@ -318,6 +325,16 @@ class Track:
             left, right = left + zl, right + zr
             left_slope, right_slope = left_slope + dzl, right_slope + dzr
         return left, right, left_slope, right_slope
+
+    def rail_curvatures(self, x) -> tuple:
+        """``(left, right)`` second derivatives [1/m] of the rails' heights at ``x`` [m]: the
+        irregularities'. The designed geometry's ramps are straight lines meeting at kinks
+        whose second derivative is an impulse; real track rounds them over metres
+        (*assumption*: left out, as a vertical transition curve would smooth them)."""
+        x = np.asarray(x, dtype=float)
+        if self.irregularities is None:
+            return np.zeros_like(x), np.zeros_like(x)
+        return self.irregularities.curvatures(x)
 
     def unbalanced_lateral_acceleration(self, x, speed_m_s: float):
         """``v^2 / R - g cant / s`` [m/s^2] at ``x``: what the curve leaves of the lateral
