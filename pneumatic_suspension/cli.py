@@ -844,7 +844,7 @@ def _write_fitted_configuration(path: Path, raw: dict, overrides: dict, fit, mod
 def command_ride(args) -> int:
     from .circuit_config import circuit_section
     from .vehicle.configuration import load_vehicle
-    from .vehicle.ride import ride_layout, ride_study
+    from .vehicle.ride import paired_differences, ride_layout, ride_study
     from .vehicle.track import SPECTRA
     vehicle = load_vehicle(args.vehicle)
     raw = circuit_section(read_config(vehicle.circuit_path))
@@ -875,8 +875,11 @@ def command_ride(args) -> int:
         writer = csv.DictWriter(stream, fieldnames=list(rows[0]))
         writer.writeheader()
         writer.writerows(rows)
+    reference = 'fanno_differential' if 'fanno_differential' in models else models[0]
+    differences = paired_differences(studies, reference)
     json_path = args.out_dir / 'ride.json'
     json_path.write_text(json.dumps({
+        'paired_differences': {'reference': reference, 'models': differences},
         'vehicle': str(args.vehicle), 'circuit': str(vehicle.circuit_path),
         'track': args.track, 'length_m': args.length_m, 'speed_kmh': args.speed_kmh,
         'seeds': args.seeds,
@@ -893,6 +896,15 @@ def command_ride(args) -> int:
               f'{row["sperling_wz_vertical_centre"]:7.3f} {row["sperling_wz_vertical_rear"]:7.3f} '
               f'{max(row[f"cc_z_max_{p}"] for p in ("front", "centre", "rear")):8.3f} '
               f'{row["dq_over_q_max"]:8.3f} {row["real_time_factor"]:11.1f}')
+    if differences:
+        print(f'differences from {reference} on the same seeds (mean, and its spread over the '
+              'seeds where there are several):')
+        for model, values in differences.items():
+            print(f'  {model:26s} ' + ', '.join(
+                f'{name} {mean:+.4f}' + (f' ({spread:.4f})' if spread is not None else '')
+                for name, (mean, spread) in values.items()
+                if name in ('sperling_wz_vertical_front', 'sperling_wz_vertical_centre',
+                            'cc_z_max_centre', 'dq_over_q_max')))
     print('wrote ' + ', '.join(map(str, written)))
     return 0
 
@@ -974,6 +986,9 @@ def command_keys(args) -> int:
             print(f'\n{section}.<name>: kind {kind}')
             _print_keys(keys, '  ')
     print('\nairsprings.<JointState name>: <its bellow>, in the order of the input pairs')
+    from .vehicle.configuration import VEHICLE_KEYS
+    print('\nA vehicle configuration (config/vehicle.yaml): vehicle:')
+    _print_keys(VEHICLE_KEYS, '  ')
     return 0
 
 

@@ -85,11 +85,12 @@ def shipped_models():
 
 def _every_output(realtime: RealTimeModel) -> None:
     """The outputs by name (offline runs), and a circuit's as arrays, checked as its node
-    checks them (its message at every step)."""
+    checks them (its message at every step), and its bellows' forces alone (a ride's)."""
     realtime.checked_outputs()
     model = realtime.model
     if hasattr(model, 'state_arrays'):
         model.arrays_problem(model.state_arrays(realtime.t, realtime.stepper.x, realtime.inputs))
+        model.bellow_forces(realtime.stepper.x, realtime.inputs)
 
 
 def compile_models(models, step_s: float = 1e-3, say: Callable[[str], None] = print) -> float:

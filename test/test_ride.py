@@ -114,6 +114,15 @@ def test_the_ride_command_writes_a_row_per_model_and_its_figures(tmp_path, capsy
     assert float(rows[0]['sperling_wz_vertical_front_seed_std']) > 0.0
     nested = json.loads((tmp_path / 'ride.json').read_text())
     assert len(nested['models']['fanno_differential']['per_seed']) == 2
+    # The paired differences from fanno_differential, seed by seed.
+    paired = nested['paired_differences']
+    assert paired['reference'] == 'fanno_differential'
+    per_seed = [a['sperling_wz_vertical_front'] - b['sperling_wz_vertical_front'] for a, b in
+                zip(nested['models']['incompressible_algebraic']['per_seed'],
+                    nested['models']['fanno_differential']['per_seed'])]
+    mean, spread = paired['models']['incompressible_algebraic']['sperling_wz_vertical_front']
+    assert mean == pytest.approx(np.mean(per_seed)) and spread == pytest.approx(
+        np.std(per_seed, ddof=1))
     for figure in ('ride_psd.png', 'ride_track.png', 'ride_comfort.png'):
         assert (tmp_path / figure).stat().st_size > 10_000
 

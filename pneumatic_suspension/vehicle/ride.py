@@ -258,12 +258,17 @@ def ride_study(vehicle: VehicleConfiguration, raw_circuit: Mapping, models, spec
     pipe of the circuit with it): a :class:`ModelRides` per model. The first seed's run of
     each model is kept whole (its figures); the others only scored."""
     from ..circuit_config import build_circuit
+    from ..compilation import announced
     layout = ride_layout(length_m)
     tracks = [Track(layout, generate_irregularities(spectrum, length_m, seed=seed))
               for seed in range(seeds)]
     studies = []
     for model in models:
         circuit = build_circuit(with_pipe_model(raw_circuit, model))
+        with announced(say or (lambda line: None), f'compiling {model}\'s circuit'):
+            names = circuit.airsprings_named(vehicle.airspring_names)
+            CircuitLink(circuit, names, step_s).answer(0.0, np.zeros(4),
+                                                       np.zeros(4), True)
         study = ModelRides(model, [], [])
         for seed, track in enumerate(tracks):
             run = ride(vehicle, circuit, track, speed_m_s, step_s)
@@ -275,3 +280,23 @@ def ride_study(vehicle: VehicleConfiguration, raw_circuit: Mapping, models, spec
                     f'{run.wall_s:.1f} s ({run.time_s[-1] / run.wall_s:.1f}x real time)')
         studies.append(study)
     return studies
+
+
+def paired_differences(studies, reference: str) -> dict:
+    """Per model but ``reference``, each criterion's difference from the reference's on the
+    same seeds: ``{model: {criterion: (mean, sample standard deviation or None)}}``. The
+    seeds' tracks are the same for every model, so a difference well above its own spread
+    is the model's, not the track's, however large the spread over the seeds."""
+    base = next(s for s in studies if s.model == reference)
+    differences = {}
+    for study in studies:
+        if study is base:
+            continue
+        rows = {}
+        for name in base.criteria[0]:
+            values = np.array([c[name] - b[name] for c, b in zip(study.criteria,
+                                                                  base.criteria)], dtype=float)
+            rows[name] = (float(np.mean(values)),
+                          float(np.std(values, ddof=1)) if len(values) > 1 else None)
+        differences[study.model] = rows
+    return differences
