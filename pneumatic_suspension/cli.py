@@ -844,19 +844,16 @@ def _write_fitted_configuration(path: Path, raw: dict, overrides: dict, fit, mod
 def command_ride(args) -> int:
     from .circuit_config import circuit_section
     from .vehicle.configuration import load_vehicle
-    from .vehicle.ride import paired_differences, ride_layout, ride_study
+    from .vehicle.ride import RIDE_MODELS, paired_differences, ride_layout, ride_study
     from .vehicle.track import SPECTRA
     vehicle = load_vehicle(args.vehicle)
     raw = circuit_section(read_config(vehicle.circuit_path))
-    models = list(PIPE_MODELS) if args.models == 'all' else [
-        m.strip() for m in args.models.split(',') if m.strip()]
-    for model in models:
-        if model not in PIPE_MODELS:
-            planned = (' (the monolithic models in the ride are not there yet: they replace a '
-                       'bellow, its pipe and its reservoir, which a circuit with orifices and '
-                       'levelling valves does not split)' if model in MODEL_NAMES else '')
-            raise ConfigError(f'--models {model!r}: expected all or pipe models, '
-                              + ', '.join(PIPE_MODELS) + planned)
+    models = list(RIDE_MODELS) if args.models == 'all' else list(dict.fromkeys(
+        m.strip() for m in args.models.split(',') if m.strip()))
+    for model in models or ['']:
+        if model not in RIDE_MODELS:
+            raise ConfigError(f'--models {model!r}: expected all or some of '
+                              + ', '.join(RIDE_MODELS))
     if args.track not in SPECTRA:
         raise ConfigError(f'--track {args.track!r}: expected one of ' + ', '.join(SPECTRA))
     ride_layout(args.length_m)                       # its length checked before the work
@@ -1239,8 +1236,11 @@ def build_parser() -> argparse.ArgumentParser:
     ride_parser.add_argument('--length-m', type=_number(1000.0, 100_000.0, 'm'),
                              default=3000.0, metavar='M', help='track length [m] (default 3000)')
     ride_parser.add_argument('--models', default='fanno_differential', metavar='NAMES|all',
-                             help='the pipe models of the circuit\'s pipes, comma-separated, or '
-                                  'all four (default fanno_differential)')
+                             help='comma-separated: a pipe model for every pipe of the circuit ('
+                                  + ', '.join(PIPE_MODELS) + '), or equivalent_mechanical or '
+                                  'oscillating_air_mass for each airspring the circuit joins to '
+                                  'its reservoir by a pipe (the others keep the circuit); all: '
+                                  'the six (default fanno_differential)')
     ride_parser.add_argument('--seeds', type=_number(1, 100, integer=True), default=1,
                              metavar='N', help='irregularity realisations, seeds 0 to N-1 '
                                                '(default 1); several give the spread')

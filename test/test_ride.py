@@ -128,8 +128,8 @@ def test_the_ride_command_writes_a_row_per_model_and_its_figures(tmp_path, capsy
 
 
 @pytest.mark.parametrize('arguments, message', [
-    (['--models', 'equivalent_mechanical'], 'the monolithic models in the ride are not there'),
-    (['--models', 'fanno'], "--models 'fanno': expected all or pipe models"),
+    (['--models', 'fanno'], "--models 'fanno': expected all or some of"),
+    (['--models', ','], "--models '': expected all or some of"),
     (['--track', 'bumpy'], "--track 'bumpy': expected one of erri_low"),
     (['--length-m', '500'], '--length-m'),
     (['--vehicle', '/nonexistent.yaml'], 'nonexistent.yaml'),
@@ -142,3 +142,92 @@ def test_ride_mistakes_are_one_line(tmp_path, capsys, arguments, message):
         status = stop.code
     err = capsys.readouterr().err
     assert status == 2 and message in err and len(err.strip().splitlines()) == 1, err
+
+
+def _all_piped(raw):
+    """config/car.yaml with bogie 2's orifices replaced by bogie 1's pipes."""
+    import copy
+    changed = copy.deepcopy(raw)
+    for side in ('L', 'R'):
+        del changed['connectors'][f'orifice_2{side}']
+        changed['connectors'][f'pipe_2{side}'] = dict(
+            raw['connectors'][f'pipe_1{side}'], **{'from': f'reservoir_2{side}',
+                                                   'to': f'bellow_2{side}'})
+    return changed
+
+
+def test_with_linear_airsprings_the_floor_psd_is_the_transfer_function_times_the_track():
+    """Every airspring the equivalent mechanical model with a linear damper: coach and
+    airsprings are one linear system, whose response to the vertical profile (each wheelset
+    seeing it at its own place) is |H(f)|^2 times the profile's PSD. The run's Welch
+    estimate against it, 1-15 Hz, in bands (within the estimate's scatter)."""
+    from scipy.signal import welch
+    from pneumatic_suspension.vehicle.ride import MonolithicLink
+    from pneumatic_suspension.vehicle.track import RailIrregularities
+    raw = _all_piped(circuit_section(read_config(VEHICLE.circuit_path)))
+    circuit = build_circuit(raw)
+    link = MonolithicLink(circuit, VEHICLE.airspring_names, 1e-3, 'equivalent_mechanical',
+                          {'equivalent_mechanical.damping_exponent': 1.0})
+    length = 5000.0
+    rough = generate_irregularities(ERRI_LOW, length, seed=4)
+    profile_only = RailIrregularities(rough.spacing_m, rough.profile_m, rough.profile_slope,
+                                      0 * rough.cross_level_rad, 0 * rough.cross_level_slope)
+    run = ride(VEHICLE, link, Track(Layout([Segment('straight', length)]), profile_only),
+               SPEED)
+    coach = Coach(VEHICLE.parameters)
+    berg = [link.models[name].berg for name in VEHICLE.airspring_names]
+    n, m = len(coach.mass_matrix), len(berg)
+    mass, damping, stiffness = (np.zeros((n + m, n + m)) for _ in range(3))
+    mass[:n, :n], damping[:n, :n], stiffness[:n, :n] = (coach.mass_matrix, coach.damping_matrix,
+                                                        coach.stiffness_matrix)
+    for k, (row, b) in enumerate(zip(coach.airspring_rows, berg)):
+        stiffness[:n, :n] += (b.parallel_stiffness_N_m + b.series_stiffness_N_m) * np.outer(row,
+                                                                                          row)
+        stiffness[:n, n + k] -= b.series_stiffness_N_m * row
+        stiffness[n + k, :n] -= b.series_stiffness_N_m * row
+        stiffness[n + k, n + k] += b.series_stiffness_N_m
+        mass[n + k, n + k], damping[n + k, n + k] = b.mass_kg, b.damping_coefficient
+    p = VEHICLE.parameters
+    rails = np.zeros((n + m, 8, 2))
+    rails[:n, :, 0] = p.primary_stiffness_N_m * coach.axle_box_rows.T
+    rails[:n, :, 1] = p.primary_damping_N_s_m * coach.axle_box_rows.T
+    fs = 1000.0
+    begin = int(5 * fs)
+    for place, row in enumerate(coach.floor_rows()):
+        f, measured = welch(run.floor_acceleration_m_s2[begin:, place], fs=fs, nperseg=8192)
+        keep = (f >= 1.0) & (f <= 15.0)
+        f, measured = f[keep], measured[keep]
+        expected = []
+        for frequency in f:
+            w = 2 * np.pi * frequency
+            delays = np.exp(1j * w * coach.wheel_offsets_m / SPEED)     # per wheel
+            force = rails[:, :, 0] @ delays + 1j * w * rails[:, :, 1] @ delays
+            x = np.linalg.solve(-w ** 2 * mass + 1j * w * damping + stiffness, force)
+            gain = abs(-w ** 2 * row @ x[:n])
+            track_psd = 2 * np.pi * ERRI_LOW.vertical(2 * np.pi * frequency / SPEED) / SPEED
+            expected.append(gain ** 2 * track_psd)
+        expected = np.array(expected)
+        for low, high in zip([1, 2, 4, 7, 10], [2, 4, 7, 10, 15]):
+            band = (f >= low) & (f < high)
+            assert np.mean(measured[band]) / np.mean(expected[band]) == pytest.approx(
+                1.0, abs=0.2), (place, low)
+
+
+def test_a_bellow_bursting_mid_ride_sets_the_coach_on_its_emergency_spring():
+    """Bellow 1L opens to the atmosphere through 30 mm at 3 s (as examples/car_levelling.py's
+    burst): no NaN, its force falls to the emergency spring's share, the run goes on."""
+    raw = circuit_section(read_config(VEHICLE.circuit_path))
+    raw['connectors']['burst_1L'] = {
+        'kind': 'leak', 'from': 'bellow_1L', 'to': 'atmosphere', 'diameter_m': 0.03,
+        'discharge_coefficient': 0.8, 'critical_ratio': 0.3, 'rise_time_s': 0.05,
+        'open_time_s': 3.0}
+    run = ride(VEHICLE, build_circuit(raw), _rough(600.0), SPEED)
+    for series in (run.floor_acceleration_m_s2, run.wheel_forces_N, run.crushing_m,
+                   run.airspring_force_N):
+        assert np.all(np.isfinite(series))
+    after = run.time_s > 10.0
+    clearance = VEHICLE.parameters.emergency_clearance_m
+    assert np.mean(run.crushing_m[after, 0]) > clearance          # 1L sits on its spring
+    assert np.all(run.crushing_m[run.time_s < 2.5, 0] < clearance)
+    assert np.mean(run.airspring_force_N[after, 0]) > 0.5 * np.mean(
+        run.airspring_force_N[after, 1])                            # carried, by the spring

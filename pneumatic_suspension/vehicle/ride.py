@@ -119,10 +119,77 @@ class CircuitLink:
         return -float(masses[self._supplies].sum())
 
 
+class MonolithicLink:
+    """Airsprings modelled each on its own by a monolithic model (the paper's equivalent
+    mechanical or oscillating air mass), those the circuit joins to their reservoir by one
+    pipe, built on that bellow, reservoir and pipe
+    (:func:`~..circuit_config.airspring_configuration`); the others keep the circuit
+    (:class:`CircuitLink`, all of it: its valves, its supply). Each is stepped as the
+    circuit is, a sample a step. ``overrides``: Table 1 keys for the monolithic models
+    (``{'equivalent_mechanical.damping_exponent': 1.0}``: a linear damper)."""
+
+    def __init__(self, circuit, names, step_s: float, model: str,
+                 overrides: Optional[Mapping] = None):
+        from ..circuit_config import airspring_configuration, damping_path
+        from ..config import build_model, validate
+        from ..physics.pipe_models import PipeConnector
+        self.step_s, self.names = step_s, tuple(names)
+        piped = [n for n in names if (path := damping_path(circuit, n)) is not None
+                 and isinstance(path[0], PipeConnector)]
+        if not piped:
+            raise ValueError(f'{model}: none of the airsprings is joined to its reservoir by '
+                             'one pipe, which the monolithic models take the place of')
+        self.models = {n: build_model(validate(airspring_configuration(circuit, n),
+                                               {'model': model, **(overrides or {})}))
+                       for n in piped}
+        self.steppers = {n: FixedStepStepper(m, m.initial_state((0.0, 0.0)))
+                         for n, m in self.models.items()}
+        self._motion = {n: np.zeros(2) for n in piped}
+        self._index = [names.index(n) for n in piped]
+        self.circuit_link = CircuitLink(circuit, names, step_s)
+
+    def answer(self, t: float, crushing, rate, first: bool) -> np.ndarray:
+        forces = self.circuit_link.answer(t, crushing, rate, first)
+        for k, name in zip(self._index, self.models):
+            motion = np.array([crushing[k], rate[k]])
+            stepper = self.steppers[name]
+            if not first:
+                try:
+                    stepper.advance(self.step_s, self._motion[name], motion)
+                except ArithmeticError as error:
+                    raise RideError(f'at {t:.3f} s the {name} model failed: {error}') from None
+            self._motion[name] = motion
+            forces[k] = self.models[name].outputs(t, stepper.x, motion)['bellow_force_N']
+        return forces
+
+    @property
+    def air_drawn_kg(self) -> float:
+        return self.circuit_link.air_drawn_kg
+
+
+#: The models a ride compares: the four pipe models in the circuit, then the monolithic two.
+RIDE_MODELS = tuple(PIPE_MODELS) + ('equivalent_mechanical', 'oscillating_air_mass')
+
+
+def link_of(model: str, raw_circuit: Mapping, names, step_s: float,
+            overrides: Optional[Mapping] = None):
+    """What answers the coach's airsprings for ``model`` (one of :data:`RIDE_MODELS`): the
+    circuit with every pipe so modelled, or the monolithic models beside it."""
+    from ..circuit_config import build_circuit
+    if model in PIPE_MODELS:
+        circuit = build_circuit(with_pipe_model(raw_circuit, model))
+        return CircuitLink(circuit, circuit.airsprings_named(names), step_s)
+    if model not in RIDE_MODELS:
+        raise ValueError(f'{model!r}: expected one of {", ".join(RIDE_MODELS)}')
+    circuit = build_circuit(raw_circuit)
+    return MonolithicLink(circuit, circuit.airsprings_named(names), step_s, model, overrides)
+
+
 def ride(vehicle: VehicleConfiguration, circuit, track: Track, speed_m_s: float,
          step_s: float = 1e-3, progress: Optional[Callable[[float], None]] = None) -> RideRun:
     """Run the coach of ``vehicle`` over the whole of ``track`` at ``speed_m_s`` [m/s], its
-    airsprings the circuit ``circuit`` (a :class:`~..circuit_config.VehicleCircuit`), from its
+    airsprings the circuit ``circuit`` (a :class:`~..circuit_config.VehicleCircuit`, or what
+    :func:`link_of` makes: a :class:`CircuitLink` or :class:`MonolithicLink`), from its
     rear wheels at the track's start to its front wheels at its end.
 
     The loop does per step only what the next step needs (the crushings, the model's
@@ -133,7 +200,11 @@ def ride(vehicle: VehicleConfiguration, circuit, track: Track, speed_m_s: float,
     if not speed_m_s > 0.0:
         raise ValueError(f'speed {speed_m_s!r} m/s: expected > 0')
     coach = Coach(vehicle.parameters, step_s)
-    names = circuit.airsprings_named(vehicle.airspring_names)
+    if isinstance(circuit, (CircuitLink, MonolithicLink)):
+        link, names = circuit, circuit.names
+    else:
+        names = circuit.airsprings_named(vehicle.airspring_names)
+        link = CircuitLink(circuit, names, step_s)
     reach = float(np.max(np.abs(coach.wheel_offsets_m)))
     length = track.layout.length_m
     if track.irregularities is not None:
@@ -143,7 +214,6 @@ def ride(vehicle: VehicleConfiguration, circuit, track: Track, speed_m_s: float,
     steps = int(math.floor((length - 2 * reach) / (speed_m_s * step_s)))
     times = np.arange(steps + 1) * step_s
     distance = reach + speed_m_s * times
-    link = CircuitLink(circuit, names, step_s)
     n = len(times)
     states, forces = np.empty((n, 2 * len(coach.mass_matrix))), np.empty((n, 4))
     seats, rail_accelerations = np.empty((n, 16)), np.empty((n, 8))
@@ -257,21 +327,19 @@ def ride_study(vehicle: VehicleConfiguration, raw_circuit: Mapping, models, spec
     """The same coach, layout and seeded tracks with each of ``models`` (pipe models: every
     pipe of the circuit with it): a :class:`ModelRides` per model. The first seed's run of
     each model is kept whole (its figures); the others only scored."""
-    from ..circuit_config import build_circuit
     from ..compilation import announced
     layout = ride_layout(length_m)
     tracks = [Track(layout, generate_irregularities(spectrum, length_m, seed=seed))
               for seed in range(seeds)]
     studies = []
     for model in models:
-        circuit = build_circuit(with_pipe_model(raw_circuit, model))
-        with announced(say or (lambda line: None), f'compiling {model}\'s circuit'):
-            names = circuit.airsprings_named(vehicle.airspring_names)
-            CircuitLink(circuit, names, step_s).answer(0.0, np.zeros(4),
-                                                       np.zeros(4), True)
+        with announced(say or (lambda line: None), f'compiling {model}\'s kernels'):
+            link_of(model, raw_circuit, vehicle.airspring_names, step_s).answer(
+                0.0, np.zeros(4), np.zeros(4), True)
         study = ModelRides(model, [], [])
         for seed, track in enumerate(tracks):
-            run = ride(vehicle, circuit, track, speed_m_s, step_s)
+            link = link_of(model, raw_circuit, vehicle.airspring_names, step_s)
+            run = ride(vehicle, link, track, speed_m_s, step_s)
             study.criteria.append(ride_criteria(run))
             if seed == 0:
                 study.runs.append(run)
