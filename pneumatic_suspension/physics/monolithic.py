@@ -124,6 +124,12 @@ class OscillatingAirMass(Model):
     def initial_state(self, inputs=(0.0, 0.0)):
         return [0.0, 0.0]
 
+    def bellow_force(self, x, inputs) -> float:
+        """Eq. 3's force [N] alone, as :meth:`outputs` has it (a co-simulation's next step)."""
+        p_bellow = oscillating_air_mass_pressures(self.parameters[0], float(x[0]),
+                                                  float(inputs[0]))[0]
+        return self.geometry.bellow.force(p_bellow, self.geometry.atmospheric_pressure_Pa)
+
     def outputs(self, t, x, inputs):
         g = self.geometry
         p_bellow, p_tank, v_bellow, v_tank = oscillating_air_mass_pressures(
@@ -287,11 +293,15 @@ class EquivalentMechanical(Model):
         ratio = max(pressure, 0.0) / g.initial_pressure_Pa
         return g.initial_temperature_K * ratio ** ((g.gas.gamma - 1.0) / g.gas.gamma)
 
+    def bellow_force(self, x, inputs) -> float:
+        """The carbody force [N] alone, as :meth:`outputs` has it."""
+        p, z = self.berg, float(inputs[0])
+        return self._static_force + self._force_scale * (
+            p.parallel_stiffness_N_m * z + p.series_stiffness_N_m * (z - float(x[0])))
+
     def outputs(self, t, x, inputs):
         g, p = self.geometry, self.berg
-        z = float(inputs[0])
-        force = self._static_force + self._force_scale * (
-            p.parallel_stiffness_N_m * z + p.series_stiffness_N_m * (z - float(x[0])))
+        force = self.bellow_force(x, inputs)
         displaced = self._displaced_volume_per_w * float(x[0])
         # The air-column equivalent has no tank pressure once w displaces the whole tank
         # (a trial of a fit can take it there): NaN, not a complex power of a negative.

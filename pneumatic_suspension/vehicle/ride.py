@@ -159,7 +159,7 @@ class MonolithicLink:
                 except ArithmeticError as error:
                     raise RideError(f'at {t:.3f} s the {name} model failed: {error}') from None
             self._motion[name] = motion
-            forces[k] = self.models[name].outputs(t, stepper.x, motion)['bellow_force_N']
+            forces[k] = self.models[name].bellow_force(stepper.x, motion)
         return forces
 
     @property
