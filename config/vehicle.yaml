@@ -53,7 +53,8 @@ vehicle:
     anti_roll_stiffness_N_m_rad: 2.0e6
     # The emergency spring inside each bellow and the extension stop:
     # examples/car_levelling.py's 35 mm and 1e7 N/m (assumptions); the stop
-    # at the bellow's 60 mm of extension (config/car.yaml's stroke).
+    # 10 mm inside the bellow's 60 mm of extension (config/car.yaml's stroke;
+    # assumption), so that it holds the bellow before the stroke's end.
     emergency_clearance_m: 0.035
-    extension_clearance_m: 0.060
+    extension_clearance_m: 0.050
     stop_stiffness_N_m: 1.0e7

@@ -323,7 +323,7 @@ def _config_text(path: Path) -> str:
     try:
         status = path.stat()
         if not stat.S_ISREG(status.st_mode):
-            raise ConfigError(f'{path}: not a regular file; --config takes a YAML file')
+            raise ConfigError(f'{path}: not a regular file; a configuration is a YAML file')
         if status.st_size > MAX_CONFIG_BYTES:
             raise ConfigError(f'{path}: {status.st_size} bytes, over the {MAX_CONFIG_BYTES} '
                               'a configuration may have (a car\'s is some 5 kB)')
@@ -331,7 +331,7 @@ def _config_text(path: Path) -> str:
             data = stream.read(MAX_CONFIG_BYTES + 1)     # it may have grown since
     except OSError as error:
         raise ConfigError(f'{path}: cannot read it ({error.strerror or error}); '
-                          '--config takes a YAML file') from None
+                          'a configuration is a YAML file') from None
     if len(data) > MAX_CONFIG_BYTES:
         raise ConfigError(f'{path}: over the {MAX_CONFIG_BYTES} bytes a configuration may have')
     try:

@@ -93,19 +93,23 @@ def weighted(acceleration, fs: float, weighting: Weighting) -> np.ndarray:
     return np.fft.irfft(spectrum, size)[:len(values)]
 
 
-def weighted_rms(acceleration, fs: float, weighting: str = 'Wk') -> float:
-    """ISO 2631-1's weighted rms acceleration [m/s^2] of the whole record (``Wk``: vertical,
-    seated, whole body; ``Wd`` horizontal)."""
-    return float(np.sqrt(np.mean(weighted(acceleration, fs, WEIGHTINGS[weighting]) ** 2)))
+def weighted_rms(acceleration, fs: float, weighting: str = 'Wk', skip_s: float = 0.0) -> float:
+    """ISO 2631-1's weighted rms acceleration [m/s^2] of the record (``Wk``: vertical,
+    seated, whole body; ``Wd`` horizontal), from ``skip_s`` [s] on (the record weighted
+    from its start: the filter has settled by then)."""
+    values = weighted(acceleration, fs, WEIGHTINGS[weighting])[int(round(skip_s * fs)):]
+    return float(np.sqrt(np.mean(values ** 2)))
 
 
 def continuous_comfort(acceleration, fs: float, window_s: float = 5.0,
-                       step_s: float = 1.0, weighting: str = 'Wb') -> np.ndarray:
+                       step_s: float = 1.0, weighting: str = 'Wb',
+                       skip_s: float = 0.0) -> np.ndarray:
     """EN 12299's continuous comfort values ``C_C`` [m/s^2]: the rms of the ``Wb``-weighted
     acceleration (vertical; ``Wd`` horizontal) over each window of ``window_s`` (5 s),
     the windows ``step_s`` apart (*assumption*: 1 s; the sources do not agree on the
-    standard's step). A record shorter than a window gives no value."""
-    values = weighted(acceleration, fs, WEIGHTINGS[weighting])
+    standard's step), from ``skip_s`` [s] on (weighted from the record's start). A record
+    shorter than a window gives no value."""
+    values = weighted(acceleration, fs, WEIGHTINGS[weighting])[int(round(skip_s * fs)):]
     width, step = int(round(window_s * fs)), max(int(round(step_s * fs)), 1)
     if len(values) < width:
         return np.zeros(0)

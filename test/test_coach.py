@@ -7,7 +7,8 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from pneumatic_suspension.config import ConfigError, find_config_file
-from pneumatic_suspension.vehicle.coach import DOF_NAMES, Coach, bending_shape, rail_inputs
+from pneumatic_suspension.vehicle.coach import (DOF_NAMES, WHEEL_NAMES, Coach, bending_shape,
+                                                rail_inputs)
 from pneumatic_suspension.vehicle.configuration import load_vehicle
 from pneumatic_suspension.vehicle.track import (RAIL_SPACING_M, Layout, Segment, Track)
 
@@ -21,9 +22,10 @@ def parameters():
     return load_vehicle(VEHICLE).parameters
 
 
-def _two_dof(m1, m2, k_top, k_bottom):
-    """The frequencies [Hz] of a mass ``m1`` on ``k_top`` on ``m2`` on ``k_bottom``."""
-    k = np.array([[k_top, -k_top], [-k_top, k_top + k_bottom]])
+def _two_dof(m1, m2, k_top, k_bottom, g1=0.0, g2=0.0):
+    """The frequencies [Hz] of a mass ``m1`` on ``k_top`` on ``m2`` on ``k_bottom``, each mass
+    with a negative stiffness of its own (``g1``, ``g2``: gravity on a rolled mass)."""
+    k = np.array([[k_top - g1, -k_top], [-k_top, k_top + k_bottom - g2]])
     return np.sqrt(np.linalg.eigvals(np.diag([1 / m1, 1 / m2]) @ k).real) / (2 * math.pi)
 
 
@@ -40,12 +42,17 @@ def test_the_rigid_coachs_modes_are_the_hand_formulas(parameters):
     k1, l, a = p.primary_stiffness_N_m, p.bogie_pivot_half_distance_m, p.half_wheelbase_m
     roll2 = 2 * K2 * p.secondary_half_spacing_m ** 2 + p.anti_roll_stiffness_N_m_rad
     roll1 = 4 * k1 * p.primary_half_spacing_m ** 2
+    # Gravity on a rolled body or bogie: -m g h, its centre of gravity above its springs.
+    g = 9.80665
+    body_gravity = p.body_mass_kg * g * p.body_cg_height_m
+    bogie_gravity = p.bogie_mass_kg * g * p.bogie_cg_height_m
     expected = np.sort(np.concatenate([
         _two_dof(p.body_mass_kg, 2 * p.bogie_mass_kg, 4 * K2, 8 * k1),              # bounce
         _two_dof(p.body_pitch_inertia_kg_m2 / l ** 2, 2 * p.bogie_mass_kg, 4 * K2, 8 * k1),
         _two_dof(p.body_roll_inertia_kg_m2, 2 * p.bogie_roll_inertia_kg_m2, 2 * roll2,
-                 2 * roll1),
-        [math.sqrt((roll2 + roll1) / p.bogie_roll_inertia_kg_m2) / (2 * math.pi)],
+                 2 * roll1, body_gravity, 2 * bogie_gravity),
+        [math.sqrt((roll2 + roll1 - bogie_gravity) / p.bogie_roll_inertia_kg_m2)
+         / (2 * math.pi)],
         [math.sqrt(4 * k1 * a ** 2 / p.bogie_pitch_inertia_kg_m2) / (2 * math.pi)] * 2]))
     assert found == pytest.approx(expected, rel=1e-9)
     # The body bounces near 1 Hz, as a coach's does.
@@ -59,9 +66,9 @@ def test_the_bending_mode_is_free_free(parameters):
     shape = bending_shape(x, 22.0)
     assert shape[0] == pytest.approx(1.0) and shape[-1] == pytest.approx(1.0)
     assert abs(np.mean(shape)) < 1e-3 and abs(np.mean(shape * x)) < 1e-3
+    # A uniform free-free beam's modal mass, its shape 1 at the ends: a quarter of its mass.
     coach = Coach(parameters)
-    frequency = math.sqrt(coach.stiffness_matrix[3, 3] / coach.mass_matrix[3, 3]) / (2 * math.pi)
-    assert frequency == pytest.approx(parameters.body_bending_frequency_Hz)
+    assert coach.bending_modal_mass_kg == pytest.approx(parameters.body_mass_kg / 4, rel=1e-3)
 
 
 def test_the_exact_step_is_the_ode_solved_to_tolerance(parameters):
@@ -109,12 +116,15 @@ def test_on_a_uniform_twist_the_wheel_unloading_is_the_quasi_static_formula(para
     """A twist of 3 per mille under the whole coach, crossed at 1 m/s with linear airsprings:
     each wheel's dQ against the torsion of bogie frame and of body on its suspension by
     hand (the body torsionally rigid)."""
-    p = replace(parameters, body_bending_frequency_Hz=50.0)
+    # Torsion alone: the centres of gravity at their springs, so that gravity on the bodies
+    # rolled with the twisted rails adds no moment of its own.
+    p = replace(parameters, body_bending_frequency_Hz=50.0, body_cg_height_m=0.0,
+                bogie_cg_height_m=0.0)
     coach = Coach(p, step_s=5e-3, flexible=False)
     gradient, speed = 0.003, 1.0
-    track = Track(Layout([Segment('twist', 200.0, cant_m=0.6)]))
-    times = np.arange(0.0, 60.0, coach.step_s)
-    seats, accelerations = rail_inputs(coach, track, 100.0 + speed * times, speed)
+    track = Track(Layout([Segment('twist', 80.0, cant_m=0.24)]))
+    times = np.arange(0.0, 50.0, coach.step_s)
+    seats, accelerations = rail_inputs(coach, track, 15.0 + speed * times, speed)
     state = np.zeros(20)
     for k in range(len(times) - 1):
         crushing, _ = coach.crushings(state)
@@ -134,6 +144,10 @@ def test_on_a_uniform_twist_the_wheel_unloading_is_the_quasi_static_formula(para
     dq = coach.static_wheel_forces_N - q
     assert np.max(dq) == pytest.approx(warp + body, rel=2e-3)
     assert np.sort(np.abs(dq))[:4] == pytest.approx(abs(warp - body), rel=5e-3)
+    # The left rail rises ahead: each bogie's leading right wheel and trailing left wheel are
+    # the unloaded ones, and most on the wheelsets where warp and torsion add (1R, 4L).
+    unloaded = {WHEEL_NAMES[k] for k in np.argsort(dq)[-2:]}
+    assert unloaded == {'1R', '4L'}
 
 
 @pytest.mark.parametrize('change, message', [
@@ -142,12 +156,14 @@ def test_on_a_uniform_twist_the_wheel_unloading_is_the_quasi_static_formula(para
     ({'airsprings': ['1L', '1L', '2L', '2R']}, 'expected 4 different names'),
     ({'circuit': 3}, 'vehicle.circuit = 3'),
     ({'bogie': {'pivot_half_distance_m': 12.0}}, 'the bogies must be under the body'),
+    ({'bogie': {'half_wheelbase_m': 9.6}}, 'half_wheelbase_m: the two bogies'),
+    ({'body.mass_kg': 1.0}, 'vehicle.body.mass_kg: given twice'),
 ])
 def test_a_vehicle_file_mistake_is_one_line(tmp_path, change, message):
     import yaml
     raw = yaml.safe_load(VEHICLE.read_text())
     for key, value in change.items():
-        if isinstance(value, dict):
+        if isinstance(value, dict) and key in raw['vehicle']:
             raw['vehicle'][key].update(value)
         else:
             raw['vehicle'][key] = value
@@ -155,3 +171,27 @@ def test_a_vehicle_file_mistake_is_one_line(tmp_path, change, message):
     path.write_text(yaml.safe_dump(raw))
     with pytest.raises(ConfigError, match=message.replace('.', r'\.').replace('(', r'\(')):
         load_vehicle(path)
+
+
+def test_in_a_right_hand_curve_the_body_leans_out_onto_its_left_side(parameters):
+    """Held at 0.5 m/s^2 of centripetal acceleration (a right-hand curve, no cant), on
+    linear airsprings: the left airsprings compressed, the right extended, the left wheels
+    loaded by the roll moments at the centres of gravity, the centripetal's and gravity's
+    on the rolled bodies."""
+    coach = Coach(parameters, step_s=5e-3)
+    state = np.zeros(20)
+    for _ in range(4000):
+        crushing, _ = coach.crushings(state)
+        state = coach.step(state, np.zeros(16), np.zeros(16), coach.generalised_forces(
+            coach.design_airspring_forces_N + K2 * crushing, 0.5))
+    crushing, _ = coach.crushings(state)
+    assert crushing[0] > 0 > crushing[1] and crushing[2] > 0 > crushing[3]
+    dq = coach.wheel_forces(state, np.zeros(16), np.zeros(8)) - coach.static_wheel_forces_N
+    assert np.all(dq[0::2] > 0) and np.all(dq[1::2] < 0)
+    # All of the roll moment reaches the rails: the sum of (left - right) times s/2.
+    p, g = parameters, 9.80665
+    rolls = [(p.body_mass_kg * p.body_cg_height_m, state[2]),
+             (p.bogie_mass_kg * p.bogie_cg_height_m, state[6]),
+             (p.bogie_mass_kg * p.bogie_cg_height_m, state[9])]
+    moment = sum(mh * (0.5 - g * roll) for mh, roll in rolls)
+    assert np.sum(dq[0::2] - dq[1::2]) * RAIL_SPACING_M / 2 == pytest.approx(moment, rel=1e-3)

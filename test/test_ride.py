@@ -40,13 +40,16 @@ def test_on_perfect_rails_the_coach_stays_at_its_set_height(car):
 def test_the_run_is_the_model_nodes_lockstep_step_for_step(car):
     """The same coach and track, its circuit stepped by RealTimeModel.lockstep (the model
     node's path) and answered by its state arrays: the same forces and criteria."""
-    track = _rough()
+    track = Track(Layout([Segment('straight', 30.0), Segment('transition', 60.0, 1000.0, 0.1),
+                          Segment('curve', 40.0, 1000.0, 0.1)]),
+                  generate_irregularities(ERRI_LOW, 130.0, seed=1))
     run = ride(VEHICLE, car, track, SPEED)
     coach = Coach(VEHICLE.parameters)
     model = RealTimeModel(car.circuit, coach.step_s)
     index = car.force_indices(VEHICLE.airspring_names)
     seats, _ = rail_inputs(coach, track, run.distance_m, SPEED)
-    roll = track.unbalanced_lateral_acceleration(run.distance_m, SPEED)
+    l = VEHICLE.parameters.bogie_pivot_half_distance_m
+    lateral = [SPEED ** 2 * track.layout.curvature(run.distance_m + x) for x in (0.0, l, -l)]
     state, forces = np.zeros(20), []
     for k, t in enumerate(run.time_s):
         crushing, rate = coach.crushings(state)
@@ -55,7 +58,7 @@ def test_the_run_is_the_model_nodes_lockstep_step_for_step(car):
         forces.append(arrays.forces[index] + coach.stop_forces(crushing))
         if k + 1 < len(run.time_s):
             state = coach.step(state, seats[k], seats[k + 1],
-                               coach.generalised_forces(forces[-1], roll[k]))
+                               coach.generalised_forces(forces[-1], [a[k] for a in lateral]))
     assert np.array(forces) == pytest.approx(run.airspring_force_N, rel=1e-9)
 
 
@@ -231,3 +234,13 @@ def test_a_bellow_bursting_mid_ride_sets_the_coach_on_its_emergency_spring():
     assert np.all(run.crushing_m[run.time_s < 2.5, 0] < clearance)
     assert np.mean(run.airspring_force_N[after, 0]) > 0.5 * np.mean(
         run.airspring_force_N[after, 1])                            # carried, by the spring
+
+
+def test_a_stop_beyond_the_bellows_stroke_is_refused_before_the_run(car):
+    """An extension stop at the stroke's very end could never act: the run would stop at the
+    first bump instead."""
+    from dataclasses import replace
+    vehicle = replace(VEHICLE, parameters=replace(VEHICLE.parameters,
+                                                  extension_clearance_m=0.06))
+    with pytest.raises(ValueError, match='extension_clearance_m 0.06 m: at or beyond'):
+        ride(vehicle, car, _rough(60.0), SPEED)

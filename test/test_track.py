@@ -102,6 +102,8 @@ def test_a_curve_is_entered_by_its_transition_and_its_cant_balances_a_speed():
     ([Segment('straight', -1.0)], 'expected > 0'),
     ([Segment('transition', 10.0, 20.0)], 'at least 50 m'),
     ([Segment('transition', 10.0, math.nan)], 'must be finite'),
+    ([], 'at least one segment'),
+    ([Segment('transition', 100.0, 1000.0, 150.0)], 'a height in metres: 150 mm is 0.15'),
 ])
 def test_a_layout_that_jumps_is_refused(segments, message):
     with pytest.raises(ValueError, match=message):
@@ -115,3 +117,13 @@ def test_a_twist_ramps_the_cant_alone():
     assert float(layout.cant_slope(12.0)) == pytest.approx(0.003)      # 3 per mille
     assert float(layout.cant_slope(18.0)) == pytest.approx(-0.003)
     assert float(layout.curvature(12.0)) == 0.0
+
+
+@pytest.mark.parametrize('arguments, message', [
+    ({'length_m': -5.0}, 'expected > 0'),
+    ({'wavelengths_m': (3.0,)}, 'expected the shortest and the longest'),
+    ({'spacing_m': 0.0}, 'below half the shortest wavelength'),
+])
+def test_an_irregularity_that_cannot_be_drawn_is_refused(arguments, message):
+    with pytest.raises(ValueError, match=message):
+        generate_irregularities(ERRI_LOW, **{'length_m': 100.0, **arguments})

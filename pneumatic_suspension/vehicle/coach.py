@@ -13,8 +13,9 @@ elements:
   (a torsional spring between body and bogie), and the emergency spring and
   the extension stop of each bellow (stiff one-sided springs beyond their
   clearances, as ``examples/car_levelling.py`` has them);
-* in curves, the quasi-static roll moments of the unbalanced lateral
-  acceleration at the body's and the bogies' centres of gravity.
+* in curves, the roll moments of the centripetal acceleration at the body's
+  and the bogies' centres of gravity, and gravity on them rolled with the
+  rails' cant (together: the unbalanced lateral acceleration's).
 
 Coordinates: ``x`` forward (bogie 1 at ``+l``), ``y`` to the left, ``z`` up;
 a pitch raises the front, a roll the left side. The displacements are from the
@@ -24,10 +25,18 @@ model answering other forces moves the body from its set height (as levelling
 valves then correct).
 
 The linear part is ``M x'' + C x' + K x = F_rails(u, u') + F(forces)``; it is
-stepped exactly (:meth:`Coach.step`: the matrix exponential of its state
-space, the rail inputs linear over a step, the forces held), so the only
-approximation of a co-simulation is the pneumatic forces' hold over a step,
-as in the ROS lockstep.
+stepped exactly for inputs that are linear over a step (the rails' seats and
+rates) or held (the forces, the curve's acceleration): :meth:`Coach.step`, the
+matrix exponential of its state space with its input ramps (Van Loan, IEEE
+TAC 23(3), 1978). Within a step, the approximations are those: the rails
+between their samples, and the pneumatic forces held as the ROS lockstep
+holds them.
+
+Not modelled (*assumption*): the curve's lateral forces carried down to the
+rails through the suspension's heights (only the roll moments at the centres
+of gravity are: the wheel unloading in a curve is about half the whole
+overturning moment's), the carbody's torsion, the wheel-rail contact's
+compliance.
 """
 from dataclasses import dataclass, fields
 import math
@@ -41,6 +50,14 @@ from .track import GRAVITY_M_S2, RAIL_SPACING_M, Track
 DOF_NAMES = ('body_bounce_m', 'body_pitch_rad', 'body_roll_rad', 'body_bending_m',
              'bogie1_bounce_m', 'bogie1_pitch_rad', 'bogie1_roll_rad',
              'bogie2_bounce_m', 'bogie2_pitch_rad', 'bogie2_roll_rad')
+#: Where each degree of freedom is in the state's first half (its rate in the second).
+DOF = {name: k for k, name in enumerate(DOF_NAMES)}
+#: Each bogie's first degree of freedom (its bounce; pitch and roll follow).
+BOGIE_START = {'1': DOF['bogie1_bounce_m'], '2': DOF['bogie2_bounce_m']}
+#: The inputs of a step: the 8 axle boxes' seats, then their rates, then the 10 generalised
+#: forces.
+SEATS, SEAT_RATES, FORCES = slice(0, 8), slice(8, 16), slice(16, 26)
+RAILS = slice(0, 16)
 #: The airsprings in the order of the coach's inputs: bogie 1 (front) left and right,
 #: then bogie 2.
 AIRSPRING_POSITIONS = (('1', +1), ('1', -1), ('2', +1), ('2', -1))
@@ -90,6 +107,10 @@ class CoachParameters:
                      'bogie_roll_inertia_kg_m2', 'body_length_m', 'body_bending_frequency_Hz'):
             if getattr(self, name) <= 0.0:
                 raise ValueError(f'{name} = {getattr(self, name)!r}: expected > 0')
+        if not self.half_wheelbase_m < self.bogie_pivot_half_distance_m:
+            raise ValueError('half_wheelbase_m: the two bogies\' wheelsets would overlap (it must '
+                             f'be below bogie_pivot_half_distance_m, '
+                             f'{self.bogie_pivot_half_distance_m:g} m)')
         if not self.bogie_pivot_half_distance_m < 0.5 * self.body_length_m:
             raise ValueError('bogie_pivot_half_distance_m: the bogies must be under the body '
                              f'(half its length, {0.5 * self.body_length_m:g} m)')
@@ -142,13 +163,28 @@ class Coach:
             damping += p.primary_damping_N_s_m * np.outer(row, row)
         for row in self.airspring_rows:
             damping += p.secondary_damping_N_s_m * np.outer(row, row)
-        for bogie in (4, 7):
+        body_roll, bending = DOF['body_roll_rad'], DOF['body_bending_m']
+        for bogie in ('1', '2'):
             roll = np.zeros(n)
-            roll[2], roll[bogie + 2] = 1.0, -1.0
+            roll[body_roll], roll[BOGIE_START[bogie] + 2] = 1.0, -1.0
             stiffness += p.anti_roll_stiffness_N_m_rad * np.outer(roll, roll)
+            # Gravity on a bogie rolled about its springs' plane: its weight's moment.
+            bogie_roll = BOGIE_START[bogie] + 2
+            stiffness[bogie_roll, bogie_roll] -= (p.bogie_mass_kg * GRAVITY_M_S2
+                                                  * p.bogie_cg_height_m)
+        # ... and on the body rolled about its airsprings' seats (the pendulum's -m g h).
+        stiffness[body_roll, body_roll] -= p.body_mass_kg * GRAVITY_M_S2 * p.body_cg_height_m
         omega = 2 * math.pi * p.body_bending_frequency_Hz
-        stiffness[3, 3] += self.bending_modal_mass_kg * omega ** 2
-        damping[3, 3] += 2 * p.body_bending_damping_ratio * self.bending_modal_mass_kg * omega
+        stiffness[bending, bending] += self.bending_modal_mass_kg * omega ** 2
+        damping[bending, bending] += (2 * p.body_bending_damping_ratio
+                                      * self.bending_modal_mass_kg * omega)
+        #: Per centripetal acceleration [m/s^2] at the body's and each bogie's place, the roll
+        #: moments at their centres of gravity (10 x 3).
+        self.lateral_moments = np.zeros((n, 3))
+        self.lateral_moments[body_roll, 0] = -p.body_mass_kg * p.body_cg_height_m
+        for k, bogie in enumerate(('1', '2')):
+            self.lateral_moments[BOGIE_START[bogie] + 2, k + 1] = (-p.bogie_mass_kg
+                                                                   * p.bogie_cg_height_m)
         self.stiffness_matrix, self.damping_matrix = stiffness, damping
         self._discretise()
 
@@ -166,7 +202,7 @@ class Coach:
     def _bogie_point(bogie: str, xi: float, y: float) -> np.ndarray:
         """The row of bogie ``bogie``'s vertical displacement at ``(xi, y)`` from its centre."""
         row = np.zeros(len(DOF_NAMES))
-        start = 4 if bogie == '1' else 7
+        start = BOGIE_START[bogie]
         row[start:start + 3] = 1.0, xi, y
         return row
 
@@ -186,7 +222,9 @@ class Coach:
         uniform beam, the shape 1 at its ends)."""
         p = self.parameters
         x = np.linspace(-0.5, 0.5, 2001) * p.body_length_m
-        return float(p.body_mass_kg * np.mean(bending_shape(x, p.body_length_m) ** 2))
+        squares = bending_shape(x, p.body_length_m) ** 2
+        mean_square = (np.sum(squares) - 0.5 * (squares[0] + squares[-1])) / (len(x) - 1)
+        return float(p.body_mass_kg * mean_square)
 
     # -- static loads ---------------------------------------------------------------------
     @property
@@ -214,18 +252,18 @@ class Coach:
         out[..., 0::2], out[..., 1::2] = mean + b1 * cant, mean - b1 * cant
         return out
 
-    def generalised_forces(self, airspring_N, roll_acceleration_m_s2: float = 0.0):
+    def generalised_forces(self, airspring_N, centripetal_acceleration_m_s2=0.0):
         """The generalised forces [N, N m] of the airsprings' forces (per airspring, positive
-        pushing body and bogie apart) less their design share, of the one-sided stops, and of
-        the unbalanced lateral acceleration [m/s^2] (positive outwards to the left) at the
-        centres of gravity."""
-        p = self.parameters
+        pushing body and bogie apart; the stops' too) less their design share, and of the
+        curve's centripetal acceleration ``v^2 / R`` [m/s^2] (positive: a curve to the
+        right, the bodies pushed out to the left) at the body's and each bogie's place
+        (three values, or one for all): its roll moments at the centres of gravity. The
+        cant's share of the unbalanced acceleration (``- g cant / s``) is gravity on the
+        bodies rolled with the rails: the stiffness matrix's ``- m g h`` terms."""
         forces = -self.airspring_rows.T @ (np.asarray(airspring_N, dtype=float)
                                            - self.design_airspring_forces_N)
-        forces[2] -= p.body_mass_kg * roll_acceleration_m_s2 * p.body_cg_height_m
-        forces[6] -= p.bogie_mass_kg * roll_acceleration_m_s2 * p.bogie_cg_height_m
-        forces[9] -= p.bogie_mass_kg * roll_acceleration_m_s2 * p.bogie_cg_height_m
-        return forces
+        return forces + self.lateral_moments @ np.broadcast_to(
+            np.asarray(centripetal_acceleration_m_s2, dtype=float), (3,))
 
     def stop_forces(self, crushing_m) -> np.ndarray:
         """The emergency springs' and extension stops' forces [N] at each airspring's
@@ -247,7 +285,8 @@ class Coach:
         rails_c = self.parameters.primary_damping_N_s_m * self.axle_box_rows.T
         inputs = np.hstack([rails_k, rails_c, np.eye(n)])
         if not self.flexible:            # the bending held at 0: no force reaches it
-            k[3, :], k[:, 3], c[3, :], c[:, 3], inputs[3, :] = 0.0, 0.0, 0.0, 0.0, 0.0
+            q = DOF['body_bending_m']
+            k[q, :], k[:, q], c[q, :], c[:, q], inputs[q, :] = 0.0, 0.0, 0.0, 0.0, 0.0
         a = np.zeros((2 * n, 2 * n))
         a[:n, n:] = np.eye(n)
         a[n:, :n], a[n:, n:] = -inverse @ k, -inverse @ c
@@ -275,26 +314,32 @@ class Coach:
         return self._phi @ state + self._from_start @ v0 + self._from_change @ change
 
     # -- the same step, a run at a time ---------------------------------------------------
-    def track_drive(self, seats, roll_acceleration_m_s2) -> np.ndarray:
+    def track_drive(self, seats, centripetal_acceleration_m_s2) -> np.ndarray:
         """What the rails and the curve add to each step of a run (steps x states): the
         axle boxes' seats and rates ``seats`` (steps + 1 x 16) linear over each step, the
-        unbalanced lateral acceleration (steps + 1) held, less the airsprings' design share.
-        With :meth:`airspring_drive`, the terms of :meth:`step` that do not depend on the
-        state, for a whole run at once."""
+        centripetal acceleration at the body's and the bogies' places (steps + 1 x 3, or
+        steps + 1: the same for all) held, less the airsprings' design share. With
+        :meth:`airspring_drive`, the terms of :meth:`step` that do not depend on the state,
+        for a whole run at once."""
         seats = np.asarray(seats, dtype=float)
-        roll = np.asarray(roll_acceleration_m_s2, dtype=float)[:-1]
-        rails = self._from_start[:, :16], self._from_change[:, :16]
-        forces = self._from_start[:, 16:]
-        return (seats[:-1] @ rails[0].T + (seats[1:] - seats[:-1]) @ rails[1].T
-                + np.outer(roll, forces @ self.generalised_forces(
-                    self.design_airspring_forces_N, 1.0))
+        lateral = self._lateral(centripetal_acceleration_m_s2, len(seats))[:-1]
+        start, change = self._from_start[:, RAILS], self._from_change[:, RAILS]
+        forces = self._from_start[:, FORCES]
+        return (seats[:-1] @ start.T + (seats[1:] - seats[:-1]) @ change.T
+                + lateral @ (forces @ self.lateral_moments).T
                 - self._airspring_drive @ self.design_airspring_forces_N)
+
+    @staticmethod
+    def _lateral(values, steps: int) -> np.ndarray:
+        """Centripetal accelerations as steps x 3 (one value a step: the same for all)."""
+        values = np.asarray(values, dtype=float)
+        return np.broadcast_to(values[:, None] if values.ndim == 1 else values, (steps, 3))
 
     @property
     def airspring_drive(self) -> np.ndarray:
         """``(states x 4)``: what each airspring's force above its design share adds to a
         step (the forces held over it)."""
-        return self._from_start[:, 16:] @ -self.airspring_rows.T
+        return self._from_start[:, FORCES] @ -self.airspring_rows.T
 
     def fast_step(self, state, drive, airspring_N) -> np.ndarray:
         """:meth:`step` with the rails' and the curve's part given (a row of
@@ -318,16 +363,17 @@ class Coach:
         l = self.parameters.bogie_pivot_half_distance_m
         return np.array([self._body_point(x, 0.0) for x in (l, 0.0, -l)])
 
-    def accelerations(self, states, seats, airspring_N, roll_acceleration_m_s2) -> np.ndarray:
+    def accelerations(self, states, seats, airspring_N, centripetal_acceleration_m_s2) -> np.ndarray:
         """The degrees of freedom's accelerations (steps x 10) at each step's state (steps x
         20), seats and rates (steps x 16), airspring and stop forces (steps x 4) and
-        unbalanced lateral acceleration (steps): :meth:`derivative`, a run at once."""
+        centripetal accelerations (steps x 3, or steps): :meth:`derivative`, a run at
+        once."""
         n = len(DOF_NAMES)
-        per_unit_roll = self.generalised_forces(self.design_airspring_forces_N, 1.0)
+        lateral = self._lateral(centripetal_acceleration_m_s2, len(states))
         forces = ((np.asarray(airspring_N) - self.design_airspring_forces_N)
-                  @ -self.airspring_rows + np.outer(roll_acceleration_m_s2, per_unit_roll))
+                  @ -self.airspring_rows + lateral @ self.lateral_moments.T)
         a, b = self.state_matrix[n:], self.input_matrix[n:]
-        return states @ a.T + seats @ b[:, :16].T + forces @ b[:, 16:].T
+        return states @ a.T + seats @ b[:, RAILS].T + forces @ b[:, FORCES].T
 
     def wheel_forces(self, states, seats, rail_accelerations) -> np.ndarray:
         """``Q`` [N] of each wheel (steps x 8, or 8 for one state): its static load, the
@@ -339,8 +385,8 @@ class Coach:
         n = len(DOF_NAMES)
         states, seats = np.asarray(states, dtype=float), np.asarray(seats, dtype=float)
         rows = self.axle_box_rows.T
-        spring = (p.primary_stiffness_N_m * (seats[..., :8] - states[..., :n] @ rows)
-                  + p.primary_damping_N_s_m * (seats[..., 8:16] - states[..., n:] @ rows))
+        spring = (p.primary_stiffness_N_m * (seats[..., SEATS] - states[..., :n] @ rows)
+                  + p.primary_damping_N_s_m * (seats[..., SEAT_RATES] - states[..., n:] @ rows))
         left, right = spring[..., 0::2], spring[..., 1::2]
         lever = p.primary_half_spacing_m / (0.5 * RAIL_SPACING_M)
         total, moment = left + right, (left - right) * lever

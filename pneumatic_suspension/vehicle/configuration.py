@@ -92,8 +92,9 @@ class VehicleConfiguration:
 def load_vehicle(path) -> VehicleConfiguration:
     """The coach of a ``vehicle:`` file; a mistake is one ConfigError naming file and key."""
     path = Path(path)
+    raw = read_config(path)            # its own errors name the file
     try:
-        return _vehicle(read_config(path), path.parent)
+        return _vehicle(raw, path.parent)
     except ConfigError as error:
         raise ConfigError(f'{path}: {error}') from None
 
@@ -106,10 +107,12 @@ def _vehicle(raw, directory: Path) -> VehicleConfiguration:
     known = {key.path: key for key in VEHICLE_KEYS}
     flat = {}
     for name, value in section.items():
-        if isinstance(value, dict) and name not in known:
-            flat.update({f'{name}.{key}': inner for key, inner in value.items()})
-        else:
-            flat[str(name)] = value
+        pairs = ({f'{name}.{key}': inner for key, inner in value.items()}
+                 if isinstance(value, dict) and name not in known else {str(name): value})
+        for key, inner in pairs.items():
+            if key in flat:          # body.mass_kg beside body: {mass_kg}: which one?
+                raise ConfigError(f'vehicle.{key}: given twice')
+            flat[key] = inner
     unknown = sorted(set(flat) - set(known), key=str)
     if unknown:
         raise ConfigError(f'vehicle.{unknown[0]}: unknown key (pneumatic-suspension keys lists '
@@ -123,8 +126,11 @@ def _vehicle(raw, directory: Path) -> VehicleConfiguration:
               for name, key in known.items() if name in _FIELDS}
     try:
         parameters = CoachParameters(**values)
-    except ValueError as error:
-        raise ConfigError(f'vehicle.{error}') from None
+    except ValueError as error:        # named by its field: say the key's path instead
+        message = str(error)
+        for key, name in _FIELDS.items():
+            message = message.replace(name, key)
+        raise ConfigError(f'vehicle.{message}') from None
     circuit = flat['circuit']
     if not isinstance(circuit, str) or not circuit:
         raise ConfigError(f'vehicle.circuit = {excerpt(circuit)}: expected the path of a '

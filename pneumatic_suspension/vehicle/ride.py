@@ -25,6 +25,10 @@ from .coach import Coach, rail_inputs
 from .configuration import VehicleConfiguration
 from .track import Layout, Segment, Track, generate_irregularities
 
+#: The longest run, in steps (1000 s at 1 ms): its records, states and inputs of every
+#: step, take RECORDED_BYTES_PER_STEP each.
+MAX_RIDE_STEPS = 1_000_000
+RECORDED_BYTES_PER_STEP = 8 * (20 + 4 + 16 + 8 + 3 + 3 + 8 + 4 + 4 + 20)
 #: The body floor's places, in the order of :meth:`.coach.Coach.floor_rows`.
 FLOOR_POSITIONS = ('front', 'centre', 'rear')
 #: Steps of inputs computed at once (24 numbers each).
@@ -93,6 +97,11 @@ class CircuitLink:
         self._motion = np.zeros(self.circuit.input_size)
         self._supplies = [i for i, c in enumerate(self.circuit.chambers)
                           if c.name in circuit.supplies]
+
+    @property
+    def stroke(self) -> tuple:
+        """``(lowest, highest)`` crushing [m] every bellow takes."""
+        return self._lowest, self._highest
 
     def answer(self, t: float, crushing, rate, first: bool) -> np.ndarray:
         """The airsprings' forces [N] at ``t`` [s], the model stepped there with this motion."""
@@ -166,6 +175,10 @@ class MonolithicLink:
     def air_drawn_kg(self) -> float:
         return self.circuit_link.air_drawn_kg
 
+    @property
+    def stroke(self) -> tuple:
+        return self.circuit_link.stroke
+
 
 #: The models a ride compares: the four pipe models in the circuit, then the monolithic two.
 RIDE_MODELS = tuple(PIPE_MODELS) + ('equivalent_mechanical', 'oscillating_air_mass')
@@ -183,6 +196,20 @@ def link_of(model: str, raw_circuit: Mapping, names, step_s: float,
         raise ValueError(f'{model!r}: expected one of {", ".join(RIDE_MODELS)}')
     circuit = build_circuit(raw_circuit)
     return MonolithicLink(circuit, circuit.airsprings_named(names), step_s, model, overrides)
+
+
+def _check_stops(parameters, link) -> None:
+    """The emergency spring and the extension stop act inside every bellow's stroke, or a
+    ValueError naming the clearance: beyond the stroke the model cannot follow."""
+    low, high = link.stroke
+    for key, clearance, end in (('emergency_clearance_m', parameters.emergency_clearance_m,
+                                 high),
+                                ('extension_clearance_m', parameters.extension_clearance_m,
+                                 -low)):
+        if not clearance < end:
+            raise ValueError(f'vehicle.secondary.{key} {clearance:g} m: at or beyond the '
+                             f'bellows\' stroke ({low:g} to {high:g} m), where the stop could '
+                             'never act; give a clearance inside it')
 
 
 def ride(vehicle: VehicleConfiguration, circuit, track: Track, speed_m_s: float,
@@ -217,9 +244,19 @@ def ride(vehicle: VehicleConfiguration, circuit, track: Track, speed_m_s: float,
     n = len(times)
     states, forces = np.empty((n, 2 * len(coach.mass_matrix))), np.empty((n, 4))
     seats, rail_accelerations = np.empty((n, 16)), np.empty((n, 8))
-    roll = track.unbalanced_lateral_acceleration(distance, speed_m_s)
-    rows, stop = coach.airspring_rows, coach.stop_forces
     p = vehicle.parameters
+    if steps > MAX_RIDE_STEPS:
+        raise ValueError(f'{steps} steps ({length:g} m at {speed_m_s * 3.6:g} km/h): more than '
+                         f'{MAX_RIDE_STEPS}, whose records would take '
+                         f'{MAX_RIDE_STEPS * RECORDED_BYTES_PER_STEP / 1e9:.1f} GB; a shorter '
+                         'track or a higher speed')
+    _check_stops(p, link)
+    # The centripetal acceleration where the body and each bogie are (the cant's share of
+    # the unbalanced acceleration is gravity on the coach rolled with its rails).
+    lateral = np.stack([speed_m_s ** 2 * track.layout.curvature(distance + x)
+                        for x in (0.0, p.bogie_pivot_half_distance_m,
+                                  -p.bogie_pivot_half_distance_m)], axis=-1)
+    rows, stop = coach.airspring_rows, coach.stop_forces
     # The stops' forces only where a bellow is beyond a clearance (most steps, none).
     touch, stretch = p.emergency_clearance_m, -p.extension_clearance_m
     dofs = rows.shape[1]
@@ -230,7 +267,7 @@ def ride(vehicle: VehicleConfiguration, circuit, track: Track, speed_m_s: float,
         ahead = min(last + 1, n)                   # the chunk's last step needs its end
         seats[first:ahead], rail_accelerations[first:ahead] = rail_inputs(
             coach, track, distance[first:ahead], speed_m_s)
-        drive = coach.track_drive(seats[first:ahead], roll[first:ahead])
+        drive = coach.track_drive(seats[first:ahead], lateral[first:ahead])
         for k in range(first, last):
             crushing, rate = rows @ state[:dofs], rows @ state[dofs:]
             total = link.answer(times[k], crushing, rate, k == 0)
@@ -242,7 +279,7 @@ def ride(vehicle: VehicleConfiguration, circuit, track: Track, speed_m_s: float,
         if progress:
             progress(last / n)
     wall = time.perf_counter() - started
-    accelerations = coach.accelerations(states, seats, forces, roll)
+    accelerations = coach.accelerations(states, seats, forces, lateral)
     return RideRun(speed_m_s, step_s, times, distance, accelerations @ coach.floor_rows().T,
                    coach.wheel_forces(states, seats, rail_accelerations),
                    states[:, :dofs] @ rows.T, forces, coach.static_wheel_forces_N,
@@ -258,11 +295,11 @@ def ride_criteria(run: RideRun, settle_s: float = 2.0) -> dict:
     begin = min(int(round(settle_s * fs)), len(run.time_s) - 1)
     values = {}
     for k, place in enumerate(FLOOR_POSITIONS):
-        a = run.floor_acceleration_m_s2[begin:, k]
-        comfort = continuous_comfort(a, fs)
-        values[f'sperling_wz_vertical_{place}'] = sperling_wz(a, fs)
+        a = run.floor_acceleration_m_s2[:, k]      # weighted from the start, scored after
+        comfort = continuous_comfort(a, fs, skip_s=begin / fs)
+        values[f'sperling_wz_vertical_{place}'] = sperling_wz(a[begin:], fs)
         values[f'cc_z_max_{place}'] = float(comfort.max()) if len(comfort) else math.nan
-        values[f'iso_wk_rms_{place}'] = weighted_rms(a, fs, 'Wk')
+        values[f'iso_wk_rms_{place}'] = weighted_rms(a, fs, 'Wk', skip_s=begin / fs)
     unloading = wheel_unloading(run.wheel_forces_N[begin:], run.static_wheel_forces_N)
     values['dq_over_q_max'] = float(unloading.max())
     travelled = run.distance_m[-1] - run.distance_m[0]

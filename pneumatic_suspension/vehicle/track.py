@@ -113,6 +113,9 @@ SPECTRA = {
 }
 ERRI_LOW, ERRI_HIGH = SPECTRA['erri_low'], SPECTRA['erri_high']
 
+#: The largest cant a layout takes [m]: 250 mm, above any line's (*assumption*: usual
+#: maxima are 150-180 mm); more is a height given in millimetres.
+MAX_CANT_M = 0.25
 #: The wavelengths [m] an irregularity is drawn over by default. *Assumption*: 1-150 m,
 #: between the sources' 0.5-80 m and 3-150 m; 1 m at 44 m/s (160 km/h) is 44 Hz, above
 #: the comfort weightings' range, and 150 m the slowest a car body follows.
@@ -134,7 +137,7 @@ class RailIrregularities:
     profile_slope: np.ndarray
     cross_level_rad: np.ndarray
     cross_level_slope: np.ndarray
-    half_spacing_m: float = 0.75
+    half_spacing_m: float = RAIL_SPACING_M / 2
 
     def __post_init__(self):
         x = np.arange(len(self.profile_m)) * self.spacing_m
@@ -167,8 +170,13 @@ def spectral_components(spectrum, length_m: float, spacing_m: float,
     components ``a_k = sqrt(2 S(Omega_k) dOmega)`` (vehicle-notes 1.3) at ``Omega_k = k
     dOmega``, ``dOmega = 2 pi / (n spacing)``, inside the band of ``wavelengths_m``, on a
     grid of ``n`` points (a power of two) that covers ``length_m``."""
+    if not (math.isfinite(length_m) and length_m > 0.0):
+        raise ValueError(f'length {length_m!r} m: expected > 0')
+    if len(wavelengths_m) != 2 or not all(math.isfinite(w) and w > 0.0 for w in wavelengths_m):
+        raise ValueError(f'wavelengths {wavelengths_m!r}: expected the shortest and the '
+                         'longest, two lengths > 0 [m]')
     shortest, longest = sorted(wavelengths_m)
-    if not 2.0 * spacing_m < shortest:
+    if not (math.isfinite(spacing_m) and 0.0 < 2.0 * spacing_m < shortest):
         raise ValueError(f'spacing {spacing_m:g} m: expected below half the shortest '
                          f'wavelength, {shortest:g} m')
     n = 1 << max(int(math.ceil(math.log2(max(length_m, longest) / spacing_m + 1.0))), 4)
@@ -203,13 +211,19 @@ def generate_irregularities(spectrum, length_m: float, seed: int = 0,
         channels += [np.fft.irfft(coefficients, n), np.fft.irfft(1j * omegas * coefficients, n)]
     points = int(math.floor(length_m / spacing_m + 1e-9)) + 2     # the grid past the end
     return RailIrregularities(spacing_m, *(c[:points] for c in channels),
-                              half_spacing_m=getattr(spectrum, 'half_spacing_m', 0.75))
+                              half_spacing_m=getattr(spectrum, 'half_spacing_m',
+                                                     RAIL_SPACING_M / 2))
 
 
 def measured_irregularities(path, spacing_m: float = DEFAULT_SPACING_M,
-                            half_spacing_m: float = 0.75) -> RailIrregularities:
+                            half_spacing_m: float = RAIL_SPACING_M / 2) -> RailIrregularities:
     """A measured track from a CSV of ``distance_m, left_m, right_m`` (a header line, the
-    distances increasing), resampled on a uniform grid (slopes by finite differences)."""
+    distances increasing), resampled on a uniform grid (slopes by finite differences).
+
+    The heights are the irregularities alone, about the designed geometry: a
+    :class:`Track` adds its layout's cant to them."""
+    if not (math.isfinite(spacing_m) and spacing_m > 0.0):
+        raise ValueError(f'spacing {spacing_m!r} m: expected > 0')
     try:
         data = np.loadtxt(Path(path), delimiter=',', skiprows=1, ndmin=2)
     except (OSError, ValueError) as error:
@@ -220,6 +234,9 @@ def measured_irregularities(path, spacing_m: float = DEFAULT_SPACING_M,
     distance, left, right = data.T
     if np.any(np.diff(distance) <= 0.0):
         raise ValueError(f'{path}: its distances must increase')
+    if distance[-1] - distance[0] < 2 * spacing_m:
+        raise ValueError(f'{path}: {distance[-1] - distance[0]:g} m of track, shorter than two '
+                         f'grid spacings of {spacing_m:g} m')
     grid = np.arange(0.0, distance[-1] - distance[0] + 0.5 * spacing_m, spacing_m)
     profile = np.interp(grid, distance - distance[0], 0.5 * (left + right))
     cross = np.interp(grid, distance - distance[0], 0.5 * (left - right) / half_spacing_m)
@@ -258,6 +275,8 @@ class Layout:
     """
 
     def __init__(self, segments: Sequence[Segment]):
+        if not segments:
+            raise ValueError('a layout needs at least one segment')
         x, curvature, cant = [0.0], [0.0], [0.0]
         for k, segment in enumerate(segments):
             where = f'segment {k + 1} ({segment.kind})'
@@ -267,6 +286,10 @@ class Layout:
                 raise ValueError(f'{where}: length {segment.length_m!r} m, expected > 0')
             if not (math.isfinite(segment.radius_m) and math.isfinite(segment.cant_m)):
                 raise ValueError(f'{where}: radius and cant must be finite')
+            if abs(segment.cant_m) > MAX_CANT_M:
+                raise ValueError(f'{where}: cant {segment.cant_m:g} m, expected at most '
+                                 f'{MAX_CANT_M:g} m in magnitude (a height in metres: 150 mm '
+                                 'is 0.15)')
             if segment.radius_m and abs(segment.radius_m) < 50.0:
                 raise ValueError(f'{where}: radius {segment.radius_m:g} m, expected 0 (none) '
                                  'or at least 50 m in magnitude')
