@@ -844,7 +844,8 @@ def _write_fitted_configuration(path: Path, raw: dict, overrides: dict, fit, mod
 def command_ride(args) -> int:
     from .circuit_config import circuit_section
     from .vehicle.configuration import load_vehicle
-    from .vehicle.ride import RIDE_MODELS, paired_differences, ride_layout, ride_study
+    from .vehicle.ride import (RIDE_MODELS, check_ride_size, paired_differences, ride_layout,
+                               ride_study)
     from .vehicle.track import SPECTRA
     vehicle = load_vehicle(args.vehicle)
     raw = circuit_section(read_config(vehicle.circuit_path))
@@ -857,6 +858,7 @@ def command_ride(args) -> int:
     if args.track not in SPECTRA:
         raise ConfigError(f'--track {args.track!r}: expected one of ' + ', '.join(SPECTRA))
     ride_layout(args.length_m)                       # its length checked before the work
+    check_ride_size(args.length_m, args.speed_kmh / 3.6, 1e-3)
     _make_directory(args.out_dir, '--out-dir')
     speed = args.speed_kmh / 3.6
     seconds = args.length_m / speed

@@ -77,8 +77,9 @@ def test_per_airspring_delays_lag_each_signal_and_extend_a_finite_one(ros):
         ros.add(ExcitationNode, parameter_overrides=[
             Parameter('airspring_names', value=['front', 'rear']),
             Parameter('delays_s', value=[0.0, 0.1, 0.2])])
-    with pytest.raises(ValueError, match='expected delays >= 0'):
-        ros.add(ExcitationNode, parameter_overrides=[Parameter('delays_s', value=[-0.1])])
+    for delays in ([-0.1], [1e308]):
+        with pytest.raises(ValueError, match=r'expected delays in \[0, 3600\] s'):
+            ros.add(ExcitationNode, parameter_overrides=[Parameter('delays_s', value=delays)])
 
 
 def test_invalid_signal_is_refused(ros):

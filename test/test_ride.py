@@ -136,6 +136,7 @@ def test_the_ride_command_writes_a_row_per_model_and_its_figures(tmp_path, capsy
     (['--track', 'bumpy'], "--track 'bumpy': expected one of erri_low"),
     (['--length-m', '500'], '--length-m'),
     (['--vehicle', '/nonexistent.yaml'], 'nonexistent.yaml'),
+    (['--speed-kmh', '1', '--length-m', '100000'], 'a shorter track or a higher speed'),
 ])
 def test_ride_mistakes_are_one_line(tmp_path, capsys, arguments, message):
     from pneumatic_suspension.cli import main

@@ -52,6 +52,8 @@ WATCH_PERIOD_S = 0.05
 #: How long the excitation waits for its listeners before it says what it waits for, [s].
 WAIT_NOTICE_S = 2.0
 
+#: The longest lag of an airspring's signal [s] (a rear bogie at 1 km/h is 70 s behind).
+MAX_DELAY_S = 3600.0
 #: Parameters: name -> (default, description with unit[, (min, max)]).
 PARAMETERS = {
     'signal': ('sine', 'signal kind: ' + ', '.join(SIGNAL_KINDS)),
@@ -156,8 +158,9 @@ class ExcitationNode(SuiteNode):
                           else values['airspring_names'])
         self.gains = _per_airspring(list(values['gains']), 'gains', len(self.names))
         self.delays_s = _per_airspring(list(values['delays_s']), 'delays_s', len(self.names))
-        if min(self.delays_s) < 0.0:
-            raise ValueError(f'delays_s: {min(self.delays_s)!r} s, expected delays >= 0')
+        if not all(0.0 <= d <= MAX_DELAY_S for d in self.delays_s):
+            raise ValueError(f'delays_s: {self.delays_s!r} s, expected delays in [0, '
+                             f'{MAX_DELAY_S:g}] s')
         if not values['duration_s'] and own_duration:   # the last airspring's to its end
             self.duration_s = own_duration + max(self.delays_s)
         self.frame_id = values['frame_id']

@@ -198,6 +198,18 @@ def link_of(model: str, raw_circuit: Mapping, names, step_s: float,
     return MonolithicLink(circuit, circuit.airsprings_named(names), step_s, model, overrides)
 
 
+def check_ride_size(length_m: float, speed_m_s: float, step_s: float) -> int:
+    """The steps of a run over ``length_m`` [m] at ``speed_m_s`` [m/s], or a ValueError in a
+    sentence beyond :data:`MAX_RIDE_STEPS` (before anything is allocated)."""
+    steps = int(math.floor(length_m / (speed_m_s * step_s)))
+    if steps > MAX_RIDE_STEPS:
+        raise ValueError(f'{steps} steps ({length_m:g} m at {speed_m_s * 3.6:g} km/h): more '
+                         f'than {MAX_RIDE_STEPS}, whose records would take '
+                         f'{steps * RECORDED_BYTES_PER_STEP / 1e9:.1f} GB; a shorter track or '
+                         'a higher speed')
+    return steps
+
+
 def _check_stops(parameters, link) -> None:
     """The emergency spring and the extension stop act inside every bellow's stroke, or a
     ValueError naming the clearance: beyond the stroke the model cannot follow."""
@@ -238,18 +250,13 @@ def ride(vehicle: VehicleConfiguration, circuit, track: Track, speed_m_s: float,
         length = min(length, track.irregularities.length_m)
     if length <= 2 * reach:
         raise ValueError(f'a track of {length:g} m: the coach needs more than {2 * reach:g} m')
-    steps = int(math.floor((length - 2 * reach) / (speed_m_s * step_s)))
+    steps = check_ride_size(length - 2 * reach, speed_m_s, step_s)
     times = np.arange(steps + 1) * step_s
     distance = reach + speed_m_s * times
     n = len(times)
     states, forces = np.empty((n, 2 * len(coach.mass_matrix))), np.empty((n, 4))
     seats, rail_accelerations = np.empty((n, 16)), np.empty((n, 8))
     p = vehicle.parameters
-    if steps > MAX_RIDE_STEPS:
-        raise ValueError(f'{steps} steps ({length:g} m at {speed_m_s * 3.6:g} km/h): more than '
-                         f'{MAX_RIDE_STEPS}, whose records would take '
-                         f'{MAX_RIDE_STEPS * RECORDED_BYTES_PER_STEP / 1e9:.1f} GB; a shorter '
-                         'track or a higher speed')
     _check_stops(p, link)
     # The centripetal acceleration where the body and each bogie are (the cant's share of
     # the unbalanced acceleration is gravity on the coach rolled with its rails).
