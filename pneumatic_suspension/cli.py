@@ -887,7 +887,8 @@ def command_ride(args) -> int:
     written = [csv_path, json_path]
     if not args.no_plots:
         from .plotting import plot_ride
-        written += plot_ride(studies, ride_layout(args.length_m), args.out_dir)
+        written += plot_ride(studies, ride_layout(args.length_m), args.out_dir, differences,
+                             reference)
     print(f'{"model":28s} {"Wz front":>8s} {"centre":>7s} {"rear":>7s} {"Cc_z max":>8s} '
           f'{"dQ/Q max":>8s} {"x real time":>11s}')
     for row in rows:

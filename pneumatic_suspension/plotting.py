@@ -4,7 +4,7 @@ Matplotlib is imported here only, and only when a figure is asked for, so
 the physics and the nodes do not need it.
 """
 from pathlib import Path
-from typing import Sequence
+from typing import Optional, Sequence
 
 import numpy as np
 
@@ -370,12 +370,16 @@ def plot_sweep(results, varied: Sequence[str], directory: Path) -> list:
     return paths
 
 
-def plot_ride(studies, layout, directory: Path) -> list:
+def plot_ride(studies, layout, directory: Path, differences: Optional[dict] = None,
+              reference: str = '') -> list:
     """A ride study's figures (:func:`~.vehicle.ride.ride_study`), one style per model across
     them: ``ride_psd.png`` (the floor's vertical acceleration PSD above bogie 1 and at the
     centre, Welch), ``ride_track.png`` (over the distance: the airsprings' roll share of
     bogie 1, the largest wheel unloading, and the designed curve and twist) and
-    ``ride_comfort.png`` (the comfort indices per model, the seeds' spread as bars)."""
+    ``ride_comfort.png`` (the comfort indices per model, the seeds' spread as bars; with
+    ``differences`` (:func:`~.vehicle.ride.paired_differences`), each model's Sperling
+    index less ``reference``'s on the same seeds, its paired spread as bars: what the
+    seeds' spread hides)."""
     from scipy.signal import welch
     plt = _pyplot()
     styles = line_styles([s.model for s in studies])
@@ -396,7 +400,7 @@ def plot_ride(studies, layout, directory: Path) -> list:
     axes[0].legend(fontsize='small')
     run = studies[0].runs[0]
     fig.suptitle(f'Ride at {run.speed_m_s * 3.6:.0f} km/h: the floor\'s vertical '
-                 'acceleration per pipe model (seed 0)')
+                 'acceleration per airspring model (seed 0)')
     fig.tight_layout()
     paths.append(directory / 'ride_psd.png')
     fig.savefig(paths[-1], dpi=110)
@@ -437,7 +441,8 @@ def plot_ride(studies, layout, directory: Path) -> list:
 
     names = [f'{kind}_{place}' for kind in ('sperling_wz_vertical', 'cc_z_max')
              for place in ('front', 'centre', 'rear')]
-    fig, axes = plt.subplots(1, 2, figsize=(12, 4.6))
+    panels = 3 if differences else 2
+    fig, axes = plt.subplots(1, panels, figsize=(6 * panels, 4.6))
     width = 0.8 / len(studies)
     for ax, kind, label in ((axes[0], 'sperling_wz_vertical', 'Sperling Wz, vertical [-]'),
                             (axes[1], 'cc_z_max', 'largest C_Cz (5 s, Wb) [m/s^2]')):
@@ -452,10 +457,24 @@ def plot_ride(studies, layout, directory: Path) -> list:
         ax.set_xticks(range(3), ['front', 'centre', 'rear'])
         ax.set_ylabel(label)
         ax.grid(True, axis='y', alpha=0.3)
+    if differences:
+        ax, others = axes[2], [s for s in studies if s.model in differences]
+        width = 0.8 / len(others)
+        for j, study in enumerate(others):
+            values = [differences[study.model][f'sperling_wz_vertical_{place}']
+                      for place in ('front', 'centre', 'rear')]
+            spread = None if values[0][1] is None else [v[1] for v in values]
+            ax.bar(np.arange(3) + (j - (len(others) - 1) / 2) * width, [v[0] for v in values],
+                   width, yerr=spread, color=styles[study.model]['color'], capsize=3)
+        ax.axhline(0.0, color='black', linewidth=0.8)
+        ax.set_xticks(range(3), ['front', 'centre', 'rear'])
+        ax.set_ylabel(f'Wz less {reference}\'s, same seeds [-]')
+        ax.grid(True, axis='y', alpha=0.3)
     axes[0].legend(fontsize='small')
     seeds = studies[0].summary()['seeds']
-    fig.suptitle(f'Comfort per pipe model: mean over {seeds} seed(s)'
-                 + (', bars: their standard deviation' if seeds > 1 else ''))
+    fig.suptitle(f'Comfort per airspring model: mean over {seeds} seed(s)'
+                 + (', bars: their standard deviation' if seeds > 1 else '')
+                 + ('; right: the paired differences' if differences else ''))
     fig.tight_layout()
     paths.append(directory / 'ride_comfort.png')
     fig.savefig(paths[-1], dpi=110)
