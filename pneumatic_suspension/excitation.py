@@ -261,6 +261,16 @@ class PerAirspring:
         return tuple(values)
 
 
+def per_airspring(values, name: str, count: int) -> list:
+    """One value per airspring of a list option or parameter (``gains``, ``phases``,
+    ``delays_s``): ``count`` values, or one for all; a ValueError naming ``name`` otherwise."""
+    values = list(values)
+    if len(values) not in (1, count):
+        raise ValueError(f'{name}: {len(values)} values for {count} airsprings; give one, or '
+                         'one per airspring')
+    return values * count if len(values) == 1 else values
+
+
 #: Signal kinds by name, as the excitation node's ``signal`` parameter selects them.
 SIGNAL_KINDS = ('sine', 'chirp', 'step', 'multisine', 'random', 'bag')
 

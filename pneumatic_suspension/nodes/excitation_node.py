@@ -37,7 +37,7 @@ import time
 
 from rclpy.time import Time
 
-from ..excitation import SIGNAL_KINDS, PerAirspring, make_signal
+from ..excitation import SIGNAL_KINDS, PerAirspring, make_signal, per_airspring
 from ..interfaces import stamp_nanoseconds
 from .ros_common import (CONTRACT, SuiteNode, create_contract_publisher,
                          create_contract_subscription, declare_parameters, publish,
@@ -120,14 +120,6 @@ def _check_finite(values: dict) -> None:
         raise ValueError('airspring_names: give at least one name')
 
 
-def _per_airspring(values: list, name: str, count: int) -> list:
-    """One value per airspring of a parameter (one value: the same for all)."""
-    if len(values) not in (1, count):
-        raise ValueError(f'{name}: {len(values)} values for {count} airsprings; give one, or '
-                         'one per airspring')
-    return values * count if len(values) == 1 else values
-
-
 def _answer_topic(values: dict, airsprings: int) -> str:
     """The topic of the model's answers, or '' (none listened to)."""
     topic = values['answer_topic']
@@ -156,8 +148,8 @@ class ExcitationNode(SuiteNode):
         self._per_airspring = isinstance(self.signal, PerAirspring)
         self.names = list(self.signal.names if self._per_airspring
                           else values['airspring_names'])
-        self.gains = _per_airspring(list(values['gains']), 'gains', len(self.names))
-        self.delays_s = _per_airspring(list(values['delays_s']), 'delays_s', len(self.names))
+        self.gains = per_airspring(values['gains'], 'gains', len(self.names))
+        self.delays_s = per_airspring(values['delays_s'], 'delays_s', len(self.names))
         if not all(0.0 <= d <= MAX_DELAY_S for d in self.delays_s):
             raise ValueError(f'delays_s: {self.delays_s!r} s, expected delays in [0, '
                              f'{MAX_DELAY_S:g}] s')
