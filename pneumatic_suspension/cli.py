@@ -26,7 +26,7 @@ from . import __version__
 from .config import (MODEL_NAMES, SCHEMA, ConfigError, YamlLoader, build_model,
                      find_config_file, read_config,
                      validate)
-from .excitation import SIGNAL_KINDS, Sine
+from .excitation import SIGNAL_KINDS, Sine, per_airspring
 from .extras import missing_extra
 from .recording.errors import BagError
 from .physics.model import SUSPENSION_OUTPUTS, StateError
@@ -204,9 +204,10 @@ def _cell(value, scale: float, width: int, decimals: int) -> str:
 
 
 
-def _configuration(args, pipe_length=None) -> tuple:
-    """``(raw YAML, overrides, validated)`` of --config, --set and a pipe length [m]."""
-    raw = read_config(args.config)
+def _configuration(args, pipe_length=None, raw=None) -> tuple:
+    """``(raw YAML, overrides, validated)`` of --config (``raw``, if it was read already),
+    --set and a pipe length [m]."""
+    raw = read_config(args.config) if raw is None else raw
     overrides = dict(args.set)
     if pipe_length is not None:
         overrides['pipe.length_m'] = pipe_length
@@ -281,15 +282,6 @@ def _write_summary(path, summary: dict, written: list) -> None:
         written.append(path)
 
 
-def _per_airspring(values, option: str, count: int, default: float) -> list:
-    """One value per airspring from --gains or --phases (one value: the same for all)."""
-    values = values or [default]
-    if len(values) not in (1, count):
-        raise ConfigError(f'{option}: {len(values)} values for {count} airsprings; give one, '
-                          'or one per airspring')
-    return values * count if len(values) == 1 else list(values)
-
-
 def _refuse_one_airspring_options(args) -> None:
     """A ConfigError for an option of the paper's one airspring given with a circuit."""
     for option, given in (('--model', args.model), ('--pipe-length', args.pipe_length),
@@ -307,8 +299,8 @@ def _simulate_circuit(args, raw) -> int:
     _refuse_one_airspring_options(args)
     vehicle = build_circuit(circuit_section(raw))
     count = len(vehicle.airspring_names)
-    gains = _per_airspring(args.gains, '--gains', count, 1.0)
-    phases = _per_airspring(args.phases, '--phases', count, 0.0)
+    gains = per_airspring(args.gains or [1.0], '--gains', count)
+    phases = per_airspring(args.phases or [0.0], '--phases', count)
     signal = PerAirspring(tuple(Sine(args.amplitude * g, args.frequency, phase_rad=p)
                                 for g, p in zip(gains, phases)))
     for gain in gains:
@@ -619,7 +611,7 @@ def _sweep_grid(args, raw) -> tuple:
     if args.airspring or args.gain:
         raise ConfigError('--airspring and --gain: for a circuit configuration (--config '
                           'config/car.yaml); Table 1 has one airspring')
-    raw, overrides, base = _configuration(args, args.pipe_length)
+    raw, overrides, base = _configuration(args, args.pipe_length, raw)
     names = _model_names(args.model) if args.model else [base['model']]
     varied = _varied(getattr(args, 'vary', []))
     count = len(names) * len(frequencies) * len(amplitudes) * math.prod(

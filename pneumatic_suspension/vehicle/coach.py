@@ -40,7 +40,6 @@ compliance.
 """
 from dataclasses import dataclass, fields
 import math
-from typing import Optional, Sequence
 
 import numpy as np
 from scipy.linalg import expm
