@@ -653,6 +653,9 @@ def _circuit_grid(args, raw, frequencies, amplitudes) -> tuple:
     # By default every airspring not driven by a gain, each in turn.
     names = ([n.strip() for n in args.airspring.split(',') if n.strip()] if args.airspring
              else [n for n in known if n not in gains])
+    if args.airspring and not names:
+        raise ConfigError(f'--airspring {args.airspring!r}: expected airspring names, '
+                          f'comma-separated, of {", ".join(known)}')
     for name in names:
         if name not in known:
             raise ConfigError(f'--airspring {name}: not an airspring of this circuit; its '

@@ -73,6 +73,7 @@ def test_sweep_writes_a_row_per_point_and_the_figures(tmp_path, capsys):
     (['--cycles', '8', '--max-cycles', '4'], '--max-cycles 4: fewer than --cycles 8'),
     (['--airspring', '1L'], '--airspring and --gain: for a circuit configuration'),
     (['--config', CAR, '--airspring', '9X'], '--airspring 9X: not an airspring of this circuit'),
+    (['--config', CAR, '--airspring', ','], "--airspring ',': expected airspring names"),
     (['--config', CAR, '--gain', '1R'], "--gain '1R': expected NAME=G"),
     (['--config', CAR, '--gain', '1R=nan'], "--gain '1R=nan'"),
     (['--config', CAR, '--airspring', '1L', '--gain', '1L=2'], '1L is characterised'),
