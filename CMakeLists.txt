@@ -12,7 +12,8 @@ find_package(ament_cmake_python REQUIRED)
 find_package(rosidl_default_generators REQUIRED)
 find_package(std_msgs REQUIRED)
 
-rosidl_generate_interfaces(${PROJECT_NAME} "msg_defs/msg/CircuitState.msg"
+rosidl_generate_interfaces(${PROJECT_NAME}
+  "msg_defs/msg/CircuitState.msg" "msg_defs/msg/VehicleState.msg"
   DEPENDENCIES std_msgs)
 
 # The hand-written modules, beside the generated pneumatic_suspension/msg.
@@ -27,7 +28,8 @@ set(ENTRY_POINTS
   "pneumatic-suspension=pneumatic_suspension.cli:main"
   "pneumatic_model_node=pneumatic_suspension.nodes.entry_points:pneumatic_model_node"
   "excitation_node=pneumatic_suspension.nodes.entry_points:excitation_node"
-  "recorder_node=pneumatic_suspension.nodes.entry_points:recorder_node")
+  "recorder_node=pneumatic_suspension.nodes.entry_points:recorder_node"
+  "vehicle_node=pneumatic_suspension.nodes.entry_points:vehicle_node")
 foreach(entry ${ENTRY_POINTS})
   string(REGEX MATCH "^([^=]+)=([^:]+):(.+)$" _ ${entry})
   set(script ${CMAKE_CURRENT_BINARY_DIR}/scripts/${CMAKE_MATCH_1})

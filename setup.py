@@ -37,7 +37,8 @@ setup(
         # In a ROS 2 workspace these come from the distribution (package.xml).
         'ros': ['ros-jazzy-rclpy[fastrtps]>=7.1,<8', 'ros-jazzy-std-msgs>=5.3,<6',
                 'ros-jazzy-sensor-msgs>=5.3,<6', 'ros-jazzy-geometry-msgs>=5.3,<6',
-                'ros-jazzy-std-srvs>=5.3,<6', 'ros-jazzy-diagnostic-msgs>=5.3,<6'],
+                'ros-jazzy-std-srvs>=5.3,<6', 'ros-jazzy-diagnostic-msgs>=5.3,<6',
+                'ros-jazzy-rosgraph-msgs>=2.0,<3'],
         # The same on ROS 2 Kilted (make test-kilted).
         'ros-kilted': ['ros-rclpy[fastrtps]>=9,<10', 'ros-std-msgs>=5.5,<6',
                        'ros-sensor-msgs>=5.5,<6', 'ros-geometry-msgs>=5.5,<6',
@@ -68,6 +69,7 @@ setup(
             'pneumatic_model_node = pneumatic_suspension.nodes.entry_points:pneumatic_model_node',
             'excitation_node = pneumatic_suspension.nodes.entry_points:excitation_node',
             'recorder_node = pneumatic_suspension.nodes.entry_points:recorder_node',
+            'vehicle_node = pneumatic_suspension.nodes.entry_points:vehicle_node',
         ],
     },
 )

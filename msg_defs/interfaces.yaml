@@ -20,13 +20,16 @@ qos_profiles:
   # deeper one buys nothing; a sender needs reliable, any depth. What is lost even so
   # the model counts from the gaps in the stamps (samples_missing).
   input: {history: keep_last, depth: 5000, reliability: reliable, durability: volatile}
+  # Simulated time: rclpy's clock subscription is best effort, depth 1 (a late tick is
+  # worth nothing); a reliable publisher reaches it and reliable subscribers alike.
+  clock: {history: keep_last, depth: 1, reliability: reliable, durability: volatile}
   # A node's health, about once a second (diagnostic_aggregator's habits).
   status: {history: keep_last, depth: 10, reliability: reliable, durability: volatile}
 
 topics:
   - name: bellow_displacement
     type: sensor_msgs/msg/JointState
-    publisher: excitation_node
+    publisher: [excitation_node, vehicle_node]
     subscriber: pneumatic_model_node
     qos: input
     description: >-
@@ -135,6 +138,7 @@ topics:
   - name: airspring_forces
     type: sensor_msgs/msg/JointState
     publisher: pneumatic_model_node
+    subscriber: vehicle_node
     configuration: circuit
     qos: signal
     description: >-
@@ -148,17 +152,53 @@ topics:
       - {field: velocity, quantity: crushing rate dz/dt, unit: m/s}
       - {field: effort, quantity: 'bellow force A_e (p_b - p_a), positive pushing the carbody away', unit: N}
 
+  - name: vehicle_state
+    type: pneumatic_suspension/msg/VehicleState
+    publisher: vehicle_node
+    qos: signal
+    description: >-
+      The coach of vehicle_node at each step, once the model has answered its
+      airsprings' crushings: where it is on the track, its floor's vertical
+      accelerations (the ride comfort's input), its wheels' vertical forces
+      and unloading (the running safety's), its airsprings' crushings and
+      forces, its degrees of freedom. Arrays parallel to their names.
+    fields:
+      - {field: header.stamp, quantity: simulation time of the step (the bellow_displacement's stamp), unit: s}
+      - {field: distance_m, quantity: the body centre's place along the track, unit: m}
+      - {field: speed_m_s, quantity: running speed, unit: m/s}
+      - {field: centripetal_acceleration_m_s2, quantity: 'v^2/R at the body centre, > 0 in a right-hand curve', unit: m/s^2}
+      - {field: floor_acceleration_m_s2, quantity: 'body floor vertical acceleration, up, per floor_names (front, centre, rear)', unit: m/s^2}
+      - {field: wheel_force_n, quantity: 'vertical wheel force Q per wheel_names (1L front left ... 4R)', unit: N}
+      - {field: wheel_unloading, quantity: 'dQ/Q0 per wheel, against its static force', unit: '-'}
+      - {field: crushing_m, quantity: bellow crushing per airspring_names, unit: m}
+      - {field: force_n, quantity: 'vertical force on the body per airspring: the model''s, plus a stop''s where it acts', unit: N}
+      - {field: position, quantity: 'degrees of freedom from equilibrium, per dof_names', unit: m or rad}
+      - {field: velocity, quantity: their rates, unit: m/s or rad/s}
+
+  - name: /clock
+    type: rosgraph_msgs/msg/Clock
+    publisher: vehicle_node
+    qos: clock
+    description: >-
+      With vehicle_node's publish_clock: the simulation time of each step,
+      from 0, for the nodes of a graph that run on simulated time
+      (use_sim_time); the vehicle's stamps then start at 0 too.
+    fields:
+      - {field: clock, quantity: simulation time of the step, unit: s}
+
   - name: /diagnostics
     type: diagnostic_msgs/msg/DiagnosticArray
-    publisher: pneumatic_model_node
+    publisher: [pneumatic_model_node, vehicle_node]
     qos: status
     description: >-
-      The model node's health once a second, on the standard absolute topic
-      that diagnostic aggregators and rqt read: one status named after the
-      node's full name; OK, WARN (samples refused, steps substepped, input
-      lost and held, thermal runaway) or ERROR (steps failed, outputs
-      withheld, a second node of the same name); the latest problem in a
-      sentence; counters as key-value pairs.
+      Each model node's and vehicle node's health once a second, on the
+      standard absolute topic that diagnostic aggregators and rqt read: one
+      status named after the node's full name; OK, WARN (the model: samples
+      refused, steps substepped, input lost and held, thermal runaway; the
+      vehicle: waiting for the model) or ERROR (the model: steps failed,
+      outputs withheld, a second node of the same name; the vehicle: its run
+      stopped); the latest problem in a sentence; counters as key-value
+      pairs.
     fields:
       - {field: header.stamp, quantity: wall-clock time of the report, unit: s}
       - {field: 'status[0].name', quantity: the node's fully qualified name, unit: '-'}

@@ -139,6 +139,28 @@ def _add_circuit_sweep_options(parser, airspring_help: str):
                              '1R=1: its bounce); the others are held at rest')
 
 
+def _add_vehicle_options(parser, vehicle_default: bool):
+    """The coach and its track: --vehicle (a path; in ``graph``, optional: without it the
+    graph is an excitation's), --speed-kmh, --track, --length-m."""
+    default = find_config_file().parent / 'vehicle.yaml'
+    if vehicle_default:
+        parser.add_argument('--vehicle', type=Path, default=default, metavar='PATH',
+                            help='the vehicle configuration (default config/vehicle.yaml)')
+    else:
+        parser.add_argument('--vehicle', type=Path, nargs='?', const=default, metavar='PATH',
+                            help='a coach on its track drives the model instead of an '
+                                 'excitation: the vehicle node in lockstep with the model node '
+                                 'running its circuit (PATH default config/vehicle.yaml)')
+    parser.add_argument('--speed-kmh', type=_number(1.0, 400.0, 'km/h'), default=160.0,
+                        metavar='V', help='running speed [km/h] (default 160)')
+    parser.add_argument('--track', default='erri_low', metavar='NAME',
+                        help='irregularity spectrum: erri_low, erri_high (ERRI/ORE B176), '
+                             'fra_1 ... fra_6 (FRA classes; default erri_low)'
+                             + ('' if vehicle_default else ', or none'))
+    parser.add_argument('--length-m', type=_number(1000.0, 100_000.0, 'm'),
+                        default=3000.0, metavar='M', help='track length [m] (default 3000)')
+
+
 def _add_output_options(parser, what: str):
     parser.add_argument('--no-plots', action='store_true', help=f'skip {what}')
     parser.add_argument('--quiet', action='store_true', help='no progress output')
@@ -477,11 +499,100 @@ def _signal_title(args) -> str:
     return f'{args.signal} (the excitation node\'s defaults)'
 
 
+def _check_new_bag(bag: Path) -> None:
+    if bag.exists():
+        raise ValueError(f'--bag {bag} exists: give a new directory (a bag is never '
+                         'overwritten)')
+
+
+#: graph's options of an excitation, which a vehicle graph has no use for: their defaults.
+_EXCITATION_OPTIONS = {'config': None, 'pipe_length': None, 'set': [], 'signal': 'sine',
+                       'closed_loop': False, 'duration': 2.0, 'rate': 1000.0,
+                       'frequency': 1.0, 'amplitude': 0.02}
+#: graph's options of a vehicle, which an excitation's graph has no use for: their defaults.
+_VEHICLE_OPTIONS = {'speed_kmh': 160.0, 'track': 'erri_low', 'length_m': 3000.0, 'seed': 0,
+                    'summary_json': None}
+
+
+def _refuse_unused(args, options: dict, why: str) -> None:
+    """A ConfigError naming the first of ``options`` given (not at its default)."""
+    for name, default in options.items():
+        if getattr(args, name) != default:
+            raise ConfigError(f'--{name.replace("_", "-")}: {why}')
+
+
+def command_vehicle_graph(args) -> int:
+    """``graph --vehicle``: the coach on its track, the model node, the recorder."""
+    from .circuit_config import build_circuit, circuit_section
+    from .graph import run_vehicle_graph
+    from .nodes.vehicle_node import SMOOTH
+    from .vehicle.configuration import load_vehicle
+    from .vehicle.ride import check_ride_size, ride_layout, with_pipe_model
+    from .vehicle.track import SPECTRA
+    _refuse_unused(args, _EXCITATION_OPTIONS, 'an excitation\'s option; with --vehicle the '
+                                              'coach drives the model (its file names the '
+                                              'circuit)')
+    if args.model and args.model not in PIPE_MODELS:
+        raise ConfigError(f'--model {args.model!r}: with --vehicle, a pipe model for every '
+                          'pipe of the circuit: ' + ', '.join(PIPE_MODELS) + ' (the monolithic '
+                          'ones: ride --models, offline)')
+    if args.track != SMOOTH and args.track not in SPECTRA:
+        raise ConfigError(f'--track {args.track!r}: expected one of '
+                          + ', '.join([*SPECTRA, SMOOTH]))
+    _check_new_bag(args.bag)
+    _check_namespace(args.namespace)
+    png = _checked_png(args.png or args.bag.parent / f'{args.bag.name}.png')
+    vehicle = load_vehicle(args.vehicle)
+    raw = read_config(vehicle.circuit_path)
+    bellows = _bellow_names(build_circuit(circuit_section(raw)))
+    ride_layout(args.length_m)
+    steps = check_ride_size(args.length_m, args.speed_kmh / 3.6, 1e-3)
+    model_parameters = {}
+    with tempfile.TemporaryDirectory() as directory:
+        if args.model:           # the vehicle's circuit, its pipes of that model
+            raw['circuit'] = with_pipe_model(circuit_section(raw), args.model)
+            model_parameters['config_file'] = str(Path(directory) / 'circuit.yaml')
+            Path(model_parameters['config_file']).write_text(yaml.safe_dump(raw),
+                                                             encoding='utf-8')
+        print(f'graph: vehicle ({args.vehicle}, {args.speed_kmh:g} km/h, {args.length_m:g} m '
+              f'of {args.track} track, {steps} steps) <-> pneumatic model (lockstep'
+              + (f', {args.model}' if args.model else '') + ') -> recorder, real DDS',
+              file=sys.stderr)
+        result = run_vehicle_graph(
+            args.bag, {'vehicle_file': str(args.vehicle.resolve()), 'speed_kmh': args.speed_kmh,
+                       'track': args.track, 'length_m': args.length_m, 'seed': args.seed},
+            model_parameters, namespace=args.namespace,
+            progress=_progress_printer('vehicle', args.quiet))
+    print(result.summary)
+    written = [args.bag]
+    if result.criteria and args.summary_json:
+        args.summary_json.parent.mkdir(parents=True, exist_ok=True)
+        args.summary_json.write_text(json.dumps(result.criteria, indent=2), encoding='utf-8')
+        written.append(args.summary_json)
+    if not args.no_plots and result.steps:
+        from .plotting import plot_vehicle_bag
+        written.append(plot_vehicle_bag(args.bag, png, f'Recorded vehicle graph: '
+                                        f'{args.speed_kmh:g} km/h, {args.track} track', bellows))
+    print(f'{result.steps} of {result.steps_of_the_run} steps; wrote '
+          + ', '.join(map(str, written)))
+    if result.failure:
+        print(f'pneumatic-suspension graph: the vehicle stopped: {result.failure}',
+              file=sys.stderr)
+        return 1
+    c = result.criteria
+    print('Sperling Wz front/centre/rear ' + '/'.join(
+        f'{c[f"sperling_wz_vertical_{p}"]:.3f}' for p in ('front', 'centre', 'rear'))
+        + f'; Cc_z max {max(c[f"cc_z_max_{p}"] for p in ("front", "centre", "rear")):.3f} '
+        f'm/s^2; dQ/Q0 max {c["dq_over_q_max"]:.3f}')
+    return 0
+
+
 def command_graph(args) -> int:
     from .graph import run_graph
-    if args.bag.exists():
-        raise ValueError(f'--bag {args.bag} exists: give a new directory (a bag is never '
-                         'overwritten)')
+    if args.vehicle is not None:
+        return command_vehicle_graph(args)
+    _refuse_unused(args, _VEHICLE_OPTIONS, 'a vehicle\'s option: give --vehicle')
+    _check_new_bag(args.bag)
     if args.model and args.model not in MODEL_NAMES:
         raise ConfigError(f'--model {args.model!r}: expected one of ' + ', '.join(MODEL_NAMES))
     _check_namespace(args.namespace)
@@ -1157,6 +1268,11 @@ def build_parser() -> argparse.ArgumentParser:
                        help='send each sample when the model has answered the one before, as '
                             'fast as it answers, instead of at --rate by the clock (stamps '
                             'still --rate apart): no sample lost at any load')
+    _add_vehicle_options(graph, vehicle_default=False)
+    graph.add_argument('--seed', type=_number(0, 2 ** 31 - 1, integer=True), default=0,
+                       metavar='N', help='with --vehicle: the irregularities\' seed (default 0)')
+    graph.add_argument('--summary-json', type=Path, metavar='PATH',
+                       help='with --vehicle: write the ride\'s criteria here')
     _add_output_options(graph, 'the figure')
     graph.set_defaults(run=command_graph)
 
@@ -1222,17 +1338,7 @@ def build_parser() -> argparse.ArgumentParser:
                     'and at the centre, the wheel unloading dQ/Q0, the air drawn. Writes '
                     'ride.csv (a row per model, the mean over the seeds and their spread), '
                     'ride.json and three figures into --out-dir.')
-    ride_parser.add_argument('--vehicle', type=Path,
-                             default=find_config_file().parent / 'vehicle.yaml',
-                             metavar='PATH', help='the vehicle configuration (default '
-                                                  'config/vehicle.yaml)')
-    ride_parser.add_argument('--speed-kmh', type=_number(1.0, 400.0, 'km/h'), default=160.0,
-                             metavar='V', help='running speed [km/h] (default 160)')
-    ride_parser.add_argument('--track', default='erri_low', metavar='NAME',
-                             help='irregularity spectrum: erri_low, erri_high (ERRI/ORE B176), '
-                                  'fra_1 ... fra_6 (FRA classes; default erri_low)')
-    ride_parser.add_argument('--length-m', type=_number(1000.0, 100_000.0, 'm'),
-                             default=3000.0, metavar='M', help='track length [m] (default 3000)')
+    _add_vehicle_options(ride_parser, vehicle_default=True)
     ride_parser.add_argument('--models', default='fanno_differential', metavar='NAMES|all',
                              help='comma-separated: a pipe model for every pipe of the circuit ('
                                   + ', '.join(PIPE_MODELS) + '), or equivalent_mechanical or '

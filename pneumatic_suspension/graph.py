@@ -1,10 +1,12 @@
-"""Launch-free graphs: excitation, pneumatic model and recorder composed in one process.
+"""Launch-free graphs: excitation or vehicle, pneumatic model and recorder in one process.
 
 The nodes talk over real DDS, as in a launched system, but run in one
-executor that this module spins. :func:`run_graph` is what
-``pneumatic-suspension graph`` and the graph test run; ``examples/`` shows
-the same composition written out for users' own scripts.
+executor that this module spins. :func:`run_graph` (an excitation drives
+the model) and :func:`run_vehicle_graph` (a coach on its track drives it)
+are what ``pneumatic-suspension graph`` and the graph tests run;
+``examples/`` shows the same composition written out for users' own scripts.
 """
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 import shutil
@@ -18,6 +20,7 @@ from .nodes.excitation_node import ExcitationNode
 from .nodes.pneumatic_model_node import PneumaticModelNode
 from .nodes.recorder_node import RecorderNode
 from .nodes.ros_common import fast_executor
+from .nodes.vehicle_node import VehicleNode
 
 
 @dataclass
@@ -57,6 +60,33 @@ QUIET_S = 2.0
 
 def _parameters(values: dict) -> list:
     return [Parameter(name, value=value) for name, value in values.items()]
+
+
+@contextmanager
+def _graph(domain_id: Optional[int]):
+    """``(context, executor, nodes)`` of a graph: its own context (in ``domain_id``, default
+    ``ROS_DOMAIN_ID``) and executor; the nodes the caller appends are destroyed at the end,
+    a recorder's bag closed first, or removed if a failed graph recorded nothing."""
+    context = rclpy.Context()
+    rclpy.init(context=context, **({} if domain_id is None else {'domain_id': domain_id}))
+    executor = fast_executor(context)
+    nodes = []
+    try:
+        yield context, executor, nodes
+    except BaseException:
+        # A graph that failed before anything was recorded leaves no empty bag behind.
+        recorders = [node for node in nodes if isinstance(node, RecorderNode)]
+        if recorders and sum(t.message_count for t in recorders[0].bag.topics.values()) == 0:
+            recorders[0].close()
+            shutil.rmtree(recorders[0].bag.directory, ignore_errors=True)
+        raise
+    finally:
+        for node in nodes:
+            if isinstance(node, RecorderNode):
+                node.close()
+            node.destroy_node()
+        executor.shutdown()
+        context.try_shutdown()
 
 
 class _Watch:
@@ -122,11 +152,7 @@ def run_graph(bag: Path, duration_s: float, model_parameters: Optional[dict] = N
         The excitation waits for the model's answer to each sample before it
         sends the next (its ``lockstep``), instead of pacing them by the clock.
     """
-    context = rclpy.Context()
-    rclpy.init(context=context, **({} if domain_id is None else {'domain_id': domain_id}))
-    executor = fast_executor(context)
-    nodes = []
-    try:
+    with _graph(domain_id) as (context, executor, nodes):
         common = {'context': context, 'namespace': namespace}
         model = PneumaticModelNode(parameter_overrides=_parameters(
             {**(model_parameters or {}), 'lockstep': True}), **common)
@@ -180,17 +206,83 @@ def run_graph(bag: Path, duration_s: float, model_parameters: Optional[dict] = N
                            recorder.bag.summary(), sum(airspring.rejected.values()),
                            airspring.last_problem, airspring.gaps.missing,
                            airspring.gaps.last_gap)
-    except BaseException:
-        # A graph that failed before anything was recorded leaves no empty bag behind.
-        recorders = [node for node in nodes if isinstance(node, RecorderNode)]
-        if recorders and sum(t.message_count for t in recorders[0].bag.topics.values()) == 0:
-            recorders[0].close()
-            shutil.rmtree(recorders[0].bag.directory, ignore_errors=True)
-        raise
-    finally:
-        for node in nodes:
-            if isinstance(node, RecorderNode):
-                node.close()
-            node.destroy_node()
-        executor.shutdown()
-        context.try_shutdown()
+
+
+@dataclass
+class VehicleGraphResult:
+    """What a vehicle graph run produced."""
+
+    bag: Path
+    #: The vehicle's steps taken, of those of its run; the ride's criteria (None if it
+    #: stopped); why it stopped before the track's end, or None.
+    steps: int
+    steps_of_the_run: int
+    criteria: Optional[dict]
+    failure: Optional[str]
+    summary: str
+    #: The coach's run (:class:`~.vehicle.ride.CoachOnTrack`), its states step by step.
+    run: object = None
+
+
+def run_vehicle_graph(bag: Path, vehicle_parameters: Optional[dict] = None,
+                      model_parameters: Optional[dict] = None, namespace: str = '/vehicle',
+                      domain_id: Optional[int] = None, timeout_s: float = 60.0,
+                      progress=None) -> VehicleGraphResult:
+    """Vehicle -> model (lockstep) -> vehicle, and the recorder, over the vehicle's track.
+
+    The model node runs the circuit of the vehicle's configuration
+    (``model_parameters['config_file']`` if given: the same circuit with other
+    pipe models, say) at the vehicle's step, in lockstep; the recorder keeps
+    the displacement, the forces, the circuit's state and the vehicle's. The
+    run ends when the vehicle reaches the track's end (or stops: its
+    ``failure``) and the recorder holds every message; the bag is then closed.
+    ``timeout_s`` bounds each wait of the model's answers as the vehicle's
+    ``answer_timeout_s``, and the discovery.
+    """
+    from .vehicle.configuration import load_vehicle
+    with _graph(domain_id) as (context, executor, nodes):
+        common = {'context': context, 'namespace': namespace}
+        vehicle_values = {'answer_timeout_s': timeout_s, **(vehicle_parameters or {})}
+        vehicle = VehicleNode(parameter_overrides=_parameters(vehicle_values), **common)
+        nodes.append(vehicle)
+        executor.add_node(vehicle)
+        model_values = {'config_file': str(load_vehicle(vehicle.vehicle_file).circuit_path),
+                        **(model_parameters or {}), 'lockstep': True,
+                        'rate_hz': 1.0 / vehicle.step_s}
+        model = PneumaticModelNode(parameter_overrides=_parameters(model_values), **common)
+        topics = ['bellow_displacement', *model.binding.output_topics, 'vehicle_state']
+        recorder = RecorderNode(parameter_overrides=_parameters(
+            {'bag': str(bag), 'topics': topics}), **common)
+        nodes += [model, recorder]
+        for node in (model, recorder):
+            executor.add_node(node)
+        names = {recorder.resolve_topic_name(t) for t in topics}
+        steady = time.monotonic
+        deadline = steady() + timeout_s
+        # The vehicle starts once the model listens; the recorder must listen before that.
+        while recorder.recording != names:
+            if steady() > deadline:
+                raise TimeoutError(f'graph: no subscription of the recorder after '
+                                   f'{timeout_s:g} s')
+            executor.spin_once(timeout_sec=0.05)
+        state_topic = recorder.resolve_topic_name('vehicle_state')
+        watch = _Watch(None, 1.0)
+        reported = steady()
+
+        def recorded() -> bool:
+            counts = recorder.bag.topics
+            return state_topic in counts and counts[state_topic].message_count >= vehicle.run.k
+
+        while not (vehicle.done and (vehicle.failure or recorded())):
+            executor.spin_once(timeout_sec=0.05)
+            if progress and steady() - reported > 1.0:
+                reported = steady()
+                progress(vehicle.run.k / vehicle.run.steps)
+            if vehicle.done and watch.quiet_for(QUIET_S, recorder.received):
+                break                    # messages lost on the way never come
+        recorder.close()
+        if progress:
+            progress(vehicle.run.k / vehicle.run.steps)
+        return VehicleGraphResult(Path(bag), vehicle.run.k, vehicle.run.steps,
+                                  vehicle.criteria, vehicle.failure, recorder.bag.summary(),
+                                  vehicle.run)

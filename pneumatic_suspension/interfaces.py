@@ -47,8 +47,9 @@ class Topic:
     qos: QosProfile
     description: str
     fields: tuple
-    publisher: Optional[str] = None
-    subscriber: Optional[str] = None
+    #: The nodes that publish it and that subscribe to it (a tuple of executables).
+    publishers: tuple = ()
+    subscribers: tuple = ()
     #: The name of its QoS profile in the contract (``signal``, ``status``).
     profile: str = 'signal'
     #: Published only with this kind of configuration (``airspring``, ``circuit``); None: any.
@@ -84,9 +85,10 @@ class Contract:
         return [t.name for t in self.topics.values() if t.profile != 'status']
 
     def topics_of(self, node: str, role: str, configuration: Optional[str] = None) -> list:
-        """The topics of a node (``'pneumatic_model_node'``) in a role (``'publisher'``),
-        all of them or those it has with one kind of ``configuration`` (``'circuit'``)."""
-        return [t for t in self.topics.values() if getattr(t, role) == node and (
+        """The topics of a node (``'pneumatic_model_node'``) in a role (``'publisher'`` or
+        ``'subscriber'``), all of them or those it has with one kind of ``configuration``
+        (``'circuit'``)."""
+        return [t for t in self.topics.values() if node in getattr(t, role + 's') and (
             configuration is None or t.configuration in (None, configuration))]
 
 
@@ -166,6 +168,13 @@ def find_contract_file() -> Path:
     raise FileNotFoundError(f'{CONTRACT_FILE} not found in ' + ', '.join(map(str, candidates)))
 
 
+def _names(nodes) -> tuple:
+    """A contract entry's ``publisher`` or ``subscriber``: one node, a list, or none."""
+    if nodes is None:
+        return ()
+    return (nodes,) if isinstance(nodes, str) else tuple(nodes)
+
+
 def load_contract(path: Optional[Path] = None) -> Contract:
     """Read and check the contract: every topic's QoS names a profile, every field has a unit."""
     with open(path or find_contract_file(), encoding='utf-8') as stream:
@@ -177,7 +186,8 @@ def load_contract(path: Optional[Path] = None) -> Contract:
         topics[entry['name']] = Topic(
             name=entry['name'], type=entry['type'], qos=profiles[entry['qos']],
             description=' '.join(entry['description'].split()), fields=fields,
-            publisher=entry.get('publisher'), subscriber=entry.get('subscriber'),
+            publishers=_names(entry.get('publisher')),
+            subscribers=_names(entry.get('subscriber')),
             profile=entry['qos'], configuration=entry.get('configuration'))
     services = {entry['name']: Service(entry['name'], entry['type'], entry['server'],
                                        ' '.join(entry['description'].split()))

@@ -266,6 +266,47 @@ def plot_circuit_bag(bag: Path, path: Path, title: str, bellows: dict) -> Path:
     return _finish(fig, axes, labels, 'time from the first message [s]', title, path)
 
 
+def plot_vehicle_bag(bag: Path, path: Path, title: str, bellows: dict) -> Path:
+    """A vehicle graph's recording against the distance along the track: the floor's
+    vertical acceleration above each bogie and at the centre, the largest wheel unloading,
+    and each airspring's force (``vehicle_state``) and bellow pressure (``circuit_state``,
+    matched by stamp), one colour per airspring. ``bellows`` maps each airspring to its
+    bellow's chamber name."""
+    series, _ = _bag_series(bag)
+    states = [m for _, m in series.get('vehicle_state', [])]
+    if not states:
+        raise ValueError(f'{bag}: no vehicle_state recorded')
+    distance = np.array([m.distance_m for m in states])
+    plt = _pyplot()
+    fig, axes = plt.subplots(4, 1, sharex=True, figsize=(10, 10))
+    floor = np.array([m.floor_acceleration_m_s2 for m in states])
+    for k, (name, style) in enumerate(line_styles(states[0].floor_names).items()):
+        # Solid and thin: dashes do not show on a noisy signal.
+        axes[0].plot(distance, floor[:, k], label=name, color=style['color'], linewidth=0.5,
+                     alpha=0.8)
+    unloading = np.array([max(m.wheel_unloading) for m in states])
+    axes[1].plot(distance, unloading, color='black', linewidth=0.6)
+    forces = np.array([m.force_n for m in states]) * 1e-3
+    airsprings = line_styles(states[0].airspring_names)
+    # The circuit's bellow pressure at each vehicle step (the same stamps).
+    circuit = {t: m for t, m in series.get('circuit_state', [])}
+    stamps = [t for t, _ in series.get('vehicle_state', [])]
+    pressures = [circuit.get(t) for t in stamps]
+    for k, (name, style) in enumerate(airsprings.items()):
+        axes[2].plot(distance, forces[:, k], label=name, **style)
+        chamber = bellows[name]
+        values = [np.nan if c is None or chamber not in c.chamber_names
+                  else c.pressure_pa[list(c.chamber_names).index(chamber)] * 1e-5
+                  for c in pressures]
+        axes[3].plot(distance, values, label=name, **style)
+    axes[0].legend(ncol=3, fontsize='small', loc='upper right')
+    axes[2].legend(ncol=4, fontsize='small', loc='upper right', title='airspring')
+    labels = ('floor vertical\nacceleration [m/s^2]', 'largest wheel\nunloading dQ/Q0 [-]',
+              'airspring force\non the body [kN]', 'bellow pressure\n[bar abs]')
+    return _finish(fig, axes, labels, 'distance of the body centre along the track [m]', title,
+                   path)
+
+
 def plot_fit(points: Sequence[tuple], path: Path, title: str) -> Path:
     """The fitted equivalent mechanical model against the sweep it was fitted to: dynamic
     stiffness and loss angle over frequency, the sweep's points marked, the fit drawn, one

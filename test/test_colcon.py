@@ -37,12 +37,12 @@ def test_colcon_build_installs_runnable_nodes(tmp_path):
                            cwd=tmp_path, env=env, capture_output=True, text=True, timeout=600)
     assert build.returncode == 0, build.stdout + build.stderr
     lib = tmp_path / 'install' / 'pneumatic_suspension' / 'lib' / 'pneumatic_suspension'
-    assert {'pneumatic_model_node', 'excitation_node', 'recorder_node',
+    assert {'pneumatic_model_node', 'excitation_node', 'recorder_node', 'vehicle_node',
             'pneumatic-suspension'} <= {p.name for p in lib.iterdir()}
     share = tmp_path / 'install' / 'pneumatic_suspension' / 'share' / 'pneumatic_suspension'
     for installed in ('package.xml', 'config/paper_table1.yaml',
                       'config/pneumatic_model_node.yaml', 'msg_defs/interfaces.yaml',
-                      'msg/CircuitState.msg'):
+                      'msg/CircuitState.msg', 'msg/VehicleState.msg'):
         assert (share / installed).is_file(), installed
     # As `ros2 run` would: the workspace sourced, the script from lib/<package>/.
     script = (f'. {tmp_path}/install/setup.sh && cd / && '

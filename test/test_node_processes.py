@@ -9,6 +9,7 @@ import signal
 from geometry_msgs.msg import WrenchStamped
 import pytest
 from rosbags.highlevel import AnyReader
+from diagnostic_msgs.msg import DiagnosticArray
 from sensor_msgs.msg import FluidPressure, JointState
 
 from conftest import node_process, stop
@@ -17,7 +18,7 @@ from pneumatic_suspension.recording.writer import BagWriter
 pytestmark = pytest.mark.ros   # real rclpy and DDS; also run on Kilted (make test-kilted)
 
 NODES = {'pneumatic_model_node': 'pneumatic_model', 'excitation_node': 'excitation',
-         'recorder_node': 'recorder'}
+         'recorder_node': 'recorder', 'vehicle_node': 'vehicle'}
 
 
 def _running(probe, module, namespace):
@@ -25,6 +26,11 @@ def _running(probe, module, namespace):
     if module == 'recorder_node':     # it subscribes to what appears, from its timer
         publisher = probe.create_publisher(FluidPressure, f'{namespace}/bellow_pressure', 10)
         return lambda: publisher.get_subscription_count() > 0
+    if module == 'vehicle_node':      # waiting for a model, it reports its health
+        reports = []
+        probe.create_subscription(DiagnosticArray, '/diagnostics', lambda m: reports.extend(
+            s.name for s in m.status), 10)
+        return lambda: f'{namespace}/vehicle' in reports
     topic, kind = (('bellow_force', WrenchStamped) if module == 'pneumatic_model_node'
                    else ('bellow_displacement', JointState))
     received = []
@@ -89,6 +95,11 @@ def _truncated_bag(tmp_path):
     ('excitation_node', ['amplitud_m:=0.001'], 'no parameter amplitud_m (did you mean '
                                                'amplitude_m or amplitudes_m?)'),
     ('recorder_node', ['bagg:={tmp}/x'], 'no parameter bagg (did you mean bag?)'),
+    ('vehicle_node', ['vehicle_file:={tmp}/none.yaml'], 'none.yaml: cannot read it'),
+    ('vehicle_node', ['vehicle_file:={file}'], 'file: expected a mapping of keys, got str'),
+    ('vehicle_node', ['track:=erri_medium'], "track 'erri_medium': expected one of erri_low"),
+    ('vehicle_node', ['speed_kmh:=0.5'], 'speed_kmh out of range Min: 1.0'),
+    ('vehicle_node', ['length_m:=100.0'], 'length_m out of range Min: 1000.0'),
 ])
 def test_a_mistake_at_start_up_is_one_line_and_status_2(ros, tmp_path, module, parameters,
                                                         message):

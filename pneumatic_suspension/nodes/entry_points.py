@@ -49,3 +49,7 @@ def excitation_node() -> int:
 
 def recorder_node() -> int:
     return _run('recorder_node')
+
+
+def vehicle_node() -> int:
+    return _run('vehicle_node')

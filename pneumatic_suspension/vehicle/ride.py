@@ -74,6 +74,25 @@ class RideError(ArithmeticError):
     """The run cannot go on: the pneumatic model refused the coach's motion or failed."""
 
 
+def airspring_strokes(circuit, names) -> tuple:
+    """``(lowest, highest)`` crushing [m] of each of the airsprings ``names`` of ``circuit``
+    (a :class:`~..circuit_config.VehicleCircuit`): its bellow's stroke, two arrays."""
+    pairs = [circuit.airspring_names.index(n) for n in names]
+    ranges = np.array(circuit.circuit.crushing_ranges, dtype=float)[pairs]
+    return ranges[:, 0], ranges[:, 1]
+
+
+def stroke_problem(t: float, crushing, names, low, high) -> Optional[str]:
+    """A sentence if an airspring's crushing [m] at ``t`` [s] is outside its bellow's stroke
+    (``low``, ``high`` [m]: :func:`airspring_strokes`), where the model refuses it; or None."""
+    outside = (crushing < low) | (crushing > high)
+    if not outside.any():
+        return None
+    k = int(np.argmax(outside))
+    return (f'at {t:.3f} s airspring {names[k]} is crushed {crushing[k]:.4g} m, outside its '
+            f'bellow\'s stroke [{low[k]:g}, {high[k]:g}] m: the coach left its stops')
+
+
 class CircuitLink:
     """The pneumatic circuit as the model node steps it in lockstep, a sample a step: one
     step from the previous sample's motion to this one's (what
@@ -89,8 +108,7 @@ class CircuitLink:
         self.names = tuple(names)
         self.stepper = FixedStepStepper(self.circuit, self.circuit.initial_state(
             np.zeros(self.circuit.input_size)))
-        ranges = np.array(self.circuit.crushing_ranges, dtype=float)[self.pairs]
-        self._low, self._high = ranges[:, 0], ranges[:, 1]
+        self._low, self._high = airspring_strokes(circuit, names)
         # Checked at every step against the narrowest stroke: two reductions, not four
         # comparisons (the airspring at fault is found only when one is).
         self._lowest, self._highest = float(self._low.max()), float(self._high.min())
@@ -105,12 +123,10 @@ class CircuitLink:
 
     def answer(self, t: float, crushing, rate, first: bool) -> np.ndarray:
         """The airsprings' forces [N] at ``t`` [s], the model stepped there with this motion."""
-        if not (self._lowest <= crushing.min() and crushing.max() <= self._highest) and not (
-                np.all(crushing >= self._low) and np.all(crushing <= self._high)):
-            k = int(np.argmax((crushing < self._low) | (crushing > self._high)))
-            raise RideError(f'at {t:.3f} s airspring {self.names[k]} is crushed '
-                            f'{crushing[k]:.4g} m, outside its bellow\'s stroke '
-                            f'[{self._low[k]:g}, {self._high[k]:g}] m: the coach left its stops')
+        if not (self._lowest <= crushing.min() and crushing.max() <= self._highest):
+            problem = stroke_problem(t, crushing, self.names, self._low, self._high)
+            if problem is not None:
+                raise RideError(problem)
         motion = self._motion.copy()
         motion[2 * self.pairs], motion[2 * self.pairs + 1] = crushing, rate
         if not first:
@@ -210,10 +226,11 @@ def check_ride_size(length_m: float, speed_m_s: float, step_s: float) -> int:
     return steps
 
 
-def _check_stops(parameters, link) -> None:
-    """The emergency spring and the extension stop act inside every bellow's stroke, or a
-    ValueError naming the clearance: beyond the stroke the model cannot follow."""
-    low, high = link.stroke
+def _check_stops(parameters, stroke: tuple) -> None:
+    """The emergency spring and the extension stop act inside every bellow's stroke
+    (``(lowest, highest)`` crushing [m]), or a ValueError naming the clearance: beyond the
+    stroke the model cannot follow."""
+    low, high = stroke
     for key, clearance, end in (('emergency_clearance_m', parameters.emergency_clearance_m,
                                  high),
                                 ('extension_clearance_m', parameters.extension_clearance_m,
@@ -224,73 +241,156 @@ def _check_stops(parameters, link) -> None:
                              'never act; give a clearance inside it')
 
 
+class CoachOnTrack:
+    """The coach's side of a ride, a step at a time: what the model node's lockstep partner
+    does. :meth:`motion` gives step ``k``'s crushings and rates, :meth:`take` the
+    airsprings' forces at that step (the stops' added here), which steps the coach on to
+    ``k + 1``; :meth:`result` is the run once every step is taken. :func:`ride` drives it
+    with a link offline, the vehicle node with the model node's answers, so both step
+    the coach by the same arithmetic.
+
+    The run goes from the coach's rear wheels at the track's start to its front wheels at
+    its end, at ``speed_m_s`` [m/s], a step ``step_s`` [s]; ``stroke`` is
+    ``(lowest, highest)`` crushing [m] every bellow takes (the stops must act inside it).
+    Per step only what the next step needs is computed (the crushings, the coach's two
+    products: :meth:`.coach.Coach.fast_step`); the floor's accelerations and the wheel
+    forces come from the recorded states, all steps at once (:meth:`result`) or one
+    (:meth:`measured`).
+    """
+
+    def __init__(self, vehicle: VehicleConfiguration, track: Track, speed_m_s: float,
+                 step_s: float, stroke: tuple):
+        if not speed_m_s > 0.0:
+            raise ValueError(f'speed {speed_m_s!r} m/s: expected > 0')
+        self.coach = coach = Coach(vehicle.parameters, step_s)
+        self.track, self.speed_m_s, self.step_s = track, speed_m_s, step_s
+        reach = float(np.max(np.abs(coach.wheel_offsets_m)))
+        length = track.layout.length_m
+        if track.irregularities is not None:
+            length = min(length, track.irregularities.length_m)
+        if length <= 2 * reach:
+            raise ValueError(f'a track of {length:g} m: the coach needs more than '
+                             f'{2 * reach:g} m')
+        steps = check_ride_size(length - 2 * reach, speed_m_s, step_s)
+        self.times = np.arange(steps + 1) * step_s
+        self.distance = reach + speed_m_s * self.times
+        n = len(self.times)
+        self.states = np.empty((n, 2 * len(coach.mass_matrix)))
+        self.forces = np.empty((n, 4))
+        self.seats, self.rail_accelerations = np.empty((n, 16)), np.empty((n, 8))
+        p = vehicle.parameters
+        _check_stops(p, stroke)
+        # The centripetal acceleration where the body and each bogie are (the cant's share
+        # of the unbalanced acceleration is gravity on the coach rolled with its rails).
+        self.lateral = np.stack([speed_m_s ** 2 * track.layout.curvature(self.distance + x)
+                                 for x in (0.0, p.bogie_pivot_half_distance_m,
+                                           -p.bogie_pivot_half_distance_m)], axis=-1)
+        self._rows, self._stop = coach.airspring_rows, coach.stop_forces
+        # The stops' forces only where a bellow is beyond a clearance (most steps, none).
+        self._touch, self._stretch = p.emergency_clearance_m, -p.extension_clearance_m
+        self._dofs = self._rows.shape[1]
+        self.state = np.zeros(2 * self._dofs)
+        self.k = 0                       # the step whose forces are awaited
+        self._chunk = (0, 0)             # the steps whose track drive is computed
+        self._drive = None
+
+    @property
+    def steps(self) -> int:
+        """Steps of the run, its first (at rest) and last included."""
+        return len(self.times)
+
+    @property
+    def done(self) -> bool:
+        """Every step's forces taken."""
+        return self.k >= len(self.times)
+
+    def motion(self) -> tuple:
+        """``(crushings, rates)`` [m, m/s] of the airsprings at step :attr:`k`."""
+        dofs = self._dofs
+        return self._rows @ self.state[:dofs], self._rows @ self.state[dofs:]
+
+    def take(self, airspring_N) -> np.ndarray:
+        """The airsprings' forces [N] at step :attr:`k`: recorded with the stops' forces
+        (returned), and the coach stepped on to the next step with them held."""
+        k = self.k
+        crushing = self._rows @ self.state[:self._dofs]
+        total = airspring_N
+        if crushing.max() > self._touch or crushing.min() < self._stretch:
+            total = total + self._stop(crushing)
+        self.states[k], self.forces[k] = self.state, total
+        if k + 1 < len(self.times):
+            first, last = self._chunk
+            if not first <= k < last:
+                self._drive_from(k)
+            self.state = self.coach.fast_step(self.state, self._drive[k - self._chunk[0]],
+                                              total)
+        self.k = k + 1
+        return total
+
+    def _drive_from(self, first: int) -> None:
+        """The track's inputs of :data:`CHUNK_STEPS` steps from ``first`` (and the end of
+        its last step)."""
+        n = len(self.times)
+        last = min(first + CHUNK_STEPS, n)
+        ahead = min(last + 1, n)
+        self.seats[first:ahead], self.rail_accelerations[first:ahead] = rail_inputs(
+            self.coach, self.track, self.distance[first:ahead], self.speed_m_s)
+        self._drive = self.coach.track_drive(self.seats[first:ahead],
+                                             self.lateral[first:ahead])
+        self._chunk = (first, last)
+
+    def measured(self, k: int) -> tuple:
+        """``(floor accelerations (FLOOR_POSITIONS) [m/s^2], wheel forces (WHEEL_NAMES)
+        [N])`` of a taken step ``k``: what :meth:`result` records there."""
+        if not 0 <= k < self.k:
+            raise IndexError(f'step {k}: taken are 0 to {self.k - 1}')
+        if k == len(self.times) - 1 and self._chunk[1] <= k:
+            self._drive_from(k)           # the last step's track inputs
+        rows = slice(k, k + 1)
+        accelerations = self.coach.accelerations(self.states[rows], self.seats[rows],
+                                                 self.forces[rows], self.lateral[rows])
+        wheels = self.coach.wheel_forces(self.states[rows], self.seats[rows],
+                                         self.rail_accelerations[rows])
+        return (accelerations @ self.coach.floor_rows().T)[0], wheels[0]
+
+    def result(self, names, air_drawn_kg: float, wall_s: float) -> RideRun:
+        """The run of every step taken (all of them, or those before a stop)."""
+        n = self.k
+        if n and self._chunk[1] < n:
+            self._drive_from(n - 1)       # the last step's track inputs
+        coach, states = self.coach, self.states[:n]
+        accelerations = coach.accelerations(states, self.seats[:n], self.forces[:n],
+                                            self.lateral[:n])
+        return RideRun(self.speed_m_s, self.step_s, self.times[:n], self.distance[:n],
+                       accelerations @ coach.floor_rows().T,
+                       coach.wheel_forces(states, self.seats[:n], self.rail_accelerations[:n]),
+                       states[:, :self._dofs] @ self._rows.T, self.forces[:n],
+                       coach.static_wheel_forces_N, tuple(names), air_drawn_kg, wall_s)
+
+
 def ride(vehicle: VehicleConfiguration, circuit, track: Track, speed_m_s: float,
          step_s: float = 1e-3, progress: Optional[Callable[[float], None]] = None) -> RideRun:
     """Run the coach of ``vehicle`` over the whole of ``track`` at ``speed_m_s`` [m/s], its
     airsprings the circuit ``circuit`` (a :class:`~..circuit_config.VehicleCircuit`, or what
-    :func:`link_of` makes: a :class:`CircuitLink` or :class:`MonolithicLink`), from its
-    rear wheels at the track's start to its front wheels at its end.
-
-    The loop does per step only what the next step needs (the crushings, the model's
-    step and forces, the coach's two products: :meth:`.coach.Coach.fast_step`); the floor's
-    accelerations and the wheel forces are computed from the recorded states after it,
-    all steps at once.
+    :func:`link_of` makes: a :class:`CircuitLink` or :class:`MonolithicLink`), stepped as
+    the model node's lockstep steps it (:class:`CoachOnTrack`).
     """
-    if not speed_m_s > 0.0:
-        raise ValueError(f'speed {speed_m_s!r} m/s: expected > 0')
-    coach = Coach(vehicle.parameters, step_s)
     if isinstance(circuit, (CircuitLink, MonolithicLink)):
         link, names = circuit, circuit.names
     else:
         names = circuit.airsprings_named(vehicle.airspring_names)
         link = CircuitLink(circuit, names, step_s)
-    reach = float(np.max(np.abs(coach.wheel_offsets_m)))
-    length = track.layout.length_m
-    if track.irregularities is not None:
-        length = min(length, track.irregularities.length_m)
-    if length <= 2 * reach:
-        raise ValueError(f'a track of {length:g} m: the coach needs more than {2 * reach:g} m')
-    steps = check_ride_size(length - 2 * reach, speed_m_s, step_s)
-    times = np.arange(steps + 1) * step_s
-    distance = reach + speed_m_s * times
-    n = len(times)
-    states, forces = np.empty((n, 2 * len(coach.mass_matrix))), np.empty((n, 4))
-    seats, rail_accelerations = np.empty((n, 16)), np.empty((n, 8))
-    p = vehicle.parameters
-    _check_stops(p, link)
-    # The centripetal acceleration where the body and each bogie are (the cant's share of
-    # the unbalanced acceleration is gravity on the coach rolled with its rails).
-    lateral = np.stack([speed_m_s ** 2 * track.layout.curvature(distance + x)
-                        for x in (0.0, p.bogie_pivot_half_distance_m,
-                                  -p.bogie_pivot_half_distance_m)], axis=-1)
-    rows, stop = coach.airspring_rows, coach.stop_forces
-    # The stops' forces only where a bellow is beyond a clearance (most steps, none).
-    touch, stretch = p.emergency_clearance_m, -p.extension_clearance_m
-    dofs = rows.shape[1]
-    state = np.zeros(2 * dofs)
+    run = CoachOnTrack(vehicle, track, speed_m_s, step_s, link.stroke)
+    times, n = run.times, run.steps
     started = time.perf_counter()
-    for first in range(0, n, CHUNK_STEPS):
-        last = min(first + CHUNK_STEPS, n)
-        ahead = min(last + 1, n)                   # the chunk's last step needs its end
-        seats[first:ahead], rail_accelerations[first:ahead] = rail_inputs(
-            coach, track, distance[first:ahead], speed_m_s)
-        drive = coach.track_drive(seats[first:ahead], lateral[first:ahead])
-        for k in range(first, last):
-            crushing, rate = rows @ state[:dofs], rows @ state[dofs:]
-            total = link.answer(times[k], crushing, rate, k == 0)
-            if crushing.max() > touch or crushing.min() < stretch:
-                total = total + stop(crushing)
-            states[k], forces[k] = state, total
-            if k + 1 < n:
-                state = coach.fast_step(state, drive[k - first], total)
-        if progress:
-            progress(last / n)
-    wall = time.perf_counter() - started
-    accelerations = coach.accelerations(states, seats, forces, lateral)
-    return RideRun(speed_m_s, step_s, times, distance, accelerations @ coach.floor_rows().T,
-                   coach.wheel_forces(states, seats, rail_accelerations),
-                   states[:, :dofs] @ rows.T, forces, coach.static_wheel_forces_N,
-                   tuple(names), link.air_drawn_kg, wall)
+    reported = 0
+    while run.k < n:
+        k = run.k
+        run.take(link.answer(times[k], *run.motion(), k == 0))
+        if progress and (run.k - reported >= CHUNK_STEPS or run.k == n):
+            reported = run.k
+            progress(run.k / n)
+    return run.result(names, link.air_drawn_kg, time.perf_counter() - started)
 
 
 def ride_criteria(run: RideRun, settle_s: float = 2.0) -> dict:
@@ -344,6 +444,15 @@ def ride_layout(length_m: float, radius_m: float = 2000.0, cant_m: float = 0.1,
         Segment('straight', length_m - twist - 12.0)])
 
 
+def ride_track(spectrum, length_m: float, seed: int = 0) -> Track:
+    """The ride's track of ``length_m`` [m]: :func:`ride_layout`, with the irregularities of
+    ``spectrum`` (a :data:`~.track.SPECTRA` value; None: the designed geometry alone) of
+    this ``seed``."""
+    irregularities = (None if spectrum is None
+                      else generate_irregularities(spectrum, length_m, seed=seed))
+    return Track(ride_layout(length_m), irregularities)
+
+
 @dataclass
 class ModelRides:
     """A model's runs over the seeds, and their criteria."""
@@ -372,9 +481,7 @@ def ride_study(vehicle: VehicleConfiguration, raw_circuit: Mapping, models, spec
     pipe of the circuit with it): a :class:`ModelRides` per model. The first seed's run of
     each model is kept whole (its figures); the others only scored."""
     from ..compilation import announced
-    layout = ride_layout(length_m)
-    tracks = [Track(layout, generate_irregularities(spectrum, length_m, seed=seed))
-              for seed in range(seeds)]
+    tracks = [ride_track(spectrum, length_m, seed) for seed in range(seeds)]
     studies = []
     for model in models:
         with announced(say or (lambda line: None), f'compiling {model}\'s kernels'):

@@ -1,0 +1,336 @@
+"""vehicle_node: a coach on its track, its airsprings answered by pneumatic_model_node in lockstep.
+
+    ros2 run pneumatic_suspension pneumatic_model_node --ros-args \\
+        -p lockstep:=true -p config_file:=config/car.yaml -r __ns:=/car1
+    ros2 run pneumatic_suspension vehicle_node --ros-args \\
+        -p speed_kmh:=160.0 -p track:=erri_low -p length_m:=3000.0 -r __ns:=/car1
+
+The coach of ``vehicle_file`` (config/vehicle.yaml: a car body with its
+first bending mode, two bogies, four wheelsets following the rails) runs
+over the ride's track (a straight, a curve with its transitions, a twist:
+:func:`~pneumatic_suspension.vehicle.ride.ride_layout`) with irregularities
+of the ``track`` spectrum and ``seed``. Every ``step_s`` it publishes its
+four airsprings' crushings and rates in one JointState
+(``bellow_displacement``, the circuit's names, stamped with the step's
+time), waits for the model's forces at that stamp (``airspring_forces``)
+and steps on with them: the same arithmetic as ``pneumatic-suspension ride``
+offline (:class:`~pneumatic_suspension.vehicle.ride.CoachOnTrack`), so the
+two give the same criteria. After each answer it publishes
+``vehicle_state`` (floor accelerations, wheel forces and unloading,
+airspring forces, degrees of freedom), and ``/clock`` if asked.
+
+The run starts once the model listens and answers (it waits, and says so
+after 2 s); it ends at the track's end with the ride's criteria in its
+log (and ``summary_json``), and the process exits with status 0. It stops
+with status 2 and one sentence if the model does not answer a step within
+``answer_timeout_s`` (the model refuses what it cannot take, and never
+answers it: its /diagnostics say why; a model node left running from an
+earlier run is on another timeline: start it again with the vehicle), if
+the model answers for other airsprings than the vehicle's, or if a bellow
+would leave its stroke (the model would refuse it). Its health goes to
+``/diagnostics`` once a second.
+"""
+if __name__ == '__main__':      # python -m: a signal during the imports below ends it quietly
+    from pneumatic_suspension.nodes.entry_points import quiet_start
+    quiet_start()
+
+import json
+import math
+from pathlib import Path
+import sys
+import time
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rclpy.clock import Clock, ClockType
+from rclpy.time import Time
+
+from ..circuit_config import build_circuit, circuit_section
+from ..config import ConfigError, find_config_file, read_config
+from ..interfaces import stamp_nanoseconds
+from ..vehicle.coach import DOF_NAMES, WHEEL_NAMES
+from ..vehicle.configuration import load_vehicle
+from ..vehicle.ride import (FLOOR_POSITIONS, CoachOnTrack, airspring_strokes, ride_criteria,
+                            ride_track, stroke_problem)
+from ..vehicle.track import SPECTRA
+from .ros_common import (CONTRACT, SuiteNode, create_contract_publisher,
+                         create_contract_subscription, declare_parameters, publish,
+                         spin_node)
+
+#: A track without irregularities: the designed geometry alone.
+SMOOTH = 'none'
+#: Parameters: name -> (default, description with unit[, (min, max)]).
+PARAMETERS = {
+    'vehicle_file': ('', 'the vehicle configuration [path]; empty: config/vehicle.yaml. Its '
+                         'circuit is the one pneumatic_model_node must run'),
+    'speed_kmh': (160.0, 'running speed [km/h]', (1.0, 500.0)),
+    'track': ('erri_low', 'irregularities of the track: ' + ', '.join(SPECTRA)
+                          + f', or {SMOOTH} (the designed geometry alone)'),
+    'length_m': (3000.0, 'length of the ride\'s track [m] (straight, curve, twist)',
+                 (1000.0, 1e6)),
+    'seed': (0, 'seed of the irregularities (the same seed, the same track)', (0, 2 ** 31 - 1)),
+    'step_s': (0.001, 'the coach\'s step, and the spacing of the stamps [s]; the model node\'s '
+                      'rate_hz should be its inverse', (1e-4, 0.01)),
+    'publish_clock': (False, 'publish each step\'s time on /clock, from 0, for nodes on '
+                             'use_sim_time; the stamps start at 0 too (false: at the start\'s '
+                             'ROS time)'),
+    'frame_id': ('vehicle', 'frame_id of the published messages'),
+    'answer_timeout_s': (10.0, 'how long the model may take to answer a step before the run '
+                               'stops [s]', (0.001, 3600.0)),
+    'summary_json': ('', 'where to write the ride\'s criteria at the end [path]; empty: the '
+                         'log only'),
+}
+#: How often the node looks for its start or a late answer [s], and reports its health.
+WATCH_PERIOD_S = 0.05
+STATUS_PERIOD_S = 1.0
+#: How long the node waits for the model before it says what it waits for [s].
+WAIT_NOTICE_S = 2.0
+#: The model stamps its answer with the sample's stamp, to the nanosecond's rounding [ns].
+STAMP_TOLERANCE_NS = 1000
+
+
+class VehicleNode(SuiteNode):
+    """A coach on its track, stepped in lockstep with the model node's airspring forces."""
+
+    #: What ``--help`` lists.
+    PARAMETERS = PARAMETERS
+
+    def __init__(self, **kwargs):
+        super().__init__('vehicle', **kwargs)
+        values = declare_parameters(self, PARAMETERS)
+        self.refuse_undeclared()
+        self.vehicle_file = Path(values['vehicle_file'] or find_config_file('vehicle.yaml'))
+        self.vehicle = load_vehicle(self.vehicle_file)
+        circuit = build_circuit(circuit_section(read_config(self.vehicle.circuit_path)))
+        self.names = circuit.airsprings_named(self.vehicle.airspring_names)
+        self._low, self._high = airspring_strokes(circuit, self.names)
+        if values['track'] != SMOOTH and values['track'] not in SPECTRA:
+            raise ValueError(f'track {values["track"]!r}: expected one of '
+                             + ', '.join([*SPECTRA, SMOOTH]))
+        self.track = ride_track(SPECTRA.get(values['track']), values['length_m'],
+                                values['seed'])
+        self.run = CoachOnTrack(self.vehicle, self.track, values['speed_kmh'] / 3.6,
+                                values['step_s'],
+                                (float(self._low.max()), float(self._high.min())))
+        self.step_s, self.frame_id = values['step_s'], values['frame_id']
+        self._answer_timeout_s = values['answer_timeout_s']
+        self._summary_json = values['summary_json']
+        self._publish_clock = values['publish_clock']
+        self.done = False
+        self.failure = None         # why the run stopped before the track's end (exit 2)
+        self.criteria = None        # the ride's, at the end
+        #: Answers received, those not for the step awaited (ignored).
+        self.answers = self.ignored = 0
+        self._origin_ns = None      # the stamp of step 0 [ns]
+        self._awaiting_ns = None    # the stamp of the step whose answer is awaited
+        self._sent_at = 0.0         # when it went out (monotonic) [s]
+        self._force_order = None    # the answer's entries in the vehicle's airspring order
+        self._created, self._waiting_said = time.monotonic(), False
+        self._started_wall = None
+        self._displacement = create_contract_publisher(self, 'bellow_displacement')
+        self._sample = self._displacement.msg_type(name=list(self.names))
+        self._sample.header.frame_id = self.frame_id
+        self._state_publisher = self._vehicle_state_publisher()
+        self._clock_publisher = create_contract_publisher(self, '/clock') if self._publish_clock else None
+        self._answers = create_contract_subscription(self, 'airspring_forces', self._on_forces)
+        self._diagnostics = create_contract_publisher(self, '/diagnostics')
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self._watch = self.create_timer(WATCH_PERIOD_S, self._on_watch, clock=steady)
+        self._status = self.create_timer(STATUS_PERIOD_S, self._report_status, clock=steady)
+        self.get_logger().info(
+            f'{self.vehicle_file.name} at {values["speed_kmh"]:g} km/h on '
+            f'{self.track.layout.length_m:g} m of {values["track"]} track (seed '
+            f'{values["seed"]}): {self.run.steps} steps of {self.step_s:g} s; its airsprings '
+            f'{", ".join(self.names)} answered on {self._answers.topic_name} by a model node '
+            f'in lockstep with {self.vehicle.circuit_path}')
+
+    def _vehicle_state_publisher(self):
+        try:
+            return create_contract_publisher(self, 'vehicle_state')
+        except ImportError as error:          # a pip install: the interface is not built
+            raise ConfigError(
+                f'vehicle_state is a {CONTRACT.topics["vehicle_state"].type}, which is not '
+                f'built here ({error}): build the package with colcon (a ROS 2 workspace), '
+                'or run make (msg_defs/build-into-venv.sh)') from None
+
+    @property
+    def started(self) -> bool:
+        return self._origin_ns is not None
+
+    # -- the start and the watch ---------------------------------------------------------
+    def _ready(self) -> bool:
+        """Whether the model listens and its answers are matched (the first not lost)."""
+        return (self._displacement.get_subscription_count() > 0
+                and self._answers.get_publisher_count() > 0)
+
+    def _on_watch(self):
+        if self.done:
+            return
+        if not self.started:
+            if self._ready():
+                self._origin_ns = 0 if self._publish_clock else self.get_clock().now().nanoseconds
+                self._started_wall = time.monotonic()
+                self._send()
+            elif not self._waiting_said and time.monotonic() - self._created > WAIT_NOTICE_S:
+                self._waiting_said = True
+                self.get_logger().info(self._waiting_for())
+        elif self._awaiting_ns is not None and (time.monotonic() - self._sent_at
+                                                > self._answer_timeout_s):
+            self._stop(f'no answer on {self._answers.topic_name} within '
+                       f'{self._answer_timeout_s:g} s to the step at '
+                       f'{self.run.k * self.step_s:.3f} s (publishers there now '
+                       f'{self._answers.get_publisher_count()}): a model node refuses what it '
+                       'cannot take and never answers it (its /diagnostics say why), and one '
+                       'left running from an earlier run is on another timeline (start it '
+                       'again with the vehicle)')
+
+    def _waiting_for(self) -> str:
+        return (f'waiting to start for a model node in lockstep: subscriptions on '
+                f'{self._displacement.topic_name} now {self._displacement.get_subscription_count()}'
+                f', publishers on {self._answers.topic_name} now '
+                f'{self._answers.get_publisher_count()}')
+
+    # -- a step --------------------------------------------------------------------------
+    def _stamp_ns(self, k: int) -> int:
+        return self._origin_ns + int(round(k * self.step_s * 1e9))
+
+    def _send(self):
+        """Step :attr:`run.k`'s crushings and rates, or the stop if a bellow left its stroke."""
+        k = self.run.k
+        crushing, rate = self.run.motion()
+        problem = stroke_problem(k * self.step_s, crushing, self.names, self._low, self._high)
+        if problem is not None:
+            self._stop(problem + ' (the model would refuse it)')
+            return
+        stamp_ns = self._stamp_ns(k)
+        sample = self._sample
+        sample.header.stamp = Time(nanoseconds=stamp_ns).to_msg()
+        sample.position, sample.velocity = crushing.tolist(), rate.tolist()
+        self._awaiting_ns, self._sent_at = stamp_ns, time.monotonic()
+        publish(self, self._displacement, sample)
+
+    def _on_forces(self, message):
+        self.answers += 1
+        if (self.done or self._awaiting_ns is None
+                or abs(stamp_nanoseconds(message.header.stamp) - self._awaiting_ns)
+                > STAMP_TOLERANCE_NS):
+            self.ignored += 1           # not the step awaited (a late duplicate, another run)
+            return
+        forces = self._forces_of(message)
+        if forces is None:
+            return
+        self._awaiting_ns = None
+        k = self.run.k
+        self.run.take(forces)
+        self._publish_state(k)
+        if self.run.done:
+            self._finish()
+        else:
+            self._send()
+
+    def _forces_of(self, message):
+        """The answer's efforts [N] in the vehicle's airspring order, or None (stopped)."""
+        if self._force_order is None:
+            names = list(message.name)
+            missing = [n for n in self.names if n not in names]
+            if missing or len(message.effort) != len(names):
+                self._stop(f'the model answers for airsprings {names} with {len(message.effort)}'
+                           f' forces; this vehicle needs {list(self.names)}: give the model '
+                           f'the vehicle\'s circuit ({self.vehicle.circuit_path})')
+                return None
+            self._force_order = [names.index(n) for n in self.names]
+        effort = message.effort
+        forces = np.array([effort[i] for i in self._force_order])
+        if not all(map(math.isfinite, forces)):
+            self._stop(f'the model answered forces {forces.tolist()} N at '
+                       f'{self.run.k * self.step_s:.3f} s: not finite')
+            return None
+        return forces
+
+    def _publish_state(self, k: int):
+        """The coach at step ``k`` (its forces taken) on vehicle_state, and /clock."""
+        run = self.run
+        floor, wheels = run.measured(k)
+        state = run.states[k]
+        dofs = len(DOF_NAMES)
+        crushing = run.coach.airspring_rows @ state[:dofs]
+        static = run.coach.static_wheel_forces_N
+        stamp = Time(nanoseconds=self._stamp_ns(k)).to_msg()
+        message = self._state_publisher.msg_type(
+            distance_m=float(run.distance[k]), speed_m_s=float(run.speed_m_s),
+            centripetal_acceleration_m_s2=float(run.lateral[k, 0]),
+            floor_names=list(FLOOR_POSITIONS), floor_acceleration_m_s2=floor.tolist(),
+            wheel_names=list(WHEEL_NAMES), wheel_force_n=wheels.tolist(),
+            wheel_unloading=((static - wheels) / static).tolist(),
+            airspring_names=list(self.names), crushing_m=crushing.tolist(),
+            force_n=run.forces[k].tolist(), dof_names=list(DOF_NAMES),
+            position=state[:dofs].tolist(), velocity=state[dofs:].tolist())
+        message.header.stamp, message.header.frame_id = stamp, self.frame_id
+        publish(self, self._state_publisher, message)
+        if self._clock_publisher is not None:
+            publish(self, self._clock_publisher, self._clock_publisher.msg_type(clock=stamp))
+
+    # -- the end -------------------------------------------------------------------------
+    def _finish(self):
+        """The track's end: the ride's criteria in the log and the summary file."""
+        self.done = True
+        self._watch.cancel()
+        wall = time.monotonic() - self._started_wall
+        self.criteria = ride_criteria(self.run.result(self.names, math.nan, wall))
+        self.criteria.pop('air_drawn_kg')               # the model node's circuit_state has it
+        self.criteria.pop('air_drawn_kg_per_100km')
+        self.get_logger().info(
+            f'the track\'s end after {self.run.times[-1]:.3f} s ({wall:.1f} s of wall-clock '
+            'time): Sperling Wz front/centre/rear ' + '/'.join(
+                f'{self.criteria[f"sperling_wz_vertical_{p}"]:.3f}' for p in FLOOR_POSITIONS)
+            + f', dQ/Q max {self.criteria["dq_over_q_max"]:.3f}')
+        if self._summary_json:
+            try:
+                path = Path(self._summary_json)
+                path.parent.mkdir(parents=True, exist_ok=True)
+                path.write_text(json.dumps(self.criteria, indent=2), encoding='utf-8')
+            except OSError as error:
+                self.failure = f'summary_json: {error}'
+
+    def _stop(self, sentence: str):
+        """The run cannot go on: stopped, the reason kept for the exit (status 2)."""
+        self.failure = sentence
+        self.done = True
+        self._watch.cancel()
+        self.get_logger().error(sentence)
+        self._report_status()
+
+    # -- health --------------------------------------------------------------------------
+    def _report_status(self):
+        if self.failure:
+            level, sentence = DiagnosticStatus.ERROR, self.failure
+        elif not self.started and time.monotonic() - self._created > WAIT_NOTICE_S:
+            level, sentence = DiagnosticStatus.WARN, self._waiting_for()
+        else:
+            level, sentence = DiagnosticStatus.OK, ('the track\'s end' if self.done
+                                                    else 'running' if self.started
+                                                    else 'starting')
+        counters = {'simulation_time_s': f'{self.run.k * self.step_s:.6f}',
+                    'steps': self.run.k, 'steps_of_the_run': self.run.steps,
+                    'distance_m': f'{self.run.distance[min(self.run.k, self.run.steps - 1)]:.3f}',
+                    'answers': self.answers, 'answers_ignored': self.ignored}
+        status = DiagnosticStatus(level=level, name=self.get_fully_qualified_name(),
+                                  message=sentence, hardware_id='',
+                                  values=[KeyValue(key=k, value=str(v))
+                                          for k, v in counters.items()])
+        report = DiagnosticArray(status=[status])
+        report.header.stamp = self.get_clock().now().to_msg()
+        publish(self, self._diagnostics, report)
+
+    def summary(self) -> str:
+        """What the node did, printed when it stops."""
+        return (f'{self.run.k} of {self.run.steps} steps to {self.run.k * self.step_s:.3f} s of '
+                f'simulated time, {self.answers} answers ({self.ignored} ignored)')
+
+
+def main(args=None):
+    return spin_node(VehicleNode, args)
+
+
+if __name__ == '__main__':
+    sys.exit(main())

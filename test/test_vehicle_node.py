@@ -1,0 +1,205 @@
+"""vehicle_node on real rclpy and DDS: the coach in lockstep with the model node.
+
+The graph's run gives the offline ride's numbers; the bag holds every step
+and decodes without this package; what the node cannot go on with (no
+answer, the answers of other airsprings, a bellow beyond its stroke) stops
+it with one sentence; a mistaken parameter is refused; the node runs in its
+own process beside the model node's, as ``ros2 run`` starts them.
+"""
+import json
+import math
+
+import numpy as np
+import pytest
+from sensor_msgs.msg import JointState
+
+from conftest import _domain_id, node_process, stop
+from pneumatic_suspension.circuit_config import build_circuit, circuit_section
+from pneumatic_suspension.config import find_config_file, read_config
+from pneumatic_suspension.nodes.ros_common import CONTRACT, qos_of
+from pneumatic_suspension.nodes.vehicle_node import VehicleNode
+from pneumatic_suspension.vehicle.configuration import load_vehicle
+from pneumatic_suspension.vehicle.ride import ride, ride_criteria, ride_track
+from pneumatic_suspension.vehicle.track import SPECTRA
+
+pytestmark = pytest.mark.ros   # real rclpy and DDS; also run on Kilted (make test-kilted)
+
+VEHICLE = find_config_file('vehicle.yaml')
+#: A short run: the shortest ride track at 200 km/h, a step of 2 ms (9000 steps).
+SHORT = {'speed_kmh': 200.0, 'length_m': 1000.0, 'step_s': 0.002}
+
+
+def offline(track='erri_low', seed=0):
+    vehicle = load_vehicle(VEHICLE)
+    circuit = build_circuit(circuit_section(read_config(vehicle.circuit_path)))
+    return ride(vehicle, circuit, ride_track(SPECTRA.get(track), SHORT['length_m'], seed),
+                SHORT['speed_kmh'] / 3.6, SHORT['step_s'])
+
+
+def test_the_graph_gives_the_offline_ride_and_records_every_step(tmp_path):
+    """vehicle <-> model (lockstep) -> recorder over DDS against ``ride`` offline: the same
+    crushings step for step (to the stamps' nanosecond rounding of the model's step), the
+    same criteria; every step's four messages in the bag, which rosbags decodes alone."""
+    from rosbags.highlevel import AnyReader
+    from pneumatic_suspension.graph import run_vehicle_graph
+    result = run_vehicle_graph(tmp_path / 'bag', SHORT, namespace=f'/vehicle_{_domain_id()}',
+                               domain_id=_domain_id())
+    expected = offline()
+    assert result.failure is None
+    assert result.steps == result.steps_of_the_run == len(expected.time_s)
+    run = result.run.result(expected.airspring_names, math.nan, 1.0)
+    assert np.abs(run.crushing_m - expected.crushing_m).max() < 1e-9        # m; mm move
+    assert np.abs(run.crushing_m).max() > 5e-3
+    reference = ride_criteria(expected)
+    for name in ('sperling_wz_vertical_front', 'sperling_wz_vertical_rear', 'cc_z_max_centre',
+                 'dq_over_q_max'):
+        assert result.criteria[name] == pytest.approx(reference[name], rel=1e-7), name
+    assert 'vehicle_state: ' not in result.summary
+    with AnyReader([tmp_path / 'bag']) as reader:
+        counts = {c.topic.rsplit('/', 1)[1]: c.msgcount for c in reader.connections}
+        connection = next(c for c in reader.connections if c.topic.endswith('/vehicle_state'))
+        last = None
+        for _, _, raw in reader.messages(connections=[connection]):
+            last = raw
+        state = reader.deserialize(last, connection.msgtype)
+    assert counts == {name: result.steps for name in ('bellow_displacement', 'airspring_forces',
+                                                       'circuit_state', 'vehicle_state')}
+    assert connection.msgtype == 'pneumatic_suspension/msg/VehicleState'
+    assert list(state.floor_names) == ['front', 'centre', 'rear']
+    assert list(state.wheel_force_n) == pytest.approx(list(expected.wheel_forces_N[-1]),
+                                                      rel=1e-6)
+    assert state.distance_m == pytest.approx(expected.distance_m[-1])
+
+
+class FakeModel:
+    """The test's stand-in for the model node: answers each displacement sample at its
+    stamp with ``forces(message)`` [N] under ``names``, or not at all (None)."""
+
+    def __init__(self, ros, forces, names=('1L', '1R', '2L', '2R')):
+        self.node = ros.probe('fake_model')
+        qos = qos_of(CONTRACT.topics['airspring_forces'])
+        self.answers = self.node.create_publisher(JointState, 'airspring_forces', qos)
+        self.forces, self.names, self.samples = forces, list(names), 0
+        self.node.create_subscription(JointState, 'bellow_displacement', self._on_sample,
+                                      qos_of(CONTRACT.topics['bellow_displacement']))
+
+    def _on_sample(self, message):
+        self.samples += 1
+        forces = self.forces(message)
+        if forces is not None:
+            self.answers.publish(JointState(header=message.header, name=self.names,
+                                            effort=[float(f) for f in forces]))
+
+
+def vehicle_stopped(ros, forces, names=('1L', '1R', '2L', '2R'), **parameters):
+    """The vehicle node with a fake model; its failure once it stopped."""
+    from rclpy.parameter import Parameter
+    fake = FakeModel(ros, forces, names)
+    values = {**SHORT, 'answer_timeout_s': 0.5, **parameters}
+    node = ros.add(VehicleNode, parameter_overrides=[Parameter(k, value=v)
+                                                     for k, v in values.items()])
+    ros.spin_until(lambda: node.done, 'the vehicle to stop', timeout_s=60.0)
+    return node, fake
+
+
+def test_a_step_left_unanswered_stops_the_run_in_a_sentence(ros):
+    node, fake = vehicle_stopped(ros, lambda message: None)
+    assert fake.samples == 1 and node.run.k == 0
+    assert 'no answer on' in node.failure and 'within 0.5 s to the step at 0.000 s' in node.failure
+
+
+def test_answers_for_other_airsprings_stop_the_run(ros):
+    node, _ = vehicle_stopped(ros, lambda message: [1e5] * 4, names=('a', 'b', 'c', 'd'))
+    assert "the model answers for airsprings ['a', 'b', 'c', 'd']" in node.failure
+    assert node.run.k == 0
+
+
+def test_a_bellow_beyond_its_stroke_is_never_sent(ros):
+    """Forces far above the coach's weight throw the body up off its bellows: the vehicle
+    stops before it sends a crushing the model would refuse."""
+    design = load_vehicle(VEHICLE)
+    node, fake = vehicle_stopped(ros, lambda message: [4e5] * 4)
+    assert "outside its bellow's stroke" in node.failure and 'the model would refuse' \
+        in node.failure
+    assert fake.samples == node.run.k > 1
+    crushing, _ = node.run.motion()
+    assert crushing.min() < -0.06 and design.parameters.extension_clearance_m < 0.06
+
+
+@pytest.mark.parametrize('parameter, value, expected', [
+    ('track', 'erri_medium', "track 'erri_medium': expected one of erri_low"),
+    ('speed_kmhh', 100.0, 'did you mean speed_kmh?'),
+])
+def test_a_mistaken_parameter_is_refused_in_a_sentence(ros, parameter, value, expected):
+    from rclpy.parameter import Parameter
+    with pytest.raises(ValueError, match=expected.replace('?', r'\?')):
+        ros.add(VehicleNode, parameter_overrides=[Parameter(parameter, value=value)])
+
+
+def test_the_two_nodes_in_their_own_processes_run_the_track_to_its_end(tmp_path):
+    """``python -m`` of both nodes, as ``ros2 run`` starts them: the vehicle exits 0 at the
+    track's end with its criteria written, those of the offline ride on the smooth track."""
+    namespace = f'/vehicle_processes_{_domain_id()}'
+    summary = tmp_path / 'ride.json'
+    model = node_process('pneumatic_model_node', namespace, '-p', 'lockstep:=true',
+                         '-p', f'config_file:={load_vehicle(VEHICLE).circuit_path}',
+                         '-p', 'rate_hz:=500.0')
+    try:
+        vehicle = node_process('vehicle_node', namespace, '-p', 'track:=none',
+                               *[arg for k, v in SHORT.items() for arg in ('-p', f'{k}:={v}')],
+                               '-p', f'summary_json:={summary}')
+        stderr = stop(vehicle, timeout_s=300.0)
+        assert vehicle.returncode == 0, stderr
+    finally:
+        model.terminate()
+        stop(model)
+    criteria = json.loads(summary.read_text())
+    smooth = offline(track=None)
+    expected = ride_criteria(smooth)
+    assert criteria['dq_over_q_max'] == pytest.approx(expected['dq_over_q_max'], rel=1e-7)
+    steps = len(smooth.time_s)
+    assert f'{steps} of {steps} steps' in stderr and 'the track\'s end after' in stderr
+
+
+@pytest.mark.parametrize('arguments, expected', [
+    (['--vehicle', '--signal', 'chirp'], "--signal: an excitation's option"),
+    (['--vehicle', '--duration', '5'], "--duration: an excitation's option"),
+    (['--speed-kmh', '100'], "--speed-kmh: a vehicle's option: give --vehicle"),
+    (['--vehicle', '--model', 'equivalent_mechanical'], 'the monolithic ones: ride --models'),
+    (['--vehicle', '--track', 'bumpy'], "--track 'bumpy': expected one of erri_low"),
+])
+def test_graph_refuses_what_its_vehicle_has_no_use_for(tmp_path, capsys, arguments, expected):
+    from pneumatic_suspension.cli import main
+    assert main(['graph', '--bag', str(tmp_path / 'bag'), *arguments]) == 2
+    assert expected in capsys.readouterr().err
+    assert not (tmp_path / 'bag').exists()
+
+
+def test_graph_vehicle_with_another_pipe_model_gives_the_offline_ride_s(tmp_path, capsys,
+                                                                       monkeypatch):
+    """``graph --vehicle --model M``: the model node runs the vehicle's circuit with every
+    pipe of model M, as ``ride --models M`` does offline; the bag and its figure written."""
+    from pneumatic_suspension.cli import main
+    from pneumatic_suspension.vehicle.ride import link_of
+    monkeypatch.setenv('ROS_DOMAIN_ID', str(_domain_id()))
+    model = 'incompressible_algebraic'
+    summary = tmp_path / 'ride.json'
+    assert main(['graph', '--vehicle', '--model', model, '--speed-kmh', '250',
+                 '--length-m', '1000', '--track', 'none', '--bag', str(tmp_path / 'bag'),
+                 '--summary-json', str(summary), '--namespace', f'/cli_vehicle_{_domain_id()}',
+                 '--quiet']) == 0
+    out = capsys.readouterr().out
+    assert 'Sperling Wz front/centre/rear' in out and 'vehicle_state' in out
+    assert (tmp_path / 'bag.png').stat().st_size > 20_000
+    vehicle = load_vehicle(VEHICLE)
+    raw = circuit_section(read_config(vehicle.circuit_path))
+    expected = ride_criteria(ride(vehicle, link_of(model, raw, vehicle.airspring_names, 1e-3),
+                                  ride_track(None, 1000.0), 250 / 3.6))
+    got = json.loads(summary.read_text())
+    assert got['sperling_wz_vertical_centre'] == pytest.approx(
+        expected['sperling_wz_vertical_centre'], rel=1e-7)
+    other = ride_criteria(ride(vehicle, link_of('fanno_differential', raw,
+                                                vehicle.airspring_names, 1e-3),
+                               ride_track(None, 1000.0), 250 / 3.6))
+    assert other['sperling_wz_vertical_centre'] != pytest.approx(
+        got['sperling_wz_vertical_centre'], rel=1e-7)         # the model made a difference
