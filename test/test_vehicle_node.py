@@ -203,3 +203,25 @@ def test_graph_vehicle_with_another_pipe_model_gives_the_offline_ride_s(tmp_path
                                ride_track(None, 1000.0), 250 / 3.6))
     assert other['sperling_wz_vertical_centre'] != pytest.approx(
         got['sperling_wz_vertical_centre'], rel=1e-7)         # the model made a difference
+
+
+def test_publish_clock_drives_simulated_time_from_0(ros):
+    """With publish_clock the stamps start at 0 and /clock gives each answered step's time."""
+    from rclpy.parameter import Parameter
+    from rosgraph_msgs.msg import Clock
+    from pneumatic_suspension.interfaces import stamp_nanoseconds
+    fake = FakeModel(ros, lambda message: [1.0e5] * 4)
+    stamps, ticks = [], []
+    probe = ros.probe('clock_probe')
+    probe.create_subscription(JointState, 'bellow_displacement',
+                              lambda m: stamps.append(stamp_nanoseconds(m.header.stamp)),
+                              qos_of(CONTRACT.topics['bellow_displacement']))
+    probe.create_subscription(Clock, '/clock', lambda m: ticks.append(
+        stamp_nanoseconds(m.clock)), qos_of(CONTRACT.topics['/clock']))
+    node = ros.add(VehicleNode, parameter_overrides=[
+        Parameter('publish_clock', value=True), Parameter('track', value='none'),
+        *[Parameter(k, value=v) for k, v in SHORT.items()]])
+    ros.spin_until(lambda: len(ticks) >= 50, '50 ticks of /clock')
+    assert stamps[:3] == [0, 2_000_000, 4_000_000]
+    assert ticks[:3] == [0, 2_000_000, 4_000_000] and fake.samples >= 50
+    assert node.round_trips_s and 'round trip p50' in node.summary()

@@ -34,6 +34,7 @@ if __name__ == '__main__':      # python -m: a signal during the imports below e
     from pneumatic_suspension.nodes.entry_points import quiet_start
     quiet_start()
 
+import array
 import json
 import math
 from pathlib import Path
@@ -89,6 +90,13 @@ WAIT_NOTICE_S = 2.0
 STAMP_TOLERANCE_NS = 1000
 
 
+def _doubles(values) -> array.array:
+    """A float64 numpy array as an ``array.array('d')`` (a message's float64[] field)."""
+    doubles = array.array('d')
+    doubles.frombytes(np.ascontiguousarray(values, dtype=np.float64).tobytes())
+    return doubles
+
+
 class VehicleNode(SuiteNode):
     """A coach on its track, stepped in lockstep with the model node's airspring forces."""
 
@@ -127,10 +135,13 @@ class VehicleNode(SuiteNode):
         self._force_order = None    # the answer's entries in the vehicle's airspring order
         self._created, self._waiting_said = time.monotonic(), False
         self._started_wall = None
+        #: Each step's round trip, its crushings sent to its forces received [s].
+        self.round_trips_s = []
         self._displacement = create_contract_publisher(self, 'bellow_displacement')
         self._sample = self._displacement.msg_type(name=list(self.names))
         self._sample.header.frame_id = self.frame_id
         self._state_publisher = self._vehicle_state_publisher()
+        self._state = self._state_message()
         self._clock_publisher = create_contract_publisher(self, '/clock') if self._publish_clock else None
         self._answers = create_contract_subscription(self, 'airspring_forces', self._on_forces)
         self._diagnostics = create_contract_publisher(self, '/diagnostics')
@@ -220,13 +231,15 @@ class VehicleNode(SuiteNode):
         if forces is None:
             return
         self._awaiting_ns = None
+        self.round_trips_s.append(time.monotonic() - self._sent_at)
         k = self.run.k
         self.run.take(forces)
+        # The next step's crushings first: the model steps while this step's state is made.
+        if not self.run.done:
+            self._send()
         self._publish_state(k)
         if self.run.done:
             self._finish()
-        else:
-            self._send()
 
     def _forces_of(self, message):
         """The answer's efforts [N] in the vehicle's airspring order, or None (stopped)."""
@@ -247,25 +260,34 @@ class VehicleNode(SuiteNode):
             return None
         return forces
 
+    def _state_message(self):
+        """The vehicle_state message, its names filled once (each step sets its numbers)."""
+        message = self._state_publisher.msg_type(
+            floor_names=list(FLOOR_POSITIONS), wheel_names=list(WHEEL_NAMES),
+            airspring_names=list(self.names), dof_names=list(DOF_NAMES))
+        message.header.frame_id = self.frame_id
+        message.speed_m_s = float(self.run.speed_m_s)
+        return message
+
     def _publish_state(self, k: int):
         """The coach at step ``k`` (its forces taken) on vehicle_state, and /clock."""
         run = self.run
         floor, wheels = run.measured(k)
         state = run.states[k]
         dofs = len(DOF_NAMES)
-        crushing = run.coach.airspring_rows @ state[:dofs]
         static = run.coach.static_wheel_forces_N
         stamp = Time(nanoseconds=self._stamp_ns(k)).to_msg()
-        message = self._state_publisher.msg_type(
-            distance_m=float(run.distance[k]), speed_m_s=float(run.speed_m_s),
-            centripetal_acceleration_m_s2=float(run.lateral[k, 0]),
-            floor_names=list(FLOOR_POSITIONS), floor_acceleration_m_s2=floor.tolist(),
-            wheel_names=list(WHEEL_NAMES), wheel_force_n=wheels.tolist(),
-            wheel_unloading=((static - wheels) / static).tolist(),
-            airspring_names=list(self.names), crushing_m=crushing.tolist(),
-            force_n=run.forces[k].tolist(), dof_names=list(DOF_NAMES),
-            position=state[:dofs].tolist(), velocity=state[dofs:].tolist())
-        message.header.stamp, message.header.frame_id = stamp, self.frame_id
+        message = self._state
+        message.header.stamp = stamp
+        message.distance_m = float(run.distance[k])
+        message.centripetal_acceleration_m_s2 = float(run.lateral[k, 0])
+        # array.array: rclpy takes it whole, where a list is checked number by number.
+        message.floor_acceleration_m_s2 = _doubles(floor)
+        message.wheel_force_n = _doubles(wheels)
+        message.wheel_unloading = _doubles((static - wheels) / static)
+        message.crushing_m = _doubles(run.coach.airspring_rows @ state[:dofs])
+        message.force_n = _doubles(run.forces[k])
+        message.position, message.velocity = _doubles(state[:dofs]), _doubles(state[dofs:])
         publish(self, self._state_publisher, message)
         if self._clock_publisher is not None:
             publish(self, self._clock_publisher, self._clock_publisher.msg_type(clock=stamp))
@@ -322,10 +344,20 @@ class VehicleNode(SuiteNode):
         report.header.stamp = self.get_clock().now().to_msg()
         publish(self, self._diagnostics, report)
 
+    def round_trip_percentiles_us(self) -> tuple:
+        """The round trips' median and 99th percentile [us] (NaN before any answer)."""
+        if not self.round_trips_s:
+            return math.nan, math.nan
+        p50, p99 = np.percentile(self.round_trips_s, (50, 99))
+        return 1e6 * p50, 1e6 * p99
+
     def summary(self) -> str:
         """What the node did, printed when it stops."""
+        p50, p99 = self.round_trip_percentiles_us()
         return (f'{self.run.k} of {self.run.steps} steps to {self.run.k * self.step_s:.3f} s of '
-                f'simulated time, {self.answers} answers ({self.ignored} ignored)')
+                f'simulated time, {self.answers} answers ({self.ignored} ignored)'
+                + (f', round trip p50 {p50:.0f} us, p99 {p99:.0f} us' if self.round_trips_s
+                   else ''))
 
 
 def main(args=None):

@@ -289,6 +289,7 @@ class CoachOnTrack:
         # The stops' forces only where a bellow is beyond a clearance (most steps, none).
         self._touch, self._stretch = p.emergency_clearance_m, -p.extension_clearance_m
         self._dofs = self._rows.shape[1]
+        self._floor_rows = coach.floor_rows().T
         self.state = np.zeros(2 * self._dofs)
         self.k = 0                       # the step whose forces are awaited
         self._chunk = (0, 0)             # the steps whose track drive is computed
@@ -351,7 +352,7 @@ class CoachOnTrack:
                                                  self.forces[rows], self.lateral[rows])
         wheels = self.coach.wheel_forces(self.states[rows], self.seats[rows],
                                          self.rail_accelerations[rows])
-        return (accelerations @ self.coach.floor_rows().T)[0], wheels[0]
+        return (accelerations @ self._floor_rows)[0], wheels[0]
 
     def result(self, names, air_drawn_kg: float, wall_s: float) -> RideRun:
         """The run of every step taken (all of them, or those before a stop)."""
@@ -362,7 +363,7 @@ class CoachOnTrack:
         accelerations = coach.accelerations(states, self.seats[:n], self.forces[:n],
                                             self.lateral[:n])
         return RideRun(self.speed_m_s, self.step_s, self.times[:n], self.distance[:n],
-                       accelerations @ coach.floor_rows().T,
+                       accelerations @ self._floor_rows,
                        coach.wheel_forces(states, self.seats[:n], self.rail_accelerations[:n]),
                        states[:, :self._dofs] @ self._rows.T, self.forces[:n],
                        coach.static_wheel_forces_N, tuple(names), air_drawn_kg, wall_s)
