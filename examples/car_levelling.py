@@ -1,15 +1,18 @@
-"""A car body on four airsprings, in lockstep with pneumatic_model_node: levelling and a burst.
+"""The coach standing on its airsprings, in lockstep with pneumatic_model_node: levelling and a burst.
 
     python examples/car_levelling.py [--scenario load_step|burst|both] [--summary-json F]
 
-This script plays the multibody code of a co-simulation. A rigid car body
-(bounce, pitch, roll; 40 t, config/car.yaml's static load) sits on the car's
-four airsprings, each beside a secondary vertical damper and an emergency
-spring (the rubber spring inside the bellow that carries a deflated one).
-Every co-simulation step it sends the four crushings and rates in one
-JointState to the model node (lockstep, the circuit of config/car.yaml),
-waits for the forces at that stamp (``airspring_forces``, efforts) and the
-circuit's state (``circuit_state``), and integrates the body with them.
+This script plays the multibody code of a co-simulation. The coach of
+config/vehicle.yaml (car body with its first bending mode, two bogies on
+their primary springs, wheelsets on the rails: ``vehicle/coach.py``) stands
+on a level, perfect track, on its four airsprings (each beside a secondary
+vertical damper, an anti-roll bar per bogie, the emergency spring inside
+each bellow that carries a deflated one, the extension stop). Every
+co-simulation step it sends the four crushings and rates in one JointState
+to the model node (lockstep, the vehicle's circuit, config/car.yaml), waits
+for the forces at that stamp (``airspring_forces``, efforts) and the
+circuit's state (``circuit_state``), and steps the coach with them (exactly,
+the forces held over the step: ``Coach.step``).
 
 Scenarios:
 
@@ -24,10 +27,10 @@ Scenarios:
   ends at atmospheric pressure.
 
 A figure of heights, pressures and valve openings goes to ``--png``.
-Body values that are not in the configuration are assumptions, said below.
+*Assumption*: the boarding load is a weight on the body at its place (its
+0.1 t of inertia beside the body's 40 t is left out).
 """
 import argparse
-from dataclasses import dataclass, field
 import json
 import math
 import os
@@ -49,19 +52,10 @@ from pneumatic_suspension.nodes.pneumatic_model_node import PneumaticModelNode
 from pneumatic_suspension.nodes.ros_common import CONTRACT, qos_of
 from pneumatic_suspension.physics.connectors import DEAD_BAND, LevellingValve
 from pneumatic_suspension.realtime import interleaved
+from pneumatic_suspension.vehicle.coach import DOF, Coach
+from pneumatic_suspension.vehicle.configuration import load_vehicle
+from pneumatic_suspension.vehicle.track import GRAVITY_M_S2
 
-GRAVITY = 9.81                                  # [m/s^2]
-AIRSPRINGS = ('1L', '1R', '2L', '2R')
-#: Airspring positions on the body [m]: x towards bogie 1 (half the bogie distance of a
-#: 19 m bogie pitch), y to the left (half the airspring spacing of 2 m). Assumptions.
-POSITION_X_M = np.array([9.5, 9.5, -9.5, -9.5])
-POSITION_Y_M = np.array([1.0, -1.0, 1.0, -1.0])
-#: Body inertias [kg m^2] of a 26 m x 2.9 m x 3 m box of the body's mass (assumption).
-LENGTH_M, WIDTH_M, HEIGHT_M = 26.0, 2.9, 3.0
-#: A secondary vertical damper beside each airspring [N s/m] (typical 10-40 kN s/m).
-DAMPING_N_S_M = 20e3
-#: The emergency spring inside each bellow: clearance [m] and stiffness [N/m] (assumptions).
-EMERGENCY_CLEARANCE_M, EMERGENCY_STIFFNESS_N_M = 0.035, 1.0e7
 #: The burst: a 30 mm hole in bellow 1L (a leak to atmosphere, Cd 0.8).
 BURST = {'kind': 'leak', 'from': 'bellow_1L', 'to': 'atmosphere', 'diameter_m': 0.03,
          'discharge_coefficient': 0.8, 'critical_ratio': 0.3, 'rise_time_s': 0.05}
@@ -72,44 +66,43 @@ class BodyError(RuntimeError):
     """The body moved where the airsprings are not defined (beyond a bellow's stroke)."""
 
 
-@dataclass
-class Body:
-    """Bounce w (up), pitch theta (bogie 1 end up), roll phi (left up): small angles."""
+class StandingCoach:
+    """The coach on a level, perfect track, stepped exactly with the airsprings' forces held.
 
-    mass_kg: float
-    w: np.ndarray = field(default_factory=lambda: np.zeros(3))      # [m, rad, rad]
-    rate: np.ndarray = field(default_factory=lambda: np.zeros(3))   # [m/s, rad/s, rad/s]
+    Its state is the displacement from the static equilibrium of its design airspring
+    forces (the body's weight shared out), as in a ride (``vehicle/ride.py``).
+    """
 
-    def inertia(self) -> np.ndarray:
-        """Mass and the pitch and roll inertias of a uniform box [kg, kg m^2, kg m^2]."""
-        m = self.mass_kg
-        return np.array([m, m * (LENGTH_M ** 2 + HEIGHT_M ** 2) / 12.0,
-                         m * (WIDTH_M ** 2 + HEIGHT_M ** 2) / 12.0])
+    def __init__(self, vehicle, step_s: float):
+        self.coach = Coach(vehicle.parameters, step_s)
+        dofs = len(self.coach.mass_matrix)
+        self.state = np.zeros(2 * dofs)
+        self._rails = np.zeros(16)          # every axle box's seat, and its rate: at rest
 
     def crushing(self) -> tuple:
-        """The airsprings' crushings and rates [m, m/s]: the body's heights there, negated."""
-        def at_airsprings(q):
-            return q[0] + POSITION_X_M * q[1] + POSITION_Y_M * q[2]
-        return -at_airsprings(self.w), -at_airsprings(self.rate)
+        """The airsprings' crushings and rates [m, m/s]."""
+        dofs = len(self.coach.mass_matrix)
+        rows = self.coach.airspring_rows
+        return rows @ self.state[:dofs], rows @ self.state[dofs:]
 
-    def step(self, h: float, airspring_N: np.ndarray, load_kg: float, load_x_m: float):
-        """Semi-implicit Euler over ``h`` [s] with the airspring forces (up on the body)."""
-        z, z_dot = self.crushing()
-        emergency = EMERGENCY_STIFFNESS_N_M * np.maximum(z - EMERGENCY_CLEARANCE_M, 0.0)
-        vertical = airspring_N + emergency + DAMPING_N_S_M * z_dot
-        load = load_kg * GRAVITY
-        generalised = np.array([vertical.sum() - (self.mass_kg + load_kg) * GRAVITY,
-                                (POSITION_X_M * vertical).sum() - load * load_x_m,
-                                (POSITION_Y_M * vertical).sum()])
-        inertia = self.inertia() + load_kg * np.array([1.0, load_x_m ** 2, 0.0])
-        self.rate = self.rate + h * generalised / inertia
-        self.w = self.w + h * self.rate
+    @property
+    def roll_rad(self) -> float:
+        return float(self.state[DOF['body_roll_rad']])
+
+    def step(self, airspring_N, load_kg: float, load_x_m: float) -> None:
+        """One step with the airsprings' forces [N] (the stops' added) and a load [kg] at
+        ``load_x_m`` [m] towards bogie 1 on the body's centre line."""
+        coach = self.coach
+        z, _ = self.crushing()
+        forces = coach.generalised_forces(np.asarray(airspring_N) + coach.stop_forces(z))
+        forces = forces - load_kg * GRAVITY_M_S2 * coach.body_point(load_x_m, 0.0)
+        self.state = coach.step(self.state, self._rails, self._rails, forces)
 
 
 class LockstepModel:
     """The model node of one circuit file and the script's endpoints, in one executor."""
 
-    def __init__(self, context, namespace: str, config: Path, rate_hz: float):
+    def __init__(self, context, namespace: str, config: Path, rate_hz: float, names):
         self.executor = SingleThreadedExecutor(context=context)
         try:
             self.model = PneumaticModelNode(namespace=namespace, context=context,
@@ -120,7 +113,8 @@ class LockstepModel:
         except BaseException:
             self.executor.shutdown()
             raise
-        self.master = rclpy.create_node('car_body', namespace=namespace, context=context)
+        self.names = list(names)
+        self.master = rclpy.create_node('coach', namespace=namespace, context=context)
         qos = qos_of(CONTRACT.topics['bellow_displacement'])
         self.displacement = self.master.create_publisher(JointState, 'bellow_displacement', qos)
         self.forces, self.states = [], []
@@ -145,13 +139,15 @@ class LockstepModel:
         problem = self.model.airspring.model.input_problem(interleaved(z, z_dot))
         if problem is not None:            # the node would refuse it, and never answer
             raise BodyError(f'at {t:.3f} s the body left the airsprings\' range: {problem}')
-        sample = JointState(name=list(AIRSPRINGS), position=[float(v) for v in z],
+        sample = JointState(name=self.names, position=[float(v) for v in z],
                             velocity=[float(v) for v in z_dot])
         sample.header.stamp = Time(nanoseconds=int(round(t * 1e9))).to_msg()
         self.displacement.publish(sample)
         self.spin_until(lambda: len(self.forces) > k and len(self.states) > k,
                         f'answer at {t:.3f} s')
-        return np.array(self.forces[k].effort), self.states[k]
+        answer = self.forces[k]            # the model's own order of names: the coach's here
+        names = list(answer.name)
+        return np.array([answer.effort[names.index(n)] for n in self.names]), self.states[k]
 
     def close(self):
         for node in (self.model, self.master):
@@ -168,48 +164,46 @@ def burst_config(directory: Path, base: Path) -> Path:
     return path
 
 
-def checked_vehicle(config: Path):
-    """The car of ``config``: four airsprings named as this body's, levelling valves."""
-    vehicle = load_circuit(config)
-    if tuple(vehicle.airspring_names) != AIRSPRINGS:
-        raise ConfigError(f'{config}: airsprings {list(vehicle.airspring_names)}; this body '
-                          f'stands on {list(AIRSPRINGS)} (config/car.yaml\'s)')
-    if not any(isinstance(c, LevellingValve) for c in vehicle.circuit.connectors):
+def checked_vehicle(config: Path, vehicle):
+    """The circuit of ``config``: the vehicle's four airsprings, levelling valves."""
+    circuit = load_circuit(config)
+    missing = [n for n in vehicle.airspring_names if n not in circuit.airspring_names]
+    if missing:
+        raise ConfigError(f'{config}: airsprings {list(circuit.airspring_names)}; the coach '
+                          f'stands on {list(vehicle.airspring_names)}')
+    if not any(isinstance(c, LevellingValve) for c in circuit.circuit.connectors):
         raise ConfigError(f'{config}: no levelling valve to relevel the car')
-    return vehicle
+    return circuit
 
 
-def run(context, name: str, config: Path, args) -> dict:
-    """One scenario: the body and the circuit over ``args.duration_s``; the time series."""
-    vehicle = checked_vehicle(config)
-    circuit = vehicle.circuit
-    static_N = sum(bellow.force(bellow.initial_pressure_Pa or circuit.initial_pressure_Pa,
-                                circuit.atmospheric_pressure_Pa, 0.0)
-                   for bellow in vehicle.bellows.values())
-    body = Body(mass_kg=static_N / GRAVITY)
-    loop = LockstepModel(context, f'{args.namespace}/{name}', config, args.rate_hz)
+def run(context, name: str, config: Path, vehicle, args) -> dict:
+    """One scenario: the coach and the circuit over ``args.duration_s``; the time series."""
+    circuit = checked_vehicle(config, vehicle)
+    names = vehicle.airspring_names
+    coach = StandingCoach(vehicle, args.step_s)
+    loop = LockstepModel(context, f'{args.namespace}/{name}', config, args.rate_hz, names)
     series = {'t': [], 'height': [], 'pressure': [], 'opening': [], 'roll': []}
     last = None
     try:
         steps = int(round(args.duration_s / args.step_s))
         for k in range(steps + 1):
             t = k * args.step_s
-            z, z_dot = body.crushing()
+            z, z_dot = coach.crushing()
             forces, last = loop.exchange(k, t, z, z_dot)
             load = args.load_kg if name == 'load_step' and t >= EVENT_S else 0.0
-            body.step(args.step_s, forces, load, args.load_offset_m)
+            coach.step(forces, load, args.load_offset_m)
             series['t'].append(t)
             series['height'].append(-z)
             series['pressure'].append(list(last.pressure_pa))
             series['opening'].append(list(last.valve_opening))
-            series['roll'].append(body.w[2])
+            series['roll'].append(coach.roll_rad)
             if not args.quiet and k % int(round(2.0 / args.step_s)) == 0:
                 print(f'{name}: {t:5.1f} s of {args.duration_s:g}', file=sys.stderr)
     finally:
         loop.close()
     series = {key: np.array(value) for key, value in series.items()}
     series.update(chambers=list(last.chamber_names), valves=list(last.valve_names),
-                  last=last, vehicle=vehicle)
+                  last=last, vehicle=circuit, airsprings=names)
     return series
 
 
@@ -233,7 +227,7 @@ def load_step_summary(series) -> dict:
     last = series['last']
     return {'relevelling_time_s': relevelling_time(series['t'], series['height'], dead_band),
             'dead_band_m': dead_band,
-            'final_height_error_m': {a: float(h) for a, h in zip(AIRSPRINGS,
+            'final_height_error_m': {a: float(h) for a, h in zip(series['airsprings'],
                                                                   series['height'][-1])},
             'air_drawn_kg': float(last.air_drawn_kg), 'air_vented_kg': float(last.air_vented_kg),
             'nonfinite_count': nonfinite_count(series)}
@@ -249,7 +243,8 @@ def burst_summary(series) -> dict:
             'burst_bellow_final_pressure_Pa': float(pressures['bellow_1L']),
             'atmospheric_pressure_Pa': float(pressures['atmosphere']),
             'mass_min_kg': float(masses.min()),
-            'height_final_m': {a: float(h) for a, h in zip(AIRSPRINGS, series['height'][-1])},
+            'height_final_m': {a: float(h) for a, h in zip(series['airsprings'],
+                                                              series['height'][-1])},
             'air_drawn_kg': float(last.air_drawn_kg), 'air_vented_kg': float(last.air_vented_kg)}
 
 
@@ -265,10 +260,11 @@ def plot(results: dict, path: Path) -> Path:
                                    if c.startswith(('bellow', 'main'))}))
     valves = line_styles(sorted({v for s in results.values() for v in s['valves']
                                  if v.startswith(('levelling', 'dpv'))}))
-    airsprings = line_styles(AIRSPRINGS)
+    names = next(iter(results.values()))['airsprings']
+    airsprings = line_styles(names)
     for column, (name, s) in enumerate(results.items()):
         top, middle, bottom = axes[:, column]
-        for k, airspring in enumerate(AIRSPRINGS):
+        for k, airspring in enumerate(names):
             top.plot(s['t'], 1e3 * s['height'][:, k], label=airspring, **airsprings[airspring])
         top.set_title(name)
         top.set_ylabel('height error [mm]')
@@ -296,8 +292,11 @@ def parse_args(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0],
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument('--scenario', choices=('load_step', 'burst', 'both'), default='both')
+    parser.add_argument('--vehicle', type=Path, default=None,
+                        help='the coach [path]; default config/vehicle.yaml')
     parser.add_argument('--config', type=Path, default=None,
-                        help='the car circuit [path]; default config/car.yaml')
+                        help='the circuit of its airsprings [path]; default the vehicle\'s '
+                             '(config/car.yaml)')
     parser.add_argument('--duration-s', type=float, default=20.0,
                         help='simulated time of each scenario [s] (default 20)')
     parser.add_argument('--step-s', type=float, default=0.005,
@@ -349,16 +348,17 @@ def report(summary: dict, args) -> None:
 
 def main(argv=None) -> int:
     args = parse_args(argv)
-    config = args.config or find_config_file('car.yaml')
     scenarios = ('load_step', 'burst') if args.scenario == 'both' else (args.scenario,)
     rclpy.init()
     context = rclpy.get_default_context()
     results, summary = {}, {}
     try:
+        vehicle = load_vehicle(args.vehicle or find_config_file('vehicle.yaml'))
+        config = args.config or vehicle.circuit_path
         with tempfile.TemporaryDirectory() as directory:
             for name in scenarios:
                 path = burst_config(Path(directory), config) if name == 'burst' else config
-                results[name] = run(context, name, path, args)
+                results[name] = run(context, name, path, vehicle, args)
                 summary[name] = (load_step_summary if name == 'load_step'
                                  else burst_summary)(results[name])
         print(f'wrote {plot(results, args.png)}')

@@ -48,7 +48,8 @@ def test_lockstep_cosimulation_example_is_deterministic_and_physical(monkeypatch
 
 
 def test_car_levelling_example_relevels_after_a_load_step_and_survives_a_burst(tmp_path):
-    """The car body in lockstep with the circuit node (config/car.yaml), in simulated time."""
+    """The coach of config/vehicle.yaml standing on its airsprings, in lockstep with the
+    circuit node (config/car.yaml), in simulated time."""
     import json
     summary_path = tmp_path / 'summary.json'
     run = subprocess.run([sys.executable, str(EXAMPLES / 'car_levelling.py'), '--quiet',

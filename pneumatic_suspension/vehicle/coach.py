@@ -150,7 +150,7 @@ class Coach:
         #: Per airspring, the row that gives its crushing from the displacements (positive
         #: compressing: the bogie's seat up, the body's down).
         self.airspring_rows = np.array([self._bogie_point(b, 0.0, side * p.secondary_half_spacing_m)
-                                        - self._body_point(self._bogie_x(b),
+                                        - self.body_point(self._bogie_x(b),
                                                            side * p.secondary_half_spacing_m)
                                         for b, side in AIRSPRING_POSITIONS])
         #: Per axle box (wheel order), the row of the bogie's seat above it.
@@ -191,8 +191,10 @@ class Coach:
     def _bogie_x(self, bogie: str) -> float:
         return self.parameters.bogie_pivot_half_distance_m * (1.0 if bogie == '1' else -1.0)
 
-    def _body_point(self, x: float, y: float) -> np.ndarray:
-        """The row that gives the body's vertical displacement at ``(x, y)`` [m]."""
+    def body_point(self, x: float, y: float) -> np.ndarray:
+        """The row that gives the body's vertical displacement at ``(x, y)`` [m] (x towards
+        bogie 1, y to the left): also, by virtual work, the generalised forces of a unit
+        vertical force there."""
         row = np.zeros(len(DOF_NAMES))
         row[:4] = 1.0, x, y, bending_shape(x, self.parameters.body_length_m)
         return row
@@ -360,7 +362,7 @@ class Coach:
         """The rows of the body floor's vertical displacement above bogie 1, at the centre and
         above bogie 2 (on the centre line)."""
         l = self.parameters.bogie_pivot_half_distance_m
-        return np.array([self._body_point(x, 0.0) for x in (l, 0.0, -l)])
+        return np.array([self.body_point(x, 0.0) for x in (l, 0.0, -l)])
 
     def accelerations(self, states, seats, airspring_N, centripetal_acceleration_m_s2) -> np.ndarray:
         """The degrees of freedom's accelerations (steps x 10) at each step's state (steps x
