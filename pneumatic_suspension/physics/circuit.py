@@ -544,8 +544,21 @@ class PneumaticCircuit(Model):
         return tuple((i, c.input_index, c.effective_area_m2 if c.table is None else 0.0, c)
                      for i, c in enumerate(self.chambers) if isinstance(c, Bellow))
 
+    @cached_property
+    def _constant_areas(self) -> Optional[tuple]:
+        """``(chamber indices, areas [m^2])`` if every bellow's effective area is constant
+        (no table), else None."""
+        if any(area == 0.0 for _, _, area, _ in self._bellows):
+            return None
+        return (np.array([i for i, _, _, _ in self._bellows], dtype=np.int64),
+                np.array([area for _, _, area, _ in self._bellows]))
+
     def _forces_of(self, pressures, inputs) -> np.ndarray:
         """Each bellow's force [N] (Eq. 3) at its chamber's pressure."""
+        constant = self._constant_areas
+        if constant is not None:         # one product, not a loop (a co-simulation's step)
+            chambers, areas = constant
+            return areas * (pressures[chambers] - self.atmospheric_pressure_Pa)
         forces = np.empty(len(self._bellows))
         for k, (i, pair, area, bellow) in enumerate(self._bellows):
             gauge = pressures[i] - self.atmospheric_pressure_Pa

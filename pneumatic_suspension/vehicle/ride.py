@@ -113,6 +113,7 @@ class CircuitLink:
         # comparisons (the airspring at fault is found only when one is).
         self._lowest, self._highest = float(self._low.max()), float(self._high.min())
         self._motion = np.zeros(self.circuit.input_size)
+        self._z_index, self._rate_index = 2 * self.pairs, 2 * self.pairs + 1
         self._supplies = [i for i, c in enumerate(self.circuit.chambers)
                           if c.name in circuit.supplies]
 
@@ -123,12 +124,14 @@ class CircuitLink:
 
     def answer(self, t: float, crushing, rate, first: bool) -> np.ndarray:
         """The airsprings' forces [N] at ``t`` [s], the model stepped there with this motion."""
-        if not (self._lowest <= crushing.min() and crushing.max() <= self._highest):
+        # On four numbers Python's min and max are several times faster than numpy's.
+        values = crushing.tolist()
+        if not (self._lowest <= min(values) and max(values) <= self._highest):
             problem = stroke_problem(t, crushing, self.names, self._low, self._high)
             if problem is not None:
                 raise RideError(problem)
         motion = self._motion.copy()
-        motion[2 * self.pairs], motion[2 * self.pairs + 1] = crushing, rate
+        motion[self._z_index], motion[self._rate_index] = crushing, rate
         if not first:
             try:
                 self.stepper.advance(self.step_s, self._motion, motion)
@@ -170,21 +173,22 @@ class MonolithicLink:
         self.steppers = {n: FixedStepStepper(m, m.initial_state((0.0, 0.0)))
                          for n, m in self.models.items()}
         self._motion = {n: np.zeros(2) for n in piped}
-        self._index = [names.index(n) for n in piped]
+        # Per monolithic airsprings: its place in the coach's order, name, model, stepper.
+        self._members = [(names.index(n), n, self.models[n], self.steppers[n]) for n in piped]
         self.circuit_link = CircuitLink(circuit, names, step_s)
 
     def answer(self, t: float, crushing, rate, first: bool) -> np.ndarray:
         forces = self.circuit_link.answer(t, crushing, rate, first)
-        for k, name in zip(self._index, self.models):
-            motion = np.array([crushing[k], rate[k]])
-            stepper = self.steppers[name]
+        crushings, rates = crushing.tolist(), rate.tolist()
+        for k, name, model, stepper in self._members:
+            motion = np.array((crushings[k], rates[k]))
             if not first:
                 try:
                     stepper.advance(self.step_s, self._motion[name], motion)
                 except ArithmeticError as error:
                     raise RideError(f'at {t:.3f} s the {name} model failed: {error}') from None
             self._motion[name] = motion
-            forces[k] = self.models[name].bellow_force(stepper.x, motion)
+            forces[k] = model.bellow_force(stepper.x, motion)
         return forces
 
     @property
@@ -286,6 +290,10 @@ class CoachOnTrack:
                                  for x in (0.0, p.bogie_pivot_half_distance_m,
                                            -p.bogie_pivot_half_distance_m)], axis=-1)
         self._rows, self._stop = coach.airspring_rows, coach.stop_forces
+        # Crushings and rates from the whole state in one product: (rows 0; 0 rows).
+        airsprings, dofs = self._rows.shape
+        self._motion_rows = np.zeros((2 * airsprings, 2 * dofs))
+        self._motion_rows[:airsprings, :dofs] = self._motion_rows[airsprings:, dofs:] = self._rows
         # The stops' forces only where a bellow is beyond a clearance (most steps, none).
         self._touch, self._stretch = p.emergency_clearance_m, -p.extension_clearance_m
         self._dofs = self._rows.shape[1]
@@ -307,8 +315,9 @@ class CoachOnTrack:
 
     def motion(self) -> tuple:
         """``(crushings, rates)`` [m, m/s] of the airsprings at step :attr:`k`."""
-        dofs = self._dofs
-        return self._rows @ self.state[:dofs], self._rows @ self.state[dofs:]
+        both = self._motion_rows @ self.state
+        half = len(both) // 2
+        return both[:half], both[half:]
 
     def take(self, airspring_N) -> np.ndarray:
         """The airsprings' forces [N] at step :attr:`k`: recorded with the stops' forces
@@ -316,7 +325,8 @@ class CoachOnTrack:
         k = self.k
         crushing = self._rows @ self.state[:self._dofs]
         total = airspring_N
-        if crushing.max() > self._touch or crushing.min() < self._stretch:
+        values = crushing.tolist()           # four numbers: Python's min and max are faster
+        if max(values) > self._touch or min(values) < self._stretch:
             total = total + self._stop(crushing)
         self.states[k], self.forces[k] = self.state, total
         if k + 1 < len(self.times):
