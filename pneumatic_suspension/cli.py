@@ -155,10 +155,29 @@ def _add_vehicle_options(parser, vehicle_default: bool):
                         metavar='V', help='running speed [km/h] (default 160)')
     parser.add_argument('--track', default='erri_low', metavar='NAME',
                         help='irregularity spectrum: erri_low, erri_high (ERRI/ORE B176), '
-                             'fra_1 ... fra_6 (FRA classes; default erri_low)'
-                             + ('' if vehicle_default else ', or none'))
+                             'fra_1 ... fra_6 (FRA classes; default erri_low), or none (perfect '
+                             'rails), on the ride\'s layout (a straight, a curve entered and '
+                             'left by transitions, a twist)')
     parser.add_argument('--length-m', type=_number(1000.0, 100_000.0, 'm'),
                         default=3000.0, metavar='M', help='track length [m] (default 3000)')
+    parser.add_argument('--track-file', type=Path, metavar='PATH',
+                        help='a track of your own instead of --track and --length-m: its '
+                             'layout and irregularities (a spectrum, or a measured CSV), as '
+                             'config/track_example.yaml shows')
+
+
+def _track_spec(args):
+    """The ride's track of --track-file, or of --track on the ride's layout of --length-m."""
+    from .vehicle.configuration import load_track
+    from .vehicle.ride import named_track
+    if args.track_file:
+        _refuse_unused(args, {'track': 'erri_low', 'length_m': 3000.0},
+                       'the track file gives the track (its layout and irregularities)')
+        return load_track(args.track_file)
+    try:
+        return named_track(args.track, args.length_m)
+    except ValueError as error:
+        raise ConfigError(f'--{error}') from None
 
 
 def _add_output_options(parser, what: str):
@@ -511,7 +530,7 @@ _EXCITATION_OPTIONS = {'config': None, 'pipe_length': None, 'set': [], 'signal':
                        'frequency': 1.0, 'amplitude': 0.02}
 #: graph's options of a vehicle, which an excitation's graph has no use for: their defaults.
 _VEHICLE_OPTIONS = {'speed_kmh': 160.0, 'track': 'erri_low', 'length_m': 3000.0, 'seed': 0,
-                    'summary_json': None}
+                    'summary_json': None, 'track_file': None}
 
 
 def _refuse_unused(args, options: dict, why: str) -> None:
@@ -525,10 +544,8 @@ def command_vehicle_graph(args) -> int:
     """``graph --vehicle``: the coach on its track, the model node, the recorder."""
     from .circuit_config import build_circuit, circuit_section
     from .graph import run_vehicle_graph
-    from .nodes.vehicle_node import SMOOTH
     from .vehicle.configuration import load_vehicle
-    from .vehicle.ride import check_ride_size, ride_layout, with_pipe_model
-    from .vehicle.track import SPECTRA
+    from .vehicle.ride import check_ride_size, with_pipe_model
     _refuse_unused(args, _EXCITATION_OPTIONS, 'an excitation\'s option; with --vehicle the '
                                               'coach drives the model (its file names the '
                                               'circuit)')
@@ -536,17 +553,14 @@ def command_vehicle_graph(args) -> int:
         raise ConfigError(f'--model {args.model!r}: with --vehicle, a pipe model for every '
                           'pipe of the circuit: ' + ', '.join(PIPE_MODELS) + ' (the monolithic '
                           'ones: ride --models, offline)')
-    if args.track != SMOOTH and args.track not in SPECTRA:
-        raise ConfigError(f'--track {args.track!r}: expected one of '
-                          + ', '.join([*SPECTRA, SMOOTH]))
+    track = _track_spec(args)
     _check_new_bag(args.bag)
     _check_namespace(args.namespace)
     png = _checked_png(args.png or args.bag.parent / f'{args.bag.name}.png')
     vehicle = load_vehicle(args.vehicle)
     raw = read_config(vehicle.circuit_path)
     bellows = _bellow_names(build_circuit(circuit_section(raw)))
-    ride_layout(args.length_m)
-    steps = check_ride_size(args.length_m, args.speed_kmh / 3.6, 1e-3)
+    steps = check_ride_size(track.layout.length_m, args.speed_kmh / 3.6, 1e-3)
     model_parameters = {}
     with tempfile.TemporaryDirectory() as directory:
         if args.model:           # the vehicle's circuit, its pipes of that model
@@ -554,13 +568,16 @@ def command_vehicle_graph(args) -> int:
             model_parameters['config_file'] = str(Path(directory) / 'circuit.yaml')
             Path(model_parameters['config_file']).write_text(yaml.safe_dump(raw),
                                                              encoding='utf-8')
-        print(f'graph: vehicle ({args.vehicle}, {args.speed_kmh:g} km/h, {args.length_m:g} m '
-              f'of {args.track} track, {steps} steps) <-> pneumatic model (lockstep'
+        print(f'graph: vehicle ({args.vehicle}, {args.speed_kmh:g} km/h, '
+              f'{track.layout.length_m:g} m of {track.name} track, {steps} steps) <-> '
+              'pneumatic model (lockstep'
               + (f', {args.model}' if args.model else '') + ') -> recorder, real DDS',
               file=sys.stderr)
         result = run_vehicle_graph(
             args.bag, {'vehicle_file': str(args.vehicle.resolve()), 'speed_kmh': args.speed_kmh,
-                       'track': args.track, 'length_m': args.length_m, 'seed': args.seed},
+                       'seed': args.seed,
+                       **({'track_file': str(args.track_file.resolve())} if args.track_file
+                          else {'track': args.track, 'length_m': args.length_m})},
             model_parameters, namespace=args.namespace,
             progress=_progress_printer('vehicle', args.quiet))
     print(result.summary)
@@ -572,7 +589,7 @@ def command_vehicle_graph(args) -> int:
     if not args.no_plots and result.steps:
         from .plotting import plot_vehicle_bag
         written.append(plot_vehicle_bag(args.bag, png, f'Recorded vehicle graph: '
-                                        f'{args.speed_kmh:g} km/h, {args.track} track', bellows))
+                                        f'{args.speed_kmh:g} km/h, {track.name} track', bellows))
     print(f'{result.steps} of {result.steps_of_the_run} steps; wrote '
           + ', '.join(map(str, written)))
     if result.failure:
@@ -950,9 +967,7 @@ def _write_fitted_configuration(path: Path, raw: dict, overrides: dict, fit, mod
 def command_ride(args) -> int:
     from .circuit_config import circuit_section
     from .vehicle.configuration import load_vehicle
-    from .vehicle.ride import (RIDE_MODELS, check_ride_size, paired_differences, ride_layout,
-                               ride_study)
-    from .vehicle.track import SPECTRA
+    from .vehicle.ride import RIDE_MODELS, check_ride_size, paired_differences, ride_study
     vehicle = load_vehicle(args.vehicle)
     raw = circuit_section(read_config(vehicle.circuit_path))
     models = list(RIDE_MODELS) if args.models == 'all' else list(dict.fromkeys(
@@ -961,19 +976,20 @@ def command_ride(args) -> int:
         if model not in RIDE_MODELS:
             raise ConfigError(f'--models {model!r}: expected all or some of '
                               + ', '.join(RIDE_MODELS))
-    if args.track not in SPECTRA:
-        raise ConfigError(f'--track {args.track!r}: expected one of ' + ', '.join(SPECTRA))
-    ride_layout(args.length_m)                       # its length checked before the work
-    check_ride_size(args.length_m, args.speed_kmh / 3.6, 1e-3)
+    track = _track_spec(args)                         # checked before the work
+    length = track.layout.length_m
+    check_ride_size(length, args.speed_kmh / 3.6, 1e-3)
+    if args.seeds > 1 and not track.seeded:
+        raise ConfigError(f'--seeds {args.seeds}: a {track.name} track has one realisation; '
+                          'give --seeds 1')
     _make_directory(args.out_dir, '--out-dir')
     speed = args.speed_kmh / 3.6
-    seconds = args.length_m / speed
-    print(f'ride: {len(models)} model(s) x {args.seeds} seed(s), {args.length_m:g} m of '
-          f'{args.track} track at {args.speed_kmh:g} km/h ({seconds:.0f} s each)',
+    seconds = length / speed
+    print(f'ride: {len(models)} model(s) x {args.seeds} seed(s), {length:g} m of '
+          f'{track.name} track at {args.speed_kmh:g} km/h ({seconds:.0f} s each)',
           file=sys.stderr)
     say = None if args.quiet else (lambda line: print(line, file=sys.stderr, flush=True))
-    studies = ride_study(vehicle, raw, models, SPECTRA[args.track], args.length_m, speed,
-                         args.seeds, say=say)
+    studies = ride_study(vehicle, raw, models, track, speed, args.seeds, say=say)
     rows = [study.summary() for study in studies]
     csv_path = args.out_dir / 'ride.csv'
     with open(csv_path, 'w', newline='', encoding='utf-8') as stream:
@@ -986,14 +1002,15 @@ def command_ride(args) -> int:
     json_path.write_text(json.dumps({
         'paired_differences': {'reference': reference, 'models': differences},
         'vehicle': str(args.vehicle), 'circuit': str(vehicle.circuit_path),
-        'track': args.track, 'length_m': args.length_m, 'speed_kmh': args.speed_kmh,
+        'track': track.name, 'track_file': str(args.track_file) if args.track_file else None,
+        'length_m': length, 'speed_kmh': args.speed_kmh,
         'seeds': args.seeds,
         'models': {study.model: {'summary': row, 'per_seed': study.criteria}
                    for study, row in zip(studies, rows)}}, indent=2), encoding='utf-8')
     written = [csv_path, json_path]
     if not args.no_plots:
         from .plotting import plot_ride
-        written += plot_ride(studies, ride_layout(args.length_m), args.out_dir, differences,
+        written += plot_ride(studies, track.layout, args.out_dir, differences,
                              reference)
     print(f'{"model":28s} {"Wz front":>8s} {"centre":>7s} {"rear":>7s} {"Cc_z max":>8s} '
           f'{"dQ/Q max":>8s} {"x real time":>11s}')
@@ -1092,9 +1109,15 @@ def command_keys(args) -> int:
             print(f'\n{section}.<name>: kind {kind}')
             _print_keys(keys, '  ')
     print('\nairsprings.<JointState name>: <its bellow>, in the order of the input pairs')
-    from .vehicle.configuration import VEHICLE_KEYS
+    from .vehicle.configuration import SEGMENT_KEYS, VEHICLE_KEYS
     print('\nA vehicle configuration (config/vehicle.yaml): vehicle:')
     _print_keys(VEHICLE_KEYS, '  ')
+    print('\nA track file (config/track_example.yaml): track:\n  layout: a list of segments '
+          'from the start, each:')
+    for key, description in SEGMENT_KEYS.items():
+        print(f'    {key}: {description}')
+    print('  irregularities: none, a spectrum (erri_low, erri_high, fra_1 ... fra_6; seeded), '
+          'or {csv: PATH} of a measured track (distance_m,left_m,right_m, a header line)')
     return 0
 
 

@@ -474,7 +474,7 @@ def plot_ride(studies, layout, directory: Path, differences: Optional[dict] = No
         ax.grid(True, alpha=0.3)
     axes[0].legend(fontsize='small', ncol=2)
     axes[2].legend(fontsize='small')
-    fig.suptitle('Curve entry and exit, and the twist at 80 % of the way (seed 0)')
+    fig.suptitle('Along the track: the entries and exits of its curves, its twists (seed 0)')
     fig.tight_layout()
     paths.append(directory / 'ride_track.png')
     fig.savefig(paths[-1], dpi=110)

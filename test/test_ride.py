@@ -137,6 +137,10 @@ def test_the_ride_command_writes_a_row_per_model_and_its_figures(tmp_path, capsy
     (['--length-m', '500'], '--length-m'),
     (['--vehicle', '/nonexistent.yaml'], 'nonexistent.yaml'),
     (['--speed-kmh', '1', '--length-m', '100000'], 'a shorter track or a higher speed'),
+    (['--track-file', str(find_config_file('track_example.yaml')), '--track', 'erri_high'],
+     '--track: the track file gives the track'),
+    (['--track', 'none', '--seeds', '2'], '--seeds 2: a none track has one realisation'),
+    (['--track-file', str(find_config_file('car.yaml'))], 'a track file has one top-level key'),
 ])
 def test_ride_mistakes_are_one_line(tmp_path, capsys, arguments, message):
     from pneumatic_suspension.cli import main
@@ -245,3 +249,31 @@ def test_a_stop_beyond_the_bellows_stroke_is_refused_before_the_run(car):
                                                   extension_clearance_m=0.06))
     with pytest.raises(ValueError, match='extension_clearance_m 0.06 m: at or beyond'):
         ride(vehicle, car, _rough(60.0), SPEED)
+
+
+def test_a_ride_on_a_track_file_of_measured_rails(tmp_path, capsys):
+    """``ride --track-file``: a layout of its own, the rails of a measured CSV (here a
+    generated profile written out: the same irregularities read back), scored as the
+    generated track's would be."""
+    import json
+    from pneumatic_suspension.cli import main
+    rough = generate_irregularities(ERRI_LOW, 1200.0, seed=2)
+    x = np.arange(0.0, 1200.0, 0.25)
+    left, right, _, _ = rough.rails(x)
+    rows = '\n'.join(f'{a:.17g},{b:.17g},{c:.17g}' for a, b, c in zip(x, left, right))
+    (tmp_path / 'rails.csv').write_text('distance_m,left_m,right_m\n' + rows + '\n')
+    (tmp_path / 'line.yaml').write_text(
+        'track:\n  layout:\n    - {kind: straight, length_m: 1200.0}\n'
+        '  irregularities: {csv: rails.csv}\n')
+    status = main(['ride', '--track-file', str(tmp_path / 'line.yaml'), '--speed-kmh', '200',
+                   '--quiet', '--no-plots', '--out-dir', str(tmp_path / 'out')])
+    assert status == 0, capsys.readouterr().err
+    result = json.loads((tmp_path / 'out' / 'ride.json').read_text())
+    assert result['track'] == 'measured (rails.csv)' and result['length_m'] == 1200.0
+    measured = result['models']['fanno_differential']['summary']
+    generated = ride_criteria(ride(VEHICLE, load_circuit(find_config_file('car.yaml')),
+                                   Track(Layout([Segment('straight', 1200.0)]), rough),
+                                   200 / 3.6))
+    # The CSV resamples the rails linearly on its 0.25 m grid: close, not equal.
+    assert measured['sperling_wz_vertical_centre'] == pytest.approx(
+        generated['sperling_wz_vertical_centre'], rel=0.02)

@@ -127,3 +127,41 @@ def test_a_twist_ramps_the_cant_alone():
 def test_an_irregularity_that_cannot_be_drawn_is_refused(arguments, message):
     with pytest.raises(ValueError, match=message):
         generate_irregularities(ERRI_LOW, **{'length_m': 100.0, **arguments})
+
+
+def test_the_example_track_file_is_a_layout_and_a_seeded_spectrum():
+    from pneumatic_suspension.config import find_config_file
+    from pneumatic_suspension.vehicle.configuration import load_track
+    spec = load_track(find_config_file('track_example.yaml'))
+    assert spec.name == 'erri_high' and spec.seeded and spec.layout.length_m == 2000.0
+    # The left-hand curve: negative curvature, the right rail raised (negative cant).
+    assert spec.layout.curvature(800.0) == pytest.approx(-1 / 1200.0)
+    assert spec.layout.cant(800.0) == pytest.approx(-0.12)
+    one, other = (spec.track(seed).rails(np.array([100.0]))[0] for seed in (0, 1))
+    assert one != other
+
+
+@pytest.mark.parametrize('text, message', [
+    ('layout: []', 'a track file has one top-level key, track'),
+    ('track: {layout: []}', 'track.layout: expected a list of segments'),
+    ('track: {layout: [{kind: straight, length_m: 10}], rails: x}', 'track.rails: unknown key'),
+    ('track: {layout: [{kind: bend, length_m: 10}]}', "track.layout[0].kind = 'bend': expected"),
+    ('track: {layout: [{kind: straight}]}', 'track.layout[0].length_m: missing'),
+    ('track: {layout: [{kind: straight, length_m: ten}]}', "length_m = 'ten': expected a number"),
+    ('track: {layout: [{kind: straight, length_m: 10, radius: 5}]}',
+     'track.layout[0].radius: unknown key'),
+    ('track: {layout: [{kind: curve, length_m: 10, radius_m: 500}]}',
+     'a transition must lead to it'),
+    ('track: {layout: [{kind: straight, length_m: 10}], irregularities: bumpy}',
+     "track.irregularities = 'bumpy': expected none, a spectrum"),
+    ('track: {layout: [{kind: straight, length_m: 10}], irregularities: {csv: no.csv}}',
+     'no.csv: expected a CSV of distance_m,left_m,right_m'),
+])
+def test_a_track_file_s_mistake_is_one_sentence_naming_the_key(tmp_path, text, message):
+    from pneumatic_suspension.config import ConfigError
+    from pneumatic_suspension.vehicle.configuration import load_track
+    path = tmp_path / 'line.yaml'
+    path.write_text(text + '\n')
+    with pytest.raises(ConfigError) as error:
+        load_track(path)
+    assert str(error.value).startswith(str(path)) and message in str(error.value)

@@ -225,3 +225,13 @@ def test_publish_clock_drives_simulated_time_from_0(ros):
     assert stamps[:3] == [0, 2_000_000, 4_000_000]
     assert ticks[:3] == [0, 2_000_000, 4_000_000] and fake.samples >= 50
     assert node.round_trips_s and 'round trip p50' in node.summary()
+
+
+def test_a_track_file_gives_the_node_its_track_and_refuses_a_track_beside_it(ros):
+    from rclpy.parameter import Parameter
+    example = str(find_config_file('track_example.yaml'))
+    node = ros.add(VehicleNode, parameter_overrides=[Parameter('track_file', value=example)])
+    assert node.track.layout.length_m == 2000.0 and node.track_spec.name == 'erri_high'
+    with pytest.raises(ValueError, match='track and track_file: the track file gives'):
+        ros.add(VehicleNode, parameter_overrides=[Parameter('track_file', value=example),
+                                                  Parameter('track', value='erri_low')])

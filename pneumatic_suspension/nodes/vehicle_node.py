@@ -50,16 +50,14 @@ from ..circuit_config import build_circuit, circuit_section
 from ..config import ConfigError, find_config_file, read_config
 from ..interfaces import stamp_nanoseconds
 from ..vehicle.coach import DOF_NAMES, WHEEL_NAMES
-from ..vehicle.configuration import load_vehicle
-from ..vehicle.ride import (FLOOR_POSITIONS, CoachOnTrack, airspring_strokes, ride_criteria,
-                            ride_track, stroke_problem)
-from ..vehicle.track import SPECTRA
+from ..vehicle.configuration import load_track, load_vehicle
+from ..vehicle.ride import (FLOOR_POSITIONS, SMOOTH, CoachOnTrack, airspring_strokes,
+                            named_track, ride_criteria, stroke_problem)
+from ..vehicle.track import SPECTRA, TrackSpec
 from .ros_common import (CONTRACT, SuiteNode, create_contract_publisher,
                          create_contract_subscription, declare_parameters, publish,
                          spin_node)
 
-#: A track without irregularities: the designed geometry alone.
-SMOOTH = 'none'
 #: Parameters: name -> (default, description with unit[, (min, max)]).
 PARAMETERS = {
     'vehicle_file': ('', 'the vehicle configuration [path]; empty: config/vehicle.yaml. Its '
@@ -69,6 +67,8 @@ PARAMETERS = {
                           + f', or {SMOOTH} (the designed geometry alone)'),
     'length_m': (3000.0, 'length of the ride\'s track [m] (straight, curve, twist)',
                  (1000.0, 1e6)),
+    'track_file': ('', 'a track of your own instead of track and length_m: its layout and '
+                       'irregularities (config/track_example.yaml shows one) [path]'),
     'seed': (0, 'seed of the irregularities (the same seed, the same track)', (0, 2 ** 31 - 1)),
     'step_s': (0.001, 'the coach\'s step, and the spacing of the stamps [s]; the model node\'s '
                       'rate_hz should be its inverse', (1e-4, 0.01)),
@@ -112,11 +112,8 @@ class VehicleNode(SuiteNode):
         circuit = build_circuit(circuit_section(read_config(self.vehicle.circuit_path)))
         self.names = circuit.airsprings_named(self.vehicle.airspring_names)
         self._low, self._high = airspring_strokes(circuit, self.names)
-        if values['track'] != SMOOTH and values['track'] not in SPECTRA:
-            raise ValueError(f'track {values["track"]!r}: expected one of '
-                             + ', '.join([*SPECTRA, SMOOTH]))
-        self.track = ride_track(SPECTRA.get(values['track']), values['length_m'],
-                                values['seed'])
+        self.track_spec = self._track_spec(values)
+        self.track = self.track_spec.track(values['seed'])
         self.run = CoachOnTrack(self.vehicle, self.track, values['speed_kmh'] / 3.6,
                                 values['step_s'],
                                 (float(self._low.max()), float(self._high.min())))
@@ -150,10 +147,20 @@ class VehicleNode(SuiteNode):
         self._status = self.create_timer(STATUS_PERIOD_S, self._report_status, clock=steady)
         self.get_logger().info(
             f'{self.vehicle_file.name} at {values["speed_kmh"]:g} km/h on '
-            f'{self.track.layout.length_m:g} m of {values["track"]} track (seed '
+            f'{self.track.layout.length_m:g} m of {self.track_spec.name} track (seed '
             f'{values["seed"]}): {self.run.steps} steps of {self.step_s:g} s; its airsprings '
             f'{", ".join(self.names)} answered on {self._answers.topic_name} by a model node '
             f'in lockstep with {self.vehicle.circuit_path}')
+
+    def _track_spec(self, values: dict) -> TrackSpec:
+        """The track of ``track_file``, or of ``track`` on the ride's layout of ``length_m``."""
+        if values['track_file']:
+            given = [n for n in ('track', 'length_m') if n in self._parameter_overrides]
+            if given:
+                raise ValueError(f'{given[0]} and track_file: the track file gives the track '
+                                 '(its layout and irregularities); give one of them')
+            return load_track(values['track_file'])
+        return named_track(values['track'], values['length_m'])
 
     def _vehicle_state_publisher(self):
         try:

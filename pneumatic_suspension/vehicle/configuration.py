@@ -1,4 +1,5 @@
-"""A vehicle configuration (``config/vehicle.yaml``): the coach's values and its circuit.
+"""A vehicle configuration (``config/vehicle.yaml``): the coach's values and its circuit;
+and a track file (``config/track_example.yaml``): a layout and its irregularities.
 
 Read as every configuration of the package is (:func:`~..config.read_config`:
 its size, its YAML, its duplicate keys checked), each key validated with its
@@ -9,6 +10,8 @@ from pathlib import Path
 
 from ..config import ConfigError, Key, _between, _positive, excerpt, read_config
 from .coach import AIRSPRING_POSITIONS, CoachParameters
+from .track import (SEGMENT_KINDS, SPECTRA, Layout, Segment, TrackSpec,
+                    measured_irregularities)
 
 #: Each key: its path under ``vehicle:``, and the CoachParameters field it fills.
 _FIELDS = {
@@ -142,3 +145,73 @@ def _vehicle(raw, directory: Path) -> VehicleConfiguration:
                           f'{len(AIRSPRING_POSITIONS)} different names, bogie 1 left and right '
                           'then bogie 2')
     return VehicleConfiguration(parameters, directory / circuit, tuple(names))
+
+
+#: A track file's keys: what each segment of its layout takes.
+SEGMENT_KEYS = {'kind': 'one of ' + ', '.join(SEGMENT_KINDS), 'length_m': 'its length [m]',
+                'radius_m': 'the curve radius it ends with [m], > 0 to the right, < 0 to the '
+                            'left, 0 none (default 0)',
+                'cant_m': 'the cant it ends with [m], > 0 the left rail raised (default 0)'}
+
+
+def load_track(path) -> TrackSpec:
+    """The track of a ``track:`` file (``config/track_example.yaml``): its ``layout``, a
+    list of segments, and its ``irregularities``: a spectrum's name (seeded), ``none``, or
+    ``{csv: PATH}`` (a measured track, the path from the file's directory). A mistake is
+    one ConfigError naming the file and the key."""
+    path = Path(path)
+    raw = read_config(path)
+    try:
+        return _track(raw, path.parent)
+    except (ConfigError, ValueError) as error:
+        raise ConfigError(f'{path}: {error}') from None
+
+
+def _track(raw, directory: Path) -> TrackSpec:
+    if not isinstance(raw, dict) or set(raw) != {'track'} or not isinstance(raw['track'], dict):
+        raise ConfigError('a track file has one top-level key, track, a mapping')
+    section = raw['track']
+    unknown = sorted(set(section) - {'layout', 'irregularities'}, key=str)
+    if unknown:
+        raise ConfigError(f'track.{unknown[0]}: unknown key (expected layout, irregularities)')
+    segments = section.get('layout')
+    if not isinstance(segments, list) or not segments:
+        raise ConfigError('track.layout: expected a list of segments ({kind: straight, '
+                          'length_m: 500.0}, ...)')
+    layout = Layout([_segment(k, entry) for k, entry in enumerate(segments)])
+    return _irregularities(section.get('irregularities', 'none'), layout, directory)
+
+
+def _segment(k: int, entry) -> Segment:
+    where = f'track.layout[{k}]'
+    if not isinstance(entry, dict):
+        raise ConfigError(f'{where} = {excerpt(entry)}: expected a mapping of '
+                          + ', '.join(SEGMENT_KEYS))
+    unknown = sorted(set(entry) - set(SEGMENT_KEYS), key=str)
+    if unknown:
+        raise ConfigError(f'{where}.{unknown[0]}: unknown key (expected '
+                          + ', '.join(SEGMENT_KEYS) + ')')
+    for key in ('kind', 'length_m'):
+        if key not in entry:
+            raise ConfigError(f'{where}.{key}: missing ({SEGMENT_KEYS[key]})')
+    if entry['kind'] not in SEGMENT_KINDS:
+        raise ConfigError(f'{where}.kind = {excerpt(entry["kind"])}: expected '
+                          + SEGMENT_KEYS['kind'])
+    numbers = {}
+    for key in ('length_m', 'radius_m', 'cant_m'):
+        value = entry.get(key, 0.0)
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ConfigError(f'{where}.{key} = {excerpt(value)}: expected a number, '
+                              + SEGMENT_KEYS[key])
+        numbers[key] = float(value)
+    return Segment(entry['kind'], **numbers)
+
+
+def _irregularities(value, layout: Layout, directory: Path) -> TrackSpec:
+    if isinstance(value, str) and (value == 'none' or value in SPECTRA):
+        return TrackSpec(layout, SPECTRA.get(value), name=value)
+    if isinstance(value, dict) and set(value) == {'csv'} and isinstance(value['csv'], str):
+        measured = measured_irregularities(directory / value['csv'])
+        return TrackSpec(layout, measured=measured, name=f'measured ({value["csv"]})')
+    raise ConfigError(f'track.irregularities = {excerpt(value)}: expected none, a spectrum ('
+                      + ', '.join(SPECTRA) + ') or {csv: PATH} of a measured track')

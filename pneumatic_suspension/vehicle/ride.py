@@ -23,7 +23,7 @@ from ..physics.pipe_models import PIPE_MODELS
 from ..physics.steppers import FixedStepStepper
 from .coach import Coach, rail_inputs
 from .configuration import VehicleConfiguration
-from .track import Layout, Segment, Track, generate_irregularities
+from .track import SPECTRA, Layout, Segment, Track, TrackSpec
 
 #: The longest run, in steps (1000 s at 1 ms): its records, states and inputs of every
 #: step, take RECORDED_BYTES_PER_STEP each.
@@ -455,13 +455,24 @@ def ride_layout(length_m: float, radius_m: float = 2000.0, cant_m: float = 0.1,
         Segment('straight', length_m - twist - 12.0)])
 
 
+#: The name of perfect rails, beside the spectra's.
+SMOOTH = 'none'
+
+
+def named_track(name: str, length_m: float) -> TrackSpec:
+    """The ride's layout of ``length_m`` [m] (:func:`ride_layout`) with the irregularities of
+    the spectrum ``name`` (a :data:`~.track.SPECTRA` key), or none (:data:`SMOOTH`); a
+    ValueError in a sentence for another name."""
+    if name != SMOOTH and name not in SPECTRA:
+        raise ValueError(f'track {name!r}: expected one of ' + ', '.join([*SPECTRA, SMOOTH]))
+    return TrackSpec(ride_layout(length_m), SPECTRA.get(name), name=name)
+
+
 def ride_track(spectrum, length_m: float, seed: int = 0) -> Track:
     """The ride's track of ``length_m`` [m]: :func:`ride_layout`, with the irregularities of
     ``spectrum`` (a :data:`~.track.SPECTRA` value; None: the designed geometry alone) of
     this ``seed``."""
-    irregularities = (None if spectrum is None
-                      else generate_irregularities(spectrum, length_m, seed=seed))
-    return Track(ride_layout(length_m), irregularities)
+    return TrackSpec(ride_layout(length_m), spectrum).track(seed)
 
 
 @dataclass
@@ -485,14 +496,18 @@ class ModelRides:
         return row
 
 
-def ride_study(vehicle: VehicleConfiguration, raw_circuit: Mapping, models, spectrum,
-               length_m: float, speed_m_s: float, seeds: int = 1, step_s: float = 1e-3,
+def ride_study(vehicle: VehicleConfiguration, raw_circuit: Mapping, models,
+               track: TrackSpec, speed_m_s: float, seeds: int = 1, step_s: float = 1e-3,
                say: Optional[Callable[[str], None]] = None) -> list:
-    """The same coach, layout and seeded tracks with each of ``models`` (pipe models: every
-    pipe of the circuit with it): a :class:`ModelRides` per model. The first seed's run of
-    each model is kept whole (its figures); the others only scored."""
+    """The same coach and seeded tracks (``track``'s, seeds 0 to ``seeds`` - 1) with each of
+    ``models`` (pipe models: every pipe of the circuit with it): a :class:`ModelRides` per
+    model. The first seed's run of each model is kept whole (its figures); the others
+    only scored."""
     from ..compilation import announced
-    tracks = [ride_track(spectrum, length_m, seed) for seed in range(seeds)]
+    if seeds > 1 and not track.seeded:
+        raise ValueError(f'{seeds} seeds of a {track.name} track: it has one realisation, '
+                         'give one seed')
+    tracks = [track.track(seed) for seed in range(seeds)]
     studies = []
     for model in models:
         with announced(say or (lambda line: None), f'compiling {model}\'s kernels'):

@@ -365,3 +365,27 @@ class Track:
         ``s`` is :data:`RAIL_SPACING_M`."""
         return (speed_m_s ** 2 * self.layout.curvature(x)
                 - GRAVITY_M_S2 * self.layout.cant(x) / RAIL_SPACING_M)
+
+
+@dataclass(frozen=True)
+class TrackSpec:
+    """A ride's track before its seed: the designed layout, and its irregularities drawn
+    from ``spectrum`` (a :data:`SPECTRA` value) per seed, or ``measured`` (one realisation),
+    or none (perfect rails). ``name`` says which, in titles and summaries."""
+
+    layout: Layout
+    spectrum: Optional[object] = None
+    measured: Optional[RailIrregularities] = None
+    name: str = 'none'
+
+    @property
+    def seeded(self) -> bool:
+        """Whether another seed draws another track."""
+        return self.spectrum is not None
+
+    def track(self, seed: int = 0) -> Track:
+        """The track of this seed (a measured or perfect track is the same for every seed)."""
+        if self.measured is not None:
+            return Track(self.layout, self.measured)
+        return Track(self.layout, None if self.spectrum is None else generate_irregularities(
+            self.spectrum, self.layout.length_m, seed=seed))
