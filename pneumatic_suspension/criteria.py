@@ -144,6 +144,8 @@ def sperling_wz(acceleration, fs: float, axis: str = 'vertical') -> float:
     (vehicle-notes 2.1).
     """
     values = np.asarray(acceleration, dtype=float) * 100.0          # cm/s^2
+    if len(values) < 2:
+        raise ValueError(f'{len(values)} samples of acceleration: a spectrum needs two at least')
     f, psd = welch(values, fs=fs, window='hann', nperseg=min(len(values), 8192),
                    scaling='density')
     inside = (f >= SPERLING_BAND_HZ[0]) & (f <= SPERLING_BAND_HZ[1])

@@ -277,3 +277,21 @@ def test_a_ride_on_a_track_file_of_measured_rails(tmp_path, capsys):
     # The CSV resamples the rails linearly on its 0.25 m grid: close, not equal.
     assert measured['sperling_wz_vertical_centre'] == pytest.approx(
         generated['sperling_wz_vertical_centre'], rel=0.02)
+
+
+def test_the_levelling_valves_leave_the_curve_s_roll_within_their_dead_band(car):
+    """After the ride's curve, on perfect rails: each airspring's height is back within the
+    levelling valves' dead band, the left ones above the right ones (the curve's roll
+    not wholly undone); a straight track has no such criterion."""
+    from pneumatic_suspension.physics.connectors import DEAD_BAND, LevellingValve
+    from pneumatic_suspension.vehicle.ride import ride_track
+    run = ride(VEHICLE, car, ride_track(None, 3000.0), SPEED)
+    heights = {k.rsplit('_', 1)[1]: v for k, v in ride_criteria(run).items()
+               if k.startswith('height_after_curve_m_')}
+    band = max(float(c.parameters[DEAD_BAND]) for c in car.circuit.connectors
+               if isinstance(c, LevellingValve))
+    assert set(heights) == {'1L', '1R', '2L', '2R'}
+    assert all(abs(h) <= band for h in heights.values()), heights
+    assert heights['1L'] - heights['1R'] > 1e-4 and heights['2L'] - heights['2R'] > 1e-4
+    straight = ride(VEHICLE, car, Track(Layout([Segment('straight', 300.0)])), SPEED)
+    assert not any(k.startswith('height_after') for k in ride_criteria(straight))

@@ -51,6 +51,9 @@ class RideRun:
     airspring_names: tuple
     air_drawn_kg: float = 0.0
     wall_s: float = 0.0
+    #: The body centre's distances [m] where the whole coach is on the straight after the
+    #: last curve (what the levelling valves left of the curve's roll), or None.
+    after_curve_m: Optional[tuple] = None
 
     @property
     def step_cost_us(self) -> float:
@@ -376,7 +379,17 @@ class CoachOnTrack:
                        accelerations @ self._floor_rows,
                        coach.wheel_forces(states, self.seats[:n], self.rail_accelerations[:n]),
                        states[:, :self._dofs] @ self._rows.T, self.forces[:n],
-                       coach.static_wheel_forces_N, tuple(names), air_drawn_kg, wall_s)
+                       coach.static_wheel_forces_N, tuple(names), air_drawn_kg, wall_s,
+                       self._after_curve())
+
+    def _after_curve(self) -> Optional[tuple]:
+        """The body centre's distances [m] where every wheel is on the straight after the
+        last curve, or None (no curve, or that straight shorter than the coach)."""
+        stretch = self.track.layout.straight_after_last_curve()
+        reach = float(np.max(np.abs(self.coach.wheel_offsets_m)))
+        if stretch is None or stretch[1] - stretch[0] <= 2 * reach:
+            return None
+        return stretch[0] + reach, stretch[1] - reach
 
 
 def ride(vehicle: VehicleConfiguration, circuit, track: Track, speed_m_s: float,
@@ -424,9 +437,32 @@ def ride_criteria(run: RideRun, settle_s: float = 2.0) -> dict:
     values['air_drawn_kg'] = run.air_drawn_kg
     values['air_drawn_kg_per_100km'] = run.air_drawn_kg / travelled * 1e5
     values['crushing_max_m'] = float(np.abs(run.crushing_m).max())
+    values.update(heights_after_curve(run))
     values['step_cost_us'] = run.step_cost_us
     values['real_time_factor'] = run.time_s[-1] / run.wall_s if run.wall_s else math.inf
     return values
+
+
+#: How long before the straight after the last curve ends its heights are averaged [s].
+AFTER_CURVE_WINDOW_S = 2.0
+
+
+def heights_after_curve(run: RideRun) -> dict:
+    """``{height_after_curve_m_<airspring>: h}``: each airspring's height from its set
+    height [m] (the crushing's opposite) averaged over the last
+    :data:`AFTER_CURVE_WINDOW_S` of the straight after the last curve, the whole coach on
+    it: the roll the levelling valves left of the curve's, within their dead band (an
+    empty mapping without such a straight, or if the run ends before it)."""
+    if run.after_curve_m is None:
+        return {}
+    start, end = run.after_curve_m
+    window = (run.distance_m >= max(start, end - AFTER_CURVE_WINDOW_S * run.speed_m_s)) & (
+        run.distance_m <= end)
+    if not window.any():
+        return {}
+    heights = -run.crushing_m[window].mean(axis=0)
+    return {f'height_after_curve_m_{name}': float(h)
+            for name, h in zip(run.airspring_names, heights)}
 
 
 def ride_layout(length_m: float, radius_m: float = 2000.0, cant_m: float = 0.1,

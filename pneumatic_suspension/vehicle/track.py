@@ -320,6 +320,22 @@ class Layout:
         """The cant [m] at ``x`` (positive: the left rail raised)."""
         return np.interp(x, self._x, self._cant)
 
+    def straight_after_last_curve(self) -> Optional[tuple]:
+        """``(start, end)`` [m] of the stretch after the last curve where the track is
+        straight and level (up to the next twist or the end), or None: no curve, or nothing
+        straight after it."""
+        curved = np.flatnonzero(self._curvature != 0.0)
+        if not len(curved):
+            return None
+        start = curved[-1] + 1                 # the curvature is back to 0 at _x[start]
+        end = start
+        while end + 1 < len(self._x) and self._curvature[end + 1] == 0.0 \
+                and self._cant[end + 1] == 0.0:
+            end += 1
+        if start >= len(self._x) or end == start:
+            return None
+        return float(self._x[start]), float(self._x[end])
+
     def cant_slope(self, x):
         """``d cant / dx`` [m/m] at ``x``: the twist of the designed track."""
         k = np.clip(np.searchsorted(self._x, x, side='right') - 1, 0, len(self._x) - 2)
