@@ -113,6 +113,9 @@ _CRACKING = [
 ]
 
 #: The keys of each connector kind.
+#: The keys of a circuit's connectors that say how it is built, not numbers to tune (the
+#: model node's parameters and the FMU's are the others).
+STRUCTURE_KEYS = frozenset({'from', 'to', 'vent', 'sensors', 'friction', 'weak_coupling'})
 CONNECTOR_KEYS = {
     **{name: [*_PORTS, *_PIPE] for name in PIPE_MODELS},
     'orifice': [*_PORTS, *_ISO6358],

@@ -1098,6 +1098,25 @@ def _print_keys(keys, prefix: str = '') -> None:
         print(f'{prefix}{key.path:46s} {accepted:32s} {default}\n    {key.description}')
 
 
+def command_fmu(args) -> int:
+    if args.fmi == '3':
+        raise ConfigError('--fmi 3: FMI 3 is not built yet (pythonfmu3 would); --fmi 2 '
+                          'co-simulation FMUs run in every FMI 3 importer that takes FMI 2')
+    if args.out.suffix != '.fmu':
+        raise ConfigError(f'--out {args.out}: expected a path ending in .fmu')
+    if args.out.exists():
+        raise ConfigError(f'--out {args.out} exists: give a new path (an FMU is never '
+                          'overwritten)')
+    if args.model and args.model not in MODEL_NAMES:
+        raise ConfigError(f'--model {args.model!r}: expected one of ' + ', '.join(MODEL_NAMES))
+    from .fmi.build import build_fmu
+    config = args.config or find_config_file()
+    path = build_fmu(config, args.out, args.model)
+    print(f'wrote {path} ({path.stat().st_size / 1e3:.0f} kB): FMI 2.0 co-simulation of '
+          f'{config}; it needs Python with pneumatic_suspension[fmu] where it runs')
+    return 0
+
+
 def command_keys(args) -> int:
     from .circuit_config import CHAMBER_KEYS, CONNECTOR_KEYS
     print('A one-airspring configuration (config/paper_table1.yaml):\n')
@@ -1376,6 +1395,28 @@ def build_parser() -> argparse.ArgumentParser:
                                   '(default out/ride)')
     _add_output_options(ride_parser, 'the figures')
     ride_parser.set_defaults(run=command_ride)
+
+    fmu = commands.add_parser(
+        'fmu', help='export a configuration as an FMI co-simulation FMU',
+        description='Write the FMI 2.0 co-simulation FMU of a configuration (one airspring, a '
+                    'car, a train) for the multibody tools that speak FMI: inputs each '
+                    'airspring\'s crushing and rate (<name>.crushing_m, '
+                    '<name>.crushing_rate_m_s), outputs its force (<name>.force_N) and every '
+                    'named output of the model (pressures, temperatures, masses, flows, '
+                    'openings, the air drawn and vented), parameters the configuration\'s '
+                    'numeric keys and internal_step_s. Each doStep takes the inputs set before '
+                    'it as the motion at the step\'s end, as the model node\'s lockstep does. '
+                    'The FMU runs this package in the Python that loads it.')
+    fmu.add_argument('--config', type=Path, metavar='PATH',
+                     help='the configuration (default: Table 1 of the paper, '
+                          'config/paper_table1.yaml)')
+    fmu.add_argument('--out', type=Path, required=True, metavar='PATH',
+                     help='the FMU to write [path, .fmu]')
+    fmu.add_argument('--fmi', choices=('2', '3'), default='2',
+                     help='FMI version (default 2; 3 is not built yet)')
+    fmu.add_argument('--model', metavar='NAME',
+                     help='a one-airspring configuration\'s model: ' + ', '.join(MODEL_NAMES))
+    fmu.set_defaults(run=command_fmu)
 
     keys = commands.add_parser('keys', help='list every configuration key with its unit and range')
     keys.set_defaults(run=command_keys)

@@ -275,6 +275,30 @@ class RealTimeModel:
         self._timeline = []                # refused samples that may be a new timeline
         self.started = True
 
+    def snapshot(self) -> dict:
+        """What :meth:`restore` needs to take the model back to this instant: the state, its
+        time and motion, the latest sample (a co-simulation master that iterates a step,
+        FMI's GetFMUstate). The counters are not part of it."""
+        t, z, z_dot = self._sample
+        return {'x': self.stepper.x.copy(), 't': self.stepper.t, 'motion': self._motion.copy(),
+                'sample_t': t, 'sample_z': np.array(z), 'sample_z_dot': np.array(z_dot),
+                'interval': self._interval, 'acceleration': self._acceleration.copy(),
+                'from_sample': self._from_sample, 'timeline': list(self._timeline),
+                'started': self.started}
+
+    def restore(self, snapshot: dict) -> None:
+        """Back to a :meth:`snapshot` of this model (the same states)."""
+        self.stepper.x = np.array(snapshot['x'], dtype=float)
+        self.stepper.t = snapshot['t']
+        self._motion = np.array(snapshot['motion'], dtype=float)
+        self._sample = (snapshot['sample_t'], np.array(snapshot['sample_z'], dtype=float),
+                        np.array(snapshot['sample_z_dot'], dtype=float))
+        self._interval = snapshot['interval']
+        self._acceleration = np.array(snapshot['acceleration'], dtype=float)
+        self._from_sample = snapshot['from_sample']
+        self._timeline = list(snapshot['timeline'])
+        self.started = snapshot['started']
+
     def motion(self) -> tuple:
         """``(z, z_dot)`` [m, m/s] at the state's time, arrays: what the state was integrated with."""
         return self._motion[0::2].copy(), self._motion[1::2].copy()

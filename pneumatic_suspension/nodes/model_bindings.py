@@ -20,14 +20,11 @@ import copy
 
 from rclpy.parameter import Parameter
 
-from ..circuit_config import CONNECTOR_KEYS, build_circuit, circuit_section
+from ..circuit_config import CONNECTOR_KEYS, STRUCTURE_KEYS, build_circuit, circuit_section
 from ..config import MONOLITHIC_MODELS, SCHEMA, ConfigError, build_model, validate
 from ..interfaces import joint_state_sample
 from .messages import OUTPUT_TOPICS, AirspringOutputs, CircuitOutputs
 from .ros_common import parameter_descriptor
-
-#: The keys of a circuit's connectors that are not numbers to tune at run time.
-_STRUCTURE_KEYS = {'from', 'to', 'vent', 'sensors', 'friction', 'weak_coupling'}
 
 
 def _declare(node, name: str, value, description: str, value_range) -> None:
@@ -127,7 +124,7 @@ class CircuitBinding:
         self._tunable = {}                 # parameter name -> (connector, key)
         for name, values in raw['circuit']['connectors'].items():
             for key in CONNECTOR_KEYS[values['kind']]:
-                if key.path in _STRUCTURE_KEYS:
+                if key.path in STRUCTURE_KEYS:
                     continue
                 parameter = f'connectors.{name}.{key.path}'
                 self._tunable[parameter] = (name, key.path)

@@ -1,0 +1,296 @@
+"""What the FMU of a configuration computes, without FMI: its variables and its steps.
+
+An FMU of one airspring (Table 1) or of a circuit (a car, a train) has
+
+* inputs: each airspring's crushing and rate, ``<name>.crushing_m`` and
+  ``<name>.crushing_rate_m_s`` (``airspring`` for one airspring);
+* outputs: every named output of the model (``bellow_1L_pressure_Pa``,
+  ``pipe_1L_mass_flow_kg_s``, ``levelling_1L_opening``, ...), each airspring's
+  force ``<name>.force_N``, and for a circuit the air drawn and vented;
+* parameters: the configuration's numeric keys by their dotted names (a
+  circuit's connectors' as ``connectors.<name>.<key>``, those the model node
+  tunes), with the configuration's values as start values, and the internal
+  step ``internal_step_s``.
+
+:meth:`FmuModel.do_step` is the model node's lockstep
+(:meth:`~..realtime.RealTimeModel.lockstep`): the inputs set before a step
+are the motion at the step's end, and the model integrates to it from the
+previous ones at its internal step, the motion interpolated (cubic Hermite
+on the crushings and their rates). So the outputs after a step belong to
+the same instant as the inputs before it, as the lockstep's answer belongs
+to its sample's stamp. What the model refuses (a crushing beyond a stroke,
+a step that fails even in substeps, an output not finite) is a sentence,
+never a NaN output.
+"""
+from dataclasses import dataclass
+import math
+import re
+from typing import Optional
+
+import numpy as np
+
+from ..circuit_config import CONNECTOR_KEYS, STRUCTURE_KEYS, build_circuit, circuit_section
+from ..config import SCHEMA, build_model, validate
+from ..realtime import RealTimeModel, interleaved
+
+#: The default internal step [s]: the model sub-steps a longer communication interval.
+INTERNAL_STEP_S = 1e-3
+#: The SI base units FMI 2 knows (``<BaseUnit kg= m= s= A= K= mol= cd= rad=>``), and the
+#: derived units the configuration's keys use, as powers of them.
+BASE_UNITS = ('kg', 'm', 's', 'A', 'K', 'mol', 'cd', 'rad')
+DERIVED = {'N': {'kg': 1, 'm': 1, 's': -2}, 'Pa': {'kg': 1, 'm': -1, 's': -2},
+           'J': {'kg': 1, 'm': 2, 's': -2}, 'W': {'kg': 1, 'm': 2, 's': -3},
+           'Hz': {'s': -1}}
+#: Output names' unit suffixes (the model's own naming) -> unit.
+OUTPUT_SUFFIXES = (('_kg_s', 'kg/s'), ('_Pa', 'Pa'), ('_K', 'K'), ('_kg', 'kg'),
+                   ('_N', 'N'), ('_opening', ''), ('_mach', ''))
+
+
+@dataclass(frozen=True)
+class Variable:
+    """A scalar variable of the FMU: its name, causality, unit ('' none), start value,
+    description and accepted range (None: unbounded)."""
+
+    name: str
+    causality: str            # 'input', 'output' or 'parameter'
+    unit: str
+    start: float
+    description: str
+    minimum: Optional[float] = None
+    maximum: Optional[float] = None
+
+
+def unit_powers(unit: str) -> Optional[dict]:
+    """``{'kg': 1, 'm': -1, 's': -2}`` of a unit written as the keys' descriptions write
+    them (``Pa``, ``W/(m^2 K)``, ``m^3/(s Pa)``), or None if it is not a product of powers
+    of known units (``N (s/m)^beta``); ``{}`` for a dimensionless ``-``."""
+    if unit in ('-', ''):
+        return {}
+    numerator, _, denominator = unit.partition('/')
+    powers = {}
+    for part, sign in ((numerator, 1), (denominator, -1)):
+        for factor in part.strip().strip('()').split():
+            match = re.fullmatch(r'([A-Za-z]+)(?:\^(-?\d+))?', factor)
+            if match is None:
+                return None
+            symbol, exponent = match.group(1), sign * int(match.group(2) or 1)
+            if symbol == '1':
+                continue
+            base = DERIVED.get(symbol, {symbol: 1} if symbol in BASE_UNITS else None)
+            if base is None:
+                return None
+            for name, power in base.items():
+                powers[name] = powers.get(name, 0) + power * exponent
+    return {name: power for name, power in powers.items() if power}
+
+
+def _described_unit(description: str) -> str:
+    """The unit of a key from its description's last ``[...]``, if FMI can define it."""
+    found = re.findall(r'\[([^\]]+)\]', description)
+    if not found or unit_powers(found[-1]) is None or found[-1] == '-':
+        return ''
+    return found[-1]
+
+
+def output_unit(name: str) -> str:
+    """The unit of a model's output from its name's suffix ('' dimensionless)."""
+    for suffix, unit in OUTPUT_SUFFIXES:
+        if name.endswith(suffix):
+            return unit
+    return ''
+
+
+def _bounds(key) -> tuple:
+    """A key's closed bounds (an open lower bound is not FMI's ``min``: left out)."""
+    low = None if key.minimum is None or key.exclusive_minimum else float(key.minimum)
+    high = None if key.maximum is None else float(key.maximum)
+    return low, high
+
+
+class FmuModel:
+    """A configuration (its YAML, ``raw``) as the FMU steps it; ``model``: another model
+    for a one-airspring configuration (one of :data:`~..config.MODEL_NAMES`)."""
+
+    def __init__(self, raw: dict, model: Optional[str] = None):
+        self.raw = raw
+        self.is_circuit = 'circuit' in raw
+        if model is not None and self.is_circuit:
+            raise ValueError('--model chooses a one-airspring configuration\'s model; a '
+                             'circuit\'s pipes say their own (kind)')
+        self._model_name = model
+        self.parameters = self._parameter_variables()
+        self.values = {v.name: v.start for v in self.parameters}
+        self._build()
+        self.inputs = {v.name: 0.0 for v in self.input_variables()}
+        self._realtime = None
+        self._outputs = None
+
+    # -- variables -------------------------------------------------------------------------
+    def _parameter_variables(self) -> list:
+        variables = [Variable('internal_step_s', 'parameter', 's', INTERNAL_STEP_S,
+                              'the fixed integration step inside a communication step [s]',
+                              1e-6, 1.0)]
+        if not self.is_circuit:
+            config = validate(self.raw, {} if self._model_name is None
+                              else {'model': self._model_name})
+            for key in SCHEMA:
+                value = config[key.path]
+                if isinstance(value, (int, float)) and not isinstance(value, bool):
+                    variables.append(Variable(key.path, 'parameter',
+                                              _described_unit(key.description), float(value),
+                                              key.description, *_bounds(key)))
+            return variables
+        for name, values in circuit_section(self.raw)['connectors'].items():
+            for key in CONNECTOR_KEYS[values['kind']]:
+                value = values.get(key.path, key.default)
+                if key.path in STRUCTURE_KEYS or isinstance(value, bool) or not isinstance(
+                        value, (int, float)):
+                    continue
+                variables.append(Variable(f'connectors.{name}.{key.path}', 'parameter',
+                                          _described_unit(key.description), float(value),
+                                          f'{values["kind"]} {name}: {key.description}',
+                                          *_bounds(key)))
+        return variables
+
+    def _build(self) -> None:
+        """The model of the configuration with the parameters' current values."""
+        if self.is_circuit:
+            raw = circuit_section(self.raw)
+            raw = {**raw, 'connectors': {name: dict(values) for name, values in
+                                         raw['connectors'].items()}}
+            for name, value in self.values.items():
+                if name.startswith('connectors.'):
+                    _, connector, key = name.split('.', 2)
+                    raw['connectors'][connector][key] = value
+            vehicle = build_circuit(raw)
+            self.model, self.airspring_names = vehicle.circuit, tuple(vehicle.airspring_names)
+            self._force_keys = [f'{vehicle.bellows[a].name}_force_N'
+                                for a in self.airspring_names]
+            self._supplies = [f'{n}_net_inflow_kg' for n in vehicle.supplies]
+            self._atmospheres = [f'{n}_net_inflow_kg' for n in vehicle.atmospheres]
+        else:
+            overrides = {k: v for k, v in self.values.items() if k != 'internal_step_s'}
+            if self._model_name is not None:
+                overrides['model'] = self._model_name
+            self.model = build_model(validate(self.raw, overrides))
+            self.airspring_names = ('airspring',)
+            self._force_keys = ['bellow_force_N']
+            self._supplies = self._atmospheres = []
+
+    def input_variables(self) -> list:
+        variables = []
+        for name in self.airspring_names:
+            variables.append(Variable(f'{name}.crushing_m', 'input', 'm', 0.0,
+                                      f'airspring {name}: bellow crushing z, positive '
+                                      'compresses [m]'))
+            variables.append(Variable(f'{name}.crushing_rate_m_s', 'input', 'm/s', 0.0,
+                                      f'airspring {name}: crushing rate dz/dt [m/s]'))
+        return variables
+
+    def output_variables(self) -> list:
+        at_rest = self._rest_outputs()
+        variables = [Variable(f'{name}.force_N', 'output', 'N', at_rest[key],
+                              f'airspring {name}: force A_e (p_b - p_a) on the carbody, '
+                              'positive pushing it away [N]')
+                     for name, key in zip(self.airspring_names, self._force_keys)]
+        if self.is_circuit:
+            variables += [Variable('air_drawn_kg', 'output', 'kg', 0.0,
+                                   'air given by the supplies since the start [kg]'),
+                          Variable('air_vented_kg', 'output', 'kg', 0.0,
+                                   'air taken by the atmospheres since the start [kg]')]
+        variables += [Variable(name, 'output', output_unit(name), float(value),
+                               f'the model\'s output {name}')
+                      for name, value in at_rest.items()]
+        return variables
+
+    def _rest_outputs(self) -> dict:
+        rest = np.zeros(self.model.input_size)
+        return self.model.outputs(0.0, np.array(self.model.initial_state(rest)), rest)
+
+    # -- steps -----------------------------------------------------------------------------
+    def _motion(self) -> tuple:
+        z = [self.inputs[f'{n}.crushing_m'] for n in self.airspring_names]
+        z_dot = [self.inputs[f'{n}.crushing_rate_m_s'] for n in self.airspring_names]
+        return np.array(z), np.array(z_dot)
+
+    def start(self, t0: float) -> Optional[str]:
+        """At rest at ``t0`` [s] with the bellows at the inputs' crushings (the model built
+        with the parameters set so far); a sentence if it cannot start there."""
+        step = self.values['internal_step_s']
+        if not (math.isfinite(step) and step > 0.0):
+            return f'internal_step_s = {step!r}: expected a step > 0 [s]'
+        try:
+            self._build()
+        except ValueError as error:          # a ConfigError: a parameter refused
+            return str(error)
+        z, z_dot = self._motion()
+        problem = self.model.input_problem(interleaved(z, z_dot))
+        if problem is not None:
+            return f'the inputs at the start: {problem}'
+        # At rest at t0 where the inputs put the bellows; the first step's inputs are then
+        # the first sample, reached from there.
+        self._realtime = RealTimeModel(self.model, step, t0=t0, max_sample_gap_s=math.inf)
+        self._realtime.restart(t0, z, z_dot)
+        return self._take_outputs()
+
+    def do_step(self, t: float, h: float) -> Optional[str]:
+        """Integrate from ``t`` to ``t + h`` [s] to the inputs set (the motion at the step's
+        end); a sentence if the model refused or failed (its state then is the step's
+        start), else None."""
+        realtime = self._realtime
+        if abs(t - realtime.t) > 1e-9 * max(1.0, abs(t)):
+            return (f'a step from {t:.9g} s; the model is at {realtime.t:.9g} s: a co-'
+                    'simulation step starts where the last one ended')
+        failed = realtime.failed_steps
+        snapshot = realtime.snapshot()
+        refusal = realtime.lockstep(t + h, *self._motion())
+        if refusal is None and realtime.failed_steps > failed:
+            refusal = f'the step to {t + h:.9g} s failed: {realtime.last_problem}'
+        if refusal is None:
+            refusal = self._take_outputs()
+        if refusal is not None:
+            realtime.restore(snapshot)
+        return refusal
+
+    def _take_outputs(self) -> Optional[str]:
+        realtime = self._realtime
+        try:
+            outputs = self.model.outputs(realtime.t, realtime.stepper.x, realtime.inputs)
+            problem = self.model.output_problem(outputs)
+        except (ValueError, ArithmeticError) as error:
+            problem = f'outputs not computed: {error}'
+        if problem is not None:
+            return f'at {realtime.t:.9g} s: {problem}'
+        self._outputs = outputs
+        return None
+
+    def output_values(self) -> dict:
+        """Every output's value at the state's time, by variable name."""
+        outputs = self._outputs
+        values = {f'{n}.force_N': float(outputs[k])
+                  for n, k in zip(self.airspring_names, self._force_keys)}
+        if self.is_circuit:
+            values['air_drawn_kg'] = -float(sum(outputs[k] for k in self._supplies))
+            values['air_vented_kg'] = float(sum(outputs[k] for k in self._atmospheres))
+        values.update((name, float(value)) for name, value in outputs.items())
+        return values
+
+    # -- the FMU's state -------------------------------------------------------------------
+    def snapshot(self) -> dict:
+        """The state of the model and the inputs (FMI's GetFMUstate), JSON-serialisable."""
+        return {'realtime': _listed(self._realtime.snapshot()),
+                'inputs': dict(self.inputs), 'outputs': dict(self._outputs)}
+
+    def restore(self, state: dict) -> None:
+        """Back to a :meth:`snapshot` (FMI's SetFMUstate)."""
+        self._realtime.restore(_arrays(state['realtime']))
+        self.inputs = dict(state['inputs'])
+        self._outputs = dict(state['outputs'])
+
+
+def _listed(snapshot: dict) -> dict:
+    return {k: v.tolist() if isinstance(v, np.ndarray) else v for k, v in snapshot.items()}
+
+
+def _arrays(snapshot: dict) -> dict:
+    return {k: np.array(v) if isinstance(v, list) else v for k, v in snapshot.items()}

@@ -1,0 +1,193 @@
+"""The FMU of a configuration (``pneumatic-suspension fmu``), simulated by FMPy, an independent
+FMI importer: the offline simulation's numbers, FMPy's validation clean, refusals as FMI
+errors with their sentence logged, the FMU's state taken and restored."""
+import math
+import shutil
+
+import numpy as np
+import pytest
+
+from pneumatic_suspension.config import build_model, find_config_file, read_config, validate
+from pneumatic_suspension.excitation import Sine
+from pneumatic_suspension.simulation import simulate
+
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
+from fmpy.validation import validate_fmu
+
+STEP_S = 1e-3
+
+
+@pytest.fixture(scope='module')
+def table1_fmu(tmp_path_factory):
+    from pneumatic_suspension.fmi.build import build_fmu
+    return build_fmu(find_config_file('paper_table1.yaml'),
+                     tmp_path_factory.mktemp('fmu') / 'table1.fmu')
+
+
+@pytest.fixture(scope='module')
+def car_fmu(tmp_path_factory):
+    from pneumatic_suspension.fmi.build import build_fmu
+    return build_fmu(find_config_file('car.yaml'), tmp_path_factory.mktemp('fmu') / 'car.fmu')
+
+
+class Slave:
+    """An FMU instantiated by FMPy, stepped by hand (the master), its log kept."""
+
+    def __init__(self, path, tmp_path, parameters=None):
+        self.description = read_model_description(str(path))
+        self.refs = {v.name: v.valueReference for v in self.description.modelVariables}
+        self.directory = extract(str(path), unzipdir=str(tmp_path / 'unzipped'))
+        self.log = []
+
+        def logger(component, instance, status, category, message):
+            self.log.append(message.decode())
+        from ctypes import byref
+        from fmpy.fmi2 import calloc, free
+        from fmpy.logging import addLoggerProxy
+        self.callbacks = fmi2CallbackFunctions()     # kept: the FMU calls them later
+        self.callbacks.logger = fmi2CallbackLoggerTYPE(logger)
+        self.callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        self.callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        addLoggerProxy(byref(self.callbacks))        # formats the FMU's variadic messages
+        self.slave = FMU2Slave(guid=self.description.guid, unzipDirectory=self.directory,
+                               modelIdentifier=self.description.coSimulation.modelIdentifier,
+                               instanceName='test')
+        self.slave.instantiate(callbacks=self.callbacks, loggingOn=True)
+        self.slave.setupExperiment(startTime=0.0)
+        self.slave.enterInitializationMode()
+        for name, value in (parameters or {}).items():
+            self.set(name, value)
+        self.slave.exitInitializationMode()
+
+    def set(self, name, value):
+        self.slave.setReal([self.refs[name]], [float(value)])
+
+    def get(self, name) -> float:
+        return self.slave.getReal([self.refs[name]])[0]
+
+    def close(self):
+        self.slave.terminate()
+        self.slave.freeInstance()
+
+
+def test_fmpy_steps_the_fmu_to_simulate_s_numbers(table1_fmu, tmp_path):
+    """A sine of 20 mm at 5 Hz through FMPy, a 1 ms communication step: each step's
+    inputs are the motion at its end (the lockstep's convention), and the force and
+    pressures are ``simulate``'s at the same steps, to round-off."""
+    sine = Sine(amplitude_m=0.02, frequency_Hz=5.0)
+    model = build_model(validate(read_config()))
+    expected = simulate(model, sine, 0.4, STEP_S, method='ros2')
+    z0, z_dot0 = sine(0.0)          # where simulate starts: at rest there, at that rate
+    slave = Slave(table1_fmu, tmp_path, {'airspring.crushing_m': z0,
+                                         'airspring.crushing_rate_m_s': z_dot0})
+    forces, pressures = [], []
+    try:
+        for t in expected.time_s[1:]:
+            z, z_dot = sine(t)
+            slave.set('airspring.crushing_m', z)
+            slave.set('airspring.crushing_rate_m_s', z_dot)
+            slave.slave.doStep(currentCommunicationPoint=t - STEP_S,
+                               communicationStepSize=STEP_S)
+            forces.append(slave.get('airspring.force_N'))
+            pressures.append(slave.get('bellow_pressure_Pa'))
+    finally:
+        slave.close()
+    assert np.allclose(forces, expected.outputs['bellow_force_N'][1:], rtol=1e-10, atol=1e-6)
+    assert np.allclose(pressures, expected.outputs['bellow_pressure_Pa'][1:], rtol=1e-10)
+    assert np.ptp(forces) > 1e3                 # the sine moved it
+
+
+def test_the_model_description_is_clean_and_says_units_and_ranges(car_fmu):
+    assert validate_fmu(str(car_fmu)) == []
+    description = read_model_description(str(car_fmu))
+    variables = {v.name: v for v in description.modelVariables}
+    assert variables['1L.crushing_m'].causality == 'input'
+    assert variables['1L.crushing_m'].unit == 'm'
+    assert variables['2R.force_N'].causality == 'output'
+    assert variables['bellow_1L_pressure_Pa'].unit == 'Pa'
+    assert variables['air_drawn_kg'].unit == 'kg'
+    parameter = variables['connectors.pipe_1L.length_m']
+    assert parameter.causality == 'parameter' and float(parameter.start) > 0.0
+    assert parameter.unit == 'm'
+    assert {u.name for u in description.unitDefinitions} >= {'m', 'Pa', 'N', 'kg/s'}
+    assert description.coSimulation.canGetAndSetFMUstate
+
+
+def test_a_parameter_set_before_the_start_is_the_configuration_s(table1_fmu, tmp_path):
+    """pipe.length_m of 5 m through the FMU gives simulate's numbers with --set
+    pipe.length_m=5."""
+    sine = Sine(amplitude_m=0.02, frequency_Hz=5.0)
+    model = build_model(validate(read_config(), {'pipe.length_m': 5.0}))
+    expected = simulate(model, sine, 0.05, STEP_S, method='ros2')
+    z0, z_dot0 = sine(0.0)
+    slave = Slave(table1_fmu, tmp_path, {'pipe.length_m': 5.0, 'airspring.crushing_m': z0,
+                                         'airspring.crushing_rate_m_s': z_dot0})
+    try:
+        for t in expected.time_s[1:]:
+            z, z_dot = sine(t)
+            slave.set('airspring.crushing_m', z)
+            slave.set('airspring.crushing_rate_m_s', z_dot)
+            slave.slave.doStep(t - STEP_S, STEP_S)
+        assert slave.get('pipe.length_m') == 5.0
+        assert slave.get('airspring.force_N') == pytest.approx(
+            expected.outputs['bellow_force_N'][-1], rel=1e-10)
+    finally:
+        slave.close()
+
+
+def test_a_crushing_beyond_the_stroke_is_an_fmi_error_with_its_sentence(car_fmu, tmp_path):
+    from fmpy.fmi1 import FMICallException
+    slave = Slave(car_fmu, tmp_path)
+    try:
+        slave.slave.doStep(0.0, STEP_S)
+        before = slave.get('1L.force_N')
+        slave.set('1L.crushing_m', 5.0)               # 5 m: beyond any bellow's stroke
+        with pytest.raises(FMICallException):
+            slave.slave.doStep(STEP_S, STEP_S)
+        assert any('crushing' in line or 'stroke' in line for line in slave.log), slave.log
+        assert math.isfinite(slave.get('1L.force_N')) and slave.get('1L.force_N') == before
+    finally:
+        slave.close()
+
+
+def test_the_fmu_state_is_taken_and_restored(car_fmu, tmp_path):
+    """A master that iterates a step: get the state, step, set it back, step again: the same
+    outputs; and a serialised state does the same."""
+    slave = Slave(car_fmu, tmp_path)
+    try:
+        for k in range(20):
+            slave.set('1L.crushing_m', 0.01 * math.sin(0.3 * k))
+            slave.slave.doStep(k * STEP_S, STEP_S)
+        state = slave.slave.getFMUstate()
+        slave.set('1L.crushing_m', 0.02)
+        slave.slave.doStep(20 * STEP_S, STEP_S)
+        first = slave.get('bellow_1L_pressure_Pa')
+        serialised = slave.slave.serializeFMUstate(state)
+        slave.set('1L.crushing_m', -0.02)
+        slave.slave.doStep(21 * STEP_S, STEP_S)
+        slave.slave.setFMUstate(state)
+        slave.set('1L.crushing_m', 0.02)
+        slave.slave.doStep(20 * STEP_S, STEP_S)
+        assert slave.get('bellow_1L_pressure_Pa') == first
+        slave.slave.setFMUstate(slave.slave.deSerializeFMUstate(serialised))
+        slave.set('1L.crushing_m', 0.02)
+        slave.slave.doStep(20 * STEP_S, STEP_S)
+        assert slave.get('bellow_1L_pressure_Pa') == first
+    finally:
+        slave.close()
+
+
+def test_the_fmu_command_writes_the_fmu_and_refuses_what_it_cannot(tmp_path, capsys):
+    from pneumatic_suspension.cli import main
+    out = tmp_path / 'car.fmu'
+    assert main(['fmu', '--config', str(find_config_file('car.yaml')), '--out', str(out)]) == 0
+    assert out.is_file() and 'car.fmu' in capsys.readouterr().out
+    assert main(['fmu', '--config', str(find_config_file('car.yaml')), '--out',
+                 str(tmp_path / 'x.fmu'), '--model', 'fanno_algebraic']) == 2
+    assert "--model chooses a one-airspring configuration's model" in capsys.readouterr().err
+    assert main(['fmu', '--out', str(tmp_path / 'y.fmu'), '--fmi', '3']) == 2
+    assert 'FMI 3' in capsys.readouterr().err
+    assert not (tmp_path / 'x.fmu').exists() and not (tmp_path / 'y.fmu').exists()
+    shutil.rmtree(tmp_path)
