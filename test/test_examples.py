@@ -76,3 +76,21 @@ def test_car_levelling_example_relevels_after_a_load_step_and_survives_a_burst(t
     assert burst['burst_bellow_final_pressure_Pa'] < burst['atmospheric_pressure_Pa'] + 0.3e5
     assert burst['height_final_m']['1L'] < -0.03
     assert 0.001 < burst['roll_max_rad'] < 0.05
+
+
+def test_coach_fmu_example_gives_the_ros_graph_s_forces(tmp_path):
+    """The coach as an FMI master of the car circuit's FMU (FMPy), and the same ride through
+    ROS 2 lockstep: the same forces, to round-off, step for step."""
+    import json
+    summary_path = tmp_path / 'summary.json'
+    run = subprocess.run([sys.executable, str(EXAMPLES / 'coach_fmu.py'), '--ros', '--quiet',
+                          '--speed-kmh', '250', '--summary-json', str(summary_path),
+                          '--png', str(tmp_path / 'coach.png')],
+                         env=dict(os.environ, ROS_DOMAIN_ID=str(_domain_id())),
+                         capture_output=True, text=True, timeout=600)
+    assert run.returncode == 0, run.stderr
+    summary = json.loads(summary_path.read_text())
+    assert summary['largest_force_N'] > 9e4
+    assert summary['largest_force_difference_N'] < 1e-8 * summary['largest_force_N']
+    assert (tmp_path / 'coach.png').stat().st_size > 20_000
+    assert 0.5 < summary['fmu']['sperling_wz_vertical_centre'] < 5.0

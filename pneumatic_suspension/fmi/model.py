@@ -122,8 +122,12 @@ class FmuModel:
         self.values = {v.name: v.start for v in self.parameters}
         self._build()
         self.inputs = {v.name: 0.0 for v in self.input_variables()}
+        self._force_names = [f'{n}.force_N' for n in self.airspring_names]
+        self._input_names = ([f'{n}.crushing_m' for n in self.airspring_names],
+                             [f'{n}.crushing_rate_m_s' for n in self.airspring_names])
         self._realtime = None
-        self._outputs = None
+        self._outputs = None            # the named outputs, once computed at this instant
+        self._force_values = {}
 
     # -- variables -------------------------------------------------------------------------
     def _parameter_variables(self) -> list:
@@ -166,6 +170,7 @@ class FmuModel:
             self.model, self.airspring_names = vehicle.circuit, tuple(vehicle.airspring_names)
             self._force_keys = [f'{vehicle.bellows[a].name}_force_N'
                                 for a in self.airspring_names]
+            self._force_order = vehicle.force_indices(self.airspring_names)
             self._supplies = [f'{n}_net_inflow_kg' for n in vehicle.supplies]
             self._atmospheres = [f'{n}_net_inflow_kg' for n in vehicle.atmospheres]
         else:
@@ -175,6 +180,7 @@ class FmuModel:
             self.model = build_model(validate(self.raw, overrides))
             self.airspring_names = ('airspring',)
             self._force_keys = ['bellow_force_N']
+            self._force_order = np.array([0])
             self._supplies = self._atmospheres = []
 
     def input_variables(self) -> list:
@@ -209,9 +215,9 @@ class FmuModel:
 
     # -- steps -----------------------------------------------------------------------------
     def _motion(self) -> tuple:
-        z = [self.inputs[f'{n}.crushing_m'] for n in self.airspring_names]
-        z_dot = [self.inputs[f'{n}.crushing_rate_m_s'] for n in self.airspring_names]
-        return np.array(z), np.array(z_dot)
+        inputs, (crushings, rates) = self.inputs, self._input_names
+        return (np.array([inputs[n] for n in crushings]),
+                np.array([inputs[n] for n in rates]))
 
     def start(self, t0: float) -> Optional[str]:
         """At rest at ``t0`` [s] with the bellows at the inputs' crushings (the model built
@@ -253,39 +259,62 @@ class FmuModel:
         return refusal
 
     def _take_outputs(self) -> Optional[str]:
+        """The forces at the state's time, checked (a sentence if not finite); the named
+        outputs are computed when first read (:meth:`output_values`): a master that reads
+        the forces alone does not pay for the 65 outputs of a car every step."""
         realtime = self._realtime
         try:
-            outputs = self.model.outputs(realtime.t, realtime.stepper.x, realtime.inputs)
-            problem = self.model.output_problem(outputs)
+            forces = self._forces(realtime.stepper.x, realtime.inputs)
         except (ValueError, ArithmeticError) as error:
-            problem = f'outputs not computed: {error}'
-        if problem is not None:
-            return f'at {realtime.t:.9g} s: {problem}'
-        self._outputs = outputs
+            return f'at {realtime.t:.9g} s: the forces not computed: {error}'
+        values = forces.tolist()        # a few numbers: Python's checks are the faster
+        if not all(map(math.isfinite, values)):
+            return (f'at {realtime.t:.9g} s: forces {values} N: not finite, the state left '
+                    'the model\'s domain')
+        self._force_values = dict(zip(self._force_names, values))
+        self._outputs = None
         return None
 
+    def _forces(self, x, inputs) -> np.ndarray:
+        """The bellows' forces [N] alone (:meth:`~..physics.circuit.PneumaticCircuit.
+        bellow_forces`, a monolithic model's ``bellow_force``), the airsprings' order."""
+        if hasattr(self.model, 'bellow_forces'):
+            return self.model.bellow_forces(x, inputs)[self._force_order]
+        return np.array([self.model.bellow_force(x, inputs)])
+
+    def force_values(self) -> dict:
+        """Each airspring's force [N] at the state's time, by variable name."""
+        return dict(self._force_values)
+
+    def force(self, name: str) -> float:
+        """The force [N] of one ``<airspring>.force_N`` at the state's time."""
+        return self._force_values[name]
+
     def output_values(self) -> dict:
-        """Every output's value at the state's time, by variable name."""
-        outputs = self._outputs
-        values = {f'{n}.force_N': float(outputs[k])
-                  for n, k in zip(self.airspring_names, self._force_keys)}
-        if self.is_circuit:
-            values['air_drawn_kg'] = -float(sum(outputs[k] for k in self._supplies))
-            values['air_vented_kg'] = float(sum(outputs[k] for k in self._atmospheres))
-        values.update((name, float(value)) for name, value in outputs.items())
-        return values
+        """Every output's value at the state's time, by variable name (the named outputs
+        computed once a step, when first asked for)."""
+        if self._outputs is None:
+            realtime = self._realtime
+            outputs = self.model.outputs(realtime.t, realtime.stepper.x, realtime.inputs)
+            values = dict(self._force_values)
+            if self.is_circuit:
+                values['air_drawn_kg'] = -float(sum(outputs[k] for k in self._supplies))
+                values['air_vented_kg'] = float(sum(outputs[k] for k in self._atmospheres))
+            values.update((name, float(value)) for name, value in outputs.items())
+            self._outputs = values
+        return self._outputs
 
     # -- the FMU's state -------------------------------------------------------------------
     def snapshot(self) -> dict:
         """The state of the model and the inputs (FMI's GetFMUstate), JSON-serialisable."""
-        return {'realtime': _listed(self._realtime.snapshot()),
-                'inputs': dict(self.inputs), 'outputs': dict(self._outputs)}
+        return {'realtime': _listed(self._realtime.snapshot()), 'inputs': dict(self.inputs),
+                'forces': dict(self._force_values)}
 
     def restore(self, state: dict) -> None:
         """Back to a :meth:`snapshot` (FMI's SetFMUstate)."""
         self._realtime.restore(_arrays(state['realtime']))
         self.inputs = dict(state['inputs'])
-        self._outputs = dict(state['outputs'])
+        self._force_values, self._outputs = dict(state['forces']), None
 
 
 def _listed(snapshot: dict) -> dict:

@@ -79,7 +79,6 @@ class ConfigurationSlave(Fmi2Slave):
         # A tool's default run: from 0 at the internal step (the importer chooses its own).
         self.default_experiment = DefaultExperiment(start_time=0.0, step_size=INTERNAL_STEP_S)
         self.fmu = FmuModel(read_config(resources / CONFIGURATION_FILE), options.get('model'))
-        self._outputs = {}
         self._units = set()
         for variable in self.fmu.parameters:
             self._register(variable, lambda name=variable.name: self.fmu.values[name],
@@ -88,8 +87,14 @@ class ConfigurationSlave(Fmi2Slave):
             self._register(variable, lambda name=variable.name: self.fmu.inputs[name],
                            lambda value, name=variable.name: self._set_input(name, value))
         for variable in self.fmu.output_variables():
-            self._outputs[variable.name] = variable.start
-            self._register(variable, lambda name=variable.name: self._outputs[name], None)
+            getter = (lambda name=variable.name: self.fmu.force(name)) if (
+                variable.name.endswith('.force_N')) else (
+                lambda name=variable.name: self.fmu.output_values()[name])
+            self._register(variable, getter, None)
+        # By value reference: every variable is a Real (PythonFMU's own get_real and
+        # set_real check each one's type, every call).
+        self._getters = [v.getter for v in self.vars.values()]
+        self._setters = [v.setter for v in self.vars.values()]
 
     def _set_parameter(self, name: str, value) -> None:
         self.fmu.values[name] = float(value)      # used when the model starts
@@ -130,6 +135,17 @@ class ConfigurationSlave(Fmi2Slave):
                 SubElement(initial, 'Unknown', index=unknown.get('index'))
         return root
 
+    def get_real(self, vrs):
+        getters = self._getters
+        return [float(getters[vr]()) for vr in vrs]
+
+    def set_real(self, vrs, values):
+        setters = self._setters
+        for vr, value in zip(vrs, values):
+            if setters[vr] is None:
+                raise TypeError(f'{self.vars[vr].name} is an output: it cannot be set')
+            setters[vr](value)
+
     # -- the steps ---------------------------------------------------------------------------
     def setup_experiment(self, start_time, stop_time, tolerance):
         self._start_time = float(start_time)
@@ -139,14 +155,12 @@ class ConfigurationSlave(Fmi2Slave):
         if problem is not None:
             self.log(problem, Fmi2Status.error)
             raise RuntimeError(problem)
-        self._outputs = self.fmu.output_values()
 
     def do_step(self, current_time: float, step_size: float) -> bool:
         problem = self.fmu.do_step(float(current_time), float(step_size))
         if problem is not None:
             self.log(problem, Fmi2Status.error)
             return False
-        self._outputs = self.fmu.output_values()
         return True
 
     # -- the FMU's state (a master that iterates a step) -------------------------------------
@@ -156,4 +170,3 @@ class ConfigurationSlave(Fmi2Slave):
     def _set_fmu_state(self, state):
         self.fmu.values = dict(state['parameters'])
         self.fmu.restore(state['model'])
-        self._outputs = self.fmu.output_values()
