@@ -191,3 +191,44 @@ def test_the_fmu_command_writes_the_fmu_and_refuses_what_it_cannot(tmp_path, cap
     assert 'FMI 3' in capsys.readouterr().err
     assert not (tmp_path / 'x.fmu').exists() and not (tmp_path / 'y.fmu').exists()
     shutil.rmtree(tmp_path)
+
+
+def test_without_the_package_the_fmu_says_what_to_install(car_fmu, tmp_path):
+    """The FMU in a Python that cannot import this package (here: blocked) fails to
+    instantiate with one sentence naming what to install."""
+    import subprocess
+    import sys
+    script = (
+        'import sys\n'
+        'sys.modules["pneumatic_suspension"] = None\n'
+        'from fmpy import extract, read_model_description\n'
+        'from fmpy.fmi2 import FMU2Slave\n'
+        f'd = read_model_description({str(car_fmu)!r})\n'
+        f's = FMU2Slave(guid=d.guid, unzipDirectory=extract({str(car_fmu)!r}, '
+        f'unzipdir={str(tmp_path / "u")!r}), modelIdentifier=d.coSimulation.modelIdentifier, '
+        'instanceName="x")\n'
+        's.instantiate(loggingOn=True)\n')
+    run = subprocess.run([sys.executable, '-c', script], capture_output=True, text=True,
+                         timeout=120)
+    assert run.returncode != 0
+    assert 'pip install "pneumatic_suspension[fmu]"' in run.stdout + run.stderr
+
+
+def test_a_train_exports_with_its_cars_names_and_steps(tmp_path):
+    """config/train.yaml (eight cars, the main pipe): its FMU validates, names each car's
+    airsprings and connectors (dots of their own), and steps with every force finite."""
+    from pneumatic_suspension.fmi.build import build_fmu
+    path = build_fmu(find_config_file('train.yaml'), tmp_path / 'train.fmu')
+    assert validate_fmu(str(path)) == []
+    slave = Slave(path, tmp_path, {'connectors.car1.pipe_1L.length_m': 2.0})
+    try:
+        for k in range(10):
+            slave.set('car3.2R.crushing_m', 0.002 * k)
+            slave.slave.doStep(k * STEP_S, STEP_S)
+        forces = [slave.get(f'car{c}.{a}.force_N') for c in range(1, 9)
+                  for a in ('1L', '1R', '2L', '2R')]
+        assert all(math.isfinite(f) and f > 5e4 for f in forces)
+        assert slave.get('connectors.car1.pipe_1L.length_m') == 2.0
+        assert slave.get('car3.2R.force_N') > slave.get('car3.2L.force_N')   # crushed more
+    finally:
+        slave.close()

@@ -8,6 +8,7 @@ script says so, in one sentence, if they are missing.
 import json
 from pathlib import Path
 import re
+import shutil
 import tempfile
 from typing import Optional
 
@@ -60,9 +61,12 @@ def build_fmu(config: Path, out: Path, model: Optional[str] = None) -> Path:
         (resources / CONFIGURATION_FILE).write_text(yaml.safe_dump(raw), encoding='utf-8')
         (resources / OPTIONS_FILE).write_text(json.dumps(
             {'model': model, 'description': description}), encoding='utf-8')
-        out.parent.mkdir(parents=True, exist_ok=True)
-        FmuBuilder.build_FMU(script, dest=out,
+        # Built beside, then moved: a build that fails leaves no partial FMU at ``out``.
+        built = directory / 'built' / f'{identifier}.fmu'
+        FmuBuilder.build_FMU(script, dest=built,
                              project_files=[resources / CONFIGURATION_FILE,
                                             resources / OPTIONS_FILE],
                              canGetAndSetFMUstate=True, canSerializeFMUstate=True)
+        out.parent.mkdir(parents=True, exist_ok=True)
+        shutil.move(built, out)
     return out

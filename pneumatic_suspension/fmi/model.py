@@ -118,6 +118,7 @@ class FmuModel:
             raise ValueError('--model chooses a one-airspring configuration\'s model; a '
                              'circuit\'s pipes say their own (kind)')
         self._model_name = model
+        self._tunable = {}              # a circuit's parameter -> (connector, key)
         self.parameters = self._parameter_variables()
         self.values = {v.name: v.start for v in self.parameters}
         self._build()
@@ -150,6 +151,8 @@ class FmuModel:
                 if key.path in STRUCTURE_KEYS or isinstance(value, bool) or not isinstance(
                         value, (int, float)):
                     continue
+                # A train's connector names have dots of their own (car1.pipe_1L).
+                self._tunable[f'connectors.{name}.{key.path}'] = (name, key.path)
                 variables.append(Variable(f'connectors.{name}.{key.path}', 'parameter',
                                           _described_unit(key.description), float(value),
                                           f'{values["kind"]} {name}: {key.description}',
@@ -162,10 +165,8 @@ class FmuModel:
             raw = circuit_section(self.raw)
             raw = {**raw, 'connectors': {name: dict(values) for name, values in
                                          raw['connectors'].items()}}
-            for name, value in self.values.items():
-                if name.startswith('connectors.'):
-                    _, connector, key = name.split('.', 2)
-                    raw['connectors'][connector][key] = value
+            for name, (connector, key) in self._tunable.items():
+                raw['connectors'][connector][key] = self.values[name]
             vehicle = build_circuit(raw)
             self.model, self.airspring_names = vehicle.circuit, tuple(vehicle.airspring_names)
             self._force_keys = [f'{vehicle.bellows[a].name}_force_N'
