@@ -16,7 +16,6 @@
     python bench/bench_circuit.py [--repeats 5] [--seconds 5] [--json out/bench_circuit.json]
 """
 import argparse
-import json
 from pathlib import Path
 import sys
 import time
@@ -25,7 +24,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from bench_nodes import bench_timers
-from bench_physics import best_of, machine
+from bench_physics import best_of, machine, write_results
 from pneumatic_suspension.circuit_config import load_circuit
 from pneumatic_suspension.config import find_config_file
 from pneumatic_suspension.excitation import Sine
@@ -145,10 +144,7 @@ def main(argv=None) -> int:
               f'{r["jitter_ms"]["p50"]:.3f} ms, p99 {r["jitter_ms"]["p99"]:.3f} ms, max '
               f'{r["jitter_ms"]["max"]:.3f} ms, CPU {r["cpu_percent"]:.0f} %'
               + (f', overruns {r["overruns"]}' if 'overruns' in r else ''))
-    args.json.parent.mkdir(parents=True, exist_ok=True)
-    args.json.write_text(json.dumps({'machine': info, 'offline': offline, 'node_1kHz': timers},
-                                    indent=2) + '\n')
-    print(f'wrote {args.json}')
+    write_results(args.json, {'machine': info, 'offline': offline, 'node_1kHz': timers})
     return 0
 
 

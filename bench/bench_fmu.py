@@ -12,7 +12,6 @@ own step for the car.
     python bench/bench_fmu.py [--steps 5000] [--repeats 5] [--json out/bench_fmu.json]
 """
 import argparse
-import json
 import math
 from pathlib import Path
 import sys
@@ -24,7 +23,7 @@ from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_physics import machine  # noqa: E402
+from bench_physics import machine, write_results  # noqa: E402
 
 from pneumatic_suspension.config import find_config_file, read_config  # noqa: E402
 from pneumatic_suspension.fmi.build import build_fmu  # noqa: E402
@@ -121,9 +120,7 @@ def main(argv=None) -> int:
                   f"FmuModel.do_step {steps['fmu_model_do_step_us']:6.1f} us; bare lockstep "
                   f"{steps['lockstep_us']:6.1f} us; the FMI layer {steps['fmi_layer_us']:6.1f} "
                   'us', flush=True)
-    args.json.parent.mkdir(parents=True, exist_ok=True)
-    args.json.write_text(json.dumps(results, indent=2) + '\n')
-    print(f'wrote {args.json}')
+    write_results(args.json, results)
     return 0
 
 

@@ -15,7 +15,6 @@ Everything runs on real DDS (Fast DDS) on this machine, in domain
 ``ROS_DOMAIN_ID`` (default 42), discovery kept on localhost.
 """
 import argparse
-import json
 import os
 from pathlib import Path
 import platform
@@ -25,6 +24,8 @@ import subprocess
 import sys
 import tempfile
 import time
+
+from bench_physics import write_results
 
 import numpy as np
 
@@ -146,7 +147,6 @@ def bench_round_trips(count: int, config_file=None, names=('airspring',),
     """
     from geometry_msgs.msg import WrenchStamped
     from sensor_msgs.msg import JointState
-    from pneumatic_suspension.nodes.ros_common import CONTRACT, qos_of, seconds_to_stamp
     model = [sys.executable, '-m', 'pneumatic_suspension.nodes.pneumatic_model_node',
              '--ros-args', '-r', '__ns:=/lockstep', '-p', 'lockstep:=true']
     model_answer = ('bellow_force', WrenchStamped)
@@ -294,10 +294,7 @@ def main(argv=None):
               + (' (no loss)' if r['without_loss'] else ' (LOSS)'))
     print(f'{"recorder_node":24s} best rate without loss: '
           f'{recorder["best_without_loss_per_s"]:.0f} messages/s')
-    args.json.parent.mkdir(parents=True, exist_ok=True)
-    args.json.write_text(json.dumps({'timers': timers, 'round_trips': trips,
-                                     'recorder': recorder}, indent=2) + '\n')
-    print(f'wrote {args.json}')
+    write_results(args.json, {'timers': timers, 'round_trips': trips, 'recorder': recorder})
     return 0
 
 

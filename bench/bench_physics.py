@@ -40,6 +40,13 @@ FREQUENCY_HZ, AMPLITUDE_M, CYCLES = 10.0, 0.02, 5
 TIMED_STEPS = 5000
 
 
+def write_results(path: Path, results: dict) -> None:
+    """A benchmark's results as JSON at ``path`` (its directory made), and a line saying so."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(results, indent=2) + '\n')
+    print(f'wrote {path}')
+
+
 def machine() -> dict:
     cpu = platform.processor() or platform.machine()
     try:
@@ -198,10 +205,7 @@ def main(argv=None):
     fanno = bench_fanno(args.repeats)
     print(f'\nFanno flow per call: exact solver {fanno["exact_us_per_call"]:.1f} us, '
           f'fast path {fanno["fast_us_per_call"]:.2f} us: {fanno["speed_up"]:.0f} times cheaper')
-    args.json.parent.mkdir(parents=True, exist_ok=True)
-    args.json.write_text(json.dumps({'machine': info, 'models': results, 'fanno': fanno},
-                                    indent=2) + '\n')
-    print(f'wrote {args.json}')
+    write_results(args.json, {'machine': info, 'models': results, 'fanno': fanno})
 
 
 if __name__ == '__main__':

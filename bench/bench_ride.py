@@ -11,14 +11,13 @@
     python bench/bench_ride.py [--repeats 3] [--json out/bench_ride.json]
 """
 import argparse
-import json
 from pathlib import Path
 import time
 
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from bench_physics import machine
+from bench_physics import machine, write_results
 from pneumatic_suspension.circuit_config import circuit_section
 from pneumatic_suspension.config import find_config_file, read_config
 from pneumatic_suspension.vehicle.coach import Coach, rail_inputs
@@ -110,10 +109,7 @@ def main() -> int:
     for model, r in rides.items():
         print(f"ride, {model:28s} {r['us_per_step']:6.1f} us/step, "
               f"{r['real_time_factor']:5.1f}x real time")
-    args.json.parent.mkdir(parents=True, exist_ok=True)
-    args.json.write_text(json.dumps({'machine': info, 'coach_alone': alone, 'ride': rides},
-                                    indent=2))
-    print(f'wrote {args.json}')
+    write_results(args.json, {'machine': info, 'coach_alone': alone, 'ride': rides})
     return 0
 
 

@@ -12,13 +12,13 @@ model within 1.2 times the echo at p50, and p99 below 1 ms on a quiet run.
     python bench/bench_round_trips.py [--round-trips 2000] [--json out/bench_round_trips.json]
 """
 import argparse
-import json
 import os
 from pathlib import Path
 import platform
 import sys
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+from bench_physics import write_results  # noqa: E402
 from bench_nodes import bench_round_trips  # noqa: E402
 
 from pneumatic_suspension.circuit_config import build_circuit  # noqa: E402
@@ -45,9 +45,7 @@ def main(argv=None) -> int:
                   f'{model["p50"]:5.0f} us, p99 {model["p99"]:5.0f} us; echo p50 '
                   f'{echo["p50"]:5.0f} us, p99 {echo["p99"]:5.0f} us; model / echo at p50 '
                   f'{model["p50"] / echo["p50"]:.2f}', flush=True)
-    args.json.parent.mkdir(parents=True, exist_ok=True)
-    args.json.write_text(json.dumps(results, indent=2) + '\n')
-    print(f'wrote {args.json}')
+    write_results(args.json, results)
     return 0
 
 

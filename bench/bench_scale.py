@@ -28,7 +28,6 @@ The issue's keys: ``batch_airspring_s_per_s`` (the whole motion in one call,
 ``train_cost_per_step_us`` (keys: number of cars).
 """
 import argparse
-import json
 from pathlib import Path
 import sys
 import time
@@ -36,7 +35,7 @@ import time
 import numba
 import numpy as np
 
-from bench_physics import best_of, machine
+from bench_physics import best_of, machine, write_results
 from pneumatic_suspension.circuit_config import build_circuit, cars_in_one_circuit, with_main_pipe
 from pneumatic_suspension.config import find_config_file, load_model, read_config
 from pneumatic_suspension.excitation import Sine
@@ -209,9 +208,7 @@ def main(argv=None) -> int:
           f'(the same results: {sweep["same_results"]})')
     result = {'machine': info, **batch, 'train_cost_per_step_us': train,
               'train_node_1kHz': node, 'train_round_trips': trips, 'sweep': sweep}
-    args.json.parent.mkdir(parents=True, exist_ok=True)
-    args.json.write_text(json.dumps(result, indent=2) + '\n')
-    print(f'wrote {args.json}')
+    write_results(args.json, result)
     return 0
 
 

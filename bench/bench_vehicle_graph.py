@@ -13,7 +13,6 @@ offline (``ride``, no ROS), the cost of the numbers alone.
     python bench/bench_vehicle_graph.py [--length-m 1000] [--json out/bench_vehicle_graph.json]
 """
 import argparse
-import json
 import os
 from pathlib import Path
 import platform
@@ -22,6 +21,8 @@ import subprocess
 import sys
 import tempfile
 import time
+
+from bench_physics import write_results
 
 from pneumatic_suspension.circuit_config import build_circuit, circuit_section
 from pneumatic_suspension.config import find_config_file, read_config
@@ -118,9 +119,7 @@ def main(argv=None) -> int:
                  if 'round_trip_p50_us' in r else '')
         print(f'{name:50s} {r["steps_per_s"]:7.0f} steps/s ({r["real_time_factor"]:5.2f}x real '
               f'time){trips}')
-    args.json.parent.mkdir(parents=True, exist_ok=True)
-    args.json.write_text(json.dumps(results, indent=2) + '\n')
-    print(f'wrote {args.json}')
+    write_results(args.json, results)
     return 0
 
 
