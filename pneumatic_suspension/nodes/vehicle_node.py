@@ -139,7 +139,8 @@ class VehicleNode(SuiteNode):
         self._sample.header.frame_id = self.frame_id
         self._state_publisher = self._vehicle_state_publisher()
         self._state = self._state_message()
-        self._clock_publisher = create_contract_publisher(self, '/clock') if self._publish_clock else None
+        self._clock_publisher = (create_contract_publisher(self, '/clock')
+                                 if self._publish_clock else None)
         self._answers = create_contract_subscription(self, 'airspring_forces', self._on_forces)
         self._diagnostics = create_contract_publisher(self, '/diagnostics')
         steady = Clock(clock_type=ClockType.STEADY_TIME)
