@@ -232,3 +232,29 @@ def test_a_train_exports_with_its_cars_names_and_steps(tmp_path):
         assert slave.get('car3.2R.force_N') > slave.get('car3.2L.force_N')   # crushed more
     finally:
         slave.close()
+
+
+def test_fmpy_simulate_fmu_with_fmi_s_usual_convention(table1_fmu):
+    """``fmpy.simulate_fmu`` sets each input at t before doStep(t, h): with
+    inputs_at_step_end false the FMU carries that motion to the step's end (its rate, and
+    the acceleration of the rates' change) and follows simulate to the extrapolation's
+    error (1e-4 here); taken as the motion at the end instead (the default), the same
+    table lags a step (1e-2)."""
+    from fmpy import simulate_fmu
+    sine = Sine(amplitude_m=0.02, frequency_Hz=5.0)
+    expected = simulate(build_model(validate(read_config())), sine, 0.2, STEP_S,
+                        method='ros2').outputs['bellow_force_N']
+    times = np.arange(0.0, 0.2 + STEP_S / 2, STEP_S)
+    table = np.array([(t, *sine(t)) for t in times],
+                     dtype=[('time', float), ('airspring.crushing_m', float),
+                            ('airspring.crushing_rate_m_s', float)])
+
+    def error(at_end: bool) -> float:
+        result = simulate_fmu(str(table1_fmu), start_time=0.0, stop_time=0.2,
+                              step_size=STEP_S, output_interval=STEP_S, input=table,
+                              output=['airspring.force_N'],
+                              start_values={'inputs_at_step_end': at_end})
+        n = min(len(result), len(expected))
+        return float(np.max(np.abs(result['airspring.force_N'][:n] - expected[:n]))
+                     / np.max(np.abs(expected)))
+    assert error(False) < 5e-4 and error(True) > 5e-3

@@ -58,6 +58,13 @@ class Variable:
     description: str
     minimum: Optional[float] = None
     maximum: Optional[float] = None
+    #: 'real', or 'boolean' (a switch: its start value True or False).
+    type: str = 'real'
+
+
+#: The parameter that says which instant a step's inputs belong to.
+INPUTS_AT_STEP_END = 'inputs_at_step_end'
+
 
 
 def unit_powers(unit: str) -> Optional[dict]:
@@ -134,7 +141,12 @@ class FmuModel:
     def _parameter_variables(self) -> list:
         variables = [Variable('internal_step_s', 'parameter', 's', INTERNAL_STEP_S,
                               'the fixed integration step inside a communication step [s]',
-                              1e-6, 1.0)]
+                              1e-6, 1.0),
+                     Variable(INPUTS_AT_STEP_END, 'parameter', '', True,
+                              'true: the inputs set before doStep(t, h) are the motion at '
+                              't + h (the lockstep: outputs and inputs of one instant); false: '
+                              'at t, FMI\'s usual convention, the crushing extrapolated over '
+                              'the step by its rate', type='boolean')]
         if not self.is_circuit:
             config = validate(self.raw, {} if self._model_name is None
                               else {'model': self._model_name})
@@ -175,7 +187,8 @@ class FmuModel:
             self._supplies = [f'{n}_net_inflow_kg' for n in vehicle.supplies]
             self._atmospheres = [f'{n}_net_inflow_kg' for n in vehicle.atmospheres]
         else:
-            overrides = {k: v for k, v in self.values.items() if k != 'internal_step_s'}
+            overrides = {k: v for k, v in self.values.items()
+                         if k not in ('internal_step_s', INPUTS_AT_STEP_END)}
             if self._model_name is not None:
                 overrides['model'] = self._model_name
             self.model = build_model(validate(self.raw, overrides))
@@ -238,6 +251,8 @@ class FmuModel:
         # the first sample, reached from there.
         self._realtime = RealTimeModel(self.model, step, t0=t0, max_sample_gap_s=math.inf)
         self._realtime.restart(t0, z, z_dot)
+        self._previous_rates = None     # (time, rates) set before the last step: FMI's usual
+        #                                 convention extrapolates with their change
         return self._take_outputs()
 
     def do_step(self, t: float, h: float) -> Optional[str]:
@@ -250,14 +265,30 @@ class FmuModel:
                     'simulation step starts where the last one ended')
         failed = realtime.failed_steps
         snapshot = realtime.snapshot()
-        refusal = realtime.lockstep(t + h, *self._motion())
+        z, z_dot = self._motion()
+        rates = z_dot
+        if not self.values[INPUTS_AT_STEP_END]:
+            z, z_dot = self._carried(z, z_dot, h)
+        refusal = realtime.lockstep(t + h, z, z_dot)
         if refusal is None and realtime.failed_steps > failed:
             refusal = f'the step to {t + h:.9g} s failed: {realtime.last_problem}'
         if refusal is None:
             refusal = self._take_outputs()
         if refusal is not None:
             realtime.restore(snapshot)
+        else:
+            self._previous_rates = (t, rates)
         return refusal
+
+    def _carried(self, z, z_dot, h: float) -> tuple:
+        """The motion set at a step's start ``(z, z_dot)`` carried to its end, ``h`` [s]
+        later: by the rate, and by the acceleration the last step's rates give (a Taylor
+        polynomial of the second order; the first step, of the first)."""
+        previous = self._previous_rates
+        if previous is None or not previous[0] < self._realtime.t:
+            return z + z_dot * h, z_dot
+        acceleration = (z_dot - previous[1]) / (self._realtime.t - previous[0])
+        return z + z_dot * h + 0.5 * acceleration * h * h, z_dot + acceleration * h
 
     def _take_outputs(self) -> Optional[str]:
         """The forces at the state's time, checked (a sentence if not finite); the named
@@ -308,14 +339,20 @@ class FmuModel:
     # -- the FMU's state -------------------------------------------------------------------
     def snapshot(self) -> dict:
         """The state of the model and the inputs (FMI's GetFMUstate), JSON-serialisable."""
+        previous = self._previous_rates
         return {'realtime': _listed(self._realtime.snapshot()), 'inputs': dict(self.inputs),
-                'forces': dict(self._force_values)}
+                'forces': dict(self._force_values),
+                'previous_rates': None if previous is None else [previous[0],
+                                                                 previous[1].tolist()]}
 
     def restore(self, state: dict) -> None:
         """Back to a :meth:`snapshot` (FMI's SetFMUstate)."""
         self._realtime.restore(_arrays(state['realtime']))
         self.inputs = dict(state['inputs'])
         self._force_values, self._outputs = dict(state['forces']), None
+        previous = state['previous_rates']
+        self._previous_rates = None if previous is None else (previous[0],
+                                                              np.array(previous[1]))
 
 
 def _listed(snapshot: dict) -> dict:

@@ -11,7 +11,8 @@ import ctypes
 import json
 from pathlib import Path
 
-from pythonfmu import DefaultExperiment, Fmi2Causality, Fmi2Slave, Fmi2Variability, Real
+from pythonfmu import (Boolean, DefaultExperiment, Fmi2Causality, Fmi2Slave, Fmi2Variability,
+                       Real)
 from pythonfmu.enums import Fmi2Status
 from xml.etree.ElementTree import Element, SubElement
 
@@ -97,13 +98,21 @@ class ConfigurationSlave(Fmi2Slave):
         self._setters = [v.setter for v in self.vars.values()]
 
     def _set_parameter(self, name: str, value) -> None:
-        self.fmu.values[name] = float(value)      # used when the model starts
+        # Used when the model starts; a switch keeps its truth value.
+        self.fmu.values[name] = bool(value) if isinstance(value, bool) else float(value)
 
     def _set_input(self, name: str, value) -> None:
         self.fmu.inputs[name] = float(value)      # the motion at the next step's end
 
     def _register(self, variable, getter, setter) -> None:
         start = None if variable.causality == 'output' else variable.start
+        if variable.type == 'boolean':
+            self.register_variable(Boolean(
+                variable.name, causality=_CAUSALITY[variable.causality],
+                variability=_VARIABILITY[variable.causality],
+                description=variable.description, start=start, getter=getter,
+                setter=setter), nested=False)
+            return
         self.register_variable(UnitReal(
             variable.name, unit=variable.unit, minimum=variable.minimum,
             maximum=variable.maximum, causality=_CAUSALITY[variable.causality],
