@@ -448,14 +448,17 @@ class RealTimeModel:
             self.overruns += 1
         return n
 
-    def lockstep(self, t: float, z, z_dot) -> Optional[str]:
+    def lockstep(self, t: float, z, z_dot, trust_rates: bool = False) -> Optional[str]:
         """Advance exactly to the sample's stamp ``t`` [s]; returns why it was refused, or None.
 
         A sample stamped at the model's time is accepted and changes nothing:
         the outputs at that stamp are those of the first sample there. A
         sample refused for its stamp that makes the RESYNC_SAMPLES-th in a
         row of a new timeline restarts the model at rest on it, and is
-        accepted.
+        accepted. ``trust_rates``: the rates are the motion's own, whatever the
+        sample's interval (an FMI master's variable step); by default a span
+        over twice the last interval is a hole in the data, crossed with
+        monotone rates.
         """
         z, z_dot = self._pair(z, z_dot)
         self.gaps.observe(t, self.max_sample_gap_s)
@@ -471,17 +474,18 @@ class RealTimeModel:
             self.restart(t, z, z_dot)
         span = t - self.t
         if span > 0.0:
-            self._interpolate_to(t, z, z_dot, span)
+            self._interpolate_to(t, z, z_dot, span, trust_rates)
         if self._from_sample:
             self._interval = t - self._sample[0]
         self._sample, self._from_sample = (t, z, z_dot), True
         return None
 
-    def _interpolate_to(self, t: float, z, z_dot, span: float) -> None:
+    def _interpolate_to(self, t: float, z, z_dot, span: float,
+                        trust_rates: bool = False) -> None:
         """Steps over ``span`` [s] to the sample ``(t, z, z_dot)``, cubic Hermite (monotone
-        across a hole in the data), landing on ``t`` exactly."""
+        across a hole in the data, unless the rates are trusted), landing on ``t`` exactly."""
         (z0, v0), v1 = self.motion(), z_dot
-        if span > 2.0 * self._interval:     # the rates say little across a hole
+        if not trust_rates and span > 2.0 * self._interval:   # rates say little across a hole
             v0, v1 = monotone_rates(z0, v0, z, v1, span)
         previous, current = interleaved(z0, v0), interleaved(z, v1)
         self._motion = previous

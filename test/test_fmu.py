@@ -258,3 +258,54 @@ def test_fmpy_simulate_fmu_with_fmi_s_usual_convention(table1_fmu):
         return float(np.max(np.abs(result['airspring.force_N'][:n] - expected[:n]))
                      / np.max(np.abs(expected)))
     assert error(False) < 5e-4 and error(True) > 5e-3
+
+
+def test_outputs_read_during_initialisation_are_at_rest(car_fmu, tmp_path):
+    """A master may read the outputs between enter- and exitInitializationMode (they are
+    initial unknowns): at rest where the inputs put the bellows, never an error."""
+    description = read_model_description(str(car_fmu))
+    refs = {v.name: v.valueReference for v in description.modelVariables}
+    slave = FMU2Slave(guid=description.guid,
+                      unzipDirectory=extract(str(car_fmu), unzipdir=str(tmp_path / 'u')),
+                      modelIdentifier=description.coSimulation.modelIdentifier,
+                      instanceName='init')
+    slave.instantiate()
+    slave.setupExperiment(startTime=0.0)
+    slave.enterInitializationMode()
+    try:
+        at_rest = slave.getReal([refs['1L.force_N'], refs['bellow_1L_mass_kg']])
+        slave.setReal([refs['1L.crushing_m']], [0.01])
+        crushed = slave.getReal([refs['1L.force_N'], refs['bellow_1L_mass_kg']])
+        slave.exitInitializationMode()
+        assert at_rest[0] > 5e4 and at_rest[1] > 0.0
+        # At rest at 10 mm: the initial pressure in a smaller volume, less air.
+        assert crushed[0] == at_rest[0] and crushed[1] < at_rest[1]
+        assert slave.getReal([refs['bellow_1L_mass_kg']])[0] == pytest.approx(crushed[1])
+        with pytest.raises(Exception):
+            slave.getReal([refs['inputs_at_step_end']])       # a Boolean, not a Real
+    finally:
+        slave.terminate()
+        slave.freeInstance()
+
+
+def test_a_longer_step_keeps_the_master_s_rates(table1_fmu, tmp_path):
+    """A master that lengthens its step (1, 1, then 5 ms): the model follows the rates it is
+    given (the lockstep would take a long gap for a hole and its own rates)."""
+    from pneumatic_suspension.fmi.model import FmuModel
+    fmu = FmuModel(read_config())
+    fmu.start(0.0)
+    t = 0.0
+    for h, rate in ((1e-3, -0.5), (1e-3, -0.5), (5e-3, -0.5)):
+        fmu.inputs['airspring.crushing_m'] += rate * h
+        fmu.inputs['airspring.crushing_rate_m_s'] = rate
+        assert fmu.do_step(t, h) is None
+        t += h
+    assert fmu._realtime.motion()[1][0] == -0.5
+
+
+def test_a_configuration_named_as_a_keyword_builds(tmp_path):
+    from pneumatic_suspension.fmi.build import build_fmu
+    config = tmp_path / 'class.yaml'
+    shutil.copy(find_config_file('paper_table1.yaml'), config)
+    path = build_fmu(config, tmp_path / 'class.fmu')
+    assert read_model_description(str(path)).coSimulation.modelIdentifier == 'fmu_class'

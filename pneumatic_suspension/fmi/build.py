@@ -6,6 +6,7 @@ and its dependencies (``pip install pneumatic_suspension[fmu]``). The
 script says so, in one sentence, if they are missing.
 """
 import json
+import keyword
 from pathlib import Path
 import re
 import shutil
@@ -30,15 +31,23 @@ hold_script_namespace(globals())      # PythonFMU 0.7 releases it once per insta
 
 
 class {identifier}(ConfigurationSlave):
-    """{description}"""
+    __doc__ = {description!r}
 '''
 
 
 def model_identifier(path: Path) -> str:
     """A C identifier of a configuration file's name (``car.yaml`` -> ``car``), the FMU's
-    modelIdentifier and its binary's name."""
-    identifier = re.sub(r'\W', '_', path.stem)
-    return identifier if re.match(r'[A-Za-z_]', identifier) else f'fmu_{identifier}'
+    modelIdentifier, its binary's name and its script's class: ASCII, not a Python
+    keyword (``class.yaml`` -> ``fmu_class``).
+
+    >>> model_identifier(Path('2 cars.yaml')), model_identifier(Path('café.yaml'))
+    ('fmu_2_cars', 'caf_')
+    """
+    identifier = re.sub(r'\W', '_', path.stem, flags=re.ASCII)
+    if not re.match(r'[A-Za-z_]', identifier) or keyword.iskeyword(identifier) \
+            or keyword.issoftkeyword(identifier):
+        identifier = f'fmu_{identifier}'
+    return identifier
 
 
 def build_fmu(config: Path, out: Path, model: Optional[str] = None) -> Path:

@@ -9,18 +9,20 @@ An FMU of one airspring (Table 1) or of a circuit (a car, a train) has
   force ``<name>.force_N``, and for a circuit the air drawn and vented;
 * parameters: the configuration's numeric keys by their dotted names (a
   circuit's connectors' as ``connectors.<name>.<key>``, those the model node
-  tunes), with the configuration's values as start values, and the internal
-  step ``internal_step_s``.
+  tunes), with the configuration's values as start values, the internal
+  step ``internal_step_s``, and ``inputs_at_step_end``.
 
 :meth:`FmuModel.do_step` is the model node's lockstep
-(:meth:`~..realtime.RealTimeModel.lockstep`): the inputs set before a step
-are the motion at the step's end, and the model integrates to it from the
-previous ones at its internal step, the motion interpolated (cubic Hermite
-on the crushings and their rates). So the outputs after a step belong to
-the same instant as the inputs before it, as the lockstep's answer belongs
-to its sample's stamp. What the model refuses (a crushing beyond a stroke,
-a step that fails even in substeps, an output not finite) is a sentence,
-never a NaN output.
+(:meth:`~..realtime.RealTimeModel.lockstep`): by default the inputs set
+before a step are the motion at the step's end, and the model integrates to
+it from the previous ones at its internal step, the motion interpolated
+(cubic Hermite on the crushings and their rates). So the outputs after a
+step belong to the same instant as the inputs before it, as the lockstep's
+answer belongs to its sample's stamp. With ``inputs_at_step_end`` false
+they are the motion at the step's start (FMI's usual convention), carried
+to its end to the second order. What the model refuses (a crushing beyond
+a stroke, a step that fails even in substeps, a force not finite) is a
+sentence, never a NaN output.
 """
 from dataclasses import dataclass
 import math
@@ -54,7 +56,7 @@ class Variable:
     name: str
     causality: str            # 'input', 'output' or 'parameter'
     unit: str
-    start: float
+    start: object             # a float, or a switch's bool
     description: str
     minimum: Optional[float] = None
     maximum: Optional[float] = None
@@ -66,18 +68,21 @@ class Variable:
 INPUTS_AT_STEP_END = 'inputs_at_step_end'
 
 
-
 def unit_powers(unit: str) -> Optional[dict]:
     """``{'kg': 1, 'm': -1, 's': -2}`` of a unit written as the keys' descriptions write
     them (``Pa``, ``W/(m^2 K)``, ``m^3/(s Pa)``), or None if it is not a product of powers
-    of known units (``N (s/m)^beta``); ``{}`` for a dimensionless ``-``."""
+    of known units (``N (s/m)^beta``); ``{}`` for a dimensionless ``-``.
+
+    >>> unit_powers('W/(m^2 K)'), unit_powers('1/kg'), unit_powers('N (s/m)^beta')
+    ({'kg': 1, 's': -3, 'K': -1}, {'kg': -1}, None)
+    """
     if unit in ('-', ''):
         return {}
     numerator, _, denominator = unit.partition('/')
     powers = {}
     for part, sign in ((numerator, 1), (denominator, -1)):
         for factor in part.strip().strip('()').split():
-            match = re.fullmatch(r'([A-Za-z]+)(?:\^(-?\d+))?', factor)
+            match = re.fullmatch(r'([A-Za-z]+|1)(?:\^(-?\d+))?', factor)
             if match is None:
                 return None
             symbol, exponent = match.group(1), sign * int(match.group(2) or 1)
@@ -200,11 +205,11 @@ class FmuModel:
     def input_variables(self) -> list:
         variables = []
         for name in self.airspring_names:
+            which = 'the airspring' if name == 'airspring' else f'airspring {name}'
             variables.append(Variable(f'{name}.crushing_m', 'input', 'm', 0.0,
-                                      f'airspring {name}: bellow crushing z, positive '
-                                      'compresses [m]'))
+                                      f'{which}: bellow crushing z, positive compresses [m]'))
             variables.append(Variable(f'{name}.crushing_rate_m_s', 'input', 'm/s', 0.0,
-                                      f'airspring {name}: crushing rate dz/dt [m/s]'))
+                                      f'{which}: crushing rate dz/dt [m/s]'))
         return variables
 
     def output_variables(self) -> list:
@@ -237,8 +242,9 @@ class FmuModel:
         """At rest at ``t0`` [s] with the bellows at the inputs' crushings (the model built
         with the parameters set so far); a sentence if it cannot start there."""
         step = self.values['internal_step_s']
-        if not (math.isfinite(step) and step > 0.0):
-            return f'internal_step_s = {step!r}: expected a step > 0 [s]'
+        low, high = self.parameters[0].minimum, self.parameters[0].maximum
+        if not (math.isfinite(step) and low <= step <= high):
+            return f'internal_step_s = {step!r}: expected a step in [{low:g}, {high:g}] s'
         try:
             self._build()
         except ValueError as error:          # a ConfigError: a parameter refused
@@ -269,7 +275,8 @@ class FmuModel:
         rates = z_dot
         if not self.values[INPUTS_AT_STEP_END]:
             z, z_dot = self._carried(z, z_dot, h)
-        refusal = realtime.lockstep(t + h, z, z_dot)
+        # A master's rates are its motion's, whatever its step (no hole to cross).
+        refusal = realtime.lockstep(t + h, z, z_dot, trust_rates=True)
         if refusal is None and realtime.failed_steps > failed:
             refusal = f'the step to {t + h:.9g} s failed: {realtime.last_problem}'
         if refusal is None:
@@ -319,21 +326,41 @@ class FmuModel:
         return dict(self._force_values)
 
     def force(self, name: str) -> float:
-        """The force [N] of one ``<airspring>.force_N`` at the state's time."""
+        """The force [N] of one ``<airspring>.force_N`` at the state's time (before the
+        start, at rest where the inputs put the bellows)."""
+        if self._realtime is None:
+            return self._rest_values()[name]
         return self._force_values[name]
+
+    def _rest_values(self) -> dict:
+        """The outputs at rest with the inputs set so far: what a master reads during
+        initialisation, before the model starts."""
+        z, z_dot = self._motion()
+        inputs = interleaved(z, z_dot)
+        x = np.array(self.model.initial_state(inputs))
+        outputs = self.model.outputs(0.0, x, inputs)
+        values = {n: float(f) for n, f in zip(self._force_names, self._forces(x, inputs))}
+        values.update(self._named(outputs))
+        return values
+
+    def _named(self, outputs: dict) -> dict:
+        """The model's outputs as the FMU's variables (and a circuit's air drawn, vented)."""
+        values = {}
+        if self.is_circuit:
+            values['air_drawn_kg'] = -float(sum(outputs[k] for k in self._supplies))
+            values['air_vented_kg'] = float(sum(outputs[k] for k in self._atmospheres))
+        values.update((name, float(value)) for name, value in outputs.items())
+        return values
 
     def output_values(self) -> dict:
         """Every output's value at the state's time, by variable name (the named outputs
         computed once a step, when first asked for)."""
+        if self._realtime is None:
+            return self._rest_values()
         if self._outputs is None:
             realtime = self._realtime
             outputs = self.model.outputs(realtime.t, realtime.stepper.x, realtime.inputs)
-            values = dict(self._force_values)
-            if self.is_circuit:
-                values['air_drawn_kg'] = -float(sum(outputs[k] for k in self._supplies))
-                values['air_vented_kg'] = float(sum(outputs[k] for k in self._atmospheres))
-            values.update((name, float(value)) for name, value in outputs.items())
-            self._outputs = values
+            self._outputs = {**self._force_values, **self._named(outputs)}
         return self._outputs
 
     # -- the FMU's state -------------------------------------------------------------------

@@ -92,17 +92,18 @@ class ConfigurationSlave(Fmi2Slave):
                 variable.name.endswith('.force_N')) else (
                 lambda name=variable.name: self.fmu.output_values()[name])
             self._register(variable, getter, None)
-        # By value reference: every variable is a Real (PythonFMU's own get_real and
-        # set_real check each one's type, every call).
-        self._getters = [v.getter for v in self.vars.values()]
-        self._setters = [v.setter for v in self.vars.values()]
+        # By value reference, the Reals' (PythonFMU's own get_real and set_real check each
+        # one's type, every call): None where the variable is not a Real, or not settable.
+        self._getters = [v.getter if isinstance(v, Real) else None for v in self.vars.values()]
+        self._setters = [v.setter if isinstance(v, Real) else None for v in self.vars.values()]
 
     def _set_parameter(self, name: str, value) -> None:
         # Used when the model starts; a switch keeps its truth value.
         self.fmu.values[name] = bool(value) if isinstance(value, bool) else float(value)
 
     def _set_input(self, name: str, value) -> None:
-        self.fmu.inputs[name] = float(value)      # the motion at the next step's end
+        # The motion at the next step's end (or start: inputs_at_step_end).
+        self.fmu.inputs[name] = float(value)
 
     def _register(self, variable, getter, setter) -> None:
         start = None if variable.causality == 'output' else variable.start
@@ -146,13 +147,18 @@ class ConfigurationSlave(Fmi2Slave):
 
     def get_real(self, vrs):
         getters = self._getters
-        return [float(getters[vr]()) for vr in vrs]
+        try:
+            return [float(getters[vr]()) for vr in vrs]
+        except TypeError:                 # None: not a Real
+            bad = next(vr for vr in vrs if getters[vr] is None)
+            raise TypeError(f'{self.vars[bad].name} is not a Real') from None
 
     def set_real(self, vrs, values):
         setters = self._setters
         for vr, value in zip(vrs, values):
             if setters[vr] is None:
-                raise TypeError(f'{self.vars[vr].name} is an output: it cannot be set')
+                raise TypeError(f'{self.vars[vr].name} is not a Real that can be set (an '
+                                'output, or another type)')
             setters[vr](value)
 
     # -- the steps ---------------------------------------------------------------------------
