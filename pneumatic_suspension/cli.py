@@ -180,6 +180,17 @@ def _track_spec(args):
         raise ConfigError(f'--{error}') from None
 
 
+def _ride_steps(vehicle, track, speed_kmh: float) -> int:
+    """The steps of a ride of 1 ms on the track of a TrackSpec (a ConfigError before any
+    work if it is shorter than the coach or too long to record)."""
+    from .vehicle.ride import ride_steps
+    from .vehicle.track import Track
+    try:                                   # the layout and a measured track, none drawn
+        return ride_steps(vehicle, Track(track.layout, track.measured), speed_kmh / 3.6, 1e-3)
+    except ValueError as error:
+        raise ConfigError(str(error)) from None
+
+
 def _add_output_options(parser, what: str):
     parser.add_argument('--no-plots', action='store_true', help=f'skip {what}')
     parser.add_argument('--quiet', action='store_true', help='no progress output')
@@ -545,7 +556,7 @@ def command_vehicle_graph(args) -> int:
     from .circuit_config import build_circuit, circuit_section
     from .graph import run_vehicle_graph
     from .vehicle.configuration import load_vehicle
-    from .vehicle.ride import check_ride_size, with_pipe_model
+    from .vehicle.ride import with_pipe_model
     _refuse_unused(args, _EXCITATION_OPTIONS, 'an excitation\'s option; with --vehicle the '
                                               'coach drives the model (its file names the '
                                               'circuit)')
@@ -554,13 +565,15 @@ def command_vehicle_graph(args) -> int:
                           'pipe of the circuit: ' + ', '.join(PIPE_MODELS) + ' (the monolithic '
                           'ones: ride --models, offline)')
     track = _track_spec(args)
+    if args.seed and not track.seeded:
+        raise ConfigError(f'--seed {args.seed}: a {track.name} track has one realisation')
     _check_new_bag(args.bag)
     _check_namespace(args.namespace)
     png = _checked_png(args.png or args.bag.parent / f'{args.bag.name}.png')
     vehicle = load_vehicle(args.vehicle)
     raw = read_config(vehicle.circuit_path)
     bellows = _bellow_names(build_circuit(circuit_section(raw)))
-    steps = check_ride_size(track.layout.length_m, args.speed_kmh / 3.6, 1e-3)
+    steps = _ride_steps(vehicle, track, args.speed_kmh)
     model_parameters = {}
     with tempfile.TemporaryDirectory() as directory:
         if args.model:           # the vehicle's circuit, its pipes of that model
@@ -967,7 +980,7 @@ def _write_fitted_configuration(path: Path, raw: dict, overrides: dict, fit, mod
 def command_ride(args) -> int:
     from .circuit_config import circuit_section
     from .vehicle.configuration import load_vehicle
-    from .vehicle.ride import RIDE_MODELS, check_ride_size, paired_differences, ride_study
+    from .vehicle.ride import RIDE_MODELS, paired_differences, ride_study
     vehicle = load_vehicle(args.vehicle)
     raw = circuit_section(read_config(vehicle.circuit_path))
     models = list(RIDE_MODELS) if args.models == 'all' else list(dict.fromkeys(
@@ -978,7 +991,7 @@ def command_ride(args) -> int:
                               + ', '.join(RIDE_MODELS))
     track = _track_spec(args)                         # checked before the work
     length = track.layout.length_m
-    check_ride_size(length, args.speed_kmh / 3.6, 1e-3)
+    _ride_steps(vehicle, track, args.speed_kmh)
     if args.seeds > 1 and not track.seeded:
         raise ConfigError(f'--seeds {args.seeds}: a {track.name} track has one realisation; '
                           'give --seeds 1')

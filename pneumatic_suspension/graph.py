@@ -242,10 +242,12 @@ def run_vehicle_graph(bag: Path, vehicle_parameters: Optional[dict] = None,
     from .vehicle.configuration import load_vehicle
     with _graph(domain_id) as (context, executor, nodes):
         common = {'context': context, 'namespace': namespace}
-        vehicle_values = {'answer_timeout_s': timeout_s, **(vehicle_parameters or {})}
+        # The vehicle starts once the model and the recorder listen to it (its first step
+        # lost to neither); it spins only once the recorder listens to everything.
+        vehicle_values = {'answer_timeout_s': timeout_s, **(vehicle_parameters or {}),
+                          'wait_for_subscribers': 2}
         vehicle = VehicleNode(parameter_overrides=_parameters(vehicle_values), **common)
         nodes.append(vehicle)
-        executor.add_node(vehicle)
         model_values = {'config_file': str(load_vehicle(vehicle.vehicle_file).circuit_path),
                         **(model_parameters or {}), 'lockstep': True,
                         'rate_hz': 1.0 / vehicle.step_s}
@@ -259,12 +261,12 @@ def run_vehicle_graph(bag: Path, vehicle_parameters: Optional[dict] = None,
         names = {recorder.resolve_topic_name(t) for t in topics}
         steady = time.monotonic
         deadline = steady() + timeout_s
-        # The vehicle starts once the model listens; the recorder must listen before that.
-        while recorder.recording != names:
+        while not (recorder.recording == names and model.outputs_reach()):
             if steady() > deadline:
-                raise TimeoutError(f'graph: no subscription of the recorder after '
+                raise TimeoutError(f'graph: the recorder and the model not connected after '
                                    f'{timeout_s:g} s')
             executor.spin_once(timeout_sec=0.05)
+        executor.add_node(vehicle)
         state_topic = recorder.resolve_topic_name('vehicle_state')
         watch = _Watch(None, 1.0)
         reported = steady()

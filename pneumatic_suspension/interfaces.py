@@ -146,6 +146,17 @@ def joint_state_sample(message, airspring_name: str = '') -> tuple:
     return float(message.position[index]), float(velocity)
 
 
+def entries_named(message, names, why: str = '') -> list:
+    """The indices of ``names`` among a JointState's entries (a message's or a decoded
+    record's); SelectionError naming those missing, and ``why`` they are needed."""
+    entries = list(message.name)
+    missing = [name for name in names if name not in entries]
+    if missing:
+        raise SelectionError(f'no JointState entry for airsprings {missing} (the message '
+                             f'names {entries})' + (f': {why}' if why else ''))
+    return [entries.index(name) for name in names]
+
+
 def import_type(name: str):
     """``sensor_msgs/msg/JointState`` -> the class ``sensor_msgs.msg.JointState``."""
     package, kind, type_name = name.split('/')

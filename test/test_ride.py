@@ -258,7 +258,7 @@ def test_a_ride_on_a_track_file_of_measured_rails(tmp_path, capsys):
     import json
     from pneumatic_suspension.cli import main
     rough = generate_irregularities(ERRI_LOW, 1200.0, seed=2)
-    x = np.arange(0.0, 1200.0, 0.25)
+    x = np.linspace(0.0, 1200.0, 4801)          # 0.25 m apart, to the layout's end
     left, right, _, _ = rough.rails(x)
     rows = '\n'.join(f'{a:.17g},{b:.17g},{c:.17g}' for a, b, c in zip(x, left, right))
     (tmp_path / 'rails.csv').write_text('distance_m,left_m,right_m\n' + rows + '\n')

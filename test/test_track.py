@@ -156,12 +156,19 @@ def test_the_example_track_file_is_a_layout_and_a_seeded_spectrum():
      "track.irregularities = 'bumpy': expected none, a spectrum"),
     ('track: {layout: [{kind: straight, length_m: 10}], irregularities: {csv: no.csv}}',
      'no.csv: expected a CSV of distance_m,left_m,right_m'),
+    ('track: {layout: [{kind: straight, length_m: 10, radius_m: 500}]}',
+     'track.layout[0].radius_m: a straight has no radius_m'),
+    ('track: {layout: [{kind: straight, length_m: 10}, {kind: curve, length_m: 5, '
+     'radius_m: 500}]}', 'track.layout[1] (curve): the track comes with'),
+    ('track: {layout: [{kind: straight, length_m: 10}], irregularities: {csv: short.csv}}',
+     "short.csv covers 5 m of the layout's 10 m"),
 ])
 def test_a_track_file_s_mistake_is_one_sentence_naming_the_key(tmp_path, text, message):
     from pneumatic_suspension.config import ConfigError
     from pneumatic_suspension.vehicle.configuration import load_track
     path = tmp_path / 'line.yaml'
     path.write_text(text + '\n')
+    (tmp_path / 'short.csv').write_text('distance_m,left_m,right_m\n0,0,0\n5,0.001,0\n')
     with pytest.raises(ConfigError) as error:
         load_track(path)
     assert str(error.value).startswith(str(path)) and message in str(error.value)

@@ -110,7 +110,8 @@ def test_a_step_left_unanswered_stops_the_run_in_a_sentence(ros):
 
 def test_answers_for_other_airsprings_stop_the_run(ros):
     node, _ = vehicle_stopped(ros, lambda message: [1e5] * 4, names=('a', 'b', 'c', 'd'))
-    assert "the model answers for airsprings ['a', 'b', 'c', 'd']" in node.failure
+    assert "no JointState entry for airsprings ['1L', '1R', '2L', '2R']" in node.failure
+    assert "the model must run the vehicle's circuit" in node.failure
     assert node.run.k == 0
 
 

@@ -12,7 +12,8 @@ import numpy as np
 from sensor_msgs.msg import JointState
 
 from ..config import ConfigError
-from ..interfaces import SelectionError, joint_state_problem, joint_state_sample
+from ..interfaces import (SelectionError, entries_named, joint_state_problem,
+                          joint_state_sample)
 from .ros_common import CONTRACT
 
 ZERO_CELSIUS_K = 273.15
@@ -138,13 +139,8 @@ class CircuitOutputs:
         problem = joint_state_problem(message)
         if problem is not None:
             raise SelectionError(problem)
-        names = list(message.name)
-        missing = [name for name in self.vehicle.airspring_names if name not in names]
-        if missing:
-            raise SelectionError(f'no JointState entry for airsprings {missing} (the message '
-                                 f'names {names}): one message carries all the circuit\'s '
-                                 'airsprings')
-        index = [names.index(name) for name in self.vehicle.airspring_names]
+        index = entries_named(message, self.vehicle.airspring_names,
+                              'one message carries all the circuit\'s airsprings')
         positions, velocities = message.position, message.velocity
         return ([float(positions[i]) for i in index],
                 [float(velocities[i]) if velocities else 0.0 for i in index])

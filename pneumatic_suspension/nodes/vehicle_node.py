@@ -48,7 +48,7 @@ from rclpy.time import Time
 
 from ..circuit_config import build_circuit, circuit_section
 from ..config import ConfigError, find_config_file, read_config
-from ..interfaces import stamp_nanoseconds
+from ..interfaces import SelectionError, entries_named, stamp_nanoseconds
 from ..vehicle.coach import DOF_NAMES, WHEEL_NAMES
 from ..vehicle.configuration import load_track, load_vehicle
 from ..vehicle.ride import (FLOOR_POSITIONS, SMOOTH, CoachOnTrack, airspring_strokes,
@@ -62,11 +62,11 @@ from .ros_common import (CONTRACT, SuiteNode, create_contract_publisher,
 PARAMETERS = {
     'vehicle_file': ('', 'the vehicle configuration [path]; empty: config/vehicle.yaml. Its '
                          'circuit is the one pneumatic_model_node must run'),
-    'speed_kmh': (160.0, 'running speed [km/h]', (1.0, 500.0)),
+    'speed_kmh': (160.0, 'running speed [km/h]', (1.0, 400.0)),
     'track': ('erri_low', 'irregularities of the track: ' + ', '.join(SPECTRA)
                           + f', or {SMOOTH} (the designed geometry alone)'),
     'length_m': (3000.0, 'length of the ride\'s track [m] (straight, curve, twist)',
-                 (1000.0, 1e6)),
+                 (1000.0, 100_000.0)),
     'track_file': ('', 'a track of your own instead of track and length_m: its layout and '
                        'irregularities (config/track_example.yaml shows one) [path]'),
     'seed': (0, 'seed of the irregularities (the same seed, the same track)', (0, 2 ** 31 - 1)),
@@ -78,6 +78,9 @@ PARAMETERS = {
     'frame_id': ('vehicle', 'frame_id of the published messages'),
     'answer_timeout_s': (10.0, 'how long the model may take to answer a step before the run '
                                'stops [s]', (0.001, 3600.0)),
+    'wait_for_subscribers': (1, 'start only once this many subscriptions listen to '
+                                'bellow_displacement (the model\'s, a recorder\'s) and the '
+                                'model\'s answers are matched', (1, 10000)),
     'summary_json': ('', 'where to write the ride\'s criteria at the end [path]; empty: the '
                          'log only'),
 }
@@ -121,6 +124,7 @@ class VehicleNode(SuiteNode):
         self._answer_timeout_s = values['answer_timeout_s']
         self._summary_json = values['summary_json']
         self._publish_clock = values['publish_clock']
+        self._wait_for_subscribers = values['wait_for_subscribers']
         self.done = False
         self.failure = None         # why the run stopped before the track's end (exit 2)
         self.criteria = None        # the ride's, at the end
@@ -129,7 +133,6 @@ class VehicleNode(SuiteNode):
         self._origin_ns = None      # the stamp of step 0 [ns]
         self._awaiting_ns = None    # the stamp of the step whose answer is awaited
         self._sent_at = 0.0         # when it went out (monotonic) [s]
-        self._force_order = None    # the answer's entries in the vehicle's airspring order
         self._created, self._waiting_said = time.monotonic(), False
         self._started_wall = None
         #: Each step's round trip, its crushings sent to its forces received [s].
@@ -178,8 +181,9 @@ class VehicleNode(SuiteNode):
 
     # -- the start and the watch ---------------------------------------------------------
     def _ready(self) -> bool:
-        """Whether the model listens and its answers are matched (the first not lost)."""
-        return (self._displacement.get_subscription_count() > 0
+        """Whether the model (and whoever else was asked for) listens, and its answers are
+        matched: the first step is lost to no one."""
+        return (self._displacement.get_subscription_count() >= self._wait_for_subscribers
                 and self._answers.get_publisher_count() > 0)
 
     def _on_watch(self):
@@ -251,17 +255,18 @@ class VehicleNode(SuiteNode):
 
     def _forces_of(self, message):
         """The answer's efforts [N] in the vehicle's airspring order, or None (stopped)."""
-        if self._force_order is None:
-            names = list(message.name)
-            missing = [n for n in self.names if n not in names]
-            if missing or len(message.effort) != len(names):
-                self._stop(f'the model answers for airsprings {names} with {len(message.effort)}'
-                           f' forces; this vehicle needs {list(self.names)}: give the model '
-                           f'the vehicle\'s circuit ({self.vehicle.circuit_path})')
-                return None
-            self._force_order = [names.index(n) for n in self.names]
+        try:
+            index = entries_named(message, self.names, 'the model must run the vehicle\'s '
+                                  f'circuit ({self.vehicle.circuit_path})')
+        except SelectionError as error:
+            self._stop(f'the model\'s answer: {error}')
+            return None
         effort = message.effort
-        forces = np.array([effort[i] for i in self._force_order])
+        if len(effort) != len(message.name):
+            self._stop(f'the model answers {len(message.name)} airsprings with {len(effort)} '
+                       'forces: one per airspring')
+            return None
+        forces = np.array([effort[i] for i in index])
         if not all(map(math.isfinite, forces)):
             self._stop(f'the model answered forces {forces.tolist()} N at '
                        f'{self.run.k * self.step_s:.3f} s: not finite')

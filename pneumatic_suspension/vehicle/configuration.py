@@ -7,6 +7,7 @@ range and unit (:data:`VEHICLE_KEYS`, listed by ``pneumatic-suspension keys``).
 """
 from dataclasses import dataclass
 from pathlib import Path
+import re
 
 from ..config import ConfigError, Key, _between, _positive, excerpt, read_config
 from .coach import AIRSPRING_POSITIONS, CoachParameters
@@ -178,7 +179,11 @@ def _track(raw, directory: Path) -> TrackSpec:
     if not isinstance(segments, list) or not segments:
         raise ConfigError('track.layout: expected a list of segments ({kind: straight, '
                           'length_m: 500.0}, ...)')
-    layout = Layout([_segment(k, entry) for k, entry in enumerate(segments)])
+    try:
+        layout = Layout([_segment(k, entry) for k, entry in enumerate(segments)])
+    except ValueError as error:         # Layout counts its segments from 1, the file from 0
+        raise ConfigError(re.sub(r'segment (\d+) \((\w+)\)', lambda m: (
+            f'track.layout[{int(m.group(1)) - 1}] ({m.group(2)})'), str(error))) from None
     return _irregularities(section.get('irregularities', 'none'), layout, directory)
 
 
@@ -197,6 +202,11 @@ def _segment(k: int, entry) -> Segment:
     if entry['kind'] not in SEGMENT_KINDS:
         raise ConfigError(f'{where}.kind = {excerpt(entry["kind"])}: expected '
                           + SEGMENT_KEYS['kind'])
+    pointless = {'straight': ('radius_m', 'cant_m'), 'twist': ('radius_m',)}
+    for key in pointless.get(entry['kind'], ()):
+        if key in entry:
+            raise ConfigError(f'{where}.{key}: a {entry["kind"]} has no {key} (a straight is '
+                              'level and straight; a twist keeps the curvature it comes with)')
     numbers = {}
     for key in ('length_m', 'radius_m', 'cant_m'):
         value = entry.get(key, 0.0)
@@ -212,6 +222,10 @@ def _irregularities(value, layout: Layout, directory: Path) -> TrackSpec:
         return TrackSpec(layout, SPECTRA.get(value), name=value)
     if isinstance(value, dict) and set(value) == {'csv'} and isinstance(value['csv'], str):
         measured = measured_irregularities(directory / value['csv'])
+        if measured.length_m < layout.length_m:
+            raise ConfigError(f'track.irregularities: {value["csv"]} covers '
+                              f'{measured.length_m:g} m of the layout\'s '
+                              f'{layout.length_m:g} m; measure the whole layout, or shorten it')
         return TrackSpec(layout, measured=measured, name=f'measured ({value["csv"]})')
     raise ConfigError(f'track.irregularities = {excerpt(value)}: expected none, a spectrum ('
                       + ', '.join(SPECTRA) + ') or {csv: PATH} of a measured track')

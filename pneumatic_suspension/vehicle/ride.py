@@ -233,6 +233,28 @@ def check_ride_size(length_m: float, speed_m_s: float, step_s: float) -> int:
     return steps
 
 
+def coach_reach(vehicle: VehicleConfiguration) -> float:
+    """How far the outermost wheelsets are from the body centre [m]."""
+    p = vehicle.parameters
+    return p.bogie_pivot_half_distance_m + p.half_wheelbase_m
+
+
+def ride_steps(vehicle: VehicleConfiguration, track: Track, speed_m_s: float,
+               step_s: float) -> int:
+    """The steps of a ride over ``track`` (from the coach's rear wheels at its start to its
+    front wheels at its end, or the irregularities' end if sooner), or a ValueError in a
+    sentence: a track shorter than the coach, a run over :data:`MAX_RIDE_STEPS`."""
+    if not speed_m_s > 0.0:
+        raise ValueError(f'speed {speed_m_s!r} m/s: expected > 0')
+    reach = coach_reach(vehicle)
+    length = track.layout.length_m
+    if track.irregularities is not None:
+        length = min(length, track.irregularities.length_m)
+    if length <= 2 * reach:
+        raise ValueError(f'a track of {length:g} m: the coach needs more than {2 * reach:g} m')
+    return check_ride_size(length - 2 * reach, speed_m_s, step_s)
+
+
 def _check_stops(parameters, stroke: tuple) -> None:
     """The emergency spring and the extension stop act inside every bellow's stroke
     (``(lowest, highest)`` crushing [m]), or a ValueError naming the clearance: beyond the
@@ -267,18 +289,10 @@ class CoachOnTrack:
 
     def __init__(self, vehicle: VehicleConfiguration, track: Track, speed_m_s: float,
                  step_s: float, stroke: tuple):
-        if not speed_m_s > 0.0:
-            raise ValueError(f'speed {speed_m_s!r} m/s: expected > 0')
         self.coach = coach = Coach(vehicle.parameters, step_s)
         self.track, self.speed_m_s, self.step_s = track, speed_m_s, step_s
-        reach = float(np.max(np.abs(coach.wheel_offsets_m)))
-        length = track.layout.length_m
-        if track.irregularities is not None:
-            length = min(length, track.irregularities.length_m)
-        if length <= 2 * reach:
-            raise ValueError(f'a track of {length:g} m: the coach needs more than '
-                             f'{2 * reach:g} m')
-        steps = check_ride_size(length - 2 * reach, speed_m_s, step_s)
+        reach = coach_reach(vehicle)
+        steps = ride_steps(vehicle, track, speed_m_s, step_s)
         self.times = np.arange(steps + 1) * step_s
         self.distance = reach + speed_m_s * self.times
         n = len(self.times)
