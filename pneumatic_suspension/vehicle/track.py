@@ -323,7 +323,13 @@ class Layout:
     def straight_after_last_curve(self) -> Optional[tuple]:
         """``(start, end)`` [m] of the stretch after the last curve where the track is
         straight and level (up to the next twist or the end), or None: no curve, or nothing
-        straight after it."""
+        straight after it.
+
+        >>> Layout([Segment('straight', 100.0), Segment('transition', 50.0, 1000.0, 0.1),
+        ...         Segment('transition', 50.0), Segment('straight', 300.0),
+        ...         Segment('twist', 6.0, cant_m=0.018)]).straight_after_last_curve()
+        (200.0, 500.0)
+        """
         curved = np.flatnonzero(self._curvature != 0.0)
         if not len(curved):
             return None
