@@ -186,8 +186,6 @@ class FmuModel:
                 raw['connectors'][connector][key] = self.values[name]
             vehicle = build_circuit(raw)
             self.model, self.airspring_names = vehicle.circuit, tuple(vehicle.airspring_names)
-            self._force_keys = [f'{vehicle.bellows[a].name}_force_N'
-                                for a in self.airspring_names]
             self._force_order = vehicle.force_indices(self.airspring_names)
             self._supplies = [f'{n}_net_inflow_kg' for n in vehicle.supplies]
             self._atmospheres = [f'{n}_net_inflow_kg' for n in vehicle.atmospheres]
@@ -198,7 +196,6 @@ class FmuModel:
                 overrides['model'] = self._model_name
             self.model = build_model(validate(self.raw, overrides))
             self.airspring_names = ('airspring',)
-            self._force_keys = ['bellow_force_N']
             self._force_order = np.array([0])
             self._supplies = self._atmospheres = []
 
@@ -213,24 +210,20 @@ class FmuModel:
         return variables
 
     def output_variables(self) -> list:
-        at_rest = self._rest_outputs()
-        variables = [Variable(f'{name}.force_N', 'output', 'N', at_rest[key],
-                              f'airspring {name}: force A_e (p_b - p_a) on the carbody, '
-                              'positive pushing it away [N]')
-                     for name, key in zip(self.airspring_names, self._force_keys)]
+        """The outputs, their start values at rest (:meth:`_rest_values`, its order)."""
+        described = {f'{name}.force_N': ('N', f'airspring {name}: force A_e (p_b - p_a) on '
+                                              'the carbody, positive pushing it away [N]')
+                     for name in self.airspring_names}
         if self.is_circuit:
-            variables += [Variable('air_drawn_kg', 'output', 'kg', 0.0,
-                                   'air given by the supplies since the start [kg]'),
-                          Variable('air_vented_kg', 'output', 'kg', 0.0,
-                                   'air taken by the atmospheres since the start [kg]')]
-        variables += [Variable(name, 'output', output_unit(name), float(value),
-                               f'the model\'s output {name}')
-                      for name, value in at_rest.items()]
+            described['air_drawn_kg'] = ('kg', 'air given by the supplies since the start [kg]')
+            described['air_vented_kg'] = ('kg', 'air taken by the atmospheres since the start '
+                                                '[kg]')
+        variables = []
+        for name, value in self._rest_values().items():
+            unit, description = described.get(name, (output_unit(name),
+                                                     f'the model\'s output {name}'))
+            variables.append(Variable(name, 'output', unit, value, description))
         return variables
-
-    def _rest_outputs(self) -> dict:
-        rest = np.zeros(self.model.input_size)
-        return self.model.outputs(0.0, np.array(self.model.initial_state(rest)), rest)
 
     # -- steps -----------------------------------------------------------------------------
     def _motion(self) -> tuple:
@@ -347,7 +340,7 @@ class FmuModel:
         """The model's outputs as the FMU's variables (and a circuit's air drawn, vented)."""
         values = {}
         if self.is_circuit:
-            values['air_drawn_kg'] = -float(sum(outputs[k] for k in self._supplies))
+            values['air_drawn_kg'] = 0.0 - float(sum(outputs[k] for k in self._supplies))
             values['air_vented_kg'] = float(sum(outputs[k] for k in self._atmospheres))
         values.update((name, float(value)) for name, value in outputs.items())
         return values

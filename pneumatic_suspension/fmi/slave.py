@@ -106,19 +106,16 @@ class ConfigurationSlave(Fmi2Slave):
         self.fmu.inputs[name] = float(value)
 
     def _register(self, variable, getter, setter) -> None:
-        start = None if variable.causality == 'output' else variable.start
+        common = dict(causality=_CAUSALITY[variable.causality],
+                      variability=_VARIABILITY[variable.causality],
+                      description=variable.description, getter=getter, setter=setter,
+                      start=None if variable.causality == 'output' else variable.start)
         if variable.type == 'boolean':
-            self.register_variable(Boolean(
-                variable.name, causality=_CAUSALITY[variable.causality],
-                variability=_VARIABILITY[variable.causality],
-                description=variable.description, start=start, getter=getter,
-                setter=setter), nested=False)
+            self.register_variable(Boolean(variable.name, **common), nested=False)
             return
-        self.register_variable(UnitReal(
-            variable.name, unit=variable.unit, minimum=variable.minimum,
-            maximum=variable.maximum, causality=_CAUSALITY[variable.causality],
-            variability=_VARIABILITY[variable.causality], description=variable.description,
-            start=start, getter=getter, setter=setter), nested=False)
+        self.register_variable(UnitReal(variable.name, unit=variable.unit,
+                                        minimum=variable.minimum, maximum=variable.maximum,
+                                        **common), nested=False)
         if variable.unit:
             self._units.add(variable.unit)
 
