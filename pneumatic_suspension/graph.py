@@ -222,6 +222,8 @@ class VehicleGraphResult:
     summary: str
     #: The coach's run (:class:`~.vehicle.ride.CoachOnTrack`), its states step by step.
     run: object = None
+    #: Times step 0 went out again before its answer came (each one recorded too).
+    resent: int = 0
 
 
 def run_vehicle_graph(bag: Path, vehicle_parameters: Optional[dict] = None,
@@ -287,4 +289,4 @@ def run_vehicle_graph(bag: Path, vehicle_parameters: Optional[dict] = None,
             progress(vehicle.run.k / vehicle.run.steps)
         return VehicleGraphResult(Path(bag), vehicle.run.k, vehicle.run.steps,
                                   vehicle.criteria, vehicle.failure, recorder.bag.summary(),
-                                  vehicle.run)
+                                  vehicle.run, vehicle.resent)

@@ -137,11 +137,64 @@ def test_closed_loop_waits_for_each_answer_and_gives_up_on_a_missing_one(ros):
         Parameter('duration_s', value=0.1), Parameter('answer_timeout_s', value=0.2)])
     assert node.answer_topic == 'bellow_force'
     ros.spin_until(lambda: node.done, 'the closed loop to end')
-    assert node.published == len(received) == 11
+    assert node.published == 11 and len(received) == 11 + node.resent
     assert (node.answers, node.unanswered, node.timed_out) == (10, 1, 1)
-    assert [_signal_time(node, m) for m in received] == pytest.approx(
-        [k / 100.0 for k in range(11)], abs=1e-9)
-    assert node.summary() == '11 samples published, 10 answered, 1 unanswered'
+    assert _distinct_times(node, received) == pytest.approx([k / 100.0 for k in range(11)],
+                                                            abs=1e-9)
+    assert node.summary().startswith('11 samples published, 10 answered, 1 unanswered')
+
+
+def _distinct_times(node, messages) -> list:
+    """The signal times [s] of ``messages`` in their order, a repeated stamp once."""
+    return list(dict.fromkeys(_signal_time(node, m) for m in messages))
+
+
+def _stand_in_model(ros, answer):
+    """A stand-in model on bellow_force: ``answer(message, copies)`` says how many times to
+    answer each sample it receives (``copies``: how many it has received so far)."""
+    from geometry_msgs.msg import WrenchStamped
+    probe = ros.probe('stand_in_model')
+    answers = probe.create_publisher(WrenchStamped, f'{ros.namespace}/bellow_force',
+                                     qos_of(CONTRACT.topics['bellow_force']))
+    received = []
+
+    def on_sample(message):
+        received.append(message)
+        for _ in range(answer(message, len(received))):
+            answers.publish(WrenchStamped(header=message.header))
+    probe.create_subscription(JointState, f'{ros.namespace}/bellow_displacement', on_sample,
+                              qos_of(CONTRACT.topics['bellow_displacement']))
+    return received
+
+
+@pytest.mark.parametrize('lockstep', [True, False])
+def test_a_first_sample_lost_to_discovery_is_sent_again_until_answered(ros, lockstep):
+    """A model that never got the first sample, or whose answer went nowhere (the two ends
+    of a topic matched at different times), is sent it again; paced, the clock waits."""
+    received = _stand_in_model(ros, lambda message, copies: int(copies > 1))   # loses the first
+    node = ros.add(ExcitationNode, parameter_overrides=[
+        Parameter('lockstep', value=lockstep), Parameter('answer_topic', value='bellow_force'),
+        Parameter('rate_hz', value=100.0), Parameter('duration_s', value=0.1)])
+    ros.spin_until(lambda: node.done and len(received) == node.published + node.resent,
+                   'the signal to end')
+    assert node.resent >= 1 and node.timed_out == 0
+    assert (node.published, node.answers, node.unanswered) == (11, 11, 0)
+    # Sample 0 again and again until answered, and only then the others.
+    times = [_signal_time(node, m) for m in received]
+    assert times[:node.resent + 1] == [0.0] * (node.resent + 1)
+    assert times[node.resent + 1:] == pytest.approx([k / 100.0 for k in range(1, 11)], abs=1e-9)
+    assert f'{node.resent} sent again before the first answer' in node.summary()
+
+
+def test_answers_again_to_a_sample_are_counted_once(ros):
+    received = _stand_in_model(ros, lambda message, copies: 2)    # every answer twice
+    node = ros.add(ExcitationNode, parameter_overrides=[
+        Parameter('lockstep', value=True), Parameter('rate_hz', value=100.0),
+        Parameter('duration_s', value=0.1)])
+    ros.spin_until(lambda: node.done and node.repeated == node.answers, 'the repeats to come')
+    assert (node.published, node.answers, node.unanswered) == (11, 11, 0)
+    assert _distinct_times(node, received) == pytest.approx([k / 100.0 for k in range(11)],
+                                                            abs=1e-9)
 
 
 def test_an_unknown_answer_topic_is_refused(ros):

@@ -6,11 +6,11 @@ are the offline replay's bit for bit; paced by the clock, every sample that
 is not answered has been counted by the model (refused, or missing from the
 gaps in the stamps).
 """
+import copy
 import re
 import subprocess
 import sys
 
-from geometry_msgs.msg import WrenchStamped
 import pytest
 from rclpy.parameter import Parameter
 from rclpy.serialization import serialize_message
@@ -19,8 +19,8 @@ from sensor_msgs.msg import JointState
 from conftest import node_process, stop
 from pneumatic_suspension.config import load_model
 from pneumatic_suspension.excitation import Chirp
+from pneumatic_suspension.interfaces import stamp_nanoseconds
 from pneumatic_suspension.nodes.excitation_node import ExcitationNode
-from pneumatic_suspension.nodes.ros_common import CONTRACT, qos_of
 from pneumatic_suspension.recording.reader import read_messages
 from pneumatic_suspension.recording.writer import BagWriter
 from pneumatic_suspension.replay import replay
@@ -59,31 +59,50 @@ def cpu_burner():
     burner.wait()
 
 
+class ListeningExcitation(ExcitationNode):
+    """The excitation, keeping each sample it sends (once: not its repeats) and every
+    answer it hears: what the model was sent and gave, whatever the discovery's timing
+    (a probe of its own could miss the first sample or answer)."""
+
+    def __init__(self, **kwargs):
+        self.sent, self.heard = [], []
+        super().__init__(**kwargs)
+
+    def _publish_next(self):
+        published = self.published
+        super()._publish_next()
+        if self.published > published:
+            self.sent.append(copy.deepcopy(self._message))
+
+    def _on_answer(self, message):
+        self.heard.append(message)
+        super()._on_answer(message)
+
+
+def _by_stamp(answers) -> list:
+    """The forces of ``answers`` [N], each stamp's first (a repeated sample's answer again)."""
+    forces = {}
+    for answer in answers:
+        forces.setdefault(stamp_nanoseconds(answer.header.stamp), answer.wrench.force.z)
+    return list(forces.values())
+
+
 def _live_graph(ros, tmp_path, lockstep: bool):
     """The recorded chirp from excitation_node into a model node in its own process;
-    returns (the excitation, the samples sent, the answers, the model's summary)."""
+    returns (the excitation, the model's summary)."""
     namespace = f'{ros.namespace}/{"closed" if lockstep else "paced"}'
     model = node_process('pneumatic_model_node', namespace, '-p', 'lockstep:=true')
-    probe = ros.probe(f'probe_{int(lockstep)}')
-    sent, answers = [], []
-    deep = CONTRACT.topics['bellow_displacement'].qos.depth
-    probe.create_subscription(JointState, f'{namespace}/bellow_displacement', sent.append,
-                              qos_of(CONTRACT.topics['bellow_displacement']))
-    probe.create_subscription(WrenchStamped, f'{namespace}/bellow_force', answers.append,
-                              qos_of(CONTRACT.topics['bellow_force'], deep))
     try:
-        excitation = ros.add(ExcitationNode, namespace=namespace, parameter_overrides=[
+        excitation = ros.add(ListeningExcitation, namespace=namespace, parameter_overrides=[
             Parameter('signal', value='bag'), Parameter('bag_path', value=str(tmp_path / 'bag')),
             Parameter('lockstep', value=lockstep), Parameter('answer_topic', value='bellow_force'),
-            Parameter('wait_for_subscribers', value=2)])    # the model and the probe
+            Parameter('wait_for_subscribers', value=1)])    # the model
         ros.spin_until(lambda: excitation.done or model.poll() is not None,
                        'the replay to end', timeout_s=120.0)
-        ros.spin_until(lambda: len(sent) == excitation.published, 'the probe to hear all')
-        ros.spin_until(lambda: len(answers) == excitation.answers, 'the probe to hear all')
     finally:
         model.send_signal(2)
         summary = stop(model)
-    return excitation, sent, answers, summary
+    return excitation, summary
 
 
 def _offline(tmp_path, sent):
@@ -97,21 +116,21 @@ def _offline(tmp_path, sent):
 def test_a_closed_loop_replay_beside_a_cpu_burner_is_the_offline_one_bit_for_bit(
         ros, tmp_path, cpu_burner):
     _recorded_chirp(tmp_path / 'bag')
-    excitation, sent, answers, summary = _live_graph(ros, tmp_path, lockstep=True)
+    excitation, summary = _live_graph(ros, tmp_path, lockstep=True)
     assert excitation.published == 1501, summary
     assert (excitation.answers, excitation.unanswered, excitation.timed_out) == (1501, 0, 0)
     assert '0 samples refused, 0 samples missing' in summary
-    assert [a.wrench.force.z for a in answers] == _offline(tmp_path, sent)
+    assert _by_stamp(excitation.heard) == _offline(tmp_path, excitation.sent)
 
 
 def test_a_paced_replay_beside_a_cpu_burner_counts_every_sample_it_loses(
         ros, tmp_path, cpu_burner):
     _recorded_chirp(tmp_path / 'bag')
-    excitation, sent, answers, summary = _live_graph(ros, tmp_path, lockstep=False)
+    excitation, summary = _live_graph(ros, tmp_path, lockstep=False)
     assert excitation.published == 1501 and excitation.skipped == 0, summary
     refused, missing = (int(n) for n in re.search(
         r'(\d+) samples refused, (\d+) samples missing', summary).groups())
     # Every sample the model did not answer it refused or counted as missing.
     assert excitation.unanswered == refused + missing, summary
     if excitation.unanswered == 0:
-        assert [a.wrench.force.z for a in answers] == _offline(tmp_path, sent)
+        assert _by_stamp(excitation.heard) == _offline(tmp_path, excitation.sent)

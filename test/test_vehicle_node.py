@@ -62,8 +62,10 @@ def test_the_graph_gives_the_offline_ride_and_records_every_step(tmp_path):
         for _, _, raw in reader.messages(connections=[connection]):
             last = raw
         state = reader.deserialize(last, connection.msgtype)
-    assert counts == {name: result.steps for name in ('bellow_displacement', 'airspring_forces',
-                                                       'circuit_state', 'vehicle_state')}
+    # Step 0 sent again if its answer was slow (it is answered again: ResendUntilAnswered).
+    sent = result.steps + result.resent
+    assert counts == {'bellow_displacement': sent, 'airspring_forces': sent,
+                      'circuit_state': sent, 'vehicle_state': result.steps}
     assert connection.msgtype == 'pneumatic_suspension/msg/VehicleState'
     assert list(state.floor_names) == ['front', 'centre', 'rear']
     assert list(state.wheel_force_n) == pytest.approx(list(expected.wheel_forces_N[-1]),
@@ -104,8 +106,20 @@ def vehicle_stopped(ros, forces, names=('1L', '1R', '2L', '2R'), **parameters):
 
 def test_a_step_left_unanswered_stops_the_run_in_a_sentence(ros):
     node, fake = vehicle_stopped(ros, lambda message: None)
-    assert fake.samples == 1 and node.run.k == 0
+    assert fake.samples == 1 + node.resent and node.run.k == 0
     assert 'no answer on' in node.failure and 'within 0.5 s to the step at 0.000 s' in node.failure
+
+
+def test_a_first_step_lost_to_discovery_is_sent_again_until_answered(ros):
+    """A model that never got step 0, or whose answer went nowhere (the two ends of a topic
+    matched at different times), is sent it again, and the run goes on."""
+    from rclpy.parameter import Parameter
+    fake = FakeModel(ros, lambda message: [1.0e5] * 4 if fake.samples > 1 else None)
+    node = ros.add(VehicleNode, parameter_overrides=[
+        Parameter('track', value='none'), *[Parameter(k, value=v) for k, v in SHORT.items()]])
+    ros.spin_until(lambda: node.run.k >= 10, 'ten steps')
+    assert node.resent >= 1 and node.failure is None
+    assert f'step 0 sent again {node.resent} times' in node.summary()
 
 
 def test_answers_for_other_airsprings_stop_the_run(ros):

@@ -25,7 +25,12 @@ from the gap it leaves. Two ways to send them:
   as missing and the replay goes on.
 
 With an ``answer_topic`` the node counts the answers in both ways, and its
-summary says how many samples were not answered.
+summary says how many samples were not answered. The first sample then goes
+out again until it is answered (discovery may match the two ends of a topic
+at different times, and what is sent in between is lost:
+:class:`~pneumatic_suspension.nodes.ros_common.ResendUntilAnswered`); paced,
+the clock starts at that first answer. Answers again to a sample sent again
+are not counted twice.
 """
 if __name__ == '__main__':      # python -m: a signal during the imports below ends it quietly
     from pneumatic_suspension.nodes.entry_points import quiet_start
@@ -39,9 +44,9 @@ from rclpy.time import Time
 
 from ..excitation import SIGNAL_KINDS, PerAirspring, make_signal, per_airspring
 from ..interfaces import stamp_nanoseconds
-from .ros_common import (CONTRACT, SuiteNode, create_contract_publisher,
-                         create_contract_subscription, declare_parameters, publish,
-                         spin_node)
+from .ros_common import (CONTRACT, ResendUntilAnswered, SuiteNode,
+                         create_contract_publisher, create_contract_subscription,
+                         declare_parameters, publish, spin_node)
 
 #: How far behind its clock the paced excitation catches up, [s]; beyond, it skips.
 MAX_CATCH_UP_S = 1.0
@@ -158,9 +163,10 @@ class ExcitationNode(SuiteNode):
         self.frame_id = values['frame_id']
         self.rate_hz = values['rate_hz']
         self.lockstep = values['lockstep']
-        #: Samples published; answers received; samples skipped (paced, far behind its clock)
-        #: or given up on (closed-loop, no answer in answer_timeout_s).
-        self.published = self.answers = self.skipped = self.timed_out = 0
+        #: Samples published; answers received (each stamp once); answers again to a sample
+        #: sent again; samples skipped (paced, far behind its clock) or given up on (no
+        #: answer in answer_timeout_s).
+        self.published = self.answers = self.repeated = self.skipped = self.timed_out = 0
         self.done = False
         self.failure = None     # why the signal had to stop, if it did (the process exits 2)
         self._publisher = create_contract_publisher(self, 'bellow_displacement')
@@ -172,8 +178,12 @@ class ExcitationNode(SuiteNode):
             self, self.answer_topic, self._on_answer,
             depth=CONTRACT.topics['bellow_displacement'].qos.depth)
         self._answer_timeout_s = values['answer_timeout_s']
+        self._first = None if self._answers is None else ResendUntilAnswered(self,
+                                                                              self._publisher)
+        self._latest_answer_ns = None   # the stamp [ns] of the latest answer counted
         self.wait_for_subscribers = max(values['wait_for_subscribers'], int(self.lockstep))
         self._start_ns = None if self.wait_for_subscribers else self.get_clock().now().nanoseconds
+        self._pace_ns = None            # paced: when sample 0 was due on the clock [ns]
         self._next = 0                  # the index of the next sample
         self._ended = False             # the last sample is out
         self._awaiting = None           # closed-loop: the stamp [ns] of the sample unanswered
@@ -198,9 +208,14 @@ class ExcitationNode(SuiteNode):
         """Signal time sent so far [s] (closed-loop), or of the clock (paced); 0 before the start."""
         if self._start_ns is None:
             return 0.0
-        if self.lockstep:
+        if self.lockstep or self._pace_ns is None:
             return self._next / self.rate_hz
-        return (self.get_clock().now().nanoseconds - self._start_ns) * 1e-9
+        return (self.get_clock().now().nanoseconds - self._pace_ns) * 1e-9
+
+    @property
+    def resent(self) -> int:
+        """Samples sent again while the first answer was awaited."""
+        return self._first.resent if self._first is not None else 0
 
     @property
     def unanswered(self) -> int:
@@ -234,20 +249,43 @@ class ExcitationNode(SuiteNode):
                 self._say_what_it_waits_for()
                 return
             self._start_ns = self.get_clock().now().nanoseconds
-            if self.lockstep:
-                self._publish_next()
-                return
-        if self._ended:
+        if self._next == 0:
+            self._publish_first()
+        elif self._ended:
             self._finish_when_answered()
         elif self.lockstep:
             self._give_up_on_a_late_answer()
+        elif self._pace_ns is None:
+            self._wait_for_the_first_answer()
         else:
             self._publish_due()
+        if self._first is not None:
+            self._first.watch()
+
+    def _publish_first(self):
+        """Sample 0; paced without answers, the clock starts with it (else at its answer)."""
+        self._publish_next()
+        if not self.lockstep and self._answers is None:
+            self._pace_ns = self._start_ns
+
+    def _wait_for_the_first_answer(self):
+        """Paced: the clock starts at the first answer, or without it once it is late."""
+        if self._late():
+            self.timed_out += 1
+            self.get_logger().warning(
+                f'no answer on {self._answers.topic_name} within {self._answer_timeout_s:g} s '
+                'to the first sample: pacing without it (is a model answering there?)')
+            self._start_pacing()
+
+    def _start_pacing(self):
+        self._first.answer()
+        # Sample 1 is due one period from now: the stamps lag the clock by the wait.
+        self._pace_ns = self.get_clock().now().nanoseconds
 
     # -- paced ----------------------------------------------------------------------------
     def _publish_due(self):
         """Every sample whose time has come; more than MAX_CATCH_UP_S behind, skip to now."""
-        due = int((self.get_clock().now().nanoseconds - self._start_ns) * self.rate_hz // 1e9)
+        due = int((self.get_clock().now().nanoseconds - self._pace_ns) * self.rate_hz // 1e9)
         behind = due - self._next
         if behind > MAX_CATCH_UP_S * self.rate_hz:
             self.skipped += behind
@@ -261,10 +299,19 @@ class ExcitationNode(SuiteNode):
 
     # -- closed-loop ----------------------------------------------------------------------
     def _on_answer(self, message):
+        stamp_ns = stamp_nanoseconds(message.header.stamp)
+        if self._latest_answer_ns is not None and stamp_ns <= self._latest_answer_ns:
+            self.repeated += 1          # the answer again to a sample sent again
+            return
+        self._latest_answer_ns = stamp_ns
         self.answers += 1
+        if not self._first.answered:
+            if self.lockstep:
+                self._first.answer()
+            else:
+                self._start_pacing()
         # The model stamps its answer with the sample's stamp (to the nanosecond's rounding).
-        if self._awaiting is not None and (stamp_nanoseconds(message.header.stamp)
-                                           >= self._awaiting - 500e6 / self.rate_hz):
+        if self._awaiting is not None and stamp_ns >= self._awaiting - 500e6 / self.rate_hz:
             self._awaiting = None
             if not self._ended:
                 self._publish_next()
@@ -317,6 +364,8 @@ class ExcitationNode(SuiteNode):
         message.header.frame_id = self.frame_id
         message.position, message.velocity = positions, velocities
         publish(self, self._publisher, message)
+        if self._first is not None:
+            self._first.sent(message)
         self.published += 1
         self._next += 1
         self._sent_at = time.monotonic()
@@ -346,6 +395,8 @@ class ExcitationNode(SuiteNode):
         parts = [f'{self.published} samples published']
         if self._answers is not None:
             parts.append(f'{self.answers} answered, {self.unanswered} unanswered')
+            if self.resent:
+                parts.append(f'{self.resent} sent again before the first answer')
         if self.skipped:
             parts.append(f'{self.skipped} skipped (behind the clock)')
         return ', '.join(parts)

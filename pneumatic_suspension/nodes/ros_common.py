@@ -5,6 +5,7 @@ import io
 from pathlib import Path
 import signal
 import sys
+import time
 from typing import Optional
 
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
@@ -134,6 +135,52 @@ def publish(node, publisher, message) -> None:
     except RuntimeError:
         if node.context.ok():
             raise
+
+
+#: Until its first answer, a sender in lockstep sends its latest sample again this often [s].
+RESEND_UNTIL_ANSWERED_S = 0.5
+
+
+class ResendUntilAnswered:
+    """The start of a lockstep: the latest sample sent again until the first answer comes.
+
+    Discovery matches the two ends of a topic each in its own time. The
+    sender can count the model's subscription before the model's side knows
+    the sender (Fast DDS drops what an unmatched writer sends), and the
+    model's first answer can leave before its publisher knows the sender's
+    subscription. A message sent in between reaches no one, and DDS never
+    sends it again (volatile durability): a lockstep would wait for an answer
+    that never comes. So until the first answer, the latest sample goes out
+    again every :data:`RESEND_UNTIL_ANSWERED_S`. A model answers a repeated
+    stamp with the outputs it gave there (``RealTimeModel.lockstep``); the
+    sender takes the first answer and drops the repeats (their stamps are
+    not new). After the first answer the two ends are matched both ways, and
+    reliable QoS loses nothing more.
+    """
+
+    def __init__(self, node, publisher):
+        self._node, self._publisher = node, publisher
+        self.answered = False
+        #: Samples sent again.
+        self.resent = 0
+        self._message, self._sent_at = None, 0.0
+
+    def sent(self, message) -> None:
+        """``message`` was just published: kept, to send again, until the first answer."""
+        if not self.answered:
+            self._message, self._sent_at = message, time.monotonic()
+
+    def answer(self) -> None:
+        """The first answer came (or the sender stops waiting for one): no more resending."""
+        self.answered, self._message = True, None
+
+    def watch(self) -> None:
+        """Send the kept sample again if it has waited its period for an answer."""
+        if self._message is not None and (time.monotonic() - self._sent_at
+                                          >= RESEND_UNTIL_ANSWERED_S):
+            publish(self._node, self._publisher, self._message)
+            self.resent += 1
+            self._sent_at = time.monotonic()
 
 
 def stamp_to_seconds(stamp) -> float:

@@ -54,7 +54,7 @@ from ..vehicle.configuration import load_track, load_vehicle
 from ..vehicle.ride import (FLOOR_POSITIONS, SMOOTH, CoachOnTrack, airspring_strokes,
                             named_track, ride_criteria, stroke_problem)
 from ..vehicle.track import SPECTRA, TrackSpec
-from .ros_common import (CONTRACT, SuiteNode, create_contract_publisher,
+from .ros_common import (CONTRACT, ResendUntilAnswered, SuiteNode, create_contract_publisher,
                          create_contract_subscription, declare_parameters, publish,
                          spin_node)
 
@@ -140,6 +140,7 @@ class VehicleNode(SuiteNode):
         self._displacement = create_contract_publisher(self, 'bellow_displacement')
         self._sample = self._displacement.msg_type(name=list(self.names))
         self._sample.header.frame_id = self.frame_id
+        self._first = ResendUntilAnswered(self, self._displacement)   # step 0, until answered
         self._state_publisher = self._vehicle_state_publisher()
         self._state = self._state_message()
         self._clock_publisher = (create_contract_publisher(self, '/clock')
@@ -179,6 +180,11 @@ class VehicleNode(SuiteNode):
     def started(self) -> bool:
         return self._origin_ns is not None
 
+    @property
+    def resent(self) -> int:
+        """Times step 0 went out again while its answer was awaited."""
+        return self._first.resent
+
     # -- the start and the watch ---------------------------------------------------------
     def _ready(self) -> bool:
         """Whether the model (and whoever else was asked for) listens, and its answers are
@@ -197,8 +203,9 @@ class VehicleNode(SuiteNode):
             elif not self._waiting_said and time.monotonic() - self._created > WAIT_NOTICE_S:
                 self._waiting_said = True
                 self.get_logger().info(self._waiting_for())
-        elif self._awaiting_ns is not None and (time.monotonic() - self._sent_at
-                                                > self._answer_timeout_s):
+            return
+        if self._awaiting_ns is not None and (time.monotonic() - self._sent_at
+                                              > self._answer_timeout_s):
             self._stop(f'no answer on {self._answers.topic_name} within '
                        f'{self._answer_timeout_s:g} s to the step at '
                        f'{self.run.k * self.step_s:.3f} s (publishers there now '
@@ -206,6 +213,8 @@ class VehicleNode(SuiteNode):
                        'cannot take and never answers it (its /diagnostics say why), and one '
                        'left running from an earlier run is on another timeline (start it '
                        'again with the vehicle)')
+        else:
+            self._first.watch()
 
     def _waiting_for(self) -> str:
         return (f'waiting to start for a model node in lockstep: subscriptions on '
@@ -231,14 +240,16 @@ class VehicleNode(SuiteNode):
         sample.position, sample.velocity = crushing.tolist(), rate.tolist()
         self._awaiting_ns, self._sent_at = stamp_ns, time.monotonic()
         publish(self, self._displacement, sample)
+        self._first.sent(sample)
 
     def _on_forces(self, message):
         self.answers += 1
         if (self.done or self._awaiting_ns is None
                 or abs(stamp_nanoseconds(message.header.stamp) - self._awaiting_ns)
                 > STAMP_TOLERANCE_NS):
-            self.ignored += 1           # not the step awaited (a late duplicate, another run)
+            self.ignored += 1           # not the step awaited (a repeat, another run's)
             return
+        self._first.answer()
         forces = self._forces_of(message)
         if forces is None:
             return
@@ -368,7 +379,10 @@ class VehicleNode(SuiteNode):
         """What the node did, printed when it stops."""
         p50, p99 = self.round_trip_percentiles_us()
         return (f'{self.run.k} of {self.run.steps} steps to {self.run.k * self.step_s:.3f} s of '
-                f'simulated time, {self.answers} answers ({self.ignored} ignored)'
+                f'simulated time, {self.answers} answers ({self.ignored} ignored: repeats, '
+                'or for another run)'
+                + (f', step 0 sent again {self.resent} times before its answer'
+                   if self.resent else '')
                 + (f', round trip p50 {p50:.0f} us, p99 {p99:.0f} us' if self.round_trips_s
                    else ''))
 
