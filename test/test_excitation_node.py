@@ -118,20 +118,31 @@ def test_samples_are_stamped_on_the_rate_s_grid_with_none_skipped(ros):
     assert times == pytest.approx([k / 2000.0 for k in range(601)], abs=1e-9)
 
 
-def test_closed_loop_waits_for_each_answer_and_gives_up_on_a_missing_one(ros):
-    # A stand-in model that answers every sample but the third, on bellow_force.
+def _distinct_times(node, messages) -> list:
+    """The signal times [s] of ``messages`` in their order, a repeated stamp once."""
+    return list(dict.fromkeys(_signal_time(node, m) for m in messages))
+
+
+def _stand_in_model(ros, answers_to):
+    """A stand-in model on bellow_force; returns the samples it receives. It answers the
+    ``n``-th of them (from 1) ``answers_to(n)`` times."""
     from geometry_msgs.msg import WrenchStamped
     probe = ros.probe('stand_in_model')
     answers = probe.create_publisher(WrenchStamped, f'{ros.namespace}/bellow_force',
                                      qos_of(CONTRACT.topics['bellow_force']))
     received = []
 
-    def answer(message):
+    def on_sample(message):
         received.append(message)
-        if len(received) != 3:
+        for _ in range(answers_to(len(received))):
             answers.publish(WrenchStamped(header=message.header))
-    probe.create_subscription(JointState, f'{ros.namespace}/bellow_displacement', answer,
+    probe.create_subscription(JointState, f'{ros.namespace}/bellow_displacement', on_sample,
                               qos_of(CONTRACT.topics['bellow_displacement']))
+    return received
+
+
+def test_closed_loop_waits_for_each_answer_and_gives_up_on_a_missing_one(ros):
+    received = _stand_in_model(ros, lambda n: int(n != 3))    # all but the third
     node = ros.add(ExcitationNode, parameter_overrides=[
         Parameter('lockstep', value=True), Parameter('rate_hz', value=100.0),
         Parameter('duration_s', value=0.1), Parameter('answer_timeout_s', value=0.2)])
@@ -144,34 +155,11 @@ def test_closed_loop_waits_for_each_answer_and_gives_up_on_a_missing_one(ros):
     assert node.summary().startswith('11 samples published, 10 answered, 1 unanswered')
 
 
-def _distinct_times(node, messages) -> list:
-    """The signal times [s] of ``messages`` in their order, a repeated stamp once."""
-    return list(dict.fromkeys(_signal_time(node, m) for m in messages))
-
-
-def _stand_in_model(ros, answer):
-    """A stand-in model on bellow_force: ``answer(message, copies)`` says how many times to
-    answer each sample it receives (``copies``: how many it has received so far)."""
-    from geometry_msgs.msg import WrenchStamped
-    probe = ros.probe('stand_in_model')
-    answers = probe.create_publisher(WrenchStamped, f'{ros.namespace}/bellow_force',
-                                     qos_of(CONTRACT.topics['bellow_force']))
-    received = []
-
-    def on_sample(message):
-        received.append(message)
-        for _ in range(answer(message, len(received))):
-            answers.publish(WrenchStamped(header=message.header))
-    probe.create_subscription(JointState, f'{ros.namespace}/bellow_displacement', on_sample,
-                              qos_of(CONTRACT.topics['bellow_displacement']))
-    return received
-
-
 @pytest.mark.parametrize('lockstep', [True, False])
 def test_a_first_sample_lost_to_discovery_is_sent_again_until_answered(ros, lockstep):
     """A model that never got the first sample, or whose answer went nowhere (the two ends
     of a topic matched at different times), is sent it again; paced, the clock waits."""
-    received = _stand_in_model(ros, lambda message, copies: int(copies > 1))   # loses the first
+    received = _stand_in_model(ros, lambda n: int(n > 1))   # loses the first
     node = ros.add(ExcitationNode, parameter_overrides=[
         Parameter('lockstep', value=lockstep), Parameter('answer_topic', value='bellow_force'),
         Parameter('rate_hz', value=100.0), Parameter('duration_s', value=0.1)])
@@ -187,7 +175,7 @@ def test_a_first_sample_lost_to_discovery_is_sent_again_until_answered(ros, lock
 
 
 def test_answers_again_to_a_sample_are_counted_once(ros):
-    received = _stand_in_model(ros, lambda message, copies: 2)    # every answer twice
+    received = _stand_in_model(ros, lambda n: 2)    # every answer twice
     node = ros.add(ExcitationNode, parameter_overrides=[
         Parameter('lockstep', value=True), Parameter('rate_hz', value=100.0),
         Parameter('duration_s', value=0.1)])
