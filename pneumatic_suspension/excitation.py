@@ -381,6 +381,9 @@ def _recorded_samples(bag, topic: str, names) -> tuple:
     topic = joint_state_topic(bag, topic)
     times, channels = [], None
     for k, (_, _, message) in enumerate(read_messages(bag, topics=[topic])):
+        stamp_ns = stamp_nanoseconds(message.header.stamp)
+        if times and stamp_ns == times[-1]:
+            continue    # a sample sent again until answered (ResendUntilAnswered): the first's
         if channels is None:
             channels = {name: ([], []) for name in (list(message.name) if names is None
                                                      else names)}
@@ -391,7 +394,7 @@ def _recorded_samples(bag, topic: str, names) -> tuple:
                 velocities.append(z_dot)
         except SelectionError as error:
             raise BagError(f'{bag}: {topic} sample {k}: {error}') from None
-        times.append(stamp_nanoseconds(message.header.stamp))
+        times.append(stamp_ns)
     if len(times) < 2:
         raise BagError(f'{bag}: {len(times)} samples on {topic}, need two or more')
     return topic, times, channels

@@ -180,8 +180,10 @@ class RealTimeModel:
     Attributes
     ----------
     rejected : collections.Counter
-        Refused samples by reason (``'invalid'``, ``'stale'``, ``'repeated'``,
-        ``'too far ahead'``).
+        Refused samples by reason (``'invalid'``, ``'stale'``, ``'too far ahead'``).
+    repeated : int
+        Samples at the latest sample's stamp again (a sender's sample sent again
+        until answered): ignored, the first sample there stands.
     resynchronised : int
         Restarts at rest on a new timeline (samples or clock).
     last_problem : str or None
@@ -204,6 +206,7 @@ class RealTimeModel:
         self.hold_horizon_s = hold_horizon_s
         self.max_sample_gap_s = max_sample_gap_s
         self.overruns = self.failed_steps = self.samples = self.resynchronised = 0
+        self.repeated = 0
         self.rejected = Counter()
         self.gaps = GapCounter()
         self.last_problem: Optional[str] = None
@@ -322,8 +325,6 @@ class RealTimeModel:
         if t < latest:
             return 'stale', (f'sample at {t:.6f} s comes after one at {latest:.6f} s: stamps '
                              'must increase')
-        if t == latest and not lockstep:
-            return 'repeated', f'sample at {t:.6f} s repeats the previous stamp'
         if t - self.t > self.max_sample_gap_s:
             return 'too far ahead', (
                 f'sample at {t:.6f} s is {t - self.t:.6g} s ahead of the model ({self.t:.6f} s), '
@@ -365,6 +366,8 @@ class RealTimeModel:
         refusal = self._refusal(t, z, z_dot, lockstep=False)
         if refusal is not None:
             return self.refuse(*refusal)
+        if self._repeats_latest(t):
+            return None
         self.samples += 1
         if not self.started:
             self.restart(t, z, z_dot)
@@ -377,6 +380,15 @@ class RealTimeModel:
             self._sample = (t, z, z_dot)
         self._from_sample = True
         return None
+
+    def _repeats_latest(self, t: float) -> bool:
+        """Whether ``t`` is the latest sample's stamp again, counted in :attr:`repeated`: a
+        sender's sample sent again until answered (nodes.ros_common.ResendUntilAnswered). The
+        first sample there stands: the outputs at its stamp, and the interval to the next."""
+        if self._from_sample and t == self._sample[0]:
+            self.repeated += 1
+            return True
+        return False
 
     def _clamped(self, z, z_dot) -> tuple:
         """``(z, z_dot)`` inside the model's crushing ranges: at a limit, at rest."""
@@ -452,7 +464,8 @@ class RealTimeModel:
         """Advance exactly to the sample's stamp ``t`` [s]; returns why it was refused, or None.
 
         A sample stamped at the model's time is accepted and changes nothing:
-        the outputs at that stamp are those of the first sample there. A
+        the outputs at that stamp are those of the first sample there (and
+        the latest sample's stamp again is a repeat, :attr:`repeated`). A
         sample refused for its stamp that makes the RESYNC_SAMPLES-th in a
         row of a new timeline restarts the model at rest on it, and is
         accepted. ``trust_rates``: the rates are the motion's own, whatever the
@@ -469,6 +482,8 @@ class RealTimeModel:
             self._resynchronise(t, z, z_dot, f'{RESYNC_SAMPLES} samples in a row on another '
                                              f'timeline than the model\'s {self.t:.6f} s')
         self._timeline.clear()
+        if self._repeats_latest(t):
+            return None
         self.samples += 1
         if not self.started:
             self.restart(t, z, z_dot)

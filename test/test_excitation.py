@@ -58,17 +58,23 @@ def test_invalid_signals_are_refused(make):
         make()
 
 
-def _sine_bag(directory, signal, duration=0.5, step=1e-3):
+def _sine_bag(directory, signal, duration=0.5, step=1e-3, repeated=()):
+    """A car's two channels of ``signal``; the samples ``repeated`` recorded twice (sent
+    again until answered), the repeat's position 1 m off."""
     from rclpy.serialization import serialize_message
     from sensor_msgs.msg import JointState
     from pneumatic_suspension.recording.writer import BagWriter
     with BagWriter(directory) as bag:
         bag.add_topic('/car/bellow_displacement', 'sensor_msgs/msg/JointState')
-        for k in range(int(round(duration / step)) + 1):
+        samples, seen = range(int(round(duration / step)) + 1), set()
+        for k in sorted([*samples, *repeated]):
             t = k * step
             message = JointState(name=['right', 'left'])
             message.header.stamp.sec, message.header.stamp.nanosec = 50, int(t * 1e9)
             z, z_dot = signal(t)
+            if k in seen:
+                z += 1.0
+            seen.add(k)
             message.position, message.velocity = [-z, z], [-z_dot, z_dot]
             bag.write('/car/bellow_displacement', serialize_message(message),
                       50 * 10**9 + int(t * 1e9))
@@ -91,6 +97,18 @@ def test_recorded_signal_replays_the_bag_with_time_scale_and_loop(tmp_path):
     assert z == pytest.approx(-sine(0.2)[0], abs=1e-9)
     assert z_dot == pytest.approx(-2.0 * sine(0.2)[1], abs=1e-6)
     assert fast(0.1 + 0.25) == pytest.approx(fast(0.1), abs=1e-9)     # looped
+
+
+def test_a_sample_recorded_twice_is_replayed_once_its_first(tmp_path):
+    """A lockstep's first sample sent again until answered is in the bag twice."""
+    from pneumatic_suspension.excitation import recorded_signal
+    sine = Sine(0.02, 4.0)
+    _sine_bag(tmp_path / 'once', sine)
+    _sine_bag(tmp_path / 'twice', sine, repeated=(0, 0))
+    once, twice = (recorded_signal(tmp_path / name, airspring_name='left')
+                   for name in ('once', 'twice'))
+    assert np.array_equal(twice.times, once.times)
+    assert np.array_equal(twice.positions, once.positions)
 
 
 def test_a_bag_with_two_joint_state_topics_needs_the_topic_named(tmp_path):

@@ -123,9 +123,10 @@ def _distinct_times(node, messages) -> list:
     return list(dict.fromkeys(_signal_time(node, m) for m in messages))
 
 
-def _stand_in_model(ros, answers_to):
+def _stand_in_model(ros, answers_to, stray=False):
     """A stand-in model on bellow_force; returns the samples it receives. It answers the
-    ``n``-th of them (from 1) ``answers_to(n)`` times."""
+    ``n``-th of them (from 1) ``answers_to(n)`` times; ``stray``: each time after an answer
+    stamped in 1970 (another run's)."""
     from geometry_msgs.msg import WrenchStamped
     probe = ros.probe('stand_in_model')
     answers = probe.create_publisher(WrenchStamped, f'{ros.namespace}/bellow_force',
@@ -136,6 +137,8 @@ def _stand_in_model(ros, answers_to):
         received.append(message)
         for _ in range(answers_to(len(received))):
             answers.publish(WrenchStamped(header=message.header))
+            if stray:
+                answers.publish(WrenchStamped())
     probe.create_subscription(JointState, f'{ros.namespace}/bellow_displacement', on_sample,
                               qos_of(CONTRACT.topics['bellow_displacement']))
     return received
@@ -162,7 +165,8 @@ def test_a_first_sample_lost_to_discovery_is_sent_again_until_answered(ros, lock
     received = _stand_in_model(ros, lambda n: int(n > 1))   # loses the first
     node = ros.add(ExcitationNode, parameter_overrides=[
         Parameter('lockstep', value=lockstep), Parameter('answer_topic', value='bellow_force'),
-        Parameter('rate_hz', value=100.0), Parameter('duration_s', value=0.1)])
+        Parameter('rate_hz', value=100.0), Parameter('duration_s', value=0.1),
+        Parameter('wait_for_subscribers', value=1)])
     ros.spin_until(lambda: node.done and len(received) == node.published + node.resent,
                    'the signal to end')
     assert node.resent >= 1 and node.timed_out == 0
@@ -174,12 +178,15 @@ def test_a_first_sample_lost_to_discovery_is_sent_again_until_answered(ros, lock
     assert f'{node.resent} sent again before the first answer' in node.summary()
 
 
-def test_answers_again_to_a_sample_are_counted_once(ros):
-    received = _stand_in_model(ros, lambda n: 2)    # every answer twice
+def test_answers_again_to_a_sample_or_another_run_s_are_not_counted_as_answers(ros):
+    received = _stand_in_model(ros, lambda n: 2, stray=True)    # every answer twice
     node = ros.add(ExcitationNode, parameter_overrides=[
         Parameter('lockstep', value=True), Parameter('rate_hz', value=100.0),
         Parameter('duration_s', value=0.1)])
-    ros.spin_until(lambda: node.done and node.repeated == node.answers, 'the repeats to come')
+    # Each sample received is answered twice (sample 0 once more for each time it was
+    # sent again), each answer followed by another run's.
+    ros.spin_until(lambda: node.done and node.repeated == node.answers + 2 * node.resent
+                   and node.stray == 2 * (node.answers + node.resent), 'the repeats to come')
     assert (node.published, node.answers, node.unanswered) == (11, 11, 0)
     assert _distinct_times(node, received) == pytest.approx([k / 100.0 for k in range(11)],
                                                             abs=1e-9)

@@ -168,6 +168,25 @@ def test_a_repeated_lockstep_stamp_is_answered_unchanged():
     before = airspring.outputs()
     assert airspring.lockstep(0.002, 0.015, 0.3) is None
     assert airspring.outputs() == before and airspring.t == 0.002
+    # And the steps after it are those of a model that never had the repeat, bit for bit.
+    twin = RealTimeModel(load_model(model='fanno_differential'), 1e-3)
+    for t in (0.0, 0.0, 0.001, 0.002, 0.003, 0.004):
+        twin.lockstep(t, *signal(t))
+    for t in (0.003, 0.004):
+        airspring.lockstep(t, *signal(t))
+    assert airspring.outputs() == twin.outputs() and airspring.samples == twin.samples == 5
+
+
+def test_a_repeated_stamp_in_timer_mode_is_ignored_and_counted_not_refused():
+    airspring, twin = (RealTimeModel(load_model(), 1e-3) for _ in range(2))
+    for model in (airspring, twin):
+        assert model.set_input(0.0, 0.0, 0.0) is None
+        assert model.set_input(0.001, 0.001, 1.0) is None
+    assert airspring.set_input(0.001, 0.005, 3.0) is None       # sent again: the first stands
+    assert (airspring.samples, airspring.repeated, sum(airspring.rejected.values())) == (2, 1, 0)
+    for model in (airspring, twin):
+        model.advance_to(0.005, lambda: None)
+    assert airspring.outputs() == twin.outputs()
 
 
 def _recorded_positions(airspring) -> list:

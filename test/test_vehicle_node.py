@@ -106,7 +106,7 @@ def vehicle_stopped(ros, forces, names=('1L', '1R', '2L', '2R'), **parameters):
 
 def test_a_step_left_unanswered_stops_the_run_in_a_sentence(ros):
     node, fake = vehicle_stopped(ros, lambda message: None)
-    assert fake.samples == 1 + node.resent and node.run.k == 0
+    assert fake.samples == 1 and node.run.k == 0      # the timeout comes before a resend
     assert 'no answer on' in node.failure and 'within 0.5 s to the step at 0.000 s' in node.failure
 
 

@@ -25,12 +25,13 @@ from the gap it leaves. Two ways to send them:
   as missing and the replay goes on.
 
 With an ``answer_topic`` the node counts the answers in both ways, and its
-summary says how many samples were not answered. The first sample then goes
-out again until it is answered (discovery may match the two ends of a topic
-at different times, and what is sent in between is lost:
+summary says how many samples were not answered. Until the first answer,
+the latest sample then goes out again (discovery may match the two ends of
+a topic at different times, and what is sent in between is lost:
 :class:`~pneumatic_suspension.nodes.ros_common.ResendUntilAnswered`); paced,
-the clock starts at that first answer. Answers again to a sample sent again
-are not counted twice.
+the clock begins at that first answer (or once it is late). An answer at a
+stamp already answered (to a sample sent again), or stamped before the
+start (another run's), is not counted as an answer.
 """
 if __name__ == '__main__':      # python -m: a signal during the imports below ends it quietly
     from pneumatic_suspension.nodes.entry_points import quiet_start
@@ -164,9 +165,11 @@ class ExcitationNode(SuiteNode):
         self.rate_hz = values['rate_hz']
         self.lockstep = values['lockstep']
         #: Samples published; answers received (each stamp once); answers again to a sample
-        #: sent again; samples skipped (paced, far behind its clock) or given up on (no
-        #: answer in answer_timeout_s).
-        self.published = self.answers = self.repeated = self.skipped = self.timed_out = 0
+        #: sent again; answers stamped before this run's start (another run's); samples
+        #: skipped (paced, far behind its clock) or given up on (no answer in
+        #: answer_timeout_s).
+        self.published = self.answers = self.repeated = self.stray = 0
+        self.skipped = self.timed_out = 0
         self.done = False
         self.failure = None     # why the signal had to stop, if it did (the process exits 2)
         self._publisher = create_contract_publisher(self, 'bellow_displacement')
@@ -178,12 +181,14 @@ class ExcitationNode(SuiteNode):
             self, self.answer_topic, self._on_answer,
             depth=CONTRACT.topics['bellow_displacement'].qos.depth)
         self._answer_timeout_s = values['answer_timeout_s']
-        self._first = None if self._answers is None else ResendUntilAnswered(self,
+        self._resend = None if self._answers is None else ResendUntilAnswered(self,
                                                                               self._publisher)
         self._latest_answer_ns = None   # the stamp [ns] of the latest answer counted
         self.wait_for_subscribers = max(values['wait_for_subscribers'], int(self.lockstep))
         self._start_ns = None if self.wait_for_subscribers else self.get_clock().now().nanoseconds
-        self._pace_ns = None            # paced: when sample 0 was due on the clock [ns]
+        # Paced: the clock's time [ns] from which sample k is due k / rate_hz later (the
+        # start, or with an answer topic the first answer).
+        self._pace_ns = None
         self._next = 0                  # the index of the next sample
         self._ended = False             # the last sample is out
         self._awaiting = None           # closed-loop: the stamp [ns] of the sample unanswered
@@ -205,17 +210,18 @@ class ExcitationNode(SuiteNode):
         return (stamp.sec * 1_000_000_000 + stamp.nanosec - self._start_ns) * 1e-9
 
     def elapsed_s(self) -> float:
-        """Signal time sent so far [s] (closed-loop), or of the clock (paced); 0 before the start."""
-        if self._start_ns is None:
+        """Signal time sent so far [s] (closed-loop), or of the clock since the pacing began
+        (paced); 0 before."""
+        if self.lockstep:
+            return self._next / self.rate_hz if self.started else 0.0
+        if self._pace_ns is None:
             return 0.0
-        if self.lockstep or self._pace_ns is None:
-            return self._next / self.rate_hz
         return (self.get_clock().now().nanoseconds - self._pace_ns) * 1e-9
 
     @property
     def resent(self) -> int:
         """Samples sent again while the first answer was awaited."""
-        return self._first.resent if self._first is not None else 0
+        return self._resend.resent if self._resend is not None else 0
 
     @property
     def unanswered(self) -> int:
@@ -259,8 +265,8 @@ class ExcitationNode(SuiteNode):
             self._wait_for_the_first_answer()
         else:
             self._publish_due()
-        if self._first is not None:
-            self._first.watch()
+        if self._resend is not None:
+            self._resend.watch()
 
     def _publish_first(self):
         """Sample 0; paced without answers, the clock starts with it (else at its answer)."""
@@ -278,7 +284,8 @@ class ExcitationNode(SuiteNode):
             self._start_pacing()
 
     def _start_pacing(self):
-        self._first.answer()
+        """Paced with an answer topic: the clock begins once sample 0 is answered (or late)."""
+        self._resend.stop()
         # Sample 1 is due one period from now: the stamps lag the clock by the wait.
         self._pace_ns = self.get_clock().now().nanoseconds
 
@@ -300,18 +307,22 @@ class ExcitationNode(SuiteNode):
     # -- closed-loop ----------------------------------------------------------------------
     def _on_answer(self, message):
         stamp_ns = stamp_nanoseconds(message.header.stamp)
+        half_period_ns = 500e6 / self.rate_hz
+        if self._start_ns is None or stamp_ns < self._start_ns - half_period_ns:
+            self.stray += 1             # before this run's first sample: another run's
+            return
         if self._latest_answer_ns is not None and stamp_ns <= self._latest_answer_ns:
             self.repeated += 1          # the answer again to a sample sent again
             return
         self._latest_answer_ns = stamp_ns
         self.answers += 1
-        if not self._first.answered:
+        if not self._resend.answered:
             if self.lockstep:
-                self._first.answer()
+                self._resend.stop()
             else:
                 self._start_pacing()
         # The model stamps its answer with the sample's stamp (to the nanosecond's rounding).
-        if self._awaiting is not None and stamp_ns >= self._awaiting - 500e6 / self.rate_hz:
+        if self._awaiting is not None and stamp_ns >= self._awaiting - half_period_ns:
             self._awaiting = None
             if not self._ended:
                 self._publish_next()
@@ -364,8 +375,8 @@ class ExcitationNode(SuiteNode):
         message.header.frame_id = self.frame_id
         message.position, message.velocity = positions, velocities
         publish(self, self._publisher, message)
-        if self._first is not None:
-            self._first.sent(message)
+        if self._resend is not None:
+            self._resend.sent(message)
         self.published += 1
         self._next += 1
         self._sent_at = time.monotonic()
@@ -397,6 +408,8 @@ class ExcitationNode(SuiteNode):
             parts.append(f'{self.answers} answered, {self.unanswered} unanswered')
             if self.resent:
                 parts.append(f'{self.resent} sent again before the first answer')
+            if self.stray:
+                parts.append(f'{self.stray} answers stamped before the start ignored')
         if self.skipped:
             parts.append(f'{self.skipped} skipped (behind the clock)')
         return ', '.join(parts)

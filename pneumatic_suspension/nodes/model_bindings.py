@@ -21,7 +21,7 @@ import copy
 from rclpy.parameter import Parameter
 
 from ..circuit_config import CONNECTOR_KEYS, STRUCTURE_KEYS, build_circuit, circuit_section
-from ..config import MONOLITHIC_MODELS, SCHEMA, ConfigError, build_model, validate
+from ..config import MONOLITHIC_MODELS, SCHEMA, build_model, validate
 from ..interfaces import joint_state_sample
 from .messages import OUTPUT_TOPICS, AirspringOutputs, CircuitOutputs
 from .ros_common import parameter_descriptor

@@ -355,6 +355,7 @@ class PneumaticModelNode(SuiteNode):
         return (f'{self.airspring.steps} steps to {self.airspring.t:.3f} s of simulated time, '
                 f'{self.airspring.overruns} overruns, {refused} samples refused, '
                 f'{self.airspring.gaps.missing} samples missing, '
+                f'{self.airspring.repeated} samples repeated (the first kept), '
                 f'{self.airspring.failed_steps} failed steps, {self.withheld_outputs} outputs '
                 'withheld')
 

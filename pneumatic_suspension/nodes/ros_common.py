@@ -166,12 +166,13 @@ class ResendUntilAnswered:
         self._message, self._sent_at = None, 0.0
 
     def sent(self, message) -> None:
-        """``message`` was just published: kept, to send again, until the first answer."""
+        """``message`` was just published: kept, to send again, until :meth:`stop`. The
+        sender must not change it till then (it changes it for its next sample only)."""
         if not self.answered:
             self._message, self._sent_at = message, time.monotonic()
 
-    def answer(self) -> None:
-        """The first answer came (or the sender stops waiting for one): no more resending."""
+    def stop(self) -> None:
+        """The first answer came, or the sender waits for it no longer: no more resending."""
         self.answered, self._message = True, None
 
     def watch(self) -> None:

@@ -140,7 +140,7 @@ class VehicleNode(SuiteNode):
         self._displacement = create_contract_publisher(self, 'bellow_displacement')
         self._sample = self._displacement.msg_type(name=list(self.names))
         self._sample.header.frame_id = self.frame_id
-        self._first = ResendUntilAnswered(self, self._displacement)   # step 0, until answered
+        self._resend = ResendUntilAnswered(self, self._displacement)   # step 0, until answered
         self._state_publisher = self._vehicle_state_publisher()
         self._state = self._state_message()
         self._clock_publisher = (create_contract_publisher(self, '/clock')
@@ -183,7 +183,7 @@ class VehicleNode(SuiteNode):
     @property
     def resent(self) -> int:
         """Times step 0 went out again while its answer was awaited."""
-        return self._first.resent
+        return self._resend.resent
 
     # -- the start and the watch ---------------------------------------------------------
     def _ready(self) -> bool:
@@ -214,7 +214,7 @@ class VehicleNode(SuiteNode):
                        'left running from an earlier run is on another timeline (start it '
                        'again with the vehicle)')
         else:
-            self._first.watch()
+            self._resend.watch()
 
     def _waiting_for(self) -> str:
         return (f'waiting to start for a model node in lockstep: subscriptions on '
@@ -240,7 +240,7 @@ class VehicleNode(SuiteNode):
         sample.position, sample.velocity = crushing.tolist(), rate.tolist()
         self._awaiting_ns, self._sent_at = stamp_ns, time.monotonic()
         publish(self, self._displacement, sample)
-        self._first.sent(sample)
+        self._resend.sent(sample)
 
     def _on_forces(self, message):
         self.answers += 1
@@ -249,7 +249,7 @@ class VehicleNode(SuiteNode):
                 > STAMP_TOLERANCE_NS):
             self.ignored += 1           # not the step awaited (a repeat, another run's)
             return
-        self._first.answer()
+        self._resend.stop()
         forces = self._forces_of(message)
         if forces is None:
             return
