@@ -184,9 +184,10 @@ def run_graph(bag: Path, duration_s: float, model_parameters: Optional[dict] = N
         def recorded() -> bool:
             """Every sample recorded, and every answer (a refused sample has none)."""
             topics = recorder.bag.topics
+            # Samples sent again are recorded again, and answered again.
             return all(name in topics and topics[name].message_count >= (
-                excitation.published if name == displacement else model.published)
-                for name in wanted)
+                excitation.published + excitation.resent if name == displacement
+                else model.published) for name in wanted)
 
         watch = _Watch(progress, duration_s)
 
@@ -194,7 +195,8 @@ def run_graph(bag: Path, duration_s: float, model_parameters: Optional[dict] = N
             watch.report(excitation)
             if not excitation.done:
                 return False
-            if model.handled_samples >= excitation.published and recorded():
+            if (model.handled_samples >= excitation.published + excitation.resent
+                    and recorded()):
                 return True
             # Samples lost on the way never come: quiet for QUIET_S is the end.
             return watch.quiet_for(QUIET_S, model.handled_samples, recorder.received)
@@ -202,7 +204,8 @@ def run_graph(bag: Path, duration_s: float, model_parameters: Optional[dict] = N
         spin_until(finished, 'answer to every sample recorded', duration_s + timeout_s)
         recorder.close()
         airspring = model.airspring
-        return GraphResult(Path(bag), excitation.published, model.published,
+        return GraphResult(Path(bag), excitation.published,
+                           model.published - model.airspring.repeated,
                            recorder.bag.summary(), sum(airspring.rejected.values()),
                            airspring.last_problem, airspring.gaps.missing,
                            airspring.gaps.last_gap)

@@ -33,7 +33,8 @@ Two ways to follow the samples, as the node offers them:
 Both refuse what they cannot use and keep the last good state: a sample
 that is not finite or whose crushing is outside the model's range
 (:attr:`~pneumatic_suspension.physics.model.Model.crushing_ranges`), a stamp
-that goes backwards or repeats, or one more than ``max_sample_gap_s`` ahead.
+that goes backwards, or one more than ``max_sample_gap_s`` ahead (the
+latest stamp again is a sample sent again: ignored, and counted).
 One stray stamp is thus ignored; but :data:`RESYNC_SAMPLES` refused samples
 in a row that agree among themselves are a new timeline (a co-simulation
 restarted, a paused recording replayed), and the model restarts at rest on
@@ -79,7 +80,7 @@ class GapCounter:
     last :data:`STREAM_INTERVALS` (so one gap does not move it); an interval
     over :data:`GAP_FACTOR` times that misses ``round(interval / usual) - 1``
     samples (at least one). Stamps that do not move forwards are no
-    interval (a repeated or stray stamp, counted where it is refused); an
+    interval (a repeated stamp, or a stray one counted where it is refused); an
     interval over ``longest_s`` is a jump to another timeline, not a gap.
 
     Examples
@@ -350,6 +351,8 @@ class RealTimeModel:
     def _on_new_timeline(self, t: float) -> bool:
         """Whether a sample refused for its stamp completes RESYNC_SAMPLES on a new timeline."""
         timeline = self._timeline
+        if timeline and t == timeline[-1]:
+            return False        # a refused sample sent again: still one sample of it
         if timeline and not 0.0 < t - timeline[-1] <= self.max_sample_gap_s:
             timeline.clear()
         timeline.append(t)

@@ -125,8 +125,8 @@ def _distinct_times(node, messages) -> list:
 
 def _stand_in_model(ros, answers_to, stray=False):
     """A stand-in model on bellow_force; returns the samples it receives. It answers the
-    ``n``-th of them (from 1) ``answers_to(n)`` times; ``stray``: each time after an answer
-    stamped in 1970 (another run's)."""
+    ``n``-th of them (from 1) ``answers_to(n)`` times; ``stray``: each time followed by
+    another run's answers, one stamped in 1970 and one 1000 s after the sample."""
     from geometry_msgs.msg import WrenchStamped
     probe = ros.probe('stand_in_model')
     answers = probe.create_publisher(WrenchStamped, f'{ros.namespace}/bellow_force',
@@ -139,6 +139,10 @@ def _stand_in_model(ros, answers_to, stray=False):
             answers.publish(WrenchStamped(header=message.header))
             if stray:
                 answers.publish(WrenchStamped())
+                ahead = WrenchStamped()     # not message.header, which it would change
+                ahead.header.stamp.sec = message.header.stamp.sec + 1000
+                ahead.header.stamp.nanosec = message.header.stamp.nanosec
+                answers.publish(ahead)
     probe.create_subscription(JointState, f'{ros.namespace}/bellow_displacement', on_sample,
                               qos_of(CONTRACT.topics['bellow_displacement']))
     return received
@@ -178,15 +182,28 @@ def test_a_first_sample_lost_to_discovery_is_sent_again_until_answered(ros, lock
     assert f'{node.resent} sent again before the first answer' in node.summary()
 
 
+def test_the_resending_stops_at_the_first_timeout(ros):
+    """A model that answers nothing (it refuses every sample, say) is sent each sample once
+    after the first timed out: resending would only add refusals."""
+    received = _stand_in_model(ros, lambda n: 0)
+    node = ros.add(ExcitationNode, parameter_overrides=[
+        Parameter('lockstep', value=True), Parameter('rate_hz', value=100.0),
+        Parameter('duration_s', value=0.02), Parameter('answer_timeout_s', value=0.6)])
+    ros.spin_until(lambda: node.done and len(received) == node.published + node.resent,
+                   'the signal to end', timeout_s=30.0)
+    assert (node.published, node.answers, node.unanswered) == (3, 0, 3)
+    assert node.resent <= 1                 # sample 0's, before its timeout; none after
+
+
 def test_answers_again_to_a_sample_or_another_run_s_are_not_counted_as_answers(ros):
     received = _stand_in_model(ros, lambda n: 2, stray=True)    # every answer twice
     node = ros.add(ExcitationNode, parameter_overrides=[
         Parameter('lockstep', value=True), Parameter('rate_hz', value=100.0),
         Parameter('duration_s', value=0.1)])
     # Each sample received is answered twice (sample 0 once more for each time it was
-    # sent again), each answer followed by another run's.
+    # sent again), each answer followed by two of other runs.
     ros.spin_until(lambda: node.done and node.repeated == node.answers + 2 * node.resent
-                   and node.stray == 2 * (node.answers + node.resent), 'the repeats to come')
+                   and node.stray == 4 * (node.answers + node.resent), 'the repeats to come')
     assert (node.published, node.answers, node.unanswered) == (11, 11, 0)
     assert _distinct_times(node, received) == pytest.approx([k / 100.0 for k in range(11)],
                                                             abs=1e-9)

@@ -318,6 +318,17 @@ def test_samples_lost_on_the_way_are_counted_from_the_gaps_in_the_stamps():
     assert airspring.resynchronised == 2 and airspring.gaps.missing == 2
 
 
+def test_a_new_timeline_sent_sample_by_sample_twice_restarts_the_model():
+    """A restarted co-simulation's sender that sends each refused sample again (its first,
+    until answered) still restarts the model: a repeat is no second sample of a timeline."""
+    airspring = RealTimeModel(load_model(model='fanno_differential'), 1e-3)
+    for t in (0.0, 0.001, 0.002):
+        assert airspring.lockstep(t, 0.0, 0.0) is None
+    refusals = [airspring.lockstep(t, 0.0, 0.0) for t in (50.0, 50.0, 50.001, 50.001, 50.002)]
+    assert all(refusals[:4]) and refusals[4] is None
+    assert airspring.resynchronised == 1 and airspring.t == 50.002
+
+
 def test_timer_mode_counts_lost_samples_too():
     airspring = RealTimeModel(load_model(model='fanno_differential'), 1e-3)
     for k in (0, 1, 2, 3, 4, 8, 9):

@@ -308,8 +308,9 @@ class ExcitationNode(SuiteNode):
     def _on_answer(self, message):
         stamp_ns = stamp_nanoseconds(message.header.stamp)
         half_period_ns = 500e6 / self.rate_hz
-        if self._start_ns is None or stamp_ns < self._start_ns - half_period_ns:
-            self.stray += 1             # before this run's first sample: another run's
+        if self._start_ns is None or not (self._start_ns - half_period_ns <= stamp_ns
+                                          <= self._latest_sent_ns() + half_period_ns):
+            self.stray += 1             # outside this run's samples' stamps: another run's
             return
         if self._latest_answer_ns is not None and stamp_ns <= self._latest_answer_ns:
             self.repeated += 1          # the answer again to a sample sent again
@@ -329,8 +330,18 @@ class ExcitationNode(SuiteNode):
         if self._ended and not self.done:
             self._finish_when_answered()
 
+    def _latest_sent_ns(self) -> float:
+        """Closed-loop: the stamp [ns] of the latest sample sent; paced: no bound (a model in
+        timer mode answers at its own clock, ahead of the samples)."""
+        if not self.lockstep:
+            return math.inf
+        return self._start_ns + round(max(self._next - 1, 0) / self.rate_hz * 1e9)
+
     def _give_up_on_a_late_answer(self):
         if self._awaiting is not None and self._late():
+            # No answer even to what was sent again: the model refuses it, or is not there;
+            # resending more would only add refusals.
+            self._resend.stop()
             self.timed_out += 1
             self.get_logger().warning(
                 f'no answer on {self._answers.topic_name} within {self._answer_timeout_s:g} s '
@@ -408,8 +419,10 @@ class ExcitationNode(SuiteNode):
             parts.append(f'{self.answers} answered, {self.unanswered} unanswered')
             if self.resent:
                 parts.append(f'{self.resent} sent again before the first answer')
+            if self.repeated:
+                parts.append(f'{self.repeated} answers again to a sample ignored')
             if self.stray:
-                parts.append(f'{self.stray} answers stamped before the start ignored')
+                parts.append(f'{self.stray} answers stamped outside this run ignored')
         if self.skipped:
             parts.append(f'{self.skipped} skipped (behind the clock)')
         return ', '.join(parts)

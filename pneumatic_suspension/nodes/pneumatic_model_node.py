@@ -20,7 +20,8 @@ from the circuit's current state for a circuit.
 
 What the node cannot use it refuses and says why, at most every 5 s: a
 displacement sample that is not finite, outside the bellow's stroke, stamped
-backwards, repeated or too far ahead; outputs that are not finite are never
+backwards or too far ahead (one at the latest stamp again is a sample sent
+again: ignored, counted); outputs that are not finite are never
 published. Its health goes to ``/diagnostics`` once a second
 (:func:`diagnostic_status`).
 """
@@ -81,6 +82,7 @@ def diagnostic_status(name: str, airspring: RealTimeModel, withheld: int,
                 'overruns': airspring.overruns, 'substepped_steps': airspring.substepped,
                 'failed_steps': airspring.failed_steps, 'withheld_outputs': withheld,
                 'samples': airspring.samples, 'samples_missing': airspring.gaps.missing,
+                'samples_repeated': airspring.repeated,
                 'holding_input': airspring.holding,
                 'restarts_on_a_new_timeline': airspring.resynchronised}
     for reason, count in airspring.rejected.items():
