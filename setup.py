@@ -64,8 +64,9 @@ setup(
         'test': ['pytest>=7.4,<10', 'hypothesis>=6.80,<7', 'matplotlib>=3.7,<4',
                  'dask[distributed]>=2024.1',
                  'colcon-core>=0.15,<1', 'colcon-ros>=0.4,<1', 'rosbags>=0.10,<1',
-                 # The FMU's tests: PythonFMU to build it, FMPy (an independent importer).
-                 'pythonfmu>=0.7,<1', 'fmpy>=0.3.20,<1'],
+                 # The FMU's tests: PythonFMU to build it, FMPy (an independent importer),
+                 # libcosim (a co-simulation master, beside a second FMU).
+                 'pythonfmu>=0.7,<1', 'fmpy>=0.3.20,<1', 'libcosimpy>=0.0.6,<0.1'],
     },
     zip_safe=True,
     entry_points={

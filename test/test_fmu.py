@@ -1,7 +1,9 @@
 """The FMU of a configuration (``pneumatic-suspension fmu``), simulated by FMPy, an independent
 FMI importer: the offline simulation's numbers, FMPy's validation clean, refusals as FMI
-errors with their sentence logged, the FMU's state taken and restored."""
+errors with their sentence logged, the FMU's state taken and restored; and run by libcosim,
+a co-simulation master, beside a second FMU."""
 import math
+from pathlib import Path
 import shutil
 
 import numpy as np
@@ -258,6 +260,58 @@ def test_fmpy_simulate_fmu_with_fmi_s_usual_convention(table1_fmu):
         return float(np.max(np.abs(result['airspring.force_N'][:n] - expected[:n]))
                      / np.max(np.abs(expected)))
     assert error(False) < 5e-4 and error(True) > 5e-3
+
+
+def _libcosim_forces(fmu, source, duration_s: float = 0.2) -> dict:
+    """The airspring's force [N] at each 1 ms step of libcosim's master, two instances of
+    the FMU (inputs_at_step_end false and true) fed by one sine source FMU's outputs:
+    ``{inputs_at_step_end: forces}``."""
+    from libcosimpy.CosimEnums import CosimVariableType
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    from libcosimpy.CosimObserver import CosimObserver
+    from libcosimpy.CosimSlave import CosimLocalSlave
+    log_output_level(CosimLogLevel.WARNING)
+    execution = CosimExecution.from_step_size(step_size=int(round(STEP_S * 1e9)))
+    names = {False: 'airspring_set_at_start', True: 'airspring_set_at_end'}
+    slaves = {name: execution.add_local_slave(CosimLocalSlave(fmu_path=str(path),
+                                                              instance_name=name))
+              for name, path in (('source', source), *((n, fmu) for n in names.values()))}
+    refs = {(name, v.name.decode()): v.reference for name, index in slaves.items()
+            for v in execution.slave_variables(index)}
+    observer = CosimObserver.create_time_series()
+    execution.add_observer(observer)
+    for at_end, name in names.items():
+        for output, fmu_input in (('z', 'airspring.crushing_m'),
+                                  ('z_dot', 'airspring.crushing_rate_m_s')):
+            execution.connect_real_variables(slaves['source'], refs['source', output],
+                                             slaves[name], refs[name, fmu_input])
+        execution.boolean_initial_value(slaves[name], refs[name, 'inputs_at_step_end'], at_end)
+        observer.start_time_series(slaves[name], refs[name, 'airspring.force_N'],
+                                   CosimVariableType.REAL)
+    assert execution.simulate_until(target_time=int(round(duration_s * 1e9)))
+    steps = int(round(duration_s / STEP_S))
+    return {at_end: np.array(observer.time_series_real_samples(
+                slaves[name], refs[name, 'airspring.force_N'], from_step=0,
+                sample_count=steps)[2]) for at_end, name in names.items()}
+
+
+def test_libcosim_couples_the_fmu_to_a_second_fmu_as_a_user_would(table1_fmu, tmp_path):
+    """Open Simulation Platform's libcosim, a master independent of FMPy, runs the FMU with
+    a second FMU (a sine source: what a user's multibody side would be) at 1 ms: the
+    force follows simulate's to the extrapolation's error, as through fmpy.simulate_fmu,
+    with FMI's usual convention (inputs set at the step's start); taken as the motion at
+    the step's end (the default), it lags a step."""
+    from pythonfmu import FmuBuilder
+    source = FmuBuilder.build_FMU(Path(__file__).parent / 'fmus' / 'sine_source.py',
+                                  dest=tmp_path)
+    expected = simulate(build_model(validate(read_config())),
+                        Sine(amplitude_m=0.02, frequency_Hz=5.0), 0.2, STEP_S,
+                        method='ros2').outputs['bellow_force_N']
+    errors = {at_end: float(np.max(np.abs(forces - expected[:len(forces)]))
+                            / np.max(np.abs(expected)))
+              for at_end, forces in _libcosim_forces(table1_fmu, source).items()}
+    assert errors[False] < 5e-4 and errors[True] > 5e-3, errors
 
 
 def test_outputs_read_during_initialisation_are_at_rest(car_fmu, tmp_path):
