@@ -30,8 +30,8 @@ the latest sample then goes out again (discovery may match the two ends of
 a topic at different times, and what is sent in between is lost:
 :class:`~pneumatic_suspension.nodes.ros_common.ResendUntilAnswered`); paced,
 the clock begins at that first answer (or once it is late). An answer at a
-stamp already answered (to a sample sent again), or stamped before the
-start (another run's), is not counted as an answer.
+stamp already answered (to a sample sent again), or stamped outside this
+run's samples (another run's), is not counted as an answer.
 """
 if __name__ == '__main__':      # python -m: a signal during the imports below ends it quietly
     from pneumatic_suspension.nodes.entry_points import quiet_start
@@ -165,7 +165,7 @@ class ExcitationNode(SuiteNode):
         self.rate_hz = values['rate_hz']
         self.lockstep = values['lockstep']
         #: Samples published; answers received (each stamp once); answers again to a sample
-        #: sent again; answers stamped before this run's start (another run's); samples
+        #: sent again; answers stamped outside this run's samples (another run's); samples
         #: skipped (paced, far behind its clock) or given up on (no answer in
         #: answer_timeout_s).
         self.published = self.answers = self.repeated = self.stray = 0
