@@ -8,8 +8,8 @@ config/car.yaml), loads it with FMPy, and runs the coach of
 config/vehicle.yaml over the ride's track (``vehicle.ride.CoachOnTrack``).
 At each step it sets the four crushings and rates as the FMU's inputs, calls
 ``doStep`` to the step's end (the inputs are the motion there: the lockstep's
-convention) and takes the four forces back. With ``--ros`` it runs the same
-coach, track and circuit through ROS 2 (the vehicle node and the model node
+convention, ``inputs_at_step_end`` true) and takes the four forces back.
+With ``--ros`` it runs the same coach, track and circuit through ROS 2 (the vehicle node and the model node
 in lockstep, ``graph.run_vehicle_graph``) and compares the forces, step by
 step: the same model stepped the same way, so they agree to round-off.
 
@@ -54,8 +54,10 @@ class AirspringFmu:
         self.slave.instantiate()
         self.slave.setupExperiment(startTime=0.0)
         self.slave.enterInitializationMode()
-        # One model step a co-simulation step, as the model node's rate is the vehicle's.
+        # One model step a co-simulation step, as the model node's rate is the vehicle's;
+        # the inputs set before a step are the motion at its end (the lockstep's convention).
         self.slave.setReal([self.refs['internal_step_s']], [internal_step_s])
+        self.slave.setBoolean([self.refs['inputs_at_step_end']], [True])
         self._started = False
 
     def answer(self, t: float, step_s: float, crushing, rate) -> np.ndarray:

@@ -1113,7 +1113,7 @@ def _print_keys(keys, prefix: str = '') -> None:
 
 def command_fmu(args) -> int:
     if args.fmi == '3':
-        raise ConfigError('--fmi 3: FMI 3 is not built yet (pythonfmu3 would); --fmi 2 '
+        raise ConfigError('--fmi 3: FMI 3 is not built yet; --fmi 2 '
                           'co-simulation FMUs run in every FMI 3 importer that takes FMI 2')
     if args.out.suffix != '.fmu':
         raise ConfigError(f'--out {args.out}: expected a path ending in .fmu')
@@ -1126,7 +1126,7 @@ def command_fmu(args) -> int:
     config = args.config or find_config_file()
     path = build_fmu(config, args.out, args.model)
     print(f'wrote {path} ({path.stat().st_size / 1e3:.0f} kB): FMI 2.0 co-simulation of '
-          f'{config}; it needs Python with pneumatic_suspension[fmu] where it runs')
+          f'{config}; it runs in a Python host (FMPy, libcosimpy) with this package installed')
     return 0
 
 

@@ -2,6 +2,7 @@
 FMI importer: the offline simulation's numbers, FMPy's validation clean, refusals as FMI
 errors with their sentence logged, the FMU's state taken and restored; and run by libcosim,
 a co-simulation master, beside a second FMU."""
+import json
 import math
 from pathlib import Path
 import shutil
@@ -19,6 +20,8 @@ from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFr
 from fmpy.validation import validate_fmu
 
 STEP_S = 1e-3
+#: One FMI call sequence in a process of its own (test_fmu_call_sequences.py).
+SEQUENCES = Path(__file__).parent / 'fmus' / 'call_sequence.py'
 
 
 @pytest.fixture(scope='module')
@@ -64,7 +67,10 @@ class Slave:
         self.slave.exitInitializationMode()
 
     def set(self, name, value):
-        self.slave.setReal([self.refs[name]], [float(value)])
+        if isinstance(value, bool):
+            self.slave.setBoolean([self.refs[name]], [value])
+        else:
+            self.slave.setReal([self.refs[name]], [float(value)])
 
     def get(self, name) -> float:
         return self.slave.getReal([self.refs[name]])[0]
@@ -76,14 +82,15 @@ class Slave:
 
 def test_fmpy_steps_the_fmu_to_simulate_s_numbers(table1_fmu, tmp_path):
     """A sine of 20 mm at 5 Hz through FMPy, a 1 ms communication step: each step's
-    inputs are the motion at its end (the lockstep's convention), and the force and
-    pressures are ``simulate``'s at the same steps, to round-off."""
+    inputs are the motion at its end (the lockstep's convention, inputs_at_step_end), and
+    the force and pressures are ``simulate``'s at the same steps, to round-off."""
     sine = Sine(amplitude_m=0.02, frequency_Hz=5.0)
     model = build_model(validate(read_config()))
     expected = simulate(model, sine, 0.4, STEP_S, method='ros2')
     z0, z_dot0 = sine(0.0)          # where simulate starts: at rest there, at that rate
     slave = Slave(table1_fmu, tmp_path, {'airspring.crushing_m': z0,
-                                         'airspring.crushing_rate_m_s': z_dot0})
+                                         'airspring.crushing_rate_m_s': z_dot0,
+                                         'inputs_at_step_end': True})
     forces, pressures = [], []
     try:
         for t in expected.time_s[1:]:
@@ -125,7 +132,8 @@ def test_a_parameter_set_before_the_start_is_the_configuration_s(table1_fmu, tmp
     expected = simulate(model, sine, 0.05, STEP_S, method='ros2')
     z0, z_dot0 = sine(0.0)
     slave = Slave(table1_fmu, tmp_path, {'pipe.length_m': 5.0, 'airspring.crushing_m': z0,
-                                         'airspring.crushing_rate_m_s': z_dot0})
+                                         'airspring.crushing_rate_m_s': z_dot0,
+                                         'inputs_at_step_end': True})
     try:
         for t in expected.time_s[1:]:
             z, z_dot = sine(t)
@@ -156,8 +164,9 @@ def test_a_crushing_beyond_the_stroke_is_an_fmi_error_with_its_sentence(car_fmu,
 
 def test_the_fmu_state_is_taken_and_restored(car_fmu, tmp_path):
     """A master that iterates a step: get the state, step, set it back, step again: the same
-    outputs; and a serialised state does the same."""
-    slave = Slave(car_fmu, tmp_path)
+    outputs; and a serialised state does the same (the crushings the motion at each step's
+    end, their rate set to 0: their jumps are neither carried over the step nor derived)."""
+    slave = Slave(car_fmu, tmp_path, {'inputs_at_step_end': True, '1L.crushing_rate_m_s': 0.0})
     try:
         for k in range(20):
             slave.set('1L.crushing_m', 0.01 * math.sin(0.3 * k))
@@ -195,25 +204,24 @@ def test_the_fmu_command_writes_the_fmu_and_refuses_what_it_cannot(tmp_path, cap
     shutil.rmtree(tmp_path)
 
 
-def test_without_the_package_the_fmu_says_what_to_install(car_fmu, tmp_path):
+def test_without_the_package_the_fmu_says_what_to_install(table1_fmu):
     """The FMU in a Python that cannot import this package (here: blocked) fails to
-    instantiate with one sentence naming what to install."""
+    instantiate with one sentence, logged with logging off, naming where to get it."""
     import subprocess
     import sys
-    script = (
-        'import sys\n'
-        'sys.modules["pneumatic_suspension"] = None\n'
-        'from fmpy import extract, read_model_description\n'
-        'from fmpy.fmi2 import FMU2Slave\n'
-        f'd = read_model_description({str(car_fmu)!r})\n'
-        f's = FMU2Slave(guid=d.guid, unzipDirectory=extract({str(car_fmu)!r}, '
-        f'unzipdir={str(tmp_path / "u")!r}), modelIdentifier=d.coSimulation.modelIdentifier, '
-        'instanceName="x")\n'
-        's.instantiate(loggingOn=True)\n')
+    script = ('import runpy, sys\n'
+              'sys.modules["pneumatic_suspension"] = None\n'
+              f'sys.argv = ["call_sequence", {str(table1_fmu)!r}, \'[["instantiate"]]\']\n'
+              f'runpy.run_path({str(SEQUENCES)!r}, run_name="__main__")\n')
     run = subprocess.run([sys.executable, '-c', script], capture_output=True, text=True,
                          timeout=120)
-    assert run.returncode != 0
-    assert 'pip install "pneumatic_suspension[fmu]"' in run.stdout + run.stderr
+    assert run.returncode == 0, run.stderr
+    (line,) = [json.loads(line) for line in run.stdout.splitlines()]
+    assert line['status'] == -1                 # no instance: FMPy's own refusal
+    ((status, message),) = line['log']
+    assert status == 4                          # fmi2Fatal: there is no instance
+    source = Path(__file__).resolve().parents[1]
+    assert 'cannot import it' in message and f'pip install "{source}[fmu]"' in message, message
 
 
 def test_a_train_exports_with_its_cars_names_and_steps(tmp_path):
@@ -238,10 +246,10 @@ def test_a_train_exports_with_its_cars_names_and_steps(tmp_path):
 
 def test_fmpy_simulate_fmu_with_fmi_s_usual_convention(table1_fmu):
     """``fmpy.simulate_fmu`` sets each input at t before doStep(t, h): with
-    inputs_at_step_end false the FMU carries that motion to the step's end (its rate, and
-    the acceleration of the rates' change) and follows simulate to the extrapolation's
-    error (1e-4 here); taken as the motion at the end instead (the default), the same
-    table lags a step (1e-2)."""
+    inputs_at_step_end false (the default) the FMU carries that motion to the step's end
+    (its rate, and the acceleration of the rates' change) and follows simulate to the
+    extrapolation's error (1e-4 here); taken as the motion at the end instead (the
+    lockstep's option), the same table lags a step (1e-2)."""
     from fmpy import simulate_fmu
     sine = Sine(amplitude_m=0.02, frequency_Hz=5.0)
     expected = simulate(build_model(validate(read_config())), sine, 0.2, STEP_S,
@@ -300,8 +308,8 @@ def test_libcosim_couples_the_fmu_to_a_second_fmu_as_a_user_would(table1_fmu, tm
     """Open Simulation Platform's libcosim, a master independent of FMPy, runs the FMU with
     a second FMU (a sine source: what a user's multibody side would be) at 1 ms: the
     force follows simulate's to the extrapolation's error, as through fmpy.simulate_fmu,
-    with FMI's usual convention (inputs set at the step's start); taken as the motion at
-    the step's end (the default), it lags a step."""
+    with FMI's usual convention (inputs set at the step's start, the default); taken as the
+    motion at the step's end (inputs_at_step_end true), it lags a step."""
     from pythonfmu import FmuBuilder
     source = FmuBuilder.build_FMU(Path(__file__).parent / 'fmus' / 'sine_source.py',
                                   dest=tmp_path)
@@ -363,3 +371,71 @@ def test_a_configuration_named_as_a_keyword_builds(tmp_path):
     shutil.copy(find_config_file('paper_table1.yaml'), config)
     path = build_fmu(config, tmp_path / 'class.fmu')
     assert read_model_description(str(path)).coSimulation.modelIdentifier == 'fmu_class'
+
+
+@pytest.mark.parametrize('change, message', [
+    (lambda c: c['connectors']['pipe_1L'].pop('kind'), 'pipe_1L'),
+    (lambda c: c.update(connectors=list(c['connectors'])), 'connectors'),
+    (lambda c: c['connectors']['pipe_1L'].update(kind='wormhole'), 'wormhole'),
+])
+def test_the_fmu_command_refuses_a_malformed_circuit_in_one_line(tmp_path, capsys, change,
+                                                                  message):
+    """What simulate refuses in one line, fmu does too: no traceback, no FMU."""
+    from pneumatic_suspension.cli import main
+    import yaml
+    raw = read_config(find_config_file('car.yaml'))
+    change(raw['circuit'])
+    config = tmp_path / 'bad.yaml'
+    config.write_text(yaml.safe_dump(raw))
+    assert main(['fmu', '--config', str(config), '--out', str(tmp_path / 'bad.fmu')]) == 2
+    err = capsys.readouterr().err
+    assert message in err and 'Traceback' not in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / 'bad.fmu').exists()
+
+
+def _force_error(fmu, columns, rate_given: float = 1.0) -> float:
+    """fmpy.simulate_fmu of Table 1's FMU with the motion of a 20 mm, 5 Hz cosine from rest
+    (FMI's usual convention) given as ``columns`` (the crushing, with or without its rate,
+    the rate times ``rate_given``): the largest force error against simulate, a fraction
+    of the force's range."""
+    from fmpy import simulate_fmu
+    amplitude, omega = 0.02, 2 * math.pi * 5.0
+
+    def motion(t):
+        return amplitude * (1 - math.cos(omega * t)), amplitude * omega * math.sin(omega * t)
+    expected = simulate(build_model(validate(read_config())), motion, 0.2, STEP_S,
+                        method='ros2').outputs['bellow_force_N']
+    times = np.arange(0.0, 0.2 + STEP_S / 2, STEP_S)
+    table = np.array([(t, *(np.array(motion(t)) * (1.0, rate_given))[:len(columns)])
+                      for t in times],
+                     dtype=[('time', float)] + [(name, float) for name in columns])
+    result = simulate_fmu(str(fmu), start_time=0.0, stop_time=0.2, step_size=STEP_S,
+                          output_interval=STEP_S, input=table, output=['airspring.force_N'])
+    n = min(len(result), len(expected))
+    return float(np.max(np.abs(result['airspring.force_N'][:n] - expected[:n]))
+                 / np.ptp(expected))
+
+
+def test_a_crushing_without_its_rate_has_its_rate_derived(table1_fmu):
+    """A master that connects the crushing and not its rate (a multibody tool that exports
+    positions) gets the force to the same order as one that gives the rate: the rate is
+    derived from the crushings. A rate of 0 instead (what an unconnected rate was) is a
+    quarter of the force's range off."""
+    both = ['airspring.crushing_m', 'airspring.crushing_rate_m_s']
+    with_rate = _force_error(table1_fmu, both)
+    derived = _force_error(table1_fmu, ['airspring.crushing_m'])
+    zero_rate = _force_error(table1_fmu, both, rate_given=0.0)
+    assert with_rate < 5e-4 and derived < 1e-3 and zero_rate > 0.1, (with_rate, derived,
+                                                                      zero_rate)
+
+
+def test_derived_rates_are_warned_of_once(table1_fmu):
+    import subprocess
+    import sys
+    calls = [['start']] + [c for k in range(3) for c in (
+        ['setReal', ['airspring.crushing_m'], [1e-3 * k]], ['doStep', k * STEP_S, STEP_S])]
+    run = subprocess.run([sys.executable, str(SEQUENCES), str(table1_fmu), json.dumps(calls)],
+                         capture_output=True, text=True, timeout=300)
+    warnings = [m for line in run.stdout.splitlines() for s, m in json.loads(line)['log']
+                if s == 1]
+    assert len(warnings) == 1 and 'airspring.crushing_rate_m_s never set' in warnings[0]

@@ -13,16 +13,23 @@ An FMU of one airspring (Table 1) or of a circuit (a car, a train) has
   step ``internal_step_s``, and ``inputs_at_step_end``.
 
 :meth:`FmuModel.do_step` is the model node's lockstep
-(:meth:`~..realtime.RealTimeModel.lockstep`): by default the inputs set
-before a step are the motion at the step's end, and the model integrates to
-it from the previous ones at its internal step, the motion interpolated
-(cubic Hermite on the crushings and their rates). So the outputs after a
-step belong to the same instant as the inputs before it, as the lockstep's
-answer belongs to its sample's stamp. With ``inputs_at_step_end`` false
-they are the motion at the step's start (FMI's usual convention), carried
-to its end to the second order. What the model refuses (a crushing beyond
-a stroke, a step that fails even in substeps, a force not finite) is a
-sentence, never a NaN output.
+(:meth:`~..realtime.RealTimeModel.lockstep`). By default the inputs set
+before ``doStep(t, h)`` are the motion at ``t``, FMI's usual convention (a
+master sets its inputs at the communication point, then steps): the model
+carries them to the step's end to the second order (the rate, and the
+acceleration of the rates' change) and integrates to there at its internal
+step, the motion interpolated (cubic Hermite on the crushings and their
+rates). With ``inputs_at_step_end`` true (the lockstep's convention) they are
+the motion at ``t + h``, so the outputs after a step belong to the same
+instant as the inputs before it, as the lockstep's answer belongs to its
+sample's stamp.
+
+A master that connects a crushing and never sets its rate (a multibody tool
+that exports positions) gets the rate derived from the crushings it sets:
+the derivative, at the latest, of the quadratic through the last three
+(:func:`derived_rate`). What the model refuses (a crushing beyond a stroke,
+a step that fails even in substeps, a force not finite) is a sentence,
+never a NaN output.
 """
 from dataclasses import dataclass
 import math
@@ -130,6 +137,8 @@ class FmuModel:
             raise ValueError('--model chooses a one-airspring configuration\'s model; a '
                              'circuit\'s pipes say their own (kind)')
         self._model_name = model
+        if self.is_circuit:             # its mistakes first, each a sentence
+            build_circuit(circuit_section(raw))
         self._tunable = {}              # a circuit's parameter -> (connector, key)
         self.parameters = self._parameter_variables()
         self.values = {v.name: v.start for v in self.parameters}
@@ -141,17 +150,60 @@ class FmuModel:
         self._realtime = None
         self._outputs = None            # the named outputs, once computed at this instant
         self._force_values = {}
+        self.rates_set = set()          # the airsprings whose rate the master has set,
+        self.crushings_set = set()      # and whose crushing
+        self._crushings = []            # (instant [s], crushings [m]) of the last two steps
+
+    # -- values by name (the FMU's getters and setters) ------------------------------------
+    def variables(self) -> list:
+        """Every variable, in the order of their value references: parameters, inputs,
+        outputs."""
+        return self.parameters + self.input_variables() + self.output_variables()
+
+    def value(self, name: str):
+        """A variable's value now: a parameter's, an input's, or an output's at the state's
+        time (before the start, at rest where the inputs put the bellows)."""
+        if name in self.values:
+            return self.values[name]
+        if name in self.inputs:
+            return self.inputs[name]
+        if name in self._force_values and self._realtime is not None:
+            return self._force_values[name]
+        return self.output_values()[name]
+
+    def set_value(self, name: str, value) -> None:
+        """A parameter (used when the model starts: :meth:`start`) or an input (the motion
+        of the next step), its value checked by the caller."""
+        if name in self.values:
+            self.values[name] = bool(value) if isinstance(value, bool) else float(value)
+            return
+        self.inputs[name] = float(value)
+        airspring, _, quantity = name.rpartition('.')
+        if quantity == 'crushing_rate_m_s':
+            self.rates_set.add(airspring)
+        else:
+            self.crushings_set.add(airspring)
+
+    def derived_rates(self) -> list:
+        """The airsprings whose crushing the master sets and whose rate it never set: their
+        rates are derived from the crushings."""
+        return [n for n in self.airspring_names
+                if n in self.crushings_set and n not in self.rates_set]
+
+    def time(self) -> float:
+        """The model's time [s] (the last step's end; the start time before a step)."""
+        return self._realtime.t if self._realtime is not None else math.nan
 
     # -- variables -------------------------------------------------------------------------
     def _parameter_variables(self) -> list:
         variables = [Variable('internal_step_s', 'parameter', 's', INTERNAL_STEP_S,
                               'the fixed integration step inside a communication step [s]',
                               1e-6, 1.0),
-                     Variable(INPUTS_AT_STEP_END, 'parameter', '', True,
-                              'true: the inputs set before doStep(t, h) are the motion at '
-                              't + h (the lockstep: outputs and inputs of one instant); false: '
-                              'at t, FMI\'s usual convention, the crushing extrapolated over '
-                              'the step by its rate', type='boolean')]
+                     Variable(INPUTS_AT_STEP_END, 'parameter', '', False,
+                              'false (FMI\'s usual convention): the inputs set before '
+                              'doStep(t, h) are the motion at t, carried over the step to the '
+                              'second order; true: at t + h (the lockstep: outputs and inputs '
+                              'of one instant)', type='boolean')]
         if not self.is_circuit:
             config = validate(self.raw, {} if self._model_name is None
                               else {'model': self._model_name})
@@ -252,6 +304,7 @@ class FmuModel:
         self._realtime.restart(t0, z, z_dot)
         self._previous_rates = None     # (time, rates) set before the last step: FMI's usual
         #                                 convention extrapolates with their change
+        self._crushings = [(t0, z)]
         return self._take_outputs()
 
     def do_step(self, t: float, h: float) -> Optional[str]:
@@ -265,6 +318,8 @@ class FmuModel:
         failed = realtime.failed_steps
         snapshot = realtime.snapshot()
         z, z_dot = self._motion()
+        instant = t + h if self.values[INPUTS_AT_STEP_END] else t
+        z_dot = self._with_derived_rates(instant, z, z_dot)
         rates = z_dot
         if not self.values[INPUTS_AT_STEP_END]:
             z, z_dot = self._carried(z, z_dot, h)
@@ -278,7 +333,21 @@ class FmuModel:
             realtime.restore(snapshot)
         else:
             self._previous_rates = (t, rates)
+            self._crushings = [c for c in self._crushings if c[0] < instant][-2:] + [
+                (instant, self._motion()[0])]
         return refusal
+
+    def _with_derived_rates(self, instant: float, z, z_dot):
+        """``z_dot`` [m/s] with the rates the master never set derived from the crushings
+        (:func:`derived_rate` through the last steps' and this one's, at ``instant``)."""
+        derived = [self.airspring_names.index(n) for n in self.derived_rates()]
+        if not derived:
+            return z_dot
+        points = [c for c in self._crushings if c[0] < instant][-2:] + [(instant, z)]
+        z_dot = z_dot.copy()
+        for k in derived:
+            z_dot[k] = derived_rate([p[0] for p in points], [p[1][k] for p in points])
+        return z_dot
 
     def _carried(self, z, z_dot, h: float) -> tuple:
         """The motion set at a step's start ``(z, z_dot)`` carried to its end, ``h`` [s]
@@ -363,16 +432,56 @@ class FmuModel:
         return {'realtime': _listed(self._realtime.snapshot()), 'inputs': dict(self.inputs),
                 'forces': dict(self._force_values),
                 'previous_rates': None if previous is None else [previous[0],
-                                                                 previous[1].tolist()]}
+                                                                 previous[1].tolist()],
+                'crushings': [[t, z.tolist()] for t, z in self._crushings],
+                'rates_set': sorted(self.rates_set),
+                'crushings_set': sorted(self.crushings_set), 'parameters': dict(self.values)}
+
+    def check_snapshot(self, state: dict) -> None:
+        """A ValueError, KeyError or TypeError if ``state`` (a deserialised snapshot) is not
+        one of this model's: its keys, inputs, parameters and sizes."""
+        if set(state['inputs']) != set(self.inputs) or set(state['parameters']) != set(
+                self.values) or set(state['forces']) != set(self._force_names):
+            raise ValueError('its variables are another FMU\'s')
+        mine = self._realtime.snapshot() if self._realtime is not None else None
+        if mine is not None:
+            for key, value in mine.items():
+                theirs = state['realtime'][key]
+                if np.shape(theirs) != np.shape(value):
+                    raise ValueError(f'{key}: shape {np.shape(theirs)}, expected '
+                                     f'{np.shape(value)}')
 
     def restore(self, state: dict) -> None:
         """Back to a :meth:`snapshot` (FMI's SetFMUstate)."""
+        self.check_snapshot(state)
         self._realtime.restore(_arrays(state['realtime']))
         self.inputs = dict(state['inputs'])
+        self.values = dict(state['parameters'])
         self._force_values, self._outputs = dict(state['forces']), None
         previous = state['previous_rates']
         self._previous_rates = None if previous is None else (previous[0],
                                                               np.array(previous[1]))
+        self._crushings = [(t, np.array(z)) for t, z in state['crushings']]
+        self.rates_set, self.crushings_set = set(state['rates_set']), set(state['crushings_set'])
+
+
+def derived_rate(times, values) -> float:
+    """The rate [1/s] at the last of up to three samples: the derivative there of the
+    polynomial through them (a quadratic: second-order exact on any spacing; one sample:
+    0, at rest).
+
+    >>> derived_rate([0.0, 1.0, 3.0], [0.0, 1.0, 9.0])      # t^2 at t = 3
+    6.0
+    """
+    if len(times) == 1:
+        return 0.0
+    if len(times) == 2:
+        return (values[1] - values[0]) / (times[1] - times[0])
+    (t0, t1, t2), (z0, z1, z2) = times, values
+    # d/dt of Lagrange's quadratic at t2.
+    return (z0 * (t2 - t1) / ((t0 - t1) * (t0 - t2))
+            + z1 * (t2 - t0) / ((t1 - t0) * (t1 - t2))
+            + z2 * (2 * t2 - t0 - t1) / ((t2 - t0) * (t2 - t1)))
 
 
 def _listed(snapshot: dict) -> dict:
