@@ -28,6 +28,7 @@ from .config import (MODEL_NAMES, SCHEMA, ConfigError, YamlLoader, build_model,
                      validate)
 from .excitation import SIGNAL_KINDS, Sine, per_airspring
 from .extras import missing_extra
+from .files import strict_json, write_text_whole, written_whole
 from .recording.errors import BagError
 from .physics.model import SUSPENSION_OUTPUTS, StateError
 from .physics.pipe_models import PIPE_MODELS
@@ -81,7 +82,7 @@ def _model_names(text: str) -> list[str]:
 
 
 def _add_config_options(parser, several_pipe_lengths: bool = False):
-    parser.add_argument('--config', type=Path, metavar='PATH',
+    parser.add_argument('--config', type=path_argument, metavar='PATH',
                         help='YAML configuration (default: Table 1 of the paper, '
                              'config/paper_table1.yaml); `pneumatic-suspension keys` lists '
                              'its keys')
@@ -144,10 +145,10 @@ def _add_vehicle_options(parser, vehicle_default: bool):
     graph is an excitation's), --speed-kmh, --track, --length-m."""
     default = find_config_file().parent / 'vehicle.yaml'
     if vehicle_default:
-        parser.add_argument('--vehicle', type=Path, default=default, metavar='PATH',
+        parser.add_argument('--vehicle', type=path_argument, default=default, metavar='PATH',
                             help='the vehicle configuration (default config/vehicle.yaml)')
     else:
-        parser.add_argument('--vehicle', type=Path, nargs='?', const=default, metavar='PATH',
+        parser.add_argument('--vehicle', type=path_argument, nargs='?', const=default, metavar='PATH',
                             help='a coach on its track drives the model instead of an '
                                  'excitation: the vehicle node in lockstep with the model node '
                                  'running its circuit (PATH default config/vehicle.yaml)')
@@ -160,7 +161,7 @@ def _add_vehicle_options(parser, vehicle_default: bool):
                              'left by transitions, a twist)')
     parser.add_argument('--length-m', type=_number(1000.0, 100_000.0, 'm'),
                         default=3000.0, metavar='M', help='track length [m] (default 3000)')
-    parser.add_argument('--track-file', type=Path, metavar='PATH',
+    parser.add_argument('--track-file', type=path_argument, metavar='PATH',
                         help='a track of your own instead of --track and --length-m: its '
                              'layout and irregularities (a spectrum, or a measured CSV), as '
                              'config/track_example.yaml shows')
@@ -183,10 +184,9 @@ def _track_spec(args):
 def _ride_steps(vehicle, track, speed_kmh: float) -> int:
     """The steps of a ride of 1 ms on the track of a TrackSpec (a ConfigError before any
     work if it is shorter than the coach or too long to record)."""
-    from .vehicle.ride import ride_steps
-    from .vehicle.track import Track
-    try:                                   # the layout and a measured track, none drawn
-        return ride_steps(vehicle, Track(track.layout, track.measured), speed_kmh / 3.6, 1e-3)
+    from .vehicle.ride import planned_ride_steps
+    try:
+        return planned_ride_steps(vehicle, track, speed_kmh / 3.6, 1e-3)
     except ValueError as error:
         raise ConfigError(str(error)) from None
 
@@ -223,7 +223,7 @@ def _progress_printer(label: str, quiet: bool):
 
 
 def _write_csv(path: Path, results) -> None:
-    with open(path, 'w', newline='', encoding='utf-8') as stream:
+    with written_whole(path, newline='') as stream:
         writer = csv.writer(stream)
         writer.writerow(['model', 'time_s', 'crushing_m', 'crushing_rate_m_s', *SUSPENSION_OUTPUTS])
         for result in results:
@@ -289,6 +289,15 @@ MAX_SWEEP_POINTS = 100_000
 MAX_LIST_VALUES = 10_000
 
 
+def path_argument(text: str) -> Path:
+    """A path option's value: refused empty (``--out-dir ''`` would be the current folder,
+    which nobody means by it)."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError('an empty path: name a file or a folder (. for the '
+                                         'current one)')
+    return Path(text)
+
+
 def _make_directory(path: Path, option: str) -> None:
     try:
         path.mkdir(parents=True, exist_ok=True)
@@ -330,7 +339,7 @@ def _check_sampling(args) -> None:
 
 def _write_summary(path, summary: dict, written: list) -> None:
     if path:
-        path.write_text(json.dumps(summary, indent=2, allow_nan=False) + '\n', encoding='utf-8')
+        write_text_whole(path, strict_json(summary))
         written.append(path)
 
 
@@ -393,7 +402,7 @@ def _simulate_circuit(args, raw) -> int:
 
 def _write_circuit_csv(path: Path, result, airspring_names) -> None:
     names = list(result.outputs)
-    with open(path, 'w', newline='', encoding='utf-8') as stream:
+    with written_whole(path, newline='') as stream:
         writer = csv.writer(stream)
         motion = [f'{a}_{q}' for a in airspring_names for q in ('crushing_m',
                                                                  'crushing_rate_m_s')]
@@ -468,8 +477,7 @@ def command_steady(args) -> int:
     written = []
     if args.json:
         _make_directory(args.json.parent, '--json')
-        args.json.write_text(json.dumps({'pipes': pipes}, indent=2, allow_nan=False) + '\n',
-                             encoding='utf-8')
+        write_text_whole(args.json, strict_json({'pipes': pipes}))
         written.append(args.json)
     if not args.no_plots:
         from .plotting import plot_steady
@@ -597,7 +605,7 @@ def command_vehicle_graph(args) -> int:
     written = [args.bag]
     if result.criteria and args.summary_json:
         args.summary_json.parent.mkdir(parents=True, exist_ok=True)
-        args.summary_json.write_text(json.dumps(result.criteria, indent=2), encoding='utf-8')
+        write_text_whole(args.summary_json, strict_json(result.criteria))
         written.append(args.summary_json)
     if not args.no_plots and result.steps:
         from .plotting import plot_vehicle_bag
@@ -875,7 +883,7 @@ def command_sweep(args) -> int:
                             gains=gains)
     csv_path = args.out_dir / 'sweep.csv'
     columns = list(results[0].row)
-    with open(csv_path, 'w', newline='', encoding='utf-8') as stream:
+    with written_whole(csv_path, newline='') as stream:
         writer = csv.DictWriter(stream, fieldnames=columns)
         writer.writeheader()
         for result in results:
@@ -974,13 +982,14 @@ def _write_fitted_configuration(path: Path, raw: dict, overrides: dict, fit, mod
               f'{fit.loss_angle_rms_error_deg:.2f} deg rms.\n')
     if args.gain:
         header += f'# The other airsprings driven: {", ".join(args.gain)} (the rest held).\n'
-    path.write_text(header + yaml.safe_dump(fitted, sort_keys=False), encoding='utf-8')
+    write_text_whole(path, header + yaml.safe_dump(fitted, sort_keys=False))
 
 
 def command_ride(args) -> int:
     from .circuit_config import circuit_section
     from .vehicle.configuration import load_vehicle
-    from .vehicle.ride import RIDE_MODELS, paired_differences, ride_study
+    from .vehicle.ride import (RIDE_MODELS, SETTLE_S, not_computed, paired_differences,
+                               ride_study)
     vehicle = load_vehicle(args.vehicle)
     raw = circuit_section(read_config(vehicle.circuit_path))
     models = list(RIDE_MODELS) if args.models == 'all' else list(dict.fromkeys(
@@ -996,6 +1005,7 @@ def command_ride(args) -> int:
         raise ConfigError(f'--seeds {args.seeds}: a {track.name} track has one realisation; '
                           'give --seeds 1')
     _make_directory(args.out_dir, '--out-dir')
+    _remove_earlier_ride(args.out_dir)
     speed = args.speed_kmh / 3.6
     seconds = length / speed
     print(f'ride: {len(models)} model(s) x {args.seeds} seed(s), {length:g} m of '
@@ -1003,28 +1013,32 @@ def command_ride(args) -> int:
           file=sys.stderr)
     say = None if args.quiet else (lambda line: print(line, file=sys.stderr, flush=True))
     studies = ride_study(vehicle, raw, models, track, speed, args.seeds, say=say)
-    rows = [study.summary() for study in studies]
+    # What the run ran, in every output: a file or figure names its run.
+    ran = {'circuit': str(vehicle.circuit_path), 'track': track.name,
+           'speed_kmh': args.speed_kmh, 'length_m': length}
+    rows = [{**ran, **study.summary()} for study in studies]
     csv_path = args.out_dir / 'ride.csv'
-    with open(csv_path, 'w', newline='', encoding='utf-8') as stream:
+    with written_whole(csv_path, newline='') as stream:
         writer = csv.DictWriter(stream, fieldnames=list(rows[0]))
         writer.writeheader()
         writer.writerows(rows)
     reference = 'fanno_differential' if 'fanno_differential' in models else models[0]
     differences = paired_differences(studies, reference)
-    json_path = args.out_dir / 'ride.json'
-    json_path.write_text(json.dumps({
+    unscored = not_computed(studies[0].criteria[0], seconds - SETTLE_S)
+    json_path = write_text_whole(args.out_dir / 'ride.json', strict_json({
+        **ran, 'vehicle': str(args.vehicle),
+        'track_file': str(args.track_file) if args.track_file else None,
+        'seeds': args.seeds, 'models_ridden': models,
+        'not_computed': unscored,
         'paired_differences': {'reference': reference, 'models': differences},
-        'vehicle': str(args.vehicle), 'circuit': str(vehicle.circuit_path),
-        'track': track.name, 'track_file': str(args.track_file) if args.track_file else None,
-        'length_m': length, 'speed_kmh': args.speed_kmh,
-        'seeds': args.seeds,
         'models': {study.model: {'summary': row, 'per_seed': study.criteria}
-                   for study, row in zip(studies, rows)}}, indent=2), encoding='utf-8')
+                   for study, row in zip(studies, rows)}}))
     written = [csv_path, json_path]
     if not args.no_plots:
         from .plotting import plot_ride
-        written += plot_ride(studies, track.layout, args.out_dir, differences,
-                             reference)
+        written += plot_ride(studies, track.layout, args.out_dir, differences, reference,
+                             run_label=f'{vehicle.circuit_path.name}, {track.name} track, '
+                             f'{length:g} m at {args.speed_kmh:g} km/h, {args.seeds} seed(s)')
     print(f'{"model":28s} {"Wz front":>8s} {"centre":>7s} {"rear":>7s} {"Cc_z max":>8s} '
           f'{"dQ/Q max":>8s} {"x real time":>11s}')
     for row in rows:
@@ -1041,8 +1055,18 @@ def command_ride(args) -> int:
                 for name, (mean, spread) in values.items()
                 if name in ('sperling_wz_vertical_front', 'sperling_wz_vertical_centre',
                             'cc_z_max_centre', 'dq_over_q_max')))
+    for name, why in unscored.items():
+        print(f'{name}: not computed (null in ride.json): {why}', file=sys.stderr)
     print('wrote ' + ', '.join(map(str, written)))
     return 0
+
+
+def _remove_earlier_ride(directory: Path) -> None:
+    """The outputs an earlier ride left in ``directory``: gone before this one writes its
+    own, so that none of them sits beside this run's as if it were of it."""
+    from .plotting import RIDE_FIGURES
+    for name in ('ride.csv', 'ride.json', *RIDE_FIGURES):
+        (directory / name).unlink(missing_ok=True)
 
 
 def command_replay(args) -> int:
@@ -1221,9 +1245,9 @@ def build_parser() -> argparse.ArgumentParser:
                      help='auto: the L-stable ROS2 for models that can be stiff (all of them '
                           'today), RK4 otherwise; rk4: explicit 4th order, for non-stiff cases; '
                           'reference: scipy solve_ivp at rtol 1e-10')
-    sim.add_argument('--out-dir', type=Path, default=Path('out/simulate'), metavar='DIR',
+    sim.add_argument('--out-dir', type=path_argument, default=Path('out/simulate'), metavar='DIR',
                      help='directory for the CSV and the figures (default out/simulate)')
-    sim.add_argument('--summary-json', type=Path, metavar='PATH',
+    sim.add_argument('--summary-json', type=path_argument, metavar='PATH',
                      help='write the last-cycle summary per model as JSON')
     _add_output_options(sim, 'the PNG figures')
     sim.set_defaults(run=command_simulate)
@@ -1252,7 +1276,7 @@ def build_parser() -> argparse.ArgumentParser:
                             'the same numbers as here')
     sweep.add_argument('--dask-local-workers', type=_number(1, 256, integer=True),
                        metavar='N', help='start a local Dask cluster of N processes for it')
-    sweep.add_argument('--out-dir', type=Path, default=Path('out/sweep'), metavar='DIR',
+    sweep.add_argument('--out-dir', type=path_argument, default=Path('out/sweep'), metavar='DIR',
                        help='directory for sweep.csv and the figures (default out/sweep)')
     _add_output_options(sweep, 'the figures')
     sweep.set_defaults(run=command_sweep)
@@ -1271,10 +1295,10 @@ def build_parser() -> argparse.ArgumentParser:
     _add_grid_options(fit, '0.3,1,3,10', cycles=3)
     _add_circuit_sweep_options(fit, 'the airspring to fit, one joined to its reservoir by a '
                                     'pipe (the fit starts from its linearisation)')
-    fit.add_argument('--out', type=Path, default=Path('out/fit/equivalent_mechanical.yaml'),
+    fit.add_argument('--out', type=path_argument, default=Path('out/fit/equivalent_mechanical.yaml'),
                      metavar='PATH', help='the fitted configuration to write '
                                           '(default out/fit/equivalent_mechanical.yaml)')
-    fit.add_argument('--png', type=Path, metavar='PATH',
+    fit.add_argument('--png', type=path_argument, metavar='PATH',
                      help='also a figure of the fit against the sweep (stiffness and loss '
                           'angle over frequency)')
     fit.add_argument('--quiet', action='store_true', help='no progress output')
@@ -1289,8 +1313,8 @@ def build_parser() -> argparse.ArgumentParser:
     steady.add_argument('--points', type=_number(2, 100_000, integer=True), default=101,
                         metavar='N',
                         help='number of pressure ratios in (0, 1] (default 101)')
-    steady.add_argument('--json', type=Path, metavar='PATH', help='write the curves as JSON')
-    steady.add_argument('--out-dir', type=Path, default=Path('out/steady'), metavar='DIR',
+    steady.add_argument('--json', type=path_argument, metavar='PATH', help='write the curves as JSON')
+    steady.add_argument('--out-dir', type=path_argument, default=Path('out/steady'), metavar='DIR',
                         help='directory for steady.png (default out/steady)')
     steady.add_argument('--no-plots', action='store_true', help='skip the PNG figure')
     steady.set_defaults(run=command_steady)
@@ -1313,9 +1337,9 @@ def build_parser() -> argparse.ArgumentParser:
     graph.add_argument('--rate', type=_number(1.0, 10000.0, 'Hz'), default=1000.0, metavar='HZ',
                        help='excitation publishing rate [Hz] (default 1000; one process reaches '
                             'a few kHz)')
-    graph.add_argument('--bag', type=Path, default=Path('out/graph/bag'), metavar='DIR',
+    graph.add_argument('--bag', type=path_argument, default=Path('out/graph/bag'), metavar='DIR',
                        help='bag directory to create (default out/graph/bag)')
-    graph.add_argument('--png', type=Path, metavar='PATH',
+    graph.add_argument('--png', type=path_argument, metavar='PATH',
                        help='figure of the recording (default: beside the bag, <bag>.png)')
     graph.add_argument('--namespace', default='/airspring', metavar='NS',
                        help='namespace of the three nodes (default /airspring)')
@@ -1326,7 +1350,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_vehicle_options(graph, vehicle_default=False)
     graph.add_argument('--seed', type=_number(0, 2 ** 31 - 1, integer=True), default=0,
                        metavar='N', help='with --vehicle: the irregularities\' seed (default 0)')
-    graph.add_argument('--summary-json', type=Path, metavar='PATH',
+    graph.add_argument('--summary-json', type=path_argument, metavar='PATH',
                        help='with --vehicle: write the ride\'s criteria here')
     _add_output_options(graph, 'the figure')
     graph.set_defaults(run=command_graph)
@@ -1336,8 +1360,8 @@ def build_parser() -> argparse.ArgumentParser:
         description='Read the JointState displacement samples of BAG, advance the model to '
                     'each sample\'s stamp (as the node does in lockstep), faster than real '
                     'time, and write the samples and the outputs as a new bag.')
-    replay_parser.add_argument('bag', type=Path, metavar='BAG', help='bag directory to read')
-    replay_parser.add_argument('--out', type=Path, required=True, metavar='DIR',
+    replay_parser.add_argument('bag', type=path_argument, metavar='BAG', help='bag directory to read')
+    replay_parser.add_argument('--out', type=path_argument, required=True, metavar='DIR',
                                help='bag directory to write')
     replay_parser.add_argument('--topic', metavar='NAME',
                                help='the displacement topic (default: the only JointState one)')
@@ -1345,7 +1369,7 @@ def build_parser() -> argparse.ArgumentParser:
                                help='which JointState entry (default: the first)')
     _add_config_options(replay_parser)
     replay_parser.add_argument('--model', metavar='NAME', help='model: ' + ', '.join(MODEL_NAMES))
-    replay_parser.add_argument('--png', type=Path, metavar='PATH',
+    replay_parser.add_argument('--png', type=path_argument, metavar='PATH',
                                help='also a figure of the replayed bag (holes in the samples '
                                     'shaded)')
     replay_parser.add_argument('--quiet', action='store_true', help='no progress output')
@@ -1357,7 +1381,7 @@ def build_parser() -> argparse.ArgumentParser:
                     '(rosbag2 has no PyPI wheel): its files and size, its first and last '
                     'message, and each topic with its type and message count, from the files\' '
                     'summaries. A bag whose recorder was killed has none: `reindex` mends it.')
-    info_parser.add_argument('bag', type=Path, metavar='BAG', help='the bag directory or .mcap')
+    info_parser.add_argument('bag', type=path_argument, metavar='BAG', help='the bag directory or .mcap')
     info_parser.set_defaults(run=command_info)
 
     reindex_parser = commands.add_parser(
@@ -1367,7 +1391,7 @@ def build_parser() -> argparse.ArgumentParser:
                     '(at most half a second is lost) is kept, the damaged MCAP files are '
                     'rewritten complete, and metadata.yaml is written anew, as `ros2 bag '
                     'reindex` does. Complete files are left as they are.')
-    reindex_parser.add_argument('bag', type=Path, metavar='BAG_DIR', help='the bag directory')
+    reindex_parser.add_argument('bag', type=path_argument, metavar='BAG_DIR', help='the bag directory')
     reindex_parser.set_defaults(run=command_reindex)
 
     compile_parser = commands.add_parser(
@@ -1377,7 +1401,7 @@ def build_parser() -> argparse.ArgumentParser:
                     'into numba\'s on-disk cache, so that their first run starts at once. A '
                     'cold cache takes some 20 s a model; nodes and commands compile what they '
                     'need themselves, before their first sample, and say so.')
-    compile_parser.add_argument('--config', type=Path, action='append', metavar='FILE',
+    compile_parser.add_argument('--config', type=path_argument, action='append', metavar='FILE',
                                 help='a configuration file, one airspring or a circuit '
                                      '(repeatable; default: the shipped ones)')
     compile_parser.set_defaults(run=command_compile)
@@ -1403,7 +1427,7 @@ def build_parser() -> argparse.ArgumentParser:
     ride_parser.add_argument('--seeds', type=_number(1, 100, integer=True), default=1,
                              metavar='N', help='irregularity realisations, seeds 0 to N-1 '
                                                '(default 1); several give the spread')
-    ride_parser.add_argument('--out-dir', type=Path, default=Path('out/ride'), metavar='DIR',
+    ride_parser.add_argument('--out-dir', type=path_argument, default=Path('out/ride'), metavar='DIR',
                              help='directory for ride.csv, ride.json and the figures '
                                   '(default out/ride)')
     _add_output_options(ride_parser, 'the figures')
@@ -1420,10 +1444,10 @@ def build_parser() -> argparse.ArgumentParser:
                     'numeric keys and internal_step_s. Each doStep takes the inputs set before '
                     'it as the motion at the step\'s end, as the model node\'s lockstep does. '
                     'The FMU runs this package in the Python that loads it.')
-    fmu.add_argument('--config', type=Path, metavar='PATH',
+    fmu.add_argument('--config', type=path_argument, metavar='PATH',
                      help='the configuration (default: Table 1 of the paper, '
                           'config/paper_table1.yaml)')
-    fmu.add_argument('--out', type=Path, required=True, metavar='PATH',
+    fmu.add_argument('--out', type=path_argument, required=True, metavar='PATH',
                      help='the FMU to write [path, .fmu]')
     fmu.add_argument('--fmi', choices=('2', '3'), default='2',
                      help='FMI version (default 2; 3 is not built yet)')

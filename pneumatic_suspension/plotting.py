@@ -8,6 +8,7 @@ from typing import Optional, Sequence
 
 import numpy as np
 
+from .files import save_figure_whole
 from .simulation import SimulationResult
 
 _PANELS = (
@@ -34,7 +35,7 @@ def _finish(fig, axes, labels, xlabel: str, title: str, path: Path) -> Path:
     axes[-1].set_xlabel(xlabel)
     fig.suptitle(title)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_figure_whole(fig, path, dpi=110)
     plt.close(fig)
     return path
 
@@ -145,7 +146,7 @@ def plot_comparison(results: Sequence[SimulationResult], path: Path, title: str,
     axes[0, 0].legend(fontsize='small')
     fig.suptitle(title)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_figure_whole(fig, path, dpi=110)
     plt.close(fig)
     return path
 
@@ -385,7 +386,7 @@ def plot_sweep(results, varied: Sequence[str], directory: Path) -> list:
     top.set_title('Frequency characterisation: first harmonic of the force over the crushing')
     fig.tight_layout()
     paths = [directory / 'sweep.png']
-    fig.savefig(paths[0], dpi=110)
+    save_figure_whole(fig, paths[0], dpi=110)
     plt.close(fig)
     frequencies = sorted({r['frequency_Hz'] for r in rows})
     columns = min(len(frequencies), 3)
@@ -406,13 +407,17 @@ def plot_sweep(results, varied: Sequence[str], directory: Path) -> list:
     axes.flat[0].legend(fontsize='x-small')
     fig.tight_layout()
     paths.append(directory / 'loops.png')
-    fig.savefig(paths[1], dpi=110)
+    save_figure_whole(fig, paths[1], dpi=110)
     plt.close(fig)
     return paths
 
 
+#: The figures plot_ride writes, by their file names.
+RIDE_FIGURES = ('ride_psd.png', 'ride_track.png', 'ride_comfort.png')
+
+
 def plot_ride(studies, layout, directory: Path, differences: Optional[dict] = None,
-              reference: str = '') -> list:
+              reference: str = '', run_label: str = '') -> list:
     """A ride study's figures (:func:`~.vehicle.ride.ride_study`), one style per model across
     them: ``ride_psd.png`` (the floor's vertical acceleration PSD above bogie 1 and at the
     centre, Welch), ``ride_track.png`` (over the distance: the airsprings' roll share of
@@ -420,7 +425,8 @@ def plot_ride(studies, layout, directory: Path, differences: Optional[dict] = No
     ``ride_comfort.png`` (the comfort indices per model, the seeds' spread as bars; with
     ``differences`` (:func:`~.vehicle.ride.paired_differences`), each model's Sperling
     index less ``reference``'s on the same seeds, its paired spread as bars: what the
-    seeds' spread hides)."""
+    seeds' spread hides). ``run_label`` (the circuit, the track, the speed: what the run
+    ran) is each figure's second title line, so that a figure names its run."""
     from scipy.signal import welch
     plt = _pyplot()
     styles = line_styles([s.model for s in studies])
@@ -441,10 +447,10 @@ def plot_ride(studies, layout, directory: Path, differences: Optional[dict] = No
     axes[0].legend(fontsize='small')
     run = studies[0].runs[0]
     fig.suptitle(f'Ride at {run.speed_m_s * 3.6:.0f} km/h: the floor\'s vertical '
-                 'acceleration per airspring model (seed 0)')
+                 'acceleration per airspring model (seed 0)' + _second_line(run_label))
     fig.tight_layout()
-    paths.append(directory / 'ride_psd.png')
-    fig.savefig(paths[-1], dpi=110)
+    paths.append(directory / RIDE_FIGURES[0])
+    save_figure_whole(fig, paths[-1], dpi=110)
     plt.close(fig)
 
     fig, axes = plt.subplots(3, 1, figsize=(11, 8), sharex=True)
@@ -474,10 +480,11 @@ def plot_ride(studies, layout, directory: Path, differences: Optional[dict] = No
         ax.grid(True, alpha=0.3)
     axes[0].legend(fontsize='small', ncol=2)
     axes[2].legend(fontsize='small')
-    fig.suptitle('Along the track: the entries and exits of its curves, its twists (seed 0)')
+    fig.suptitle('Along the track: the entries and exits of its curves, its twists (seed 0)'
+                 + _second_line(run_label))
     fig.tight_layout()
-    paths.append(directory / 'ride_track.png')
-    fig.savefig(paths[-1], dpi=110)
+    paths.append(directory / RIDE_FIGURES[1])
+    save_figure_whole(fig, paths[-1], dpi=110)
     plt.close(fig)
 
     names = [f'{kind}_{place}' for kind in ('sperling_wz_vertical', 'cc_z_max')
@@ -515,9 +522,14 @@ def plot_ride(studies, layout, directory: Path, differences: Optional[dict] = No
     seeds = studies[0].summary()['seeds']
     fig.suptitle(f'Comfort per airspring model: mean over {seeds} seed(s)'
                  + (', bars: their standard deviation' if seeds > 1 else '')
-                 + ('; right: the paired differences' if differences else ''))
+                 + ('; right: the paired differences' if differences else '')
+                 + _second_line(run_label))
     fig.tight_layout()
-    paths.append(directory / 'ride_comfort.png')
-    fig.savefig(paths[-1], dpi=110)
+    paths.append(directory / RIDE_FIGURES[2])
+    save_figure_whole(fig, paths[-1], dpi=110)
     plt.close(fig)
     return paths
+
+
+def _second_line(label: str) -> str:
+    return f'\n{label}' if label else ''

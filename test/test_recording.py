@@ -164,3 +164,18 @@ def test_info_says_in_one_line_what_a_file_that_is_no_bag_is(tmp_path, capsys, c
     assert main(['info', str(path)]) == 2
     err = capsys.readouterr().err
     assert message in err and len(err.strip().splitlines()) == 1 and 'Errno' not in err
+
+
+def test_a_fifo_in_a_bag_is_refused_not_waited_on(tmp_path):
+    """info, replay and reindex of a bag whose .mcap is a FIFO blocked for ever."""
+    import os
+    from pneumatic_suspension.cli import main
+    bag = tmp_path / 'bag'
+    bag.mkdir()
+    os.mkfifo(bag / 'bag_0.mcap')
+    for arguments in (['info', str(bag)], ['info', str(bag / 'bag_0.mcap')],
+                      ['replay', str(bag), '--out', str(tmp_path / 'out')],
+                      ['reindex', str(bag)]):
+        assert main(arguments) == 2, arguments
+    with pytest.raises(BagError, match='not a regular file'):
+        bag_files(bag)

@@ -295,3 +295,44 @@ def test_the_levelling_valves_leave_the_curve_s_roll_within_their_dead_band(car)
     assert heights['1L'] - heights['1R'] > 1e-4 and heights['2L'] - heights['2R'] > 1e-4
     straight = ride(VEHICLE, car, Track(Layout([Segment('straight', 300.0)])), SPEED)
     assert not any(k.startswith('height_after') for k in ride_criteria(straight))
+
+
+def test_a_ride_too_short_to_score_says_why_and_writes_strict_json(tmp_path, capsys):
+    """A 200 m straight at 160 km/h scores 2 s after its 2 s of settling: no 5 s window for
+    EN 12299's C_Cz. ride.json holds null with the reason (strict JSON, no bare NaN), the
+    console says why, and every output names what it ran; the outputs of an earlier ride
+    left in the folder are gone, not kept beside this one's."""
+    import csv
+    import json
+    from pneumatic_suspension.cli import main
+    (tmp_path / 'line.yaml').write_text('track:\n  layout:\n    - {kind: straight, '
+                                        'length_m: 200.0}\n  irregularities: none\n')
+    for stale in ('ride_psd.png', 'ride_comfort.png', 'ride.json'):
+        (tmp_path / 'out' / stale).parent.mkdir(exist_ok=True)
+        (tmp_path / 'out' / stale).write_text('an earlier ride')
+    status = main(['ride', '--track-file', str(tmp_path / 'line.yaml'), '--models',
+                   'fanno_differential', '--no-plots', '--quiet', '--out-dir',
+                   str(tmp_path / 'out')])
+    err = capsys.readouterr().err
+    assert status == 0, err
+    assert "cc_z_max_centre: not computed (null in ride.json): EN 12299's C_Cz" in err
+
+    def refuse(constant):
+        raise ValueError(f'not strict JSON: {constant}')
+    nested = json.loads((tmp_path / 'out' / 'ride.json').read_text(), parse_constant=refuse)
+    assert nested['models']['fanno_differential']['per_seed'][0]['cc_z_max_centre'] is None
+    assert 'a longer track' in nested['not_computed']['cc_z_max_centre']
+    assert nested['track'] == 'none' and nested['speed_kmh'] == 160.0
+    assert nested['circuit'].endswith('car.yaml')
+    with open(tmp_path / 'out' / 'ride.csv', newline='') as stream:
+        (row,) = csv.DictReader(stream)
+    assert row['track'] == 'none' and row['circuit'].endswith('car.yaml')
+    assert float(row['speed_kmh']) == 160.0
+    assert sorted(p.name for p in (tmp_path / 'out').iterdir()) == ['ride.csv', 'ride.json']
+
+
+def test_an_empty_out_dir_is_refused_not_the_current_folder(capsys):
+    from pneumatic_suspension.cli import main
+    with pytest.raises(SystemExit) as stop:
+        main(['ride', '--out-dir', ''])
+    assert stop.value.code == 2 and 'an empty path' in capsys.readouterr().err

@@ -172,3 +172,22 @@ def test_a_track_file_s_mistake_is_one_sentence_naming_the_key(tmp_path, text, m
     with pytest.raises(ConfigError) as error:
         load_track(path)
     assert str(error.value).startswith(str(path)) and message in str(error.value)
+
+
+def test_a_measured_track_too_long_or_not_a_file_is_refused_before_it_is_read(tmp_path):
+    """Rows 1e9 m apart made a grid of 4e10 points (MemoryError); a FIFO blocked for ever."""
+    import os
+    far = tmp_path / 'far.csv'
+    far.write_text('distance_m,left_m,right_m\n0,0,0\n1e9,0,0\n')
+    with pytest.raises(ValueError, match='more than the 8388608 a track may have'):
+        measured_irregularities(far)
+    fifo = tmp_path / 'fifo.csv'
+    os.mkfifo(fifo)
+    with pytest.raises(ValueError, match=r'not a regular file \(a FIFO\)'):
+        measured_irregularities(fifo)
+
+
+def test_a_drawn_track_too_long_is_refused_before_its_arrays_are_made():
+    from pneumatic_suspension.vehicle.track import SPECTRA
+    with pytest.raises(ValueError, match='a track of 1e\\+09 m'):
+        generate_irregularities(SPECTRA['erri_low'], 1e9)

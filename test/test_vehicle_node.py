@@ -144,11 +144,82 @@ def test_a_bellow_beyond_its_stroke_is_never_sent(ros):
 @pytest.mark.parametrize('parameter, value, expected', [
     ('track', 'erri_medium', "track 'erri_medium': expected one of erri_low"),
     ('speed_kmhh', 100.0, 'did you mean speed_kmh?'),
+    # Refused at the start, not after the ride (where it was an error at the end).
+    ('summary_json', '/proc/no/such/summary.json', 'summary_json .*: cannot write in'),
 ])
 def test_a_mistaken_parameter_is_refused_in_a_sentence(ros, parameter, value, expected):
     from rclpy.parameter import Parameter
     with pytest.raises(ValueError, match=expected.replace('?', r'\?')):
         ros.add(VehicleNode, parameter_overrides=[Parameter(parameter, value=value)])
+
+
+def test_a_track_file_too_long_is_refused_before_its_arrays_are_made(ros, tmp_path):
+    """A 1e9 m track file ended in a MemoryError traceback (its irregularities drawn before
+    the ride's size was checked)."""
+    from rclpy.parameter import Parameter
+    track = tmp_path / 'long.yaml'
+    track.write_text('track:\n  layout:\n    - {kind: straight, length_m: 1.0e9}\n'
+                     '  irregularities: erri_low\n')
+    with pytest.raises(ValueError, match=r'steps \(1e\+09 m at 160 km/h\): more than'):
+        ros.add(VehicleNode, parameter_overrides=[Parameter('track_file', value=str(track))])
+
+
+def test_forces_not_finite_stop_the_run_in_a_sentence(ros):
+    node, _ = vehicle_stopped(ros, lambda message: [float('nan')] * 4)
+    assert 'not finite' in node.failure and node.run.k == 0
+
+
+class StaleModel(FakeModel):
+    """A model that answers each sample twice: first at a stamp a second before it (an
+    earlier run's answer, stale), then at its own."""
+
+    def _on_sample(self, message):
+        self.samples += 1
+        from builtin_interfaces.msg import Time
+        from std_msgs.msg import Header
+        stamp = message.header.stamp
+        stale = Header(stamp=Time(sec=stamp.sec - 1, nanosec=stamp.nanosec),
+                       frame_id=message.header.frame_id)
+        self.answers.publish(JointState(header=stale, name=self.names, effort=[1.0e5] * 4))
+        self.answers.publish(JointState(header=message.header, name=self.names,
+                                        effort=[1.0e5] * 4))
+
+
+def test_stale_answers_are_ignored_counted_and_on_diagnostics(ros):
+    """Answers stamped for no step awaited are ignored (counted), the run goes on with the
+    right ones, and /diagnostics carries the counts."""
+    from diagnostic_msgs.msg import DiagnosticArray
+    from rclpy.parameter import Parameter
+    fake = StaleModel(ros, None)
+    reports = []
+    fake.node.create_subscription(DiagnosticArray, '/diagnostics', reports.append,
+                                  qos_of(CONTRACT.topics['/diagnostics']))
+    node = ros.add(VehicleNode, parameter_overrides=[
+        Parameter('track', value='none'), *[Parameter(k, value=v) for k, v in SHORT.items()]])
+    ros.spin_until(lambda: node.run.k >= 20, 'twenty steps')
+    ros.spin_until(lambda: any(s.name == node.get_fully_qualified_name() and s.values
+                               for r in reports for s in r.status), 'a status report')
+    assert node.failure is None and node.ignored >= node.run.k
+    status = next(s for r in reversed(reports) for s in r.status
+                  if s.name == node.get_fully_qualified_name())
+    values = {v.key: v.value for v in status.values}
+    assert int(values['answers_ignored']) >= 1 and int(values['steps']) >= 1
+    assert status.message in ('running', 'starting')
+
+
+def test_a_model_that_ended_is_named_as_the_cause(ros):
+    """The model's process ended (here: its publisher destroyed after ten answers): the
+    run stops with that cause first, not a list that leaves it out."""
+    from rclpy.parameter import Parameter
+    fake = FakeModel(ros, lambda message: [1.0e5] * 4 if fake.samples <= 10 else None)
+    node = ros.add(VehicleNode, parameter_overrides=[
+        Parameter('track', value='none'), Parameter('answer_timeout_s', value=2.0),
+        *[Parameter(k, value=v) for k, v in SHORT.items()]])
+    ros.spin_until(lambda: fake.samples > 10, 'ten answers')
+    fake.node.destroy_publisher(fake.answers)
+    ros.spin_until(lambda: node.done, 'the vehicle to stop', timeout_s=60.0)
+    assert 'its process ended' in node.failure or 'may not be seen as gone yet' in \
+        node.failure, node.failure
 
 
 def test_the_two_nodes_in_their_own_processes_run_the_track_to_its_end(tmp_path):

@@ -30,6 +30,7 @@ if __name__ == '__main__':      # python -m: a signal during the imports below e
     quiet_start()
 
 import math
+from pathlib import Path
 import sys
 import time
 
@@ -39,7 +40,7 @@ from rclpy.clock import Clock, ClockType
 from rclpy.time import Time
 
 from ..compilation import announced, exercise
-from ..config import ConfigError, read_config
+from ..config import ConfigError, find_config_file, read_config
 from ..interfaces import SelectionError, stamp_nanoseconds
 from ..monitoring import ThermalRunawayMonitor
 from ..physics.steppers import FixedStepStepper
@@ -102,6 +103,7 @@ class PneumaticModelNode(SuiteNode):
         super().__init__('pneumatic_model', **kwargs)
         declare_parameters(self, NODE_PARAMETERS)
         config_file = self.get_parameter('config_file').value or None
+        self.config_path = find_config_file() if config_file is None else Path(config_file)
         # Simulation time runs in seconds from an origin, the time of the first
         # tick or input (a float of seconds since 1970 would round every step
         # to 0.2 us; with use_sim_time the clock may still read 0 here).
@@ -136,7 +138,8 @@ class PneumaticModelNode(SuiteNode):
         self._status_timer = self.create_timer(STATUS_PERIOD_S, self._report_status,
                                                clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(
-            f'{self.binding.description} at {self.get_parameter("rate_hz").value:g} Hz'
+            f'{self.config_path}: {self.binding.description} at '
+            f'{self.get_parameter("rate_hz").value:g} Hz'
             f'{", lockstep" if self.get_parameter("lockstep").value else ""}')
         for warning in self.binding.warnings():
             self.get_logger().warning(warning)

@@ -35,7 +35,6 @@ if __name__ == '__main__':      # python -m: a signal during the imports below e
     quiet_start()
 
 import array
-import json
 import math
 from pathlib import Path
 import sys
@@ -49,10 +48,11 @@ from rclpy.time import Time
 from ..circuit_config import build_circuit, circuit_section
 from ..config import ConfigError, find_config_file, read_config
 from ..interfaces import SelectionError, entries_named, stamp_nanoseconds
+from ..files import check_writable, strict_json, write_text_whole
 from ..vehicle.coach import DOF_NAMES, WHEEL_NAMES
 from ..vehicle.configuration import load_track, load_vehicle
 from ..vehicle.ride import (FLOOR_POSITIONS, SMOOTH, CoachOnTrack, airspring_strokes,
-                            named_track, ride_criteria, stroke_problem)
+                            named_track, planned_ride_steps, ride_criteria, stroke_problem)
 from ..vehicle.track import SPECTRA, TrackSpec
 from .ros_common import (CONTRACT, ResendUntilAnswered, SuiteNode, create_contract_publisher,
                          create_contract_subscription, declare_parameters, publish,
@@ -116,13 +116,16 @@ class VehicleNode(SuiteNode):
         self.names = circuit.airsprings_named(self.vehicle.airspring_names)
         self._low, self._high = airspring_strokes(circuit, self.names)
         self.track_spec = self._track_spec(values)
+        planned_ride_steps(self.vehicle, self.track_spec, values['speed_kmh'] / 3.6,
+                           values['step_s'])          # before the track's arrays are made
         self.track = self.track_spec.track(values['seed'])
         self.run = CoachOnTrack(self.vehicle, self.track, values['speed_kmh'] / 3.6,
                                 values['step_s'],
                                 (float(self._low.max()), float(self._high.min())))
         self.step_s, self.frame_id = values['step_s'], values['frame_id']
         self._answer_timeout_s = values['answer_timeout_s']
-        self._summary_json = values['summary_json']
+        self._summary_json = (check_writable(values['summary_json'], 'summary_json')
+                              if values['summary_json'] else None)
         self._publish_clock = values['publish_clock']
         self._wait_for_subscribers = values['wait_for_subscribers']
         self.done = False
@@ -155,7 +158,8 @@ class VehicleNode(SuiteNode):
             f'{self.track.layout.length_m:g} m of {self.track_spec.name} track (seed '
             f'{values["seed"]}): {self.run.steps} steps of {self.step_s:g} s; its airsprings '
             f'{", ".join(self.names)} answered on {self._answers.topic_name} by a model node '
-            f'in lockstep with {self.vehicle.circuit_path}')
+            f'in lockstep, whose circuit must have them ({self.vehicle_file.name} names '
+            f'{self.vehicle.circuit_path}; the model node logs the circuit it runs)')
 
     def _track_spec(self, values: dict) -> TrackSpec:
         """The track of ``track_file``, or of ``track`` on the ride's layout of ``length_m``."""
@@ -206,15 +210,22 @@ class VehicleNode(SuiteNode):
             return
         if self._awaiting_ns is not None and (time.monotonic() - self._sent_at
                                               > self._answer_timeout_s):
-            self._stop(f'no answer on {self._answers.topic_name} within '
-                       f'{self._answer_timeout_s:g} s to the step at '
-                       f'{self.run.k * self.step_s:.3f} s (publishers there now '
-                       f'{self._answers.get_publisher_count()}): a model node refuses what it '
-                       'cannot take and never answers it (its /diagnostics say why), and one '
-                       'left running from an earlier run is on another timeline (start it '
-                       'again with the vehicle)')
+            self._stop(self._unanswered())
         else:
             self._resend.watch()
+
+    def _unanswered(self) -> str:
+        """Why a step may have had no answer, the likeliest first."""
+        head = (f'no answer on {self._answers.topic_name} within {self._answer_timeout_s:g} s '
+                f'to the step at {self.run.k * self.step_s:.3f} s')
+        if self._answers.get_publisher_count() == 0:
+            return (f'{head}: no model node publishes there any more: its process ended '
+                    '(stopped, killed or crashed: its log says which)')
+        return (f'{head} (publishers there now {self._answers.get_publisher_count()}): a '
+                'model node refuses what it cannot take and never answers it (its '
+                '/diagnostics say why), one left running from an earlier run is on another '
+                'timeline (start it again with the vehicle), and a model process that ended '
+                'a moment ago may not be seen as gone yet')
 
     def _waiting_for(self) -> str:
         return (f'waiting to start for a model node in lockstep: subscriptions on '
@@ -332,9 +343,7 @@ class VehicleNode(SuiteNode):
             + f', dQ/Q max {self.criteria["dq_over_q_max"]:.3f}')
         if self._summary_json:
             try:
-                path = Path(self._summary_json)
-                path.parent.mkdir(parents=True, exist_ok=True)
-                path.write_text(json.dumps(self.criteria, indent=2), encoding='utf-8')
+                write_text_whole(self._summary_json, strict_json(self.criteria))
             except OSError as error:
                 self.failure = f'summary_json: {error}'
 

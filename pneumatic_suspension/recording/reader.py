@@ -10,6 +10,7 @@ from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 import yaml
 
+from ..files import open_regular
 from .errors import BagError
 
 JOINT_STATE = 'sensor_msgs/msg/JointState'
@@ -35,10 +36,12 @@ def bag_files(path) -> list:
     if path.is_file():
         return [path]
     if not path.is_dir():
-        raise BagError(f'{path}: no such bag directory or .mcap file')
+        raise BagError(f'{path}: ' + ('not a regular file or a directory (a FIFO, a device: '
+                                      'it would never end); expected a bag'
+                                      if path.exists() else 'no such bag directory or .mcap file'))
     metadata = path / 'metadata.yaml'
     if not metadata.is_file():
-        return bag_mcap_files(path)
+        return _regular(bag_mcap_files(path))
     try:
         info = yaml.safe_load(metadata.read_text(encoding='utf-8'))
         files = [path / name for name in info['rosbag2_bagfile_information'][
@@ -46,9 +49,18 @@ def bag_files(path) -> list:
     except (yaml.YAMLError, KeyError, TypeError, UnicodeDecodeError) as error:
         raise BagError(f'{metadata}: not a rosbag2 metadata file ({error}); '
                        f'`pneumatic-suspension reindex {path}` writes it anew') from error
-    missing = [f.name for f in files if not f.is_file()]
+    missing = [f.name for f in files if not f.exists()]
     if missing:
         raise BagError(f'{path}: metadata.yaml lists {", ".join(missing)}, which is not there')
+    return _regular(files)
+
+
+def _regular(files: list) -> list:
+    """``files``, each a regular file (a FIFO would block its reader for ever)."""
+    for file in files:
+        if not file.is_file():
+            raise BagError(f'{file}: not a regular file (a FIFO, a device, a directory); a '
+                           'bag\'s files are MCAP files')
     return files
 
 
@@ -59,7 +71,7 @@ MCAP_MAGIC = b'\x89MCAP0\r\n'
 def not_mcap(path: Path):
     """Why ``path`` is no MCAP file at all (it begins as another format does), or None (an
     MCAP file, complete or not, or empty)."""
-    with open(path, 'rb') as stream:
+    with open_regular(path, 'an MCAP file') as stream:
         magic = stream.read(len(MCAP_MAGIC))
     if magic and magic != MCAP_MAGIC[:len(magic)]:
         return f'{path}: not an MCAP file (its first bytes are {magic!r})'
@@ -70,7 +82,7 @@ def not_mcap(path: Path):
 def _reading(file: Path):
     """Open an MCAP file of a bag; a file the reader cannot read is a BagError saying what to do."""
     try:
-        with open(file, 'rb') as stream:
+        with open_regular(file, 'an MCAP file') as stream:
             yield stream
     except OSError as error:
         if error.errno != errno.EINVAL:     # a seek before its start: a file cut short

@@ -22,6 +22,7 @@ from mcap.stream_reader import StreamReader
 from mcap.writer import CompressionType, Writer
 import yaml
 
+from ..files import open_regular
 from .errors import BagError
 from .reader import bag_mcap_files, not_mcap
 from .writer import FileRecord, TopicRecord, bag_metadata, qos_profile, write_metadata_file
@@ -46,7 +47,7 @@ class FileRepair:
 def _summary(path: Path):
     """The file's summary, or None if it has none that a seeking reader can find."""
     try:
-        with open(path, 'rb') as stream:
+        with open_regular(path, 'an MCAP file') as stream:
             return make_reader(stream).get_summary()
     except Exception:  # noqa: BLE001 -- any failure to read the summary: the file is damaged
         return None
@@ -58,7 +59,7 @@ def readable_records(path: Path):
     A chunk is read whole before its records come out, so a chunk cut by the
     kill yields nothing; a record with a bad CRC ends the stream.
     """
-    with open(path, 'rb') as stream:
+    with open_regular(path, 'an MCAP file') as stream:
         reader = StreamReader(stream, validate_crcs=True)
         try:
             for record in reader.records:

@@ -255,6 +255,14 @@ def ride_steps(vehicle: VehicleConfiguration, track: Track, speed_m_s: float,
     return check_ride_size(length - 2 * reach, speed_m_s, step_s)
 
 
+def planned_ride_steps(vehicle: VehicleConfiguration, spec: TrackSpec, speed_m_s: float,
+                       step_s: float) -> int:
+    """:func:`ride_steps` of a track's spec before its irregularities are drawn (its layout,
+    and a measured track's), so that a track too long is refused before its arrays are
+    made."""
+    return ride_steps(vehicle, Track(spec.layout, spec.measured), speed_m_s, step_s)
+
+
 def _check_stops(parameters, stroke: tuple) -> None:
     """The emergency spring and the extension stop act inside every bellow's stroke
     (``(lowest, highest)`` crushing [m]), or a ValueError naming the clearance: beyond the
@@ -431,7 +439,11 @@ def ride(vehicle: VehicleConfiguration, circuit, track: Track, speed_m_s: float,
     return run.result(names, link.air_drawn_kg, time.perf_counter() - started)
 
 
-def ride_criteria(run: RideRun, settle_s: float = 2.0) -> dict:
+#: The start of a run left unscored [s]: the coach starts at rest on a track that is not.
+SETTLE_S = 2.0
+
+
+def ride_criteria(run: RideRun, settle_s: float = SETTLE_S) -> dict:
     """The run's comfort and safety, after its first ``settle_s`` [s] (the coach starts at
     rest on a track that is not): per floor position Sperling's ``Wz`` (vertical), EN
     12299's largest 5 s ``C_Cz`` and ISO 2631-1's ``Wk``-weighted rms [m/s^2]; the
@@ -455,6 +467,24 @@ def ride_criteria(run: RideRun, settle_s: float = 2.0) -> dict:
     values['step_cost_us'] = run.step_cost_us
     values['real_time_factor'] = run.time_s[-1] / run.wall_s if run.wall_s else math.inf
     return values
+
+
+def not_computed(criteria: dict, scored_s: float, settle_s: float = SETTLE_S) -> dict:
+    """``{criterion: why}`` for each of a run's criteria (:func:`ride_criteria`) that is
+    not a finite number: what the run was too short to score (``scored_s`` [s] after its
+    first ``settle_s``).
+
+    >>> not_computed({'cc_z_max_front': float('nan'), 'dq_over_q_max': 0.1}, 3.0)
+    {'cc_z_max_front': "EN 12299's C_Cz is the largest 5 s window: this run scores 3.0 s (after its first 2 s); ride a longer track"}
+    """
+    reasons = {}
+    for name, value in criteria.items():
+        if isinstance(value, float) and not math.isfinite(value):
+            what = ("EN 12299's C_Cz is the largest 5 s window" if name.startswith('cc_z')
+                    else 'not computed')
+            reasons[name] = (f'{what}: this run scores {scored_s:.1f} s (after its first '
+                             f'{settle_s:g} s); ride a longer track')
+    return reasons
 
 
 #: How long before the straight after the last curve ends its heights are averaged [s].

@@ -23,11 +23,12 @@ marked *assumption*.
 """
 from dataclasses import dataclass
 import math
-from pathlib import Path
 from typing import Optional, Sequence
 
 import numpy as np
 from scipy.interpolate import CubicHermiteSpline
+
+from ..files import NotARegularFile, open_regular
 
 #: Standard gravity [m/s^2].
 GRAVITY_M_S2 = 9.80665
@@ -164,6 +165,23 @@ class RailIrregularities:
         return z + lift, z - lift
 
 
+#: The most points a track's irregularities may have on their grid (210 km at 25 mm): the
+#: longest ride, 1000 s, covers 111 km at 400 km/h. Checked before any array is made.
+MAX_TRACK_POINTS = 1 << 23
+
+
+def check_track_points(length_m: float, spacing_m: float, what: str = 'a track') -> int:
+    """The grid points of ``length_m`` [m] at ``spacing_m`` [m], or a ValueError in a
+    sentence beyond :data:`MAX_TRACK_POINTS`."""
+    points = length_m / spacing_m + 1.0
+    if points > MAX_TRACK_POINTS:
+        raise ValueError(f'{what} of {length_m:g} m at a spacing of {spacing_m:g} m: '
+                         f'{points:.3g} points, more than the {MAX_TRACK_POINTS} a track may '
+                         f'have ({MAX_TRACK_POINTS * spacing_m / 1e3:g} km; a ride is at most '
+                         '1000 s): a shorter track')
+    return int(points)
+
+
 def spectral_components(spectrum, length_m: float, spacing_m: float,
                         wavelengths_m: Sequence[float]) -> tuple:
     """``(n, omegas, amplitudes of the profile, of the cross level)``: the sum-of-cosines
@@ -179,6 +197,7 @@ def spectral_components(spectrum, length_m: float, spacing_m: float,
     if not (math.isfinite(spacing_m) and 0.0 < 2.0 * spacing_m < shortest):
         raise ValueError(f'spacing {spacing_m:g} m: expected below half the shortest '
                          f'wavelength, {shortest:g} m')
+    check_track_points(max(length_m, longest), spacing_m)
     n = 1 << max(int(math.ceil(math.log2(max(length_m, longest) / spacing_m + 1.0))), 4)
     d_omega = 2.0 * math.pi / (n * spacing_m)
     omegas = np.arange(n // 2 + 1) * d_omega
@@ -225,7 +244,10 @@ def measured_irregularities(path, spacing_m: float = DEFAULT_SPACING_M,
     if not (math.isfinite(spacing_m) and spacing_m > 0.0):
         raise ValueError(f'spacing {spacing_m!r} m: expected > 0')
     try:
-        data = np.loadtxt(Path(path), delimiter=',', skiprows=1, ndmin=2)
+        with open_regular(path, 'a CSV of distance_m,left_m,right_m') as stream:
+            data = np.loadtxt(stream, delimiter=',', skiprows=1, ndmin=2)
+    except NotARegularFile as error:
+        raise ValueError(str(error)) from None
     except (OSError, ValueError) as error:
         raise ValueError(f'{path}: expected a CSV of distance_m,left_m,right_m with a header '
                          f'line ({error})') from None
@@ -237,6 +259,7 @@ def measured_irregularities(path, spacing_m: float = DEFAULT_SPACING_M,
     if distance[-1] - distance[0] < 2 * spacing_m:
         raise ValueError(f'{path}: {distance[-1] - distance[0]:g} m of track, shorter than two '
                          f'grid spacings of {spacing_m:g} m')
+    check_track_points(distance[-1] - distance[0], spacing_m, f'{path}: a measured track')
     grid = np.arange(0.0, distance[-1] - distance[0] + 0.5 * spacing_m, spacing_m)
     profile = np.interp(grid, distance - distance[0], 0.5 * (left + right))
     cross = np.interp(grid, distance - distance[0], 0.5 * (left - right) / half_spacing_m)
