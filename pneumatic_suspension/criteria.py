@@ -11,8 +11,10 @@
 * The wheel unloading ``dQ/Q0`` of running safety (:func:`wheel_unloading`).
 
 Accelerations in m/s^2, frequencies in Hz. The standards themselves were not
-read (vehicle-notes says so); the formulas come from the public codes it cites,
-and the weights are tested against the ISO 2631-1 table transcriptions there.
+read; the weightings' parameters are ISO 8041's as an instrument maker's manual
+reproduces its table, ``Wk`` and ``Wd`` are tested against ISO 2631-1's tabulated
+weights as public transcriptions give them, ``Wb`` against ISO 8041's parameters
+evaluated in the standard's own form (docs/vehicle.md says which source gives what).
 """
 from dataclasses import dataclass
 import math
@@ -64,15 +66,19 @@ class Weighting:
         return h
 
 
-#: ISO 2631-1's ``Wk`` (vertical, whole body) and ``Wd`` (horizontal), EN 12299's ``Wb``
-#: (vertical, railway comfort) and ``Wc``, with the parameters of vehicle-notes 2.2
-#: (janiex ``ISO2631.m``; comfpy ``filters.py`` for ``Wb``, its gain 0.4 on the normalised
-#: step).
+#: ISO 2631-1's ``Wk`` (vertical, whole body) and ``Wd`` (horizontal), and the railway
+#: comfort weightings ``Wb`` (vertical) and ``Wc``, with ISO 8041's parameters (its table of
+#: the weightings' parameters, as Larson Davis's HVM200 manual, Table 3.1, reproduces it;
+#: docs/vehicle.md, "The weightings"). ``Wb`` is ISO 2631-4:2001's (Table A.1) and BS
+#: 6841:1987's: Q4 0.55, Q5 0.9, Q6 0.95, ISO 8041's gain K 1.024 on its step normalised
+#: to 1 at high frequency, here 0.4 = 1.024 (2.5/4)^2 on the step normalised at low
+#: frequency. The set some codes give (Q4 0.63, Q5 = Q6 0.8) is 13 % above it at 16-20 Hz.
 WEIGHTINGS = {
     'Wk': Weighting('Wk', 0.4, 100.0, 12.5, 12.5, 0.63, 2.37, 0.91, 3.35, 0.91,
                     (2.37 / 3.35) ** 2),
     'Wd': Weighting('Wd', 0.4, 100.0, 2.0, 2.0, 0.63),
-    'Wb': Weighting('Wb', 0.4, 100.0, 16.0, 16.0, 0.63, 2.5, 0.8, 4.0, 0.8, 0.4),
+    'Wb': Weighting('Wb', 0.4, 100.0, 16.0, 16.0, 0.55, 2.5, 0.9, 4.0, 0.95,
+                    1.024 * (2.5 / 4.0) ** 2),
     'Wc': Weighting('Wc', 0.4, 100.0, 8.0, 8.0, 0.63),
 }
 

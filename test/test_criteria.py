@@ -9,14 +9,17 @@ from pneumatic_suspension.criteria import (
     wheel_unloading)
 
 FREQUENCIES = [0.5, 1, 2, 4, 6.3, 8, 10, 16, 31.5, 80]
-#: ISO 2631-1's weights as public transcriptions give them (vehicle-notes 2.2: Wk and Wd
-#: match them to 0.001); Wb's row is the notes' own, from the formula (unverified against
-#: a printed EN 12299 table).
+#: ISO 2631-1's tabulated weights (its Table 3) as public transcriptions give them.
 TABLES = {
     'Wk': [0.418, 0.482, 0.531, 0.967, 1.054, 1.036, 0.988, 0.769, 0.405, 0.132],
     'Wd': [0.853, 1.011, 0.890, 0.512, 0.323, 0.253, 0.202, 0.125, 0.063, 0.021],
-    'Wb': [0.335, 0.391, 0.437, 0.822, 1.031, 1.056, 1.048, 0.918, 0.531, 0.174],
 }
+#: ISO 8041's parameters of Wb (Larson Davis HVM200 manual, Table 3.1, "source: ISO 8041";
+#: the same f, Q and gain in a public implementation of BS 6841:1987): f1, f2, f3, f4, Q4,
+#: f5, Q5, f6, Q6 [Hz, -] and K, the gain of the standard's form, whose upward step is 1 at
+#: high frequency.
+ISO_8041_WB = dict(f1=0.4, f2=100.0, f3=16.0, f4=16.0, q4=0.55, f5=2.5, q5=0.9, f6=4.0,
+                   q6=0.95, k=1.024)
 FS = 1000.0
 
 
@@ -29,6 +32,39 @@ def _sine(amplitude, frequency, duration_s=40.0):
 def test_the_weightings_are_the_tabulated_ones(name):
     weights = np.abs(WEIGHTINGS[name].response(FREQUENCIES))
     assert weights == pytest.approx(TABLES[name], abs=1.5e-3)
+
+
+def _iso_8041_weight(f, f1, f2, f3, f4, q4, f5, q5, f6, q6, k):
+    """|W(j 2 pi f)| in ISO 8041's form, as polynomials in s (descending powers): the band
+    limit's two Butterworth sections, the a-v transition, the step (s^2 + s w5/Q5 +
+    w5^2) / (s^2 + s w6/Q6 + w6^2), all times K."""
+    s = 2j * math.pi * np.asarray(f, dtype=float)
+    w = {name: 2 * math.pi * value for name, value in
+         dict(w1=f1, w2=f2, w3=f3, w4=f4, w5=f5, w6=f6).items()}
+    q1 = 1 / math.sqrt(2)
+    high_pass = np.polyval([1, 0, 0], s) / np.polyval([1, w['w1'] / q1, w['w1'] ** 2], s)
+    low_pass = w['w2'] ** 2 / np.polyval([1, w['w2'] / q1, w['w2'] ** 2], s)
+    transition = (np.polyval([1 / w['w3'], 1], s)
+                  / np.polyval([1 / w['w4'] ** 2, 1 / (q4 * w['w4']), 1], s))
+    step = (np.polyval([1, w['w5'] / q5, w['w5'] ** 2], s)
+            / np.polyval([1, w['w6'] / q6, w['w6'] ** 2], s))
+    return np.abs(k * high_pass * low_pass * transition * step)
+
+
+def test_wb_is_iso_8041_s():
+    """Wb with ISO 8041's parameters, evaluated in the standard's own form: the set used
+    before (Q4 0.63, Q5 = Q6 0.8, from a public code) was 13 % above it at 16 and 20 Hz,
+    the difference found against ISO 8041-1's tabulated Wb; no printed Wb table was at
+    hand here, so the parameters are what this test pins."""
+    bands = [0.5, 0.63, 0.8, 1, 1.25, 1.6, 2, 2.5, 3.15, 4, 5, 6.3, 8, 10, 12.5, 16, 20,
+             25, 31.5, 40, 50, 63, 80]
+    expected = _iso_8041_weight(bands, **ISO_8041_WB)
+    assert np.abs(WEIGHTINGS['Wb'].response(bands)) == pytest.approx(expected, rel=1e-12)
+    # Where the two sets differ most, and the step's low-frequency gain, K (f5/f6)^2.
+    assert expected[bands.index(16)] == pytest.approx(0.810, abs=1e-3)
+    assert expected[bands.index(20)] == pytest.approx(0.708, abs=1e-3)
+    assert _iso_8041_weight(0.01, **{**ISO_8041_WB, 'f1': 1e-6}) == pytest.approx(0.4,
+                                                                                 rel=1e-3)
 
 
 @pytest.mark.parametrize('frequency', [0.7, 4.0, 12.0, 60.0])
