@@ -188,7 +188,8 @@ topics:
 
   - name: /diagnostics
     type: diagnostic_msgs/msg/DiagnosticArray
-    publisher: [pneumatic_model_node, vehicle_node]
+    publisher: [pneumatic_model_node, vehicle_node, recorder_node]
+    subscriber: vehicle_node
     qos: status
     description: >-
       Each model node's and vehicle node's health once a second, on the
@@ -198,13 +199,16 @@ topics:
       vehicle: waiting for the model) or ERROR (the model: steps failed,
       outputs withheld, a second node of the same name; the vehicle: its run
       stopped); the latest problem in a sentence; counters as key-value
-      pairs.
+      pairs. The recorder's: each topic it records with the publishers it has
+      matched (key "publishers <topic>"), at once when they change, so that a
+      graph in several processes starts once its recorder hears every topic
+      (vehicle_node's wait_for_recorder).
     fields:
       - {field: header.stamp, quantity: wall-clock time of the report, unit: s}
       - {field: 'status[0].name', quantity: the node's fully qualified name, unit: '-'}
       - {field: 'status[0].level', quantity: '0 OK, 1 WARN, 2 ERROR', unit: '-'}
       - {field: 'status[0].message', quantity: 'the worst problem since the last report, or running', unit: '-'}
-      - {field: 'status[0].values', quantity: 'counters: steps, overruns, refused samples by reason, substepped and failed steps, withheld outputs; the simulation time', unit: '-'}
+      - {field: 'status[0].values', quantity: 'counters: steps, overruns, refused samples by reason, substepped and failed steps, withheld outputs; the simulation time; the recorder''s publishers matched per topic', unit: '-'}
 
 services:
   - name: reset

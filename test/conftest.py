@@ -112,6 +112,15 @@ def ros():
     graph.close()
 
 
+@pytest.fixture
+def cpu_burner():
+    """A process that keeps a core busy beside the test, as on a shared machine."""
+    burner = subprocess.Popen([sys.executable, '-c', 'while True: pass'])
+    yield burner
+    burner.kill()
+    burner.wait()
+
+
 def node_process(module: str, namespace: str, *ros_args: str, preexec_fn=None):
     """A node of the suite in its own process (``python -m``), on this test's domain.
 

@@ -439,3 +439,30 @@ def test_derived_rates_are_warned_of_once(table1_fmu):
     warnings = [m for line in run.stdout.splitlines() for s, m in json.loads(line)['log']
                 if s == 1]
     assert len(warnings) == 1 and 'airspring.crushing_rate_m_s never set' in warnings[0]
+
+
+def test_an_fmu_exported_with_model_steps_that_model(tmp_path):
+    """fmu --model incompressible_algebraic: the FMU of Table 1 with that pipe model gives
+    simulate's numbers with that model, not the file's (fanno_differential)."""
+    from fmpy import simulate_fmu
+    from pneumatic_suspension.fmi.build import build_fmu
+    path = build_fmu(find_config_file('paper_table1.yaml'), tmp_path / 'algebraic.fmu',
+                     model='incompressible_algebraic')
+    description = read_model_description(str(path))
+    assert 'incompressible_algebraic' in description.description
+    sine = Sine(amplitude_m=0.02, frequency_Hz=5.0)
+    times = np.arange(0.0, 0.1 + STEP_S / 2, STEP_S)
+    table = np.array([(t, *sine(t)) for t in times],
+                     dtype=[('time', float), ('airspring.crushing_m', float),
+                            ('airspring.crushing_rate_m_s', float)])
+    forces = {}
+    for model in ('incompressible_algebraic', 'fanno_differential'):
+        forces[model] = simulate(build_model(validate(read_config(), {'model': model})), sine,
+                                 0.1, STEP_S, method='ros2').outputs['bellow_force_N']
+    result = simulate_fmu(str(path), start_time=0.0, stop_time=0.1, step_size=STEP_S,
+                          output_interval=STEP_S, input=table,
+                          output=['airspring.force_N'])['airspring.force_N']
+    n = min(len(result), len(forces['fanno_differential']))
+    errors = {model: np.max(np.abs(result[:n] - f[:n])) for model, f in forces.items()}
+    assert errors['incompressible_algebraic'] < 1e-3 * np.ptp(result)
+    assert errors['fanno_differential'] > 10 * errors['incompressible_algebraic']

@@ -51,13 +51,6 @@ def _recorded_chirp(directory):
     _write_samples(directory, messages)
 
 
-@pytest.fixture
-def cpu_burner():
-    burner = subprocess.Popen([sys.executable, '-c', 'while True: pass'])
-    yield burner
-    burner.kill()
-    burner.wait()
-
 
 class ListeningExcitation(ExcitationNode):
     """The excitation, keeping each sample it sends (once: not its repeats) and every

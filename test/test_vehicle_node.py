@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 from sensor_msgs.msg import JointState
 
-from conftest import _domain_id, node_process, stop
+from conftest import _domain_id, cpu_burner, node_process, stop  # noqa: F401 (a fixture)
 from pneumatic_suspension.circuit_config import build_circuit, circuit_section
 from pneumatic_suspension.config import find_config_file, read_config
 from pneumatic_suspension.nodes.ros_common import CONTRACT, qos_of
@@ -245,6 +245,47 @@ def test_the_two_nodes_in_their_own_processes_run_the_track_to_its_end(tmp_path)
     assert criteria['dq_over_q_max'] == pytest.approx(expected['dq_over_q_max'], rel=1e-7)
     steps = len(smooth.time_s)
     assert f'{steps} of {steps} steps' in stderr and 'the track\'s end after' in stderr
+
+
+def test_three_processes_beside_a_cpu_burner_record_every_step(tmp_path, cpu_burner):
+    """Model, recorder and vehicle each in its own process, as ros2 run starts them, on a
+    loaded machine: with wait_for_recorder the vehicle starts only once the recorder hears
+    every topic, so the bag holds every step of each (it lacked the model's first 534
+    outputs when the vehicle counted only its own topic's subscriptions)."""
+    import signal
+    from pneumatic_suspension.recording.info import bag_info
+    namespace = f'/vehicle_three_{_domain_id()}'
+    bag = tmp_path / 'bag'
+    recorder = node_process('recorder_node', namespace, '-p', f'bag:={bag}', '-p',
+                            'topics:=[bellow_displacement, airspring_forces, circuit_state, '
+                            'vehicle_state]')
+    model = node_process('pneumatic_model_node', namespace, '-p', 'lockstep:=true',
+                         '-p', f'config_file:={load_vehicle(VEHICLE).circuit_path}',
+                         '-p', 'rate_hz:=500.0')
+    try:
+        vehicle = node_process('vehicle_node', namespace, '-p', 'track:=none',
+                               *[arg for k, v in SHORT.items() for arg in ('-p', f'{k}:={v}')],
+                               '-p', 'wait_for_subscribers:=2', '-p', 'wait_for_recorder:=true')
+        stderr = stop(vehicle, timeout_s=300.0)
+        assert vehicle.returncode == 0, stderr
+    finally:
+        model.terminate()
+        stop(model)
+        recorder.send_signal(signal.SIGINT)        # Ctrl-C: the bag closed whole
+        recorder_log = stop(recorder)
+    import re
+    steps = len(offline(track=None).time_s)
+    counts = {topic.rsplit('/', 1)[-1]: n for topic, n in
+              ((t, info.count) for t, info in bag_info(bag).topics.items())}
+    # Step 0 sent again before its answer, and with its state until the recorder heard it:
+    # each repeat is answered, and recorded, again.
+    resent = sum(int(n) for n in re.findall(r'step 0 sent again (\d+) times', stderr))
+    repeated = sum(int(n) for n in re.findall(r'step 0 and its state sent again (\d+)',
+                                               stderr))
+    assert counts == {'bellow_displacement': steps + resent + repeated,
+                      'airspring_forces': steps + resent + repeated,
+                      'circuit_state': steps + resent + repeated,
+                      'vehicle_state': steps + repeated}, (stderr[-1500:], recorder_log)
 
 
 @pytest.mark.parametrize('arguments, expected', [

@@ -22,13 +22,19 @@ import re
 import sys
 import time
 
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import NameValidationException
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from ..interfaces import import_type
 from ..recording import BagError
 from ..recording.writer import BagWriter, qos_profile
-from .ros_common import CONTRACT, SuiteNode, declare_parameters, spin_node
+from .ros_common import (CONTRACT, HEARS_KEY, RECEIVED_KEY, SuiteNode,
+                         create_contract_publisher, declare_parameters, publish, spin_node)
+
+#: How often the recorder reports on /diagnostics what it hears [s] (and at once on a change).
+STATUS_PERIOD_S = 1.0
 
 PARAMETERS = {
     'bag': ('', 'bag directory to create [path]; empty: rosbag2_<date>_<time>'),
@@ -110,7 +116,13 @@ class RecorderNode(SuiteNode):
         self._queue_depth = value['queue_depth']
         self._use_sim_time = self.get_parameter('use_sim_time').value
         self._subscriptions_by_topic = {}
+        self._subscribed_at = {}        # topic -> when it was subscribed (monotonic) [s]
+        self._received_by_topic = {}    # topic -> messages received
+        self._heard = None              # {topic: publishers matched} last reported
+        self._diagnostics = create_contract_publisher(self, '/diagnostics')
         self._timer = self.create_timer(value['discovery_period_s'], self._on_timer)
+        self._status = self.create_timer(STATUS_PERIOD_S, self._report_status,
+                                         clock=Clock(clock_type=ClockType.STEADY_TIME))
         services = {'~/pause': self._on_pause, '~/resume': self._on_resume,
                     '~/split': self._on_split}
         for name, callback in services.items():
@@ -144,6 +156,48 @@ class RecorderNode(SuiteNode):
             self.discover()
         except BagError as error:
             self.failure, self.done = str(error), True
+        heard = self.hears()
+        if heard != self._heard:
+            for topic in sorted(t for t, (_, got) in heard.items()
+                                if got and not (self._heard or {}).get(t, (0, False))[1]):
+                waited = time.monotonic() - self._subscribed_at[topic]
+                self.get_logger().info(
+                    f'hears {topic}: its first message came {waited:.2f} s after the '
+                    'subscription; what was published before is not in the bag')
+            self._report_status()
+
+    def hears(self) -> dict:
+        """``{topic: (publishers matched, whether a message came)}`` of every topic
+        subscribed so far. Both ends matched is not enough: a reliable reader of Fast DDS
+        that missed its writer's first heartbeat gets nothing until the next one (up to the
+        writer's heartbeat period, 3 s by default), so only a message received says that
+        the topic is heard."""
+        return {topic: (subscription.get_publisher_count(),
+                        self._received_by_topic.get(topic, 0) > 0)
+                for topic, subscription in sorted(self._subscriptions_by_topic.items())}
+
+    def _report_status(self):
+        """What the recorder hears, on /diagnostics: a graph in several processes waits for
+        it before it starts (vehicle_node's wait_for_recorder)."""
+        self._heard = heard = self.hears()
+        if self.failure:
+            level, sentence = DiagnosticStatus.ERROR, self.failure
+        else:
+            deaf = [topic for topic, (_, got) in heard.items() if not got]
+            level = DiagnosticStatus.OK
+            sentence = (f'recording {len(heard)} topics to {self.bag.directory}'
+                        + (f'; nothing received yet on {", ".join(deaf)}' if deaf else ''))
+        values = [KeyValue(key=f'{HEARS_KEY}{topic}', value=str(count))
+                  for topic, (count, _) in heard.items()]
+        values += [KeyValue(key=f'{RECEIVED_KEY}{topic}',
+                            value=str(self._received_by_topic.get(topic, 0)))
+                   for topic in heard]
+        values.append(KeyValue(key='messages_received', value=str(self.received)))
+        report = DiagnosticArray(status=[DiagnosticStatus(
+            level=level, name=self.get_fully_qualified_name(), message=sentence,
+            hardware_id='', values=values)])
+        report.header.stamp = self.get_clock().now().to_msg()
+        publish(self, self._diagnostics, report)
 
     def discover(self):
         """Subscribe to every wanted topic that now appears in the graph."""
@@ -156,10 +210,12 @@ class RecorderNode(SuiteNode):
             self._subscriptions_by_topic[topic] = self.create_subscription(
                 message_class, topic, lambda data, topic=topic: self._on_message(topic, data),
                 request_for(offers, self._queue_depth), raw=True)
+            self._subscribed_at[topic] = time.monotonic()
             self.get_logger().info(f'subscribed to {topic} ({types[0]})')
 
     def _on_message(self, topic, data: bytes):
         self.received += 1
+        self._received_by_topic[topic] = self._received_by_topic.get(topic, 0) + 1
         if not self.paused and not self.bag.closed:
             try:
                 self.bag.write(topic, data, self._receive_time_ns())

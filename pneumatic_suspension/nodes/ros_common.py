@@ -115,6 +115,13 @@ def create_contract_publisher(node, topic_name: str):
     return node.create_publisher(topic.message_class(), topic.name, qos_of(topic))
 
 
+#: The keys of a recorded topic in recorder_node's /diagnostics status, which vehicle_node's
+#: wait_for_recorder reads: the publishers its reader has matched (``publishers
+#: /ns/airspring_forces``: ``1``), and the messages it has received (``messages ...``).
+HEARS_KEY = 'publishers '
+RECEIVED_KEY = 'messages '
+
+
 def create_contract_subscription(node, topic_name: str, callback, raw: bool = False,
                                  depth: Optional[int] = None):
     """A subscription to a contract topic, with its type and QoS (``depth``: see :func:`qos_of`)."""

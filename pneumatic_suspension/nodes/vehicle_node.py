@@ -54,7 +54,7 @@ from ..vehicle.configuration import load_track, load_vehicle
 from ..vehicle.ride import (FLOOR_POSITIONS, SMOOTH, CoachOnTrack, airspring_strokes,
                             named_track, planned_ride_steps, ride_criteria, stroke_problem)
 from ..vehicle.track import SPECTRA, TrackSpec
-from .ros_common import (CONTRACT, ResendUntilAnswered, SuiteNode, create_contract_publisher,
+from .ros_common import (CONTRACT, HEARS_KEY, RECEIVED_KEY, ResendUntilAnswered, SuiteNode, create_contract_publisher,
                          create_contract_subscription, declare_parameters, publish,
                          spin_node)
 
@@ -83,10 +83,17 @@ PARAMETERS = {
                                 'model\'s answers are matched', (1, 10000)),
     'summary_json': ('', 'where to write the ride\'s criteria at the end [path]; empty: the '
                          'log only'),
+    'wait_for_recorder': (False, 'step on from step 0 only once a recorder_node reports on '
+                                 '/diagnostics that it has received bellow_displacement, '
+                                 'vehicle_state and the model\'s outputs, step 0 sent again '
+                                 'meanwhile (a graph in several processes: no step lost to '
+                                 'the bag)'),
 }
 #: How often the node looks for its start or a late answer [s], and reports its health.
 WATCH_PERIOD_S = 0.05
 STATUS_PERIOD_S = 1.0
+#: How often step 0 and its state go out again while the recorder does not hear them [s].
+REPEAT_FOR_RECORDER_S = 0.5
 #: How long the node waits for the model before it says what it waits for [s].
 WAIT_NOTICE_S = 2.0
 #: The model stamps its answer with the sample's stamp, to the nanosecond's rounding [ns].
@@ -149,6 +156,16 @@ class VehicleNode(SuiteNode):
         self._clock_publisher = (create_contract_publisher(self, '/clock')
                                  if self._publish_clock else None)
         self._answers = create_contract_subscription(self, 'airspring_forces', self._on_forces)
+        #: With wait_for_recorder: the recorder's publishers matched and messages received
+        #: per topic (its /diagnostics); whether step 1 waits for it; step 0's repeats for it.
+        self._wait_for_recorder = values['wait_for_recorder']
+        self._matched, self._received = {}, {}
+        self._holding = self._wait_for_recorder
+        self._held_since = self._repeated_at = None
+        self.repeated_for_recorder = 0
+        self._graph_topics = self._recorded_topics() if self._wait_for_recorder else []
+        if self._wait_for_recorder:
+            create_contract_subscription(self, '/diagnostics', self._on_diagnostics)
         self._diagnostics = create_contract_publisher(self, '/diagnostics')
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._watch = self.create_timer(WATCH_PERIOD_S, self._on_watch, clock=steady)
@@ -191,10 +208,58 @@ class VehicleNode(SuiteNode):
 
     # -- the start and the watch ---------------------------------------------------------
     def _ready(self) -> bool:
-        """Whether the model (and whoever else was asked for) listens, and its answers are
-        matched: the first step is lost to no one."""
+        """Whether the model (and whoever else was asked for) listens, its answers are
+        matched, and (wait_for_recorder) a recorder has subscribed to the graph's topics:
+        the first step is lost to no one."""
         return (self._displacement.get_subscription_count() >= self._wait_for_subscribers
-                and self._answers.get_publisher_count() > 0)
+                and self._answers.get_publisher_count() > 0
+                and not (self._wait_for_recorder and self._unheard(self._matched)))
+
+    def _recorded_topics(self) -> list:
+        """The full names of what a recorder of this graph must hear: the vehicle's topics
+        and the model's outputs for a circuit."""
+        model = [t.name for t in CONTRACT.topics_of('pneumatic_model_node', 'publisher',
+                                                    'circuit') if t.name != '/diagnostics']
+        return sorted(self.resolve_topic_name(name)
+                      for name in ['bellow_displacement', 'vehicle_state', *model])
+
+    def _unheard(self, counts: dict) -> list:
+        """The graph's topics of which the recorder reports none (``counts``: its matched
+        publishers, or its messages received)."""
+        return [topic for topic in self._graph_topics if counts.get(topic, 0) < 1]
+
+    def _on_diagnostics(self, message):
+        """A recorder's status: the publishers it has matched and the messages it has
+        received, per topic."""
+        for status in message.status:
+            for value in status.values:
+                for key, table in ((HEARS_KEY, self._matched), (RECEIVED_KEY, self._received)):
+                    if value.key.startswith(key) and value.value.isdigit():
+                        table[value.key[len(key):]] = int(value.value)
+
+    def _hold_for_the_recorder(self) -> None:
+        """Step 0 taken, step 1 not sent until the recorder has received every topic of the
+        graph: a topic matched at both ends may still deliver nothing for a while (a
+        reliable Fast DDS reader that missed its writer's first heartbeat waits for the
+        next, up to 3 s), so only messages received say that the bag loses nothing. Step
+        0 and its state go out again meanwhile (the model answers a repeat unchanged)."""
+        now = time.monotonic()
+        unheard = self._unheard(self._received)
+        if not unheard:
+            self._holding = False
+            if self.run.done:
+                self._finish()
+            else:
+                self._send()
+        elif now - self._held_since > self._answer_timeout_s:
+            self._stop(f'the recorder did not receive {", ".join(unheard)} within '
+                       f'{self._answer_timeout_s:g} s of step 0 (wait_for_recorder): is a '
+                       'recorder_node recording these topics in this namespace?')
+        elif now - self._repeated_at >= REPEAT_FOR_RECORDER_S:
+            self._repeated_at = now
+            self.repeated_for_recorder += 1
+            publish(self, self._displacement, self._sample)
+            publish(self, self._state_publisher, self._state)
 
     def _on_watch(self):
         if self.done:
@@ -208,8 +273,10 @@ class VehicleNode(SuiteNode):
                 self._waiting_said = True
                 self.get_logger().info(self._waiting_for())
             return
-        if self._awaiting_ns is not None and (time.monotonic() - self._sent_at
-                                              > self._answer_timeout_s):
+        if self._holding and self._held_since is not None:
+            self._hold_for_the_recorder()
+        elif self._awaiting_ns is not None and (time.monotonic() - self._sent_at
+                                                > self._answer_timeout_s):
             self._stop(self._unanswered())
         else:
             self._resend.watch()
@@ -231,7 +298,10 @@ class VehicleNode(SuiteNode):
         return (f'waiting to start for a model node in lockstep: subscriptions on '
                 f'{self._displacement.topic_name} now {self._displacement.get_subscription_count()}'
                 f', publishers on {self._answers.topic_name} now '
-                f'{self._answers.get_publisher_count()}')
+                f'{self._answers.get_publisher_count()}'
+                + (f'; and for a recorder of {", ".join(self._unheard(self._matched))} '
+                   '(wait_for_recorder)' if self._wait_for_recorder
+                   and self._unheard(self._matched) else ''))
 
     # -- a step --------------------------------------------------------------------------
     def _stamp_ns(self, k: int) -> int:
@@ -268,6 +338,14 @@ class VehicleNode(SuiteNode):
         self.round_trips_s.append(time.monotonic() - self._sent_at)
         k = self.run.k
         self.run.take(forces)
+        if self._holding:               # step 0: the recorder may not hear the graph yet
+            self._publish_state(k)
+            if self.run.done:
+                self._finish()
+                return
+            self._held_since = self._repeated_at = time.monotonic()
+            self._hold_for_the_recorder()
+            return
         # The next step's crushings first: the model steps while this step's state is made.
         if not self.run.done:
             self._send()
@@ -392,6 +470,8 @@ class VehicleNode(SuiteNode):
                 'or for another run)'
                 + (f', step 0 sent again {self.resent} times before its answer'
                    if self.resent else '')
+                + (f', step 0 and its state sent again {self.repeated_for_recorder} times '
+                   'until the recorder heard them' if self.repeated_for_recorder else '')
                 + (f', round trip p50 {p50:.0f} us, p99 {p99:.0f} us' if self.round_trips_s
                    else ''))
 
