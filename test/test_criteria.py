@@ -110,3 +110,19 @@ def test_sperling_weights_lateral_a_quarter_more():
 
 def test_wheel_unloading():
     assert list(wheel_unloading([50e3, 100e3, 0.0], 100e3)) == [0.5, 0.0, 1.0]
+
+
+def test_sperling_s_weighting_is_his_frequency_correction_s():
+    """The smooth B_z the codes use (its coefficients 0.588, 1.911, 0.25, 0.277, 1.563,
+    0.0368) against Sperling's own frequency correction F(f), as the railway literature
+    gives it (e.g. Garg and Dukkipati, Dynamics of Railway Vehicle Systems, 1984): Wz =
+    0.896 (b^3 F(f) / f)^(1/10), b in cm/s^2, F = 0.325 f^2 to 5.9 Hz and 400 / f^2 to
+    20 Hz. A sine's Wz is the same by both where B_z^3 = 0.896^10 F(f) / f: within 4 %
+    of B_z from 1 to 10 Hz, 8 % at F's corner (5.9 Hz), whose kink B_z smooths."""
+    def classical(f):
+        correction = 0.325 * f ** 2 if f <= 5.9 else 400.0 / f ** 2
+        return (0.896 ** 10 * correction / f) ** (1 / 3)
+    for f in (1.0, 2.0, 3.0, 4.0, 5.0, 8.0, 10.0):
+        assert sperling_weight(f) == pytest.approx(classical(f), rel=0.04), f
+    for f in (5.9, 6.5):
+        assert sperling_weight(f) == pytest.approx(classical(f), rel=0.08), f

@@ -66,13 +66,21 @@ def test_a_ride_on_a_rough_track_is_scored(car):
     run = ride(VEHICLE, car, _rough(400.0), SPEED)    # 8 s: a 5 s window after 2
     scores = ride_criteria(run)
     for place in ('front', 'centre', 'rear'):
-        # ERRI's low level at 160 km/h: a good ride, clearly felt (Sperling 1.5-2.5).
-        assert 1.0 < scores[f'sperling_wz_vertical_{place}'] < 3.0
-        assert 0.0 < scores[f'cc_z_max_{place}'] < 0.5
+        # ERRI's low level at 160 km/h: a good ride, clearly felt (Sperling 1.5-2.5), and
+        # EN 12299's C_Cz well below 0.2 m/s^2.
+        assert 1.5 < scores[f'sperling_wz_vertical_{place}'] < 2.5
+        assert 0.02 < scores[f'cc_z_max_{place}'] < 0.2
+        # ISO 2631-1's Wk rms over the scored record and the largest 5 s Wb rms weigh the
+        # same 1-10 Hz band alike (Wk and Wb within 25 % there): the same order.
+        ratio = scores[f'iso_wk_rms_{place}'] / scores[f'cc_z_max_{place}']
+        assert 0.5 < ratio < 2.0, ratio
     # The body's ends move more than its centre (pitch, and the bending's antinodes).
-    assert scores['cc_z_max_front'] > scores['cc_z_max_centre']
-    assert 0.0 < scores['dq_over_q_max'] < 0.6
+    for kind in ('cc_z_max', 'iso_wk_rms', 'sperling_wz_vertical'):
+        assert scores[f'{kind}_front'] > scores[f'{kind}_centre'] < scores[f'{kind}_rear']
+    assert 0.05 < scores['dq_over_q_max'] < 0.4
     assert np.all(np.isfinite(run.wheel_forces_N))
+    # On a straight the levelling valves stay in their dead band: no air drawn.
+    assert scores['air_drawn_kg'] == 0.0 and scores['air_drawn_kg_per_100km'] == 0.0
 
 
 def test_each_pipe_model_runs_and_the_orifices_stay(car):
@@ -279,6 +287,20 @@ def test_a_ride_on_a_track_file_of_measured_rails(tmp_path, capsys):
         generated['sperling_wz_vertical_centre'], rel=0.02)
 
 
+def test_on_a_rough_track_with_a_curve_the_levelling_draws_air(car):
+    """The ride's 3 km on ERRI low: the levelling valves answer the curve's roll and the
+    irregularities with the supply's air, grams of it (0.69 kg per 100 km here); per 100
+    km is the same air over the distance run."""
+    from pneumatic_suspension.vehicle.ride import ride_track
+    from pneumatic_suspension.vehicle.track import SPECTRA
+    run = ride(VEHICLE, car, ride_track(SPECTRA['erri_low'], 3000.0, 0), SPEED)
+    scores = ride_criteria(run)
+    travelled = run.distance_m[-1] - run.distance_m[0]
+    assert 1e-3 < scores['air_drawn_kg'] < 0.1
+    assert scores['air_drawn_kg_per_100km'] == pytest.approx(
+        scores['air_drawn_kg'] / travelled * 1e5, rel=1e-12)
+
+
 def test_the_levelling_valves_leave_the_curve_s_roll_within_their_dead_band(car):
     """After the ride's curve, on perfect rails: each airspring's height is back within the
     levelling valves' dead band, the left ones above the right ones (the curve's roll
@@ -336,3 +358,56 @@ def test_an_empty_out_dir_is_refused_not_the_current_folder(capsys):
     with pytest.raises(SystemExit) as stop:
         main(['ride', '--out-dir', ''])
     assert stop.value.code == 2 and 'an empty path' in capsys.readouterr().err
+
+
+@pytest.mark.parametrize('model', ['equivalent_mechanical', 'oscillating_air_mass'])
+def test_the_monolithic_models_ride_in_place_of_the_piped_airsprings(car, model):
+    """The paper's two monolithic models take the place of the airsprings the circuit joins
+    to a reservoir by one pipe (bogie 1's), the orifice airsprings keep the circuit: the
+    ride is scored, within a few per cent of the circuit's own (they model the same
+    airsprings), and not equal to it."""
+    from pneumatic_suspension.vehicle.ride import link_of
+    raw = circuit_section(read_config(VEHICLE.circuit_path))
+    track = _rough(400.0)
+    link = link_of(model, raw, VEHICLE.airspring_names, 1e-3)
+    assert set(link.models) == {'1L', '1R'}
+    monolithic = ride_criteria(ride(VEHICLE, link, track, SPEED))
+    circuit = ride_criteria(ride(VEHICLE, car, track, SPEED))
+    for place in ('front', 'centre', 'rear'):
+        name = f'sperling_wz_vertical_{place}'
+        assert monolithic[name] == pytest.approx(circuit[name], rel=0.05)
+    assert monolithic['sperling_wz_vertical_front'] != circuit['sperling_wz_vertical_front']
+    assert all(np.isfinite(v) for v in monolithic.values())
+
+
+class _FailingStepper:
+    """A stepper that fails at its ``at``-th step, as a model leaving its domain does."""
+
+    def __init__(self, stepper, at: int):
+        self.stepper, self.at, self.steps = stepper, at, 0
+
+    def advance(self, *arguments):
+        self.steps += 1
+        if self.steps >= self.at:
+            raise ArithmeticError('the state left the model\'s domain (NaN)')
+        return self.stepper.advance(*arguments)
+
+    def __getattr__(self, name):
+        return getattr(self.stepper, name)
+
+
+def test_a_model_that_fails_mid_ride_stops_it_in_a_sentence(car):
+    """The circuit's step failing, or a monolithic model's: a RideError naming the time and
+    the model, never a NaN carried on."""
+    from pneumatic_suspension.vehicle.ride import link_of
+    raw = circuit_section(read_config(VEHICLE.circuit_path))
+    track = _rough(60.0)
+    circuit = link_of('fanno_differential', raw, VEHICLE.airspring_names, 1e-3)
+    circuit.stepper = _FailingStepper(circuit.stepper, 100)
+    with pytest.raises(RideError, match=r'at 0\.100 s the pneumatic model failed: the state'):
+        ride(VEHICLE, circuit, track, SPEED)
+    monolithic = link_of('oscillating_air_mass', raw, VEHICLE.airspring_names, 1e-3)
+    k, name, model, stepper = monolithic._members[0]
+    monolithic._members[0] = (k, name, model, _FailingStepper(stepper, 50))
+    with pytest.raises(RideError, match=rf'at 0\.050 s the {name} model failed'):
+        ride(VEHICLE, monolithic, track, SPEED)
