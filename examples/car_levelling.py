@@ -31,7 +31,6 @@ A figure of heights, pressures and valve openings goes to ``--png``.
 0.1 t of inertia beside the body's 40 t is left out).
 """
 import argparse
-import json
 import math
 import os
 from pathlib import Path
@@ -48,6 +47,7 @@ from sensor_msgs.msg import JointState
 
 from pneumatic_suspension.circuit_config import load_circuit
 from pneumatic_suspension.config import ConfigError, find_config_file
+from pneumatic_suspension.files import save_figure_whole, strict_json, write_text_whole
 from pneumatic_suspension.nodes.pneumatic_model_node import PneumaticModelNode
 from pneumatic_suspension.nodes.ros_common import CONTRACT, qos_of
 from pneumatic_suspension.physics.connectors import DEAD_BAND, LevellingValve
@@ -283,7 +283,7 @@ def plot(results: dict, path: Path) -> Path:
         bottom.legend(ncol=3, fontsize='small')
     figure.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
-    figure.savefig(path, dpi=110)
+    save_figure_whole(figure, path, dpi=110)
     plt.close(figure)
     return path
 
@@ -342,7 +342,7 @@ def report(summary: dict, args) -> None:
               f'{s["nonfinite_count"]} non-finite values')
     if args.summary_json:
         args.summary_json.parent.mkdir(parents=True, exist_ok=True)
-        args.summary_json.write_text(json.dumps(summary, indent=2, allow_nan=False))
+        write_text_whole(args.summary_json, strict_json(summary))
         print(f'wrote {args.summary_json}')
 
 

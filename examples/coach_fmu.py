@@ -18,7 +18,6 @@ airspring 1L's force along the track through the FMU, and through ROS 2
 with the difference (``--png``).
 """
 import argparse
-import json
 import math
 import os
 from pathlib import Path
@@ -32,6 +31,7 @@ from fmpy.fmi2 import FMU2Slave
 
 from pneumatic_suspension.circuit_config import load_circuit
 from pneumatic_suspension.config import find_config_file
+from pneumatic_suspension.files import save_figure_whole, strict_json, write_text_whole
 from pneumatic_suspension.fmi.build import build_fmu
 from pneumatic_suspension.vehicle.configuration import load_vehicle
 from pneumatic_suspension.vehicle.ride import (CoachOnTrack, airspring_strokes, named_track,
@@ -136,7 +136,7 @@ def plot(fmu_run, ros_run, path: Path) -> Path:
                     'car circuit\'s FMU')
     figure.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
-    figure.savefig(path, dpi=110)
+    save_figure_whole(figure, path, dpi=110)
     plt.close(figure)
     return path
 
@@ -198,7 +198,7 @@ def main(argv=None) -> int:
               f'N at most (of {summary["largest_force_N"] / 1e3:.0f} kN)')
     if args.summary_json:
         args.summary_json.parent.mkdir(parents=True, exist_ok=True)
-        args.summary_json.write_text(json.dumps(summary, indent=2))
+        write_text_whole(args.summary_json, strict_json(summary))
         print(f'wrote {args.summary_json}')
     return 0
 

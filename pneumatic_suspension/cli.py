@@ -12,7 +12,6 @@ Every command reads the same YAML configuration (Table 1 by default) through
 import argparse
 import contextlib
 import csv
-import json
 import math
 from pathlib import Path
 import signal
@@ -1146,6 +1145,7 @@ def command_fmu(args) -> int:
                           'overwritten)')
     if args.model and args.model not in MODEL_NAMES:
         raise ConfigError(f'--model {args.model!r}: expected one of ' + ', '.join(MODEL_NAMES))
+    _make_directory(args.out.parent, '--out')
     from .fmi.build import build_fmu
     config = args.config or find_config_file()
     path = build_fmu(config, args.out, args.model)

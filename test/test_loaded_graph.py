@@ -8,8 +8,6 @@ gaps in the stamps).
 """
 import copy
 import re
-import subprocess
-import sys
 
 import pytest
 from rclpy.parameter import Parameter

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 from sensor_msgs.msg import JointState
 
-from conftest import _domain_id, cpu_burner, node_process, stop  # noqa: F401 (a fixture)
+from conftest import _domain_id, node_process, stop
 from pneumatic_suspension.circuit_config import build_circuit, circuit_section
 from pneumatic_suspension.config import find_config_file, read_config
 from pneumatic_suspension.nodes.ros_common import CONTRACT, qos_of

@@ -34,7 +34,6 @@ import json
 import math
 from pathlib import Path
 import traceback
-from typing import Optional
 from urllib.parse import unquote, urlparse
 
 from .. import __version__
