@@ -41,7 +41,7 @@ test: $(STAMP)
 	$(BIN)/python -m pytest
 
 # The tests with numba's caches empty, as on CI's fresh clone: after editing a physics file
-# (numba checks a cached kernel against its own file only: README, Speed).
+# (numba checks a cached kernel against its own file only: docs/speed.md).
 test-fresh: $(STAMP)
 	cache=$$(mktemp -d); NUMBA_CACHE_DIR=$$cache $(BIN)/python -m pytest; status=$$?; \
 		rm -rf $$cache; exit $$status

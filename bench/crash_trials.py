@@ -11,7 +11,7 @@ Each trial starts ``recorder_node`` in its own process, publishes numbered
 * **SIGINT**, **SIGTERM**: the exit status, and whether the bag opens in
   rosbags with every sample the recorder acknowledged.
 
-Prints a table; the README quotes one run.
+Prints a table; docs/robustness.md quotes one run.
 """
 import argparse
 import json

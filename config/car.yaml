@@ -23,7 +23,7 @@ circuit:
 
     # Bellows: 40 l at the set height, A_e = dV/dz = 0.20 m^2 (assumption: a
     # bellow of about 500 mm, linear law), stroke -60 to +60 mm (assumption:
-    # bump stops). Heat exchange: the defaults (README, 100 W/(m^2 K)).
+    # bump stops). Heat exchange: the defaults (docs/models.md, 100 W/(m^2 K)).
     bellow_1L: {kind: bellow, volume_m3: 0.040, volume_gradient_m2: 0.20,
                 effective_area_m2: 0.20, crushing_min_m: -0.06, crushing_max_m: 0.06}
     bellow_1R: {kind: bellow, volume_m3: 0.040, volume_gradient_m2: 0.20,

@@ -7,7 +7,7 @@
 # fanno_algebraic, fanno_differential, oscillating_air_mass, equivalent_mechanical
 model: fanno_differential
 
-# "4 bar" read as absolute pressure (see README, modelling choices).
+# "4 bar" read as absolute pressure (docs/models.md, Modelling choices).
 initial_pressure_Pa: 4.0e5
 initial_temperature_K: 293.0
 atmospheric_pressure_Pa: 101325.0
@@ -29,5 +29,5 @@ pipe:
   diameter_m: 0.018             # d_p
   roughness_m: 0.15e-3          # epsilon; lambda = 0.03567 by Eq. 18
   friction: fully_rough         # Eq. 18 (or colebrook_white with design_reynolds_number)
-  lumped_loss: 1.0              # zeta: the exit loss (README, modelling choices)
+  lumped_loss: 1.0              # zeta: the exit loss (docs/models.md, Modelling choices)
   fanno_delay_per_kg: 1250.0    # alpha of Eq. 17

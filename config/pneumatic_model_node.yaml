@@ -21,7 +21,7 @@
       effective_area_m2: 0.13
       # Adiabatic, as the paper's test: the air heats up over 2 K per cycle at
       # 10 Hz. For runs longer than a few seconds delete these two lines (the
-      # defaults, 100 here and 50 in tank, README) or set your own.
+      # defaults, 100 here and 50 in tank, docs/models.md) or set your own.
       heat_transfer_coefficient_W_m2K: 0.0
     tank:
       volume_m3: 0.027

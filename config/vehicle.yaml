@@ -1,7 +1,7 @@
 # A passenger coach on two bogies, for the vertical and roll dynamics of the
 # vehicle side of the graph (pneumatic_suspension/vehicle/coach.py). Every
 # value says where it comes from; "assumption" marks those no source gave.
-# Sources (shared/vehicle-notes.md, section 4): the Manchester Benchmark
+# Sources (docs/vehicle.md, Sources): the Manchester Benchmark
 # vehicle (Iwnicki 1998, VSD 30:3-4, as TTB-2D tabulates it, per side) and a
 # lateral coach model's geometry.
 vehicle:

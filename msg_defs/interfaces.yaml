@@ -4,7 +4,7 @@
 # the node's namespace, e.g. /car1/bogie1/left/bellow_pressure), its standard
 # message type, which field carries which quantity in which unit, and its QoS.
 # The nodes create their endpoints from this file; test/test_contract.py fails
-# when code and contract disagree; the README's table is generated from it
+# when code and contract disagree; the table of docs/ros.md is generated from it
 # (python -m pneumatic_suspension.interfaces --markdown). A topic with a
 # `configuration` is published only with that kind of configuration file:
 # `airspring` (one airspring, Table 1) or `circuit` (a vehicle's circuit).

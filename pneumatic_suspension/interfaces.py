@@ -2,7 +2,7 @@
 
 The nodes create their endpoints from it, the tests check code against it,
 and ``python -m pneumatic_suspension.interfaces --markdown`` prints the
-README's table. Nothing here imports ROS: message types stay strings
+table of docs/ros.md. Nothing here imports ROS: message types stay strings
 (``sensor_msgs/msg/JointState``) until a node resolves them.
 """
 import argparse
@@ -207,7 +207,7 @@ def load_contract(path: Optional[Path] = None) -> Contract:
 
 
 def markdown_table(contract: Contract) -> str:
-    """The contract as the README's table."""
+    """The contract as the table of docs/ros.md."""
     lines = ['| topic / service | type | field | quantity | unit | QoS |',
              '|---|---|---|---|---|---|']
     for topic in contract.topics.values():
@@ -227,16 +227,17 @@ TABLE_END = '\n<!-- contract table: end -->'
 
 
 def with_table(readme: str, contract: Contract) -> str:
-    """The README text with the contract table between its markers replaced."""
+    """A page's text (docs/ros.md) with the contract table between its markers replaced."""
     start = readme.index(TABLE_BEGIN) + len(TABLE_BEGIN)
     return readme[:start] + markdown_table(contract) + readme[readme.index(TABLE_END):]
 
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description='Print the interface contract.')
-    parser.add_argument('--markdown', action='store_true', help='as the README\'s table')
-    parser.add_argument('--update-readme', type=Path, metavar='README',
-                        help='replace the table between the contract markers of this file')
+    parser.add_argument('--markdown', action='store_true', help='as the table of docs/ros.md')
+    parser.add_argument('--update-readme', type=Path, metavar='PAGE',
+                        help='replace the table between the contract markers of this page '
+                             '(docs/ros.md)')
     args = parser.parse_args(argv)
     contract = load_contract()
     if args.update_readme:

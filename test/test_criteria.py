@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from pneumatic_suspension.criteria import (
+from pneumatic_suspension.vehicle.criteria import (
     WEIGHTINGS, continuous_comfort, sperling_weight, sperling_wz, weighted, weighted_rms,
     wheel_unloading)
 

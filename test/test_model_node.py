@@ -241,12 +241,12 @@ def test_parameter_file_holds_table1():
     assert validate(physical) == validate(read_config())
 
 
-def test_readme_shows_the_current_contract():
-    """Regenerate with python -m pneumatic_suspension.interfaces --update-readme README.md."""
+def test_the_docs_show_the_current_contract():
+    """Regenerate with python -m pneumatic_suspension.interfaces --update-readme docs/ros.md."""
     from pathlib import Path
     from pneumatic_suspension.interfaces import with_table
-    readme = (Path(__file__).resolve().parent.parent / 'README.md').read_text()
-    assert readme == with_table(readme, CONTRACT)
+    page = (Path(__file__).resolve().parent.parent / 'docs' / 'ros.md').read_text()
+    assert page == with_table(page, CONTRACT)
 
 
 def test_timer_mode_follows_simulated_time(ros):

@@ -96,7 +96,7 @@ class AirspringBinding:
         return [f'{" and ".join(adiabatic)} adiabatic (as the paper\'s test): under sustained '
                 'excitation the air heats up without bound (over 2 K per cycle at 10 Hz); for '
                 'long runs leave <chamber>.heat_transfer_coefficient_W_m2K out (defaults '
-                '100 and 50, README) or set it']
+                '100 and 50, docs/models.md) or set it']
 
     def select(self, message, airspring_name: str) -> tuple:
         """``(z, z_dot)`` of this airspring; SelectionError if the message lacks it."""

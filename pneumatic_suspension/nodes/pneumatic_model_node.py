@@ -244,7 +244,7 @@ class PneumaticModelNode(SuiteNode):
             self._warn(DiagnosticStatus.WARN, (
                 f'displacement samples lost on the way: {self.airspring.gaps.last_gap} '
                 f'({self.airspring.gaps.missing} so far); the sender must publish reliable '
-                '(README: which QoS), or replay closed-loop (excitation_node lockstep)'),
+                '(docs/ros.md: which QoS), or replay closed-loop (excitation_node lockstep)'),
                 'missing')
 
     def _take(self, t: float, sample, lockstep: bool):

@@ -31,7 +31,7 @@ from .gas import PerfectGas  # noqa: F401 -- the doctests use it
 #: chamber's height: the tank, taller, takes half the bellow's value). The
 #: values sit between the no-flow limits (free convection, and conduction
 #: through the oscillating boundary layer: 20-70 W/(m^2 K) at 1-10 Hz) and the
-#: jet correlation's hundreds. README, modelling choices.
+#: jet correlation's hundreds. docs/models.md, Modelling choices.
 DEFAULT_BELLOW_HEAT_TRANSFER_COEFFICIENT = 100.0
 DEFAULT_TANK_HEAT_TRANSFER_COEFFICIENT = 50.0
 

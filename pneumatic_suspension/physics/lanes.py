@@ -17,7 +17,7 @@ vectorise is taken out of the loops or made a select: the Fanno table's lookup
 every CPU: a scalar loop of its own, each lane's search started from its last
 interval) and the laminar or turbulent branch (both laws evaluated, one taken).
 The batch of 256 on two cores: 20503-23227 airspring-s/s in two runs, beside
-3731-4423 one at a time (``bench/bench_scale.py``, README).
+3731-4423 one at a time (``bench/bench_scale.py``, docs/speed.md).
 
 The step is ROS2 as :mod:`._method_template` writes it, with the same
 Jacobian (:mod:`.unrolled`'s for this topology: the pipe's exact partials, the

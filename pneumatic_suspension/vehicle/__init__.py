@@ -2,5 +2,5 @@
 
 Pure numpy/scipy, no ROS: :mod:`.track` (designed geometry and irregularities
 along the distance), and the criteria of ride comfort and running safety in
-:mod:`pneumatic_suspension.criteria`.
+:mod:`.criteria`.
 """

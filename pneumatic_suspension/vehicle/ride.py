@@ -8,7 +8,7 @@ those forces held (:meth:`.coach.Coach.step`, exact for the rest). What is
 recorded at each step: the body floor's vertical acceleration above each
 bogie and at the centre, each wheel's vertical force, the airsprings'
 crushings and forces; at the end, the air the circuit drew from its supply.
-:func:`ride_criteria` scores it (:mod:`~..criteria`).
+:func:`ride_criteria` scores it (:mod:`.criteria`).
 """
 from dataclasses import dataclass
 import copy
@@ -18,7 +18,7 @@ from typing import Callable, Mapping, Optional
 
 import numpy as np
 
-from ..criteria import continuous_comfort, sperling_wz, weighted_rms, wheel_unloading
+from .criteria import continuous_comfort, sperling_wz, weighted_rms, wheel_unloading
 from ..physics.pipe_models import PIPE_MODELS
 from ..physics.steppers import FixedStepStepper
 from .coach import Coach, rail_inputs

@@ -18,7 +18,7 @@ while the inner rail keeps the designed level; the cross level ``theta``
 [rad] of the irregularities lifts the left rail by ``b theta`` and lowers
 the right by as much, about the vertical profile.
 
-Sources are those of ``shared/vehicle-notes.md``; what no source gave is
+Sources are those docs/vehicle.md names (its Sources); what no source gave is
 marked *assumption*.
 """
 from dataclasses import dataclass
@@ -40,7 +40,7 @@ RAIL_SPACING_M = 1.5
 # -- the PSDs -----------------------------------------------------------------------------
 @dataclass(frozen=True)
 class GermanSpectrum:
-    """ERRI/ORE B176's "German" spectra, Omega in rad/m (vehicle-notes 1.1):
+    """ERRI/ORE B176's "German" spectra, Omega in rad/m (docs/vehicle.md, Sources):
 
     * vertical profile ``S_v = A_v Omega_c^2 / ((Omega^2 + Omega_r^2)(Omega^2 + Omega_c^2))``
       [m^2/(rad/m)];
@@ -81,7 +81,7 @@ class GermanSpectrum:
 @dataclass(frozen=True)
 class FraSpectrum:
     """An FRA track class's vertical profile, ``S_v = k A_v Omega_c^2 / (Omega^2 (Omega^2 +
-    Omega_c^2))``, ``k = 0.25``, ``A_v`` in cm^2 rad/m (vehicle-notes 1.2, TTB-2D after
+    Omega_c^2))``, ``k = 0.25``, ``A_v`` in cm^2 rad/m (docs/vehicle.md, Sources: TTB-2D after
     Berawi), here in m^2/(rad/m). No cross level: none of the sources gives FRA's (the
     rails move together).
 
@@ -185,7 +185,7 @@ def check_track_points(length_m: float, spacing_m: float, what: str = 'a track')
 def spectral_components(spectrum, length_m: float, spacing_m: float,
                         wavelengths_m: Sequence[float]) -> tuple:
     """``(n, omegas, amplitudes of the profile, of the cross level)``: the sum-of-cosines
-    components ``a_k = sqrt(2 S(Omega_k) dOmega)`` (vehicle-notes 1.3) at ``Omega_k = k
+    components ``a_k = sqrt(2 S(Omega_k) dOmega)`` (docs/vehicle.md, Sources) at ``Omega_k = k
     dOmega``, ``dOmega = 2 pi / (n spacing)``, inside the band of ``wavelengths_m``, on a
     grid of ``n`` points (a power of two) that covers ``length_m``."""
     if not (math.isfinite(length_m) and length_m > 0.0):

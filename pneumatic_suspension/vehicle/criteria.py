@@ -2,11 +2,11 @@
 
 * Frequency weightings of ISO 2631-1 and EN 12299 (:data:`WEIGHTINGS`: ``Wk``,
   ``Wd``, ``Wb``, ``Wc``), the product of the standards' analogue band limit,
-  acceleration-velocity transition and upward step (vehicle-notes 2.2), applied
+  acceleration-velocity transition and upward step (docs/vehicle.md, Sources), applied
   exactly (:func:`weighted`: the analogue response on the record's FFT, from rest).
-* Sperling's ride index ``Wz`` (:func:`sperling_wz`, vehicle-notes 2.1).
+* Sperling's ride index ``Wz`` (:func:`sperling_wz`, docs/vehicle.md, Sources).
 * EN 12299's continuous comfort ``C_Cz``: the rms of the ``Wb``-weighted vertical
-  acceleration over 5 s windows (:func:`continuous_comfort`, vehicle-notes 2.3).
+  acceleration over 5 s windows (:func:`continuous_comfort`).
 * ISO 2631-1's weighted rms acceleration (:func:`weighted_rms`, ``Wk`` vertical).
 * The wheel unloading ``dQ/Q0`` of running safety (:func:`wheel_unloading`).
 
@@ -127,7 +127,7 @@ def continuous_comfort(acceleration, fs: float, window_s: float = 5.0,
 def sperling_weight(f, axis: str = 'vertical'):
     """Sperling's frequency weighting ``B_z(f)`` (vertical; lateral ``B_y = 1.25 B_z``):
     ``0.588 sqrt((1.911 f^2 + (0.25 f^2)^2) / ((1 - 0.277 f^2)^2 + (1.563 f - 0.0368 f^3)^2))``
-    (vehicle-notes 2.1: comfpy ``filters.py``, janiex ``sperling.m``)."""
+    (comfpy ``filters.py``, janiex ``sperling.m``: docs/vehicle.md, Sources)."""
     f = np.asarray(f, dtype=float)
     vertical = 0.588 * np.sqrt((1.911 * f ** 2 + (0.25 * f ** 2) ** 2)
                                / ((1 - 0.277 * f ** 2) ** 2 + (1.563 * f - 0.0368 * f ** 3) ** 2))
@@ -147,7 +147,7 @@ def sperling_wz(acceleration, fs: float, axis: str = 'vertical') -> float:
     Sperling's per-harmonic ``(A^3 B^3)^(1/10)``; the factor 2 turns the mean square of
     the PSD into the amplitude squared of that form (comfpy and janiex both have it).
     1: just noticeable, 2.5: pronounced, not unpleasant, 4: extremely unpleasant
-    (vehicle-notes 2.1).
+    (docs/vehicle.md, Sources).
     """
     values = np.asarray(acceleration, dtype=float) * 100.0          # cm/s^2
     if len(values) < 2:
