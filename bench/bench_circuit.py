@@ -25,8 +25,7 @@ from scipy.integrate import solve_ivp
 
 from bench_nodes import bench_timers
 from bench_physics import best_of, machine, write_results
-from pneumatic_suspension.circuit_config import load_circuit
-from pneumatic_suspension.config import find_config_file
+from pneumatic_suspension.configuration import find_config_file, load_circuit
 from pneumatic_suspension.excitation import Sine
 from pneumatic_suspension.physics.steppers import FixedStepStepper, solve_reference
 

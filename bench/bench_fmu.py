@@ -25,7 +25,7 @@ from fmpy.fmi2 import FMU2Slave
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_physics import machine, write_results  # noqa: E402
 
-from pneumatic_suspension.config import find_config_file, read_config  # noqa: E402
+from pneumatic_suspension.configuration import find_config_file, read_config  # noqa: E402
 from pneumatic_suspension.fmi.build import build_fmu  # noqa: E402
 from pneumatic_suspension.fmi.model import FmuModel  # noqa: E402
 from pneumatic_suspension.realtime import RealTimeModel  # noqa: E402

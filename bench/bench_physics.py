@@ -29,7 +29,7 @@ import time
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from pneumatic_suspension.config import MODEL_NAMES, load_model
+from pneumatic_suspension.configuration import MODEL_NAMES, load_model
 from pneumatic_suspension.excitation import Sine
 from pneumatic_suspension.physics.fanno import FannoFlowTable, solve_fanno
 from pneumatic_suspension.physics.steppers import FixedStepStepper, solve_reference

@@ -18,8 +18,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from bench_physics import machine, write_results
-from pneumatic_suspension.circuit_config import circuit_section
-from pneumatic_suspension.config import find_config_file, read_config
+from pneumatic_suspension.configuration import circuit_section, find_config_file, read_config
 from pneumatic_suspension.vehicle.coach import Coach, rail_inputs
 from pneumatic_suspension.vehicle.configuration import load_vehicle
 from pneumatic_suspension.vehicle.ride import RIDE_MODELS, link_of, ride

@@ -21,8 +21,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_physics import write_results  # noqa: E402
 from bench_nodes import bench_round_trips  # noqa: E402
 
-from pneumatic_suspension.circuit_config import build_circuit  # noqa: E402
-from pneumatic_suspension.config import find_config_file, read_config  # noqa: E402
+from pneumatic_suspension.configuration import build_circuit, find_config_file, read_config
 
 
 def main(argv=None) -> int:

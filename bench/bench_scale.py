@@ -36,8 +36,9 @@ import numba
 import numpy as np
 
 from bench_physics import best_of, machine, write_results
-from pneumatic_suspension.circuit_config import build_circuit, cars_in_one_circuit, with_main_pipe
-from pneumatic_suspension.config import find_config_file, load_model, read_config
+from pneumatic_suspension.configuration import (build_circuit, cars_in_one_circuit,
+                                                find_config_file, load_model, read_config,
+                                                with_main_pipe)
 from pneumatic_suspension.excitation import Sine
 from pneumatic_suspension.physics.batch import BatchStepper
 from pneumatic_suspension.physics.steppers import FixedStepStepper

@@ -24,8 +24,8 @@ import time
 
 from bench_physics import write_results
 
-from pneumatic_suspension.circuit_config import build_circuit, circuit_section
-from pneumatic_suspension.config import find_config_file, read_config
+from pneumatic_suspension.configuration import (build_circuit, circuit_section,
+                                                find_config_file, read_config)
 from pneumatic_suspension.vehicle.configuration import load_vehicle
 from pneumatic_suspension.vehicle.ride import ride, ride_track
 from pneumatic_suspension.vehicle.track import SPECTRA

@@ -3,7 +3,7 @@
 # reservoir fed by the train's supply pipe, a differential pressure valve per
 # bogie. Every value says where it comes from; "assumption" marks those no
 # source gave (make them yours). Load it with
-#   python -c "from pneumatic_suspension.circuit_config import load_circuit; load_circuit('config/car.yaml')"
+#   python -c "from pneumatic_suspension.configuration import load_circuit; load_circuit('config/car.yaml')"
 # and see `pneumatic-suspension keys` for every key, its unit and range.
 circuit:
   # Absolute pressures. The bellows carry the car body at rest:

@@ -45,8 +45,7 @@ from rclpy.time import Time
 import yaml
 from sensor_msgs.msg import JointState
 
-from pneumatic_suspension.circuit_config import load_circuit
-from pneumatic_suspension.config import ConfigError, find_config_file
+from pneumatic_suspension.configuration import ConfigError, find_config_file, load_circuit
 from pneumatic_suspension.files import save_figure_whole, strict_json, write_text_whole
 from pneumatic_suspension.nodes.pneumatic_model_node import PneumaticModelNode
 from pneumatic_suspension.nodes.ros_common import CONTRACT, qos_of

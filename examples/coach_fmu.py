@@ -29,8 +29,7 @@ import numpy as np
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 
-from pneumatic_suspension.circuit_config import load_circuit
-from pneumatic_suspension.config import find_config_file
+from pneumatic_suspension.configuration import find_config_file, load_circuit
 from pneumatic_suspension.files import save_figure_whole, strict_json, write_text_whole
 from pneumatic_suspension.fmi.build import build_fmu
 from pneumatic_suspension.vehicle.configuration import load_vehicle

@@ -75,8 +75,8 @@ def announced(say: Callable[[str], None], what: str, after_s: float = ANNOUNCE_A
 def shipped_models():
     """``(label, model)`` of every model the shipped configurations make: Table 1 with each
     of the six models, the car and the train (what the demo, the nodes and the examples run)."""
-    from .circuit_config import build_circuit, circuit_section
-    from .config import MODEL_NAMES, find_config_file, load_model, read_config
+    from .configuration import build_circuit, circuit_section
+    from .configuration import MODEL_NAMES, find_config_file, load_model, read_config
     for name in MODEL_NAMES:
         yield f'paper_table1.yaml, {name}', load_model(model=name)
     for file in ('car.yaml', 'train.yaml'):

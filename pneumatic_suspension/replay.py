@@ -49,7 +49,7 @@ def replay(bag: Path, out: Path, model: Model, topic: Optional[str] = None,
 
     One airspring's entry (``airspring_name``, the first if empty) and its
     topics, or with ``vehicle`` (a
-    :class:`~.circuit_config.VehicleCircuit`, whose circuit ``model`` is)
+    :class:`~pneumatic_suspension.configuration.VehicleCircuit`, whose circuit ``model`` is)
     every airspring of the car by name, and its ``circuit_state`` and
     ``airspring_forces``, as the model node publishes them. Samples the
     model refuses (:meth:`RealTimeModel.lockstep`: outside the stroke,

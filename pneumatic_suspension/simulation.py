@@ -123,7 +123,7 @@ def _finite_or_none(values: dict) -> dict:
 def circuit_summary(result: SimulationResult, vehicle, period_s: float) -> dict:
     """A circuit's last cycle per airspring, and the air it drew and vented over the run.
 
-    ``vehicle`` is a :class:`~pneumatic_suspension.circuit_config.VehicleCircuit`.
+    ``vehicle`` is a :class:`~pneumatic_suspension.configuration.VehicleCircuit`.
     ``mass_balance_error_kg`` is the change of the air in the chambers minus
     what the supplies gave plus what went to the atmosphere: zero but for
     round-off.

@@ -7,7 +7,7 @@ import time
 
 import pytest
 
-from pneumatic_suspension.config import read_config, validate
+from pneumatic_suspension.configuration import read_config, validate
 from pneumatic_suspension.physics.gas import PerfectGas
 from pneumatic_suspension.physics.pipe import PipeGeometry
 
@@ -40,9 +40,9 @@ def table1_pipe():
 def two_car_train():
     """``train(main_pipe_diameter_m=0.025)``: two cars of config/car.yaml joined by
     config/train.yaml's main pipe (a weak coupling: W in a block a car)."""
-    from pneumatic_suspension.circuit_config import (build_circuit, cars_in_one_circuit,
+    from pneumatic_suspension.configuration import (build_circuit, cars_in_one_circuit,
                                                      with_main_pipe)
-    from pneumatic_suspension.config import find_config_file
+    from pneumatic_suspension.configuration import find_config_file
     car = read_config(find_config_file('car.yaml'))['circuit']
 
     def train(main_pipe_diameter_m=0.025):

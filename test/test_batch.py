@@ -4,8 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from pneumatic_suspension.circuit_config import load_circuit
-from pneumatic_suspension.config import find_config_file, load_model
+from pneumatic_suspension.configuration import find_config_file, load_circuit, load_model
 from pneumatic_suspension.excitation import Sine
 from pneumatic_suspension.physics._jit import kernel
 from pneumatic_suspension.physics.batch import BatchStepper
@@ -63,7 +62,7 @@ def test_a_batch_of_cars_with_other_valves():
     path = find_config_file('car.yaml')
     cars = [load_circuit(path).circuit for _ in range(3)]
     import yaml
-    from pneumatic_suspension.circuit_config import build_circuit
+    from pneumatic_suspension.configuration import build_circuit
     raw = yaml.safe_load(path.read_text())
     raw['circuit']['connectors']['levelling_1L']['dead_band_m'] = 0.001
     cars[2] = build_circuit(raw['circuit']).circuit

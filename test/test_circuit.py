@@ -8,7 +8,7 @@ from hypothesis import given, settings, strategies as st
 import numpy as np
 import pytest
 
-from pneumatic_suspension.config import MODEL_NAMES, load_model
+from pneumatic_suspension.configuration import MODEL_NAMES, load_model
 from pneumatic_suspension.excitation import Sine
 from pneumatic_suspension.physics.chamber import Bellow, Chamber, WallHeatExchange
 from pneumatic_suspension.physics.circuit import PneumaticCircuit
@@ -122,8 +122,8 @@ def _car_with_a_burst_in_motion():
     levelling valve vents into a reservoir (not a boundary), and the main reservoir is 10 %
     short of air: the supply feeds it (a boundary's temperature moves the flows)."""
     import yaml
-    from pneumatic_suspension.circuit_config import build_circuit
-    from pneumatic_suspension.config import find_config_file
+    from pneumatic_suspension.configuration import build_circuit
+    from pneumatic_suspension.configuration import find_config_file
     from pneumatic_suspension.realtime import RealTimeModel
     raw = yaml.safe_load(find_config_file('car.yaml').read_text())
     raw['circuit']['connectors']['burst'] = {'kind': 'leak', 'from': 'bellow_1L',
@@ -178,7 +178,7 @@ def test_each_pipe_s_exact_partials_make_the_jacobian_of_the_rhs(name, pressure_
     """Table 1 with each of the paper's pipes, the bellow above or below the tank (the
     laminar, turbulent and choked branches), a flow on the way: the circuit's Jacobian
     against central differences of its right-hand side."""
-    from pneumatic_suspension.config import load_model
+    from pneumatic_suspension.configuration import load_model
     from pneumatic_suspension.physics.circuit import circuit_jacobian
     model = load_model(model=name)
     x = np.array(model.initial_state((0.0, 0.0)))
@@ -220,8 +220,8 @@ def test_coloured_differences_give_the_dense_jacobian_steps_bit_for_bit():
 ])
 def test_a_circuit_s_outputs_are_checked_compiled_and_said_in_words(field, index, value,
                                                                      problem):
-    from pneumatic_suspension.circuit_config import build_circuit
-    from pneumatic_suspension.config import find_config_file, read_config
+    from pneumatic_suspension.configuration import build_circuit
+    from pneumatic_suspension.configuration import find_config_file, read_config
     circuit = build_circuit(read_config(find_config_file('car.yaml'))['circuit']).circuit
     rest = np.zeros(circuit.input_size)
     arrays = circuit.state_arrays(0.0, circuit.initial_state(rest), rest)

@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 import yaml
 
-from pneumatic_suspension.circuit_config import build_circuit, load_circuit
-from pneumatic_suspension.config import ConfigError, find_config_file, load_model, read_config
+from pneumatic_suspension.configuration import (ConfigError, build_circuit, find_config_file,
+                                                load_circuit, load_model, read_config)
 from pneumatic_suspension.physics.connectors import LevellingValve
 from pneumatic_suspension.physics.steppers import FixedStepStepper
 
@@ -179,7 +179,7 @@ def test_commands_for_one_airspring_say_so_for_a_circuit(command, capsys):
 
 # -- a train: cars side by side, joined by the main pipe -----------------------------------
 def test_the_shipped_train_is_eight_cars_joined_by_the_main_pipe():
-    from pneumatic_suspension.config import find_config_file, read_config
+    from pneumatic_suspension.configuration import find_config_file, read_config
     vehicle = build_circuit(read_config(find_config_file('train.yaml'))['circuit'])
     assert len(vehicle.airspring_names) == 32 and vehicle.airspring_names[4] == 'car2.1L'
     names = [c.name for c in vehicle.circuit.connectors]
@@ -213,7 +213,7 @@ def test_the_shipped_train_is_eight_cars_joined_by_the_main_pipe():
 def test_every_train_mistake_names_its_key(tmp_path, train, message):
     import shutil
     import yaml
-    from pneumatic_suspension.config import find_config_file, read_config
+    from pneumatic_suspension.configuration import find_config_file, read_config
     for name in ('car.yaml', 'paper_table1.yaml'):
         shutil.copy(find_config_file(name), tmp_path / name)
     path = tmp_path / 'train.yaml'
@@ -225,7 +225,7 @@ def test_every_train_mistake_names_its_key(tmp_path, train, message):
 
 def test_a_train_of_trains_and_a_car_of_nothing_are_one_line(tmp_path):
     import yaml
-    from pneumatic_suspension.config import read_config
+    from pneumatic_suspension.configuration import read_config
     (tmp_path / 'self.yaml').write_text(yaml.safe_dump({'train': {'cars': {'a': 'self.yaml'}}}))
     with pytest.raises(ConfigError, match='a car cannot be a train'):
         read_config(tmp_path / 'self.yaml')
@@ -241,7 +241,7 @@ def test_the_car_s_energy_changes_by_its_work_and_the_enthalpy_it_exchanges():
     """Adiabatic car in motion, supply feeding, valves venting: Eq. 5 summed over the chambers,
     d(sum c_v M T)/dt + sum p dV/dt = the supply's enthalpy in - the vented air's out."""
     import yaml
-    from pneumatic_suspension.config import find_config_file
+    from pneumatic_suspension.configuration import find_config_file
     from pneumatic_suspension.physics.chamber import chamber_volume
     from pneumatic_suspension.realtime import RealTimeModel
     raw = yaml.safe_load(find_config_file('car.yaml').read_text())
@@ -278,8 +278,8 @@ def test_the_car_s_energy_changes_by_its_work_and_the_enthalpy_it_exchanges():
 def _two_cars(weak: bool):
     """Two cars of car.yaml, car 2's main reservoir 1.5 bar lower, joined by a main pipe."""
     import copy
-    from pneumatic_suspension.circuit_config import cars_in_one_circuit
-    from pneumatic_suspension.config import find_config_file, read_config
+    from pneumatic_suspension.configuration import cars_in_one_circuit
+    from pneumatic_suspension.configuration import find_config_file, read_config
     car = read_config(find_config_file('car.yaml'))['circuit']
     low = copy.deepcopy(car)
     low['chambers']['main_reservoir']['initial_pressure_Pa'] = 6.5e5

@@ -11,8 +11,7 @@ from rcl_interfaces.msg import ParameterType
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 
-from pneumatic_suspension.circuit_config import load_circuit
-from pneumatic_suspension.config import find_config_file
+from pneumatic_suspension.configuration import find_config_file, load_circuit
 from pneumatic_suspension.excitation import Sine
 from pneumatic_suspension.interfaces import load_contract, stamp_nanoseconds
 from pneumatic_suspension.msg import CircuitState

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from pneumatic_suspension.cli import main
-from pneumatic_suspension.config import load_model
+from pneumatic_suspension.configuration import load_model
 from pneumatic_suspension.excitation import Sine
 from pneumatic_suspension.physics.model import SUSPENSION_OUTPUTS
 from pneumatic_suspension.physics.pipe_models import PIPE_MODELS

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from pneumatic_suspension.config import ConfigError, find_config_file
+from pneumatic_suspension.configuration import ConfigError, find_config_file
 from pneumatic_suspension.vehicle.coach import (DOF_NAMES, WHEEL_NAMES, Coach, bending_shape,
                                                 rail_inputs)
 from pneumatic_suspension.vehicle.configuration import load_vehicle

@@ -47,7 +47,7 @@ def test_colcon_build_installs_runnable_nodes(tmp_path):
     # As `ros2 run` would: the workspace sourced, the script from lib/<package>/.
     script = (f'. {tmp_path}/install/setup.sh && cd / && '
               f'{lib}/excitation_node --ros-args -p signal:=step -p step_start_s:=0.02 && '
-              f'python -c "import pneumatic_suspension.config as c; '
+              f'python -c "import pneumatic_suspension.configuration as c; '
               f'import pneumatic_suspension.msg as m; m.CircuitState(); '
               f'print(c.__file__); print(c.find_config_file()); print(m.__file__)"')
     run = subprocess.run(['sh', '-c', script], env=env, capture_output=True, text=True,

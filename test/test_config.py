@@ -2,7 +2,7 @@
 import pytest
 import yaml
 
-from pneumatic_suspension.config import (MODEL_NAMES, SCHEMA, ConfigError, build_model,
+from pneumatic_suspension.configuration import (MODEL_NAMES, SCHEMA, ConfigError, build_model,
                                          load_model, read_config, validate)
 from pneumatic_suspension.physics.circuit import PneumaticCircuit
 

@@ -10,7 +10,7 @@ import shutil
 import numpy as np
 import pytest
 
-from pneumatic_suspension.config import build_model, find_config_file, read_config, validate
+from pneumatic_suspension.configuration import build_model, find_config_file, read_config, validate
 from pneumatic_suspension.excitation import Sine
 from pneumatic_suspension.simulation import simulate
 

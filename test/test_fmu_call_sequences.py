@@ -11,7 +11,7 @@ import sys
 
 import pytest
 
-from pneumatic_suspension.config import find_config_file
+from pneumatic_suspension.configuration import find_config_file
 
 SEQUENCES = Path(__file__).parent / 'fmus' / 'call_sequence.py'
 FORCE = 'airspring.force_N'

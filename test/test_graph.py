@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from conftest import _domain_id
-from pneumatic_suspension.config import load_model
+from pneumatic_suspension.configuration import load_model
 from pneumatic_suspension.excitation import Sine
 from pneumatic_suspension.graph import run_graph
 from pneumatic_suspension.physics.steppers import interpolate_inputs, solve_reference
@@ -131,7 +131,7 @@ def test_a_car_s_graph_and_the_replay_of_its_bag_agree_bit_for_bit(tmp_path, mon
     # closed-loop on its forces;
     # replay --config car.yaml replays the car's bag, every airspring by name.
     from pneumatic_suspension.cli import main
-    from pneumatic_suspension.config import find_config_file
+    from pneumatic_suspension.configuration import find_config_file
     monkeypatch.setenv('ROS_DOMAIN_ID', str(_domain_id()))
     car = str(find_config_file('car.yaml'))
     assert main(['graph', '--config', car, '--duration', '0.2', '--frequency', '2',

@@ -20,7 +20,7 @@ from hypothesis import HealthCheck, event, given, settings, strategies as st
 import yaml
 
 from pneumatic_suspension.cli import main
-from pneumatic_suspension.config import MODEL_NAMES, SCHEMA, read_config
+from pneumatic_suspension.configuration import MODEL_NAMES, SCHEMA, read_config
 
 TABLE1 = read_config()
 EXAMPLES = int(os.environ.get('PNEUMATIC_FUZZ_EXAMPLES', '60'))

@@ -2,8 +2,7 @@
 numbers, many instances at once."""
 import numpy as np
 
-from pneumatic_suspension.circuit_config import load_circuit
-from pneumatic_suspension.config import find_config_file, load_model
+from pneumatic_suspension.configuration import find_config_file, load_circuit, load_model
 from pneumatic_suspension.physics import lanes
 from pneumatic_suspension.physics.batch import BatchStepper, _stacked
 from pneumatic_suspension.physics.steppers import FixedStepStepper, interpolate_inputs

@@ -15,7 +15,7 @@ from rclpy.serialization import serialize_message
 from sensor_msgs.msg import JointState
 
 from conftest import node_process, stop
-from pneumatic_suspension.config import load_model
+from pneumatic_suspension.configuration import load_model
 from pneumatic_suspension.excitation import Chirp
 from pneumatic_suspension.interfaces import stamp_nanoseconds
 from pneumatic_suspension.nodes.excitation_node import ExcitationNode

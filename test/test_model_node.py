@@ -13,7 +13,7 @@ from rclpy.parameter import Parameter
 from rclpy.time import Time
 from sensor_msgs.msg import JointState
 
-from pneumatic_suspension.config import find_config_file, load_model, read_config, validate
+from pneumatic_suspension.configuration import find_config_file, load_model, read_config, validate
 from pneumatic_suspension.excitation import Sine
 from pneumatic_suspension.interfaces import load_contract
 from pneumatic_suspension.nodes.pneumatic_model_node import PneumaticModelNode

@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from pneumatic_suspension.config import load_model
+from pneumatic_suspension.configuration import load_model
 from pneumatic_suspension.excitation import Sine
 from pneumatic_suspension.simulation import simulate
 

@@ -128,7 +128,7 @@ def test_differential_models_relax_to_their_algebraic_counterpart(differential, 
 def test_the_fanno_pipe_s_partials_are_those_of_its_flow(pressure_difference_Pa):
     """Laminar (below about 1 Pa here), turbulent and choked, either way: the exact partials
     of Eq. 16's flow (the stepper's Jacobian) against central differences of the flow."""
-    from pneumatic_suspension.config import load_model
+    from pneumatic_suspension.configuration import load_model
     from pneumatic_suspension.physics.pipe import fanno_algebraic_flow, fanno_algebraic_gradient
     _, _, rows, knots, coefficients, _ = load_model(model='fanno_algebraic').parameters
     row = rows[0]

@@ -2,8 +2,8 @@
 import numpy as np
 import pytest
 
-from pneumatic_suspension.circuit_config import build_circuit, circuit_section, load_circuit
-from pneumatic_suspension.config import find_config_file, read_config
+from pneumatic_suspension.configuration import (build_circuit, circuit_section,
+                                                find_config_file, load_circuit, read_config)
 from pneumatic_suspension.realtime import RealTimeModel
 from pneumatic_suspension.vehicle.coach import Coach, rail_inputs
 from pneumatic_suspension.vehicle.configuration import load_vehicle

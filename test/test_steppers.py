@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from pneumatic_suspension.config import MODEL_NAMES, build_model, load_model, validate
+from pneumatic_suspension.configuration import MODEL_NAMES, build_model, load_model, validate
 from pneumatic_suspension.excitation import Sine
 from pneumatic_suspension.physics._jit import kernel
 from pneumatic_suspension.physics.model import Model
@@ -221,7 +221,7 @@ def test_short_pipes_make_the_differential_models_stiff(name, table1_raw):
 
 _STEP_IN_A_FRESH_PROCESS = '''
 import json
-from pneumatic_suspension.config import load_model
+from pneumatic_suspension.configuration import load_model
 from pneumatic_suspension.physics.steppers import (FixedStepStepper, compiled_methods,
                                                    compiled_w_size, step_layout)
 model = load_model(model='equivalent_mechanical')
@@ -277,8 +277,8 @@ def test_a_step_keeps_to_its_work_arrays(case, jacobian, two_car_train):
     """The compiled step checks no bounds: what it writes stays inside the sizes
     ``ros2_work_sizes`` gives (a guard past them keeps its values), and its step is the
     stepper's."""
-    from pneumatic_suspension.circuit_config import load_circuit
-    from pneumatic_suspension.config import find_config_file
+    from pneumatic_suspension.configuration import load_circuit
+    from pneumatic_suspension.configuration import find_config_file
     from pneumatic_suspension.physics.steppers import (compiled_methods, compiled_w_size,
                                                        jacobian_pattern, ros2_work_sizes,
                                                        step_layout)

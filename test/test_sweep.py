@@ -5,7 +5,7 @@ import pytest
 import yaml
 
 from pneumatic_suspension.cli import main as cli
-from pneumatic_suspension.config import find_config_file, read_config, validate
+from pneumatic_suspension.configuration import find_config_file, read_config, validate
 from pneumatic_suspension.sweep import (CIRCUIT, Settling, grid, run_sweep,
                                         static_stiffness_limits)
 

@@ -130,7 +130,7 @@ def test_an_irregularity_that_cannot_be_drawn_is_refused(arguments, message):
 
 
 def test_the_example_track_file_is_a_layout_and_a_seeded_spectrum():
-    from pneumatic_suspension.config import find_config_file
+    from pneumatic_suspension.configuration import find_config_file
     from pneumatic_suspension.vehicle.configuration import load_track
     spec = load_track(find_config_file('track_example.yaml'))
     assert spec.name == 'erri_high' and spec.seeded and spec.layout.length_m == 2000.0
@@ -164,7 +164,7 @@ def test_the_example_track_file_is_a_layout_and_a_seeded_spectrum():
      "short.csv covers 5 m of the layout's 10 m"),
 ])
 def test_a_track_file_s_mistake_is_one_sentence_naming_the_key(tmp_path, text, message):
-    from pneumatic_suspension.config import ConfigError
+    from pneumatic_suspension.configuration import ConfigError
     from pneumatic_suspension.vehicle.configuration import load_track
     path = tmp_path / 'line.yaml'
     path.write_text(text + '\n')

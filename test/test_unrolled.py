@@ -2,8 +2,8 @@
 import numpy as np
 import pytest
 
-from pneumatic_suspension.circuit_config import build_circuit
-from pneumatic_suspension.config import find_config_file, load_model, read_config
+from pneumatic_suspension.configuration import (build_circuit, find_config_file, load_model,
+                                                read_config)
 from pneumatic_suspension.physics.circuit import circuit_jacobian_into, circuit_rhs_into
 from pneumatic_suspension.physics.pipe_models import PIPE_MODELS
 from pneumatic_suspension.physics.unrolled import MAX_UNROLLED_CONNECTORS, unrolled_kernels

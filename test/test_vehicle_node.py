@@ -14,8 +14,8 @@ import pytest
 from sensor_msgs.msg import JointState
 
 from conftest import _domain_id, node_process, stop
-from pneumatic_suspension.circuit_config import build_circuit, circuit_section
-from pneumatic_suspension.config import find_config_file, read_config
+from pneumatic_suspension.configuration import (build_circuit, circuit_section,
+                                                find_config_file, read_config)
 from pneumatic_suspension.nodes.ros_common import CONTRACT, qos_of
 from pneumatic_suspension.nodes.vehicle_node import VehicleNode
 from pneumatic_suspension.vehicle.configuration import load_vehicle

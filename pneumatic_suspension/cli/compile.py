@@ -2,7 +2,7 @@
 does)."""
 import sys
 
-from ..config import ConfigError, build_model, read_config, validate
+from ..configuration import ConfigError, build_model, read_config, validate
 from .options import path_argument
 
 
@@ -35,7 +35,7 @@ def main(args) -> int:
 def _model_of_file(path):
     """The model of a configuration file, one airspring or a circuit, read once; a mistake
     names the file (several may be given)."""
-    from ..circuit_config import build_circuit, circuit_section
+    from ..configuration import build_circuit, circuit_section
     try:
         raw = read_config(path)
         return (build_circuit(circuit_section(raw)).circuit if 'circuit' in raw

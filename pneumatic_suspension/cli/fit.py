@@ -6,7 +6,7 @@ import sys
 
 import yaml
 
-from ..config import MODEL_NAMES, ConfigError, read_config
+from ..configuration import MODEL_NAMES, ConfigError, read_config
 from ..files import write_text_whole
 from .options import (add_circuit_sweep_options, add_config_options, add_grid_options,
                       check_sweep_size, checked_png, make_directory, path_argument,
@@ -46,7 +46,7 @@ def main(args) -> int:
     raw = read_config(args.config)
     points, overrides, _, gains, models = sweep_grid(args, raw)
     if 'circuit' in raw:               # one airspring of the circuit, carried away
-        from ..circuit_config import airspring_configuration, build_circuit, circuit_section
+        from ..configuration import airspring_configuration, build_circuit, circuit_section
         names = sorted({p.airspring for p in points})
         if len(names) != 1:
             raise ConfigError('--airspring: fit characterises one airspring of the circuit; '

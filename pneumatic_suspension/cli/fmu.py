@@ -1,6 +1,6 @@
 """``pneumatic-suspension fmu``: export a configuration as an FMI co-simulation FMU."""
 
-from ..config import MODEL_NAMES, ConfigError, find_config_file
+from ..configuration import MODEL_NAMES, ConfigError, find_config_file
 from .options import make_directory, path_argument
 
 

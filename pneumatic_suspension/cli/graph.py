@@ -6,7 +6,7 @@ import tempfile
 
 import yaml
 
-from ..config import MODEL_NAMES, ConfigError, build_model, read_config
+from ..configuration import MODEL_NAMES, ConfigError, build_model, read_config
 from ..excitation import SIGNAL_KINDS
 from ..files import strict_json, write_text_whole
 from ..physics.pipe_models import PIPE_MODELS
@@ -71,7 +71,7 @@ def _check_namespace(namespace: str) -> None:
 def _graph_circuit(args, raw: dict, excitation: dict) -> tuple:
     """A circuit's graph: its airsprings in the excitation, the amplitude inside every
     stroke; returns the model's parameters and each airspring's bellow name."""
-    from ..circuit_config import build_circuit, circuit_section
+    from ..configuration import build_circuit, circuit_section
     refuse_one_airspring_options(args)
     vehicle = build_circuit(circuit_section(raw))
     check_amplitude(vehicle.circuit, args.amplitude)
@@ -107,7 +107,7 @@ _VEHICLE_OPTIONS = {'speed_kmh': 160.0, 'track': 'erri_low', 'length_m': 3000.0,
 
 def command_vehicle_graph(args) -> int:
     """``graph --vehicle``: the coach on its track, the model node, the recorder."""
-    from ..circuit_config import build_circuit, circuit_section
+    from ..configuration import build_circuit, circuit_section
     from ..graph import run_vehicle_graph
     from ..vehicle.configuration import load_vehicle
     from ..vehicle.ride import with_pipe_model

@@ -1,6 +1,6 @@
 """``pneumatic-suspension keys``: list every configuration key with its unit and range."""
 
-from ..config import SCHEMA
+from ..configuration import SCHEMA
 
 
 HELP = ('list every configuration key with its unit and range')
@@ -22,7 +22,7 @@ def _print_keys(keys, prefix: str = '') -> None:
 
 
 def main(args) -> int:
-    from ..circuit_config import CHAMBER_KEYS, CONNECTOR_KEYS
+    from ..configuration import CHAMBER_KEYS, CONNECTOR_KEYS
     print('A one-airspring configuration (config/paper_table1.yaml):\n')
     _print_keys(SCHEMA)
     print('\nA circuit configuration (config/car.yaml): circuit: chambers, connectors, '

@@ -9,7 +9,7 @@ import time
 
 import yaml
 
-from ..config import (MODEL_NAMES, SCHEMA, ConfigError, YamlLoader, build_model,
+from ..configuration import (MODEL_NAMES, SCHEMA, ConfigError, YamlLoader, build_model,
                      find_config_file, read_config,
                      validate)
 from ..physics.pipe_models import PIPE_MODELS
@@ -389,7 +389,7 @@ def sweep_grid(args, raw) -> tuple:
 def circuit_grid(args, raw, frequencies, amplitudes) -> tuple:
     """:func:`sweep_grid` of a circuit: its airsprings of --airspring (all by default), the
     others held or driven by --gain."""
-    from ..circuit_config import build_circuit, circuit_section
+    from ..configuration import build_circuit, circuit_section
     from ..sweep import CIRCUIT, grid
     refuse_one_airspring_options(args)
     if getattr(args, 'vary', None):

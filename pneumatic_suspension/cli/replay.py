@@ -2,7 +2,7 @@
 bag."""
 import sys
 
-from ..config import MODEL_NAMES, ConfigError, build_model, read_config
+from ..configuration import MODEL_NAMES, ConfigError, build_model, read_config
 from .options import (add_config_options, bellow_names_of, checked_png, model_configuration,
                       path_argument, progress_printer, refuse_one_airspring_options)
 
@@ -37,7 +37,7 @@ def main(args) -> int:
     raw = read_config(args.config) if args.config else {}
     vehicle = None
     if 'circuit' in raw:            # a car's bag: every airspring by name
-        from ..circuit_config import build_circuit, circuit_section
+        from ..configuration import build_circuit, circuit_section
         refuse_one_airspring_options(args)
         if args.airspring_name:
             raise ConfigError('--airspring-name: for one airspring; a circuit\'s airsprings '

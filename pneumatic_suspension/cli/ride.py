@@ -4,7 +4,7 @@ import csv
 from pathlib import Path
 import sys
 
-from ..config import ConfigError, read_config
+from ..configuration import ConfigError, read_config
 from ..files import strict_json, write_text_whole, written_whole
 from ..physics.pipe_models import PIPE_MODELS
 from .options import (add_output_options, add_vehicle_options, checked_ride_steps,
@@ -42,7 +42,7 @@ def add_arguments(parser) -> None:
 
 
 def main(args) -> int:
-    from ..circuit_config import circuit_section
+    from ..configuration import circuit_section
     from ..vehicle.configuration import load_vehicle
     from ..vehicle.ride import (RIDE_MODELS, SETTLE_S, not_computed, paired_differences,
                                ride_study)

@@ -4,7 +4,7 @@ import csv
 from pathlib import Path
 import sys
 
-from ..config import MODEL_NAMES, ConfigError, build_model, read_config, validate
+from ..configuration import MODEL_NAMES, ConfigError, build_model, read_config, validate
 from ..excitation import Sine, per_airspring
 from ..files import strict_json, write_text_whole, written_whole
 from ..physics.model import SUSPENSION_OUTPUTS
@@ -101,7 +101,7 @@ def _write_summary(path, summary: dict, written: list) -> None:
 
 def _simulate_circuit(args, raw) -> int:
     """``simulate`` of a circuit configuration: one sine per airspring, gains and phases."""
-    from ..circuit_config import build_circuit, circuit_section
+    from ..configuration import build_circuit, circuit_section
     from ..excitation import PerAirspring
     from ..simulation import circuit_summary
     refuse_one_airspring_options(args)

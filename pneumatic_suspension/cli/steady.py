@@ -3,7 +3,7 @@ paper's Fig. 6)."""
 import math
 from pathlib import Path
 
-from ..config import build_model, validate
+from ..configuration import build_model, validate
 from ..files import strict_json, write_text_whole
 from ..steady import pressure_ratios, steady_characteristic
 from .options import (add_config_options, configuration_of, make_directory, number_type,

@@ -5,7 +5,7 @@ import csv
 from pathlib import Path
 import sys
 
-from ..config import MODEL_NAMES, ConfigError, read_config
+from ..configuration import MODEL_NAMES, ConfigError, read_config
 from ..files import written_whole
 from .options import (add_circuit_sweep_options, add_config_options, add_grid_options,
                       add_output_options, check_sweep_size, make_directory, number_type,

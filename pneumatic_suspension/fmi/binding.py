@@ -37,7 +37,7 @@ import traceback
 from urllib.parse import unquote, urlparse
 
 from .. import __version__
-from ..config import ConfigError, read_config
+from ..configuration import ConfigError, read_config
 from .model import FmuModel
 
 #: FMI 2's statuses (fmi2Status).

@@ -35,7 +35,7 @@ import zipfile
 import yaml
 
 from .. import __version__
-from ..config import ConfigError, read_config
+from ..configuration import ConfigError, read_config
 from .binding import CONFIGURATION_FILE, OPTIONS_FILE
 from .model import BASE_UNITS, INTERNAL_STEP_S, FmuModel, unit_powers
 

@@ -38,8 +38,8 @@ from typing import Optional
 
 import numpy as np
 
-from ..circuit_config import CONNECTOR_KEYS, STRUCTURE_KEYS, build_circuit, circuit_section
-from ..config import SCHEMA, build_model, validate
+from ..configuration import (CONNECTOR_KEYS, SCHEMA, STRUCTURE_KEYS, build_circuit,
+                             build_model, circuit_section, validate)
 from ..realtime import RealTimeModel, interleaved
 
 #: The default internal step [s]: the model sub-steps a longer communication interval.
@@ -128,7 +128,7 @@ def _bounds(key) -> tuple:
 
 class FmuModel:
     """A configuration (its YAML, ``raw``) as the FMU steps it; ``model``: another model
-    for a one-airspring configuration (one of :data:`~..config.MODEL_NAMES`)."""
+    for a one-airspring configuration (one of :data:`~pneumatic_suspension.configuration.MODEL_NAMES`)."""
 
     def __init__(self, raw: dict, model: Optional[str] = None):
         self.raw = raw

@@ -11,7 +11,7 @@ to write bags, so both fill the same fields with the same units.
 import numpy as np
 from sensor_msgs.msg import JointState
 
-from ..config import ConfigError
+from ..configuration import ConfigError
 from ..interfaces import (SelectionError, entries_named, joint_state_problem,
                           joint_state_sample)
 from .ros_common import CONTRACT
@@ -52,7 +52,7 @@ class CircuitStateFiller:
     """A circuit's outputs (:meth:`PneumaticCircuit.outputs`) as one ``CircuitState``.
 
     The names and their indices are looked up once, for a message at every step.
-    ``vehicle`` is a :class:`~pneumatic_suspension.circuit_config.VehicleCircuit`.
+    ``vehicle`` is a :class:`~pneumatic_suspension.configuration.VehicleCircuit`.
     """
 
     def __init__(self, vehicle):

@@ -9,7 +9,7 @@ both; a binding says what differs:
   (``bellow_pressure``, ``bellow_force``, ...). A parameter change rebuilds
   the model at rest.
 * :class:`CircuitBinding` -- a circuit configuration (``circuit:``, see
-  :mod:`..circuit_config`): the displacements of all its airsprings from one
+  :mod:`..configuration.circuit`): the displacements of all its airsprings from one
   JointState, by name; one ``circuit_state`` message per step and the forces
   as a JointState's efforts. Its connectors' numeric keys are parameters by
   dotted names (``connectors.levelling_1L.dead_band_m``); a change keeps the
@@ -20,8 +20,8 @@ import copy
 
 from rclpy.parameter import Parameter
 
-from ..circuit_config import CONNECTOR_KEYS, STRUCTURE_KEYS, build_circuit, circuit_section
-from ..config import MONOLITHIC_MODELS, SCHEMA, build_model, validate
+from ..configuration import (CONNECTOR_KEYS, MONOLITHIC_MODELS, SCHEMA, STRUCTURE_KEYS,
+                             build_circuit, build_model, circuit_section, validate)
 from ..interfaces import joint_state_sample
 from .messages import OUTPUT_TOPICS, AirspringOutputs, CircuitOutputs
 from .ros_common import parameter_descriptor
@@ -44,7 +44,7 @@ def _range(key):
 
 
 class AirspringBinding:
-    """One airspring of the paper's models, configured by :data:`..config.SCHEMA` keys."""
+    """One airspring of the paper's models, configured by :data:`~pneumatic_suspension.configuration.SCHEMA` keys."""
 
     output_topics = OUTPUT_TOPICS
     #: The topic whose second publisher means two airsprings share a namespace.

@@ -40,7 +40,7 @@ from rclpy.clock import Clock, ClockType
 from rclpy.time import Time
 
 from ..compilation import announced, exercise
-from ..config import ConfigError, find_config_file, read_config
+from ..configuration import ConfigError, find_config_file, read_config
 from ..interfaces import SelectionError, stamp_nanoseconds
 from ..monitoring import ThermalRunawayMonitor
 from ..physics.steppers import FixedStepStepper

@@ -45,8 +45,8 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.clock import Clock, ClockType
 from rclpy.time import Time
 
-from ..circuit_config import build_circuit, circuit_section
-from ..config import ConfigError, find_config_file, read_config
+from ..configuration import (ConfigError, build_circuit, circuit_section, find_config_file,
+                             read_config)
 from ..interfaces import SelectionError, entries_named, stamp_nanoseconds
 from ..files import check_writable, strict_json, write_text_whole
 from ..vehicle.coach import DOF_NAMES, WHEEL_NAMES

@@ -290,7 +290,7 @@ class BatchStepper:
 
     Examples
     --------
-    >>> from pneumatic_suspension.config import load_model
+    >>> from pneumatic_suspension.configuration import load_model
     >>> models = [load_model(overrides={'pipe.length_m': L}) for L in (0.5, 1.0, 2.0)]
     >>> batch = BatchStepper(models)
     >>> inputs = np.array([[0.01, 0.0]] * 3)

@@ -358,7 +358,7 @@ class FixedStepStepper:
 
     Examples
     --------
-    >>> from pneumatic_suspension.config import load_model
+    >>> from pneumatic_suspension.configuration import load_model
     >>> stepper = FixedStepStepper(load_model(model='fanno_differential'))
     >>> for _ in range(10):
     ...     x = stepper.step(1e-3, 0.01, 0.0)

@@ -1,7 +1,7 @@
 """A vehicle configuration (``config/vehicle.yaml``): the coach's values and its circuit;
 and a track file (``config/track_example.yaml``): a layout and its irregularities.
 
-Read as every configuration of the package is (:func:`~..config.read_config`:
+Read as every configuration of the package is (:func:`~pneumatic_suspension.configuration.read_config`:
 its size, its YAML, its duplicate keys checked), each key validated with its
 range and unit (:data:`VEHICLE_KEYS`, listed by ``pneumatic-suspension keys``).
 """
@@ -9,7 +9,7 @@ from dataclasses import dataclass
 from pathlib import Path
 import re
 
-from ..config import ConfigError, Key, _between, _positive, excerpt, read_config
+from ..configuration import ConfigError, Key, key_between, positive_key, excerpt, read_config
 from .coach import AIRSPRING_POSITIONS, CoachParameters
 from .track import (SEGMENT_KINDS, SPECTRA, Layout, Segment, TrackSpec,
                     measured_irregularities)
@@ -45,41 +45,41 @@ VEHICLE_KEYS = [
     Key('circuit', 'the airsprings\' circuit configuration, a path from this file\'s directory'),
     Key('airsprings', 'the circuit\'s airspring names: bogie 1 (front) left, right, bogie 2 '
                       'left, right'),
-    _positive('body.mass_kg', 'car body mass [kg]', maximum=1e6),
-    _positive('body.pitch_inertia_kg_m2', 'car body pitch inertia [kg m^2]', maximum=1e9),
-    _positive('body.roll_inertia_kg_m2', 'car body roll inertia [kg m^2]', maximum=1e9),
-    _positive('body.length_m', 'car body length [m]', maximum=100.0),
-    _positive('body.bending_frequency_Hz', 'first vertical bending frequency [Hz]',
+    positive_key('body.mass_kg', 'car body mass [kg]', maximum=1e6),
+    positive_key('body.pitch_inertia_kg_m2', 'car body pitch inertia [kg m^2]', maximum=1e9),
+    positive_key('body.roll_inertia_kg_m2', 'car body roll inertia [kg m^2]', maximum=1e9),
+    positive_key('body.length_m', 'car body length [m]', maximum=100.0),
+    positive_key('body.bending_frequency_Hz', 'first vertical bending frequency [Hz]',
               maximum=100.0),
-    _between('body.bending_damping_ratio', 'its damping ratio [-]', 0.0, 1.0),
-    _between('body.cg_height_m', 'body centre of gravity above the airsprings\' seats [m]',
+    key_between('body.bending_damping_ratio', 'its damping ratio [-]', 0.0, 1.0),
+    key_between('body.cg_height_m', 'body centre of gravity above the airsprings\' seats [m]',
              0.0, 10.0),
-    _positive('bogie.mass_kg', 'bogie frame mass [kg]', maximum=1e5),
-    _positive('bogie.pitch_inertia_kg_m2', 'bogie pitch inertia [kg m^2]', maximum=1e7),
-    _positive('bogie.roll_inertia_kg_m2', 'bogie roll inertia [kg m^2]', maximum=1e7),
-    _between('bogie.cg_height_m', 'bogie centre of gravity above the axle-box springs [m]',
+    positive_key('bogie.mass_kg', 'bogie frame mass [kg]', maximum=1e5),
+    positive_key('bogie.pitch_inertia_kg_m2', 'bogie pitch inertia [kg m^2]', maximum=1e7),
+    positive_key('bogie.roll_inertia_kg_m2', 'bogie roll inertia [kg m^2]', maximum=1e7),
+    key_between('bogie.cg_height_m', 'bogie centre of gravity above the axle-box springs [m]',
              0.0, 5.0),
-    _positive('bogie.pivot_half_distance_m', 'body centre to each bogie centre, l [m]',
+    positive_key('bogie.pivot_half_distance_m', 'body centre to each bogie centre, l [m]',
               maximum=50.0),
-    _positive('bogie.half_wheelbase_m', 'bogie centre to each wheelset, a [m]', maximum=10.0),
-    _between('wheelset.mass_kg', 'wheelset mass [kg]', 0.0, 1e5),
-    _positive('primary.stiffness_N_m', 'primary vertical stiffness per axle box [N/m]',
+    positive_key('bogie.half_wheelbase_m', 'bogie centre to each wheelset, a [m]', maximum=10.0),
+    key_between('wheelset.mass_kg', 'wheelset mass [kg]', 0.0, 1e5),
+    positive_key('primary.stiffness_N_m', 'primary vertical stiffness per axle box [N/m]',
               maximum=1e10),
-    _between('primary.damping_N_s_m', 'primary vertical damping per axle box [N s/m]',
+    key_between('primary.damping_N_s_m', 'primary vertical damping per axle box [N s/m]',
              0.0, 1e8),
-    _positive('primary.half_spacing_m', 'bogie centre to each axle box laterally, b1 [m]',
+    positive_key('primary.half_spacing_m', 'bogie centre to each axle box laterally, b1 [m]',
               maximum=5.0),
-    _positive('secondary.half_spacing_m', 'bogie centre to each airspring laterally, b2 [m]',
+    positive_key('secondary.half_spacing_m', 'bogie centre to each airspring laterally, b2 [m]',
               maximum=5.0),
-    _between('secondary.damping_N_s_m', 'vertical damper beside each airspring [N s/m]',
+    key_between('secondary.damping_N_s_m', 'vertical damper beside each airspring [N s/m]',
              0.0, 1e8),
-    _between('secondary.anti_roll_stiffness_N_m_rad', 'anti-roll bar per bogie [N m/rad]',
+    key_between('secondary.anti_roll_stiffness_N_m_rad', 'anti-roll bar per bogie [N m/rad]',
              0.0, 1e10),
-    _between('secondary.emergency_clearance_m', 'crushing where the emergency spring '
+    key_between('secondary.emergency_clearance_m', 'crushing where the emergency spring '
              'touches [m]', 0.0, 1.0),
-    _between('secondary.extension_clearance_m', 'extension where the stop holds the bellow '
+    key_between('secondary.extension_clearance_m', 'extension where the stop holds the bellow '
              '[m]', 0.0, 1.0),
-    _between('secondary.stop_stiffness_N_m', 'stiffness of the emergency spring and the '
+    key_between('secondary.stop_stiffness_N_m', 'stiffness of the emergency spring and the '
              'stop [N/m]', 0.0, 1e10),
 ]
 

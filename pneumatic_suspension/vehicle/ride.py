@@ -79,7 +79,7 @@ class RideError(ArithmeticError):
 
 def airspring_strokes(circuit, names) -> tuple:
     """``(lowest, highest)`` crushing [m] of each of the airsprings ``names`` of ``circuit``
-    (a :class:`~..circuit_config.VehicleCircuit`): its bellow's stroke, two arrays."""
+    (a :class:`~pneumatic_suspension.configuration.VehicleCircuit`): its bellow's stroke, two arrays."""
     pairs = [circuit.airspring_names.index(n) for n in names]
     ranges = np.array(circuit.circuit.crushing_ranges, dtype=float)[pairs]
     return ranges[:, 0], ranges[:, 1]
@@ -154,15 +154,15 @@ class MonolithicLink:
     """Airsprings modelled each on its own by a monolithic model (the paper's equivalent
     mechanical or oscillating air mass), those the circuit joins to their reservoir by one
     pipe, built on that bellow, reservoir and pipe
-    (:func:`~..circuit_config.airspring_configuration`); the others keep the circuit
+    (:func:`~pneumatic_suspension.configuration.airspring_configuration`); the others keep the circuit
     (:class:`CircuitLink`, all of it: its valves, its supply). Each is stepped as the
     circuit is, a sample a step. ``overrides``: Table 1 keys for the monolithic models
     (``{'equivalent_mechanical.damping_exponent': 1.0}``: a linear damper)."""
 
     def __init__(self, circuit, names, step_s: float, model: str,
                  overrides: Optional[Mapping] = None):
-        from ..circuit_config import airspring_configuration, damping_path
-        from ..config import build_model, validate
+        from ..configuration import airspring_configuration, damping_path
+        from ..configuration import build_model, validate
         from ..physics.pipe_models import PipeConnector
         self.step_s, self.names = step_s, tuple(names)
         piped = [n for n in names if (path := damping_path(circuit, n)) is not None
@@ -211,7 +211,7 @@ def link_of(model: str, raw_circuit: Mapping, names, step_s: float,
             overrides: Optional[Mapping] = None):
     """What answers the coach's airsprings for ``model`` (one of :data:`RIDE_MODELS`): the
     circuit with every pipe so modelled, or the monolithic models beside it."""
-    from ..circuit_config import build_circuit
+    from ..configuration import build_circuit
     if model in PIPE_MODELS:
         circuit = build_circuit(with_pipe_model(raw_circuit, model))
         return CircuitLink(circuit, circuit.airsprings_named(names), step_s)
@@ -417,7 +417,7 @@ class CoachOnTrack:
 def ride(vehicle: VehicleConfiguration, circuit, track: Track, speed_m_s: float,
          step_s: float = 1e-3, progress: Optional[Callable[[float], None]] = None) -> RideRun:
     """Run the coach of ``vehicle`` over the whole of ``track`` at ``speed_m_s`` [m/s], its
-    airsprings the circuit ``circuit`` (a :class:`~..circuit_config.VehicleCircuit`, or what
+    airsprings the circuit ``circuit`` (a :class:`~pneumatic_suspension.configuration.VehicleCircuit`, or what
     :func:`link_of` makes: a :class:`CircuitLink` or :class:`MonolithicLink`), stepped as
     the model node's lockstep steps it (:class:`CoachOnTrack`).
     """

@@ -18,133 +18,144 @@
 
 Every component has a ``kind`` and the keys of its kind (:data:`CHAMBER_KEYS`,
 :data:`CONNECTOR_KEYS`), each with its unit and range; ``pneumatic-suspension
-keys`` lists them. A mistake is a :class:`~.config.ConfigError` naming the
+keys`` lists them. A mistake is a :class:`~.keys.ConfigError` naming the
 component and the key (``chambers.bellow_1.volume_m3 = -1.0: expected ...``,
 ``connectors.pipe_1.to: 'bellow_9' is not a chamber``). The airsprings'
 order is the order of the input pairs ``(z, z_dot)``. Today's one-airspring
-files (Table 1) are the same circuit, built by :mod:`.config`.
+files (Table 1) are the same circuit, built by :mod:`.airspring`.
 """
 from dataclasses import dataclass, replace
-from pathlib import Path
 from typing import Mapping
 
 import numpy as np
 
-from .config import (FRICTION_MODELS, ConfigError, Key, _between, _positive, excerpt,
-                     name_problem, read_config)
-from .physics.chamber import (DEFAULT_BELLOW_HEAT_TRANSFER_COEFFICIENT,
+from ..physics.chamber import (DEFAULT_BELLOW_HEAT_TRANSFER_COEFFICIENT,
                               DEFAULT_TANK_HEAT_TRANSFER_COEFFICIENT, Bellow, BellowTable,
                               Boundary, Chamber, WallHeatExchange, equivalent_wall_area)
-from .physics.circuit import PneumaticCircuit
-from .physics.connectors import (CheckValve, DifferentialPressureValve, Leak, LevellingValve,
+from ..physics.circuit import PneumaticCircuit
+from ..physics.connectors import (CheckValve, DifferentialPressureValve, Leak, LevellingValve,
                                  Orifice)
-from .physics.friction import colebrook_fully_rough, colebrook_white
-from .physics.gas import GAMMA_AIR, P_ATMOSPHERIC, R_AIR, PerfectGas
-from .physics.orifice import (DEFAULT_LAMINAR_RATIO, IDEAL_NOZZLE_CRITICAL_RATIO,
+from ..physics.friction import colebrook_fully_rough, colebrook_white
+from ..physics.gas import GAMMA_AIR, P_ATMOSPHERIC, R_AIR, PerfectGas
+from ..physics.orifice import (DEFAULT_LAMINAR_RATIO, IDEAL_NOZZLE_CRITICAL_RATIO,
                               sonic_conductance_of_nozzle)
-from .physics.pipe import PipeGeometry
-from .physics.pipe_models import PIPE_MODELS, PipeConnector
+from ..physics.pipe import PipeGeometry
+from ..physics.pipe_models import PIPE_MODELS, PipeConnector
+from .keys import FRICTION_MODELS, ConfigError, Key, key_between, positive_key, excerpt, name_problem
+
 
 _WALL = [
-    _between('heat_transfer_coefficient_W_m2K', 'inner-wall heat transfer coefficient h '
+    key_between('heat_transfer_coefficient_W_m2K', 'inner-wall heat transfer coefficient h '
              '[W/(m^2 K)]; 0 = adiabatic; default 100 for a bellow, 50 for a tank', 0.0, 1e4,
              None),
-    _between('wall_area_m2', 'inner wall area [m^2]; default: a cylinder of length twice its '
+    key_between('wall_area_m2', 'inner wall area [m^2]; default: a cylinder of length twice its '
              'diameter', 1e-6, 1e4, None),
-    _between('wall_temperature_K', 'wall temperature [K]; default: initial_temperature_K',
+    key_between('wall_temperature_K', 'wall temperature [K]; default: initial_temperature_K',
              1.0, 2000.0, None),
-    _between('initial_pressure_Pa', 'absolute pressure at rest [Pa]; default: the circuit\'s',
+    key_between('initial_pressure_Pa', 'absolute pressure at rest [Pa]; default: the circuit\'s',
              1e3, 1e8, None),
 ]
 
+
 #: The keys of each chamber kind.
 CHAMBER_KEYS = {
-    'tank': [_between('volume_m3', 'volume [m^3]', 1e-6, 100.0), *_WALL],
+    'tank': [key_between('volume_m3', 'volume [m^3]', 1e-6, 100.0), *_WALL],
     'bellow': [
-        _between('volume_m3', 'nominal volume V_b0 [m^3] (the linear law)', 1e-6, 10.0, None),
-        _between('volume_gradient_m2', 'volume gradient dV_b/dz [m^2] (the linear law)',
+        key_between('volume_m3', 'nominal volume V_b0 [m^3] (the linear law)', 1e-6, 10.0, None),
+        key_between('volume_gradient_m2', 'volume gradient dV_b/dz [m^2] (the linear law)',
                  1e-6, 10.0, None),
-        _between('effective_area_m2', 'effective area A_e [m^2] (the linear law)', 1e-6, 10.0,
+        key_between('effective_area_m2', 'effective area A_e [m^2] (the linear law)', 1e-6, 10.0,
                  None),
         Key('table', 'a measured characteristic instead of the linear law: crushing_m, '
             'volume_m3, effective_area_m2, lists of as many numbers [m, m^3, m^2]', None),
-        _between('crushing_min_m', 'lowest crushing, the full extension [m]', -10.0, 0.0, None),
-        _positive('crushing_max_m', 'highest crushing [m]', None, 10.0),
+        key_between('crushing_min_m', 'lowest crushing, the full extension [m]', -10.0, 0.0, None),
+        positive_key('crushing_max_m', 'highest crushing [m]', None, 10.0),
         *_WALL],
-    'supply': [_between('pressure_Pa', 'fixed absolute pressure [Pa]', 1e3, 1e8),
-               _between('temperature_K', 'air temperature [K]; default: initial_temperature_K',
+    'supply': [key_between('pressure_Pa', 'fixed absolute pressure [Pa]', 1e3, 1e8),
+               key_between('temperature_K', 'air temperature [K]; default: initial_temperature_K',
                         1.0, 2000.0, None)],
-    'atmosphere': [_between('temperature_K', 'air temperature [K]; default: '
+    'atmosphere': [key_between('temperature_K', 'air temperature [K]; default: '
                             'initial_temperature_K', 1.0, 2000.0, None)],
 }
 
+
 _ISO6358 = [
-    _between('sonic_conductance_m3_sPa', 'ISO 6358 sonic conductance C [m^3/(s Pa)]; or give '
+    key_between('sonic_conductance_m3_sPa', 'ISO 6358 sonic conductance C [m^3/(s Pa)]; or give '
              'diameter_m and discharge_coefficient', 1e-15, 1e-3, None),
-    _between('diameter_m', 'a nozzle diameter [m], converted to C with discharge_coefficient',
+    key_between('diameter_m', 'a nozzle diameter [m], converted to C with discharge_coefficient',
              1e-5, 1.0, None),
-    _between('discharge_coefficient', 'the nozzle\'s discharge coefficient C_d [-]', 0.01, 1.0,
+    key_between('discharge_coefficient', 'the nozzle\'s discharge coefficient C_d [-]', 0.01, 1.0,
              0.8),
-    _between('critical_ratio', 'ISO 6358 critical pressure ratio b [-]', 0.0, 0.99,
+    key_between('critical_ratio', 'ISO 6358 critical pressure ratio b [-]', 0.0, 0.99,
              IDEAL_NOZZLE_CRITICAL_RATIO),
-    _between('laminar_ratio', 'pressure ratio where the laminar branch begins [-]', 0.9, 0.9999,
+    key_between('laminar_ratio', 'pressure ratio where the laminar branch begins [-]', 0.9, 0.9999,
              DEFAULT_LAMINAR_RATIO),
 ]
+
+
 _PIPE = [
-    _between('length_m', 'pipe length L_p [m]', 1e-4, 1000.0),
-    _between('diameter_m', 'pipe diameter d_p [m]', 1e-4, 1.0),
-    _positive('roughness_m', 'pipe wall roughness epsilon [m]', 0.15e-3, 0.01),
+    key_between('length_m', 'pipe length L_p [m]', 1e-4, 1000.0),
+    key_between('diameter_m', 'pipe diameter d_p [m]', 1e-4, 1.0),
+    positive_key('roughness_m', 'pipe wall roughness epsilon [m]', 0.15e-3, 0.01),
     Key('friction', 'friction law for lambda', 'fully_rough', choices=FRICTION_MODELS),
-    _between('design_reynolds_number', 'Reynolds number [-] of colebrook_white', 1.0, 1e9, 1e5),
+    key_between('design_reynolds_number', 'Reynolds number [-] of colebrook_white', 1.0, 1e9, 1e5),
     Key('friction_factor', 'Darcy lambda [-]; overrides the friction law', None, 0.0, 1.0),
     Key('lumped_loss', 'lumped loss zeta of the incompressible models [-]', 1.0, 0.0, 1e4),
-    _between('fanno_delay_per_kg', 'delay parameter alpha of Eq. 17 [1/kg]', 1e-3, 1e9, 1250.0),
+    key_between('fanno_delay_per_kg', 'delay parameter alpha of Eq. 17 [1/kg]', 1e-3, 1e9, 1250.0),
 ]
+
+
 _PORTS = [Key('from', 'the chamber at port a (flow positive from a to b)'),
           Key('to', 'the chamber at port b'),
           Key('weak_coupling', 'true: a slow link between two systems (a train\'s main pipe '
               'between cars), left out of the stepper\'s Jacobian so that each side is '
               'factorised alone; its flows stay exact', False, choices=(False, True))]
+
+
 _CRACKING = [
-    _between('cracking_pressure_Pa', 'pressure difference where it starts to open [Pa]',
+    key_between('cracking_pressure_Pa', 'pressure difference where it starts to open [Pa]',
              0.0, 1e8),
-    _between('opening_band_Pa', 'pressure difference over which it opens fully [Pa]',
+    key_between('opening_band_Pa', 'pressure difference over which it opens fully [Pa]',
              1.0, 1e8, 0.05e5),
 ]
+
 
 #: The keys of each connector kind.
 #: The keys of a circuit's connectors that say how it is built, not numbers to tune (the
 #: model node's parameters and the FMU's are the others).
 STRUCTURE_KEYS = frozenset({'from', 'to', 'vent', 'sensors', 'friction', 'weak_coupling'})
+
+
 CONNECTOR_KEYS = {
     **{name: [*_PORTS, *_PIPE] for name in PIPE_MODELS},
     'orifice': [*_PORTS, *_ISO6358],
     'check_valve': [*_PORTS, *_ISO6358, *_CRACKING],
     'differential_valve': [*_PORTS, *_ISO6358, *_CRACKING],
-    'leak': [*_PORTS, *_ISO6358, _between('open_time_s', 'when it opens [s]', 0.0, 1e9),
-             _between('rise_time_s', 'how long it takes to open fully [s]', 1e-4, 1e6, 0.01)],
+    'leak': [*_PORTS, *_ISO6358, key_between('open_time_s', 'when it opens [s]', 0.0, 1e9),
+             key_between('rise_time_s', 'how long it takes to open fully [s]', 1e-4, 1e6, 0.01)],
     'levelling_valve': [
         *_PORTS, Key('vent', 'the chamber it vents to (the atmosphere)'), *_ISO6358,
-        _between('dead_band_m', 'height error [m] inside which it stays closed', 0.0, 1.0),
-        _between('span_m', 'height error [m] beyond the dead band at which it is fully open',
+        key_between('dead_band_m', 'height error [m] inside which it stays closed', 0.0, 1.0),
+        key_between('span_m', 'height error [m] beyond the dead band at which it is fully open',
                  1e-6, 1.0),
-        _between('time_constant_s', 'lag of its opening [s]: ride motions faster than this do '
+        key_between('time_constant_s', 'lag of its opening [s]: ride motions faster than this do '
                  'not open it', 1e-3, 1e4),
-        _between('set_crushing_m', 'the crushing it keeps [m]', -1.0, 1.0, 0.0),
-        _between('hysteresis_m', 'how far inside the dead band an open valve closes [m]; at '
+        key_between('set_crushing_m', 'the crushing it keeps [m]', -1.0, 1.0, 0.0),
+        key_between('hysteresis_m', 'how far inside the dead band an open valve closes [m]; at '
                  'most dead_band_m', 0.0, 1.0, 0.0),
         Key('sensors', 'the airsprings whose mean crushing it senses: one, or two for '
             'three-point levelling'),
     ],
 }
 
-_CIRCUIT_KEYS = [
-    _between('initial_pressure_Pa', 'absolute pressure at rest of every chamber without its '
+
+CIRCUIT_KEYS = [
+    key_between('initial_pressure_Pa', 'absolute pressure at rest of every chamber without its '
              'own [Pa]', 1e3, 1e8),
-    _between('initial_temperature_K', 'air temperature at rest [K]', 1.0, 2000.0),
-    _between('atmospheric_pressure_Pa', 'ambient pressure p_a of Eq. 3 and of the atmosphere '
+    key_between('initial_temperature_K', 'air temperature at rest [K]', 1.0, 2000.0),
+    key_between('atmospheric_pressure_Pa', 'ambient pressure p_a of Eq. 3 and of the atmosphere '
              '[Pa]', 0.0, 1e6, P_ATMOSPHERIC),
-    _between('gas_constant_J_kgK', 'specific gas constant R [J/(kg K)]', 10.0, 1e4, R_AIR),
+    key_between('gas_constant_J_kgK', 'specific gas constant R [J/(kg K)]', 10.0, 1e4, R_AIR),
     Key('gamma', 'ratio of specific heats gamma [-]', GAMMA_AIR, 1.0, 5.0 / 3.0,
         exclusive_minimum=True),
 ]
@@ -181,7 +192,7 @@ class VehicleCircuit:
         return list(names)
 
 
-def _checked(keys, prefix: str, values: Mapping) -> dict:
+def checked_keys(keys, prefix: str, values: Mapping) -> dict:
     """``values`` validated against ``keys``, every message naming ``prefix.key``."""
     if not isinstance(values, Mapping):
         raise ConfigError(f'{prefix}: expected a mapping of keys, got {excerpt(values)}')
@@ -233,7 +244,7 @@ def _bellow_table(prefix: str, table):
 def _chamber(name: str, values, defaults: dict, input_index: int) -> Chamber:
     prefix = f'chambers.{name}'
     kind = _kind(prefix, values, CHAMBER_KEYS)
-    c = _checked(CHAMBER_KEYS[kind], prefix, values)
+    c = checked_keys(CHAMBER_KEYS[kind], prefix, values)
     temperature = c.get('temperature_K') or defaults['initial_temperature_K']
     if kind == 'supply':
         return Boundary.at(name, c['pressure_Pa'], temperature)
@@ -301,7 +312,7 @@ def _connector(name: str, values, chambers: dict, airsprings: list, gas: Perfect
 def _connector_of_kind(name: str, values, chambers: dict, airsprings: list, gas: PerfectGas):
     prefix = f'connectors.{name}'
     kind = _kind(prefix, values, CONNECTOR_KEYS)
-    c = _checked(CONNECTOR_KEYS[kind], prefix, values)
+    c = checked_keys(CONNECTOR_KEYS[kind], prefix, values)
     a, b = (_port(prefix, key, c[key], chambers) for key in ('from', 'to'))
     if a == b:
         raise ConfigError(f'{prefix}: from and to are the same chamber, {c["from"]!r}')
@@ -335,7 +346,7 @@ def _connector_of_kind(name: str, values, chambers: dict, airsprings: list, gas:
                           hysteresis_m=c['hysteresis_m'])
 
 
-def _section(raw: Mapping, name: str, prefix: str = 'circuit') -> Mapping:
+def section_of(raw: Mapping, name: str, prefix: str = 'circuit') -> Mapping:
     """The mapping ``raw[name]`` of named components, every name a string."""
     section = raw.get(name)
     if not isinstance(section, Mapping) or not section:
@@ -351,17 +362,17 @@ def build_circuit(raw: Mapping) -> VehicleCircuit:
     """The circuit of a configuration's ``circuit:`` mapping."""
     if not isinstance(raw, Mapping):
         raise ConfigError('circuit: expected a mapping (chambers, connectors, airsprings)')
-    unknown = sorted(set(raw) - {key.path for key in _CIRCUIT_KEYS} -
+    unknown = sorted(set(raw) - {key.path for key in CIRCUIT_KEYS} -
                      {'chambers', 'connectors', 'airsprings'})
     if unknown:
         raise ConfigError(f'circuit.{unknown[0]}: unknown key')
-    defaults = _checked(_CIRCUIT_KEYS, 'circuit', {k: v for k, v in raw.items() if k not in (
+    defaults = checked_keys(CIRCUIT_KEYS, 'circuit', {k: v for k, v in raw.items() if k not in (
         'chambers', 'connectors', 'airsprings')})
     gas = PerfectGas(defaults['gas_constant_J_kgK'], defaults['gamma'])
-    chambers_raw = _section(raw, 'chambers')
+    chambers_raw = section_of(raw, 'chambers')
     for name, values in chambers_raw.items():      # kinds first: the airsprings name bellows
         _kind(f'chambers.{name}', values, CHAMBER_KEYS)
-    airsprings = _section(raw, 'airsprings')
+    airsprings = section_of(raw, 'airsprings')
     names = list(airsprings)
     for airspring, bellow in airsprings.items():
         if not isinstance(bellow, str) or bellow not in chambers_raw or \
@@ -374,7 +385,7 @@ def build_circuit(raw: Mapping) -> VehicleCircuit:
     chambers = {name: _chamber(name, values, defaults, index_of_bellow.get(name, -1))
                 for name, values in chambers_raw.items()}
     connectors = [_connector(name, values, chambers, names, gas)
-                  for name, values in _section(raw, 'connectors').items()]
+                  for name, values in section_of(raw, 'connectors').items()]
     circuit = PneumaticCircuit(list(chambers.values()), connectors, gas,
                                defaults['initial_pressure_Pa'], defaults['initial_temperature_K'],
                                defaults['atmospheric_pressure_Pa'], name='circuit')
@@ -392,157 +403,6 @@ def circuit_section(raw: Mapping) -> Mapping:
         raise ConfigError('a circuit configuration has one top-level key, circuit; this one '
                           f'also has {", ".join(map(str, sorted(set(raw) - {"circuit"}, key=str)))}')
     return raw['circuit']
-
-
-def load_circuit(path) -> VehicleCircuit:
-    """Read a YAML file whose top level is ``circuit:`` and build it."""
-    try:
-        return build_circuit(circuit_section(read_config(path)))
-    except ConfigError as error:
-        raise ConfigError(f'{path}: {error}') from None
-
-
-#: What the cars of one circuit share: one gas, one atmosphere, one initial temperature.
-_SHARED_KEYS = ('gas_constant_J_kgK', 'gamma', 'atmospheric_pressure_Pa', 'initial_temperature_K')
-
-
-def cars_in_one_circuit(cars: Mapping) -> dict:
-    """One ``circuit:`` mapping of several cars' circuits, side by side (a train's cars).
-
-    ``cars`` maps a car's name to its ``circuit:`` mapping. Every chamber,
-    connector and airspring is renamed ``<car>.<name>`` (``car2.bellow_1L``;
-    JointState names ``car2.1L``); what a car's circuit-level keys gave its
-    chambers (their initial pressure, their walls' temperature) they keep. The
-    cars must share :data:`_SHARED_KEYS` (one gas, one atmosphere, one initial
-    temperature).
-    The cars share no chamber: coupling them (a train's main pipe) is a
-    connector between their chambers added to the result.
-
-    Examples
-    --------
-    >>> from pneumatic_suspension.config import find_config_file, read_config
-    >>> car = read_config(find_config_file('car.yaml'))['circuit']
-    >>> train = cars_in_one_circuit({'car1': car, 'car2': car})
-    >>> sorted(train['airsprings'])[:3], train['connectors']['car2.levelling_1L']['to']
-    (['car1.1L', 'car1.1R', 'car1.2L'], 'car2.bellow_1L')
-    """
-    joined = {'chambers': {}, 'connectors': {}, 'airsprings': {}}
-    shared = None
-    for car, raw in cars.items():
-        if not isinstance(raw, Mapping):
-            raise ConfigError(f'{car}: expected a circuit mapping')
-        if '.' in car:        # car a's b.tank and car a.b's tank would both be a.b.tank
-            raise ConfigError(f'train.cars.{car}: a car\'s name has no dot (its components are '
-                              'named <car>.<name>)')
-        defaults = _checked(_CIRCUIT_KEYS, f'{car}.circuit', {
-            k: v for k, v in raw.items() if k not in ('chambers', 'connectors', 'airsprings')})
-        common = {k: defaults[k] for k in _SHARED_KEYS}
-        if shared is None:
-            shared = common
-            joined.update(common)
-        elif common != shared:
-            raise ConfigError(f'{car}: its ' + ', '.join(_SHARED_KEYS) + ' must be the first '
-                              f'car\'s ({shared})')
-        for name, values in _section(raw, 'chambers', car).items():
-            if not isinstance(values, Mapping):
-                raise ConfigError(f'{car}.chambers.{name}: expected a mapping of keys (kind, '
-                                  f'...), got {excerpt(values)}')
-            values = dict(values)
-            if values.get('kind') in ('tank', 'bellow'):
-                values.setdefault('initial_pressure_Pa', defaults['initial_pressure_Pa'])
-                values.setdefault('wall_temperature_K', defaults['initial_temperature_K'])
-            joined['chambers'][f'{car}.{name}'] = values
-        for name, values in _section(raw, 'connectors', car).items():
-            if not isinstance(values, Mapping):
-                raise ConfigError(f'{car}.connectors.{name}: expected a mapping of keys (kind, '
-                                  f'from, to, ...), got {excerpt(values)}')
-            values = dict(values)
-            for port in ('from', 'to', 'vent'):
-                if isinstance(values.get(port), str):     # else refused, as it is, by _port
-                    values[port] = f'{car}.{values[port]}'
-            if 'sensors' in values and isinstance(values['sensors'], list):
-                values['sensors'] = [f'{car}.{s}' if isinstance(s, str) else s
-                                     for s in values['sensors']]
-            joined['connectors'][f'{car}.{name}'] = values
-        for airspring, bellow in _section(raw, 'airsprings', car).items():
-            joined['airsprings'][f'{car}.{airspring}'] = (f'{car}.{bellow}'
-                                                          if isinstance(bellow, str) else bellow)
-    joined['initial_pressure_Pa'] = 5.0e5        # unused: every chamber has its own
-    return joined
-
-
-#: The most cars a train may have: 32 cars step in some 200 us (bench_circuit), and a long
-#: passenger train has some 20; beyond, a file is refused before its cars are built.
-MAX_TRAIN_CARS = 32
-
-#: The keys of a train's main pipe besides those of its connector kind.
-_MAIN_PIPE_KEYS = ('chamber', 'kind')
-
-
-def train_circuit(train: Mapping, directory: Path) -> dict:
-    """The ``circuit:`` mapping of a ``train:`` configuration (a file's, relative to ``directory``).
-
-        train:
-          cars: {car1: car.yaml, car2: car.yaml}     # circuit files, relative to this one
-          main_pipe:                                 # optional: joins consecutive cars
-            chamber: main_reservoir                  # the chamber of each car it joins
-            kind: fanno_differential                 # a connector kind (default this one)
-            length_m: 25.0
-            diameter_m: 0.025
-
-    The cars side by side (:func:`cars_in_one_circuit`), and for each pair
-    of consecutive cars a connector ``main_pipe_<a>_<b>`` of the main
-    pipe's kind and keys from one car's ``chamber`` to the next's, a weak
-    coupling unless the main pipe says ``weak_coupling: false`` (each car's
-    block of the stepper's W then factorised alone: the cost linear in cars).
-    """
-    if not isinstance(train, Mapping):
-        raise ConfigError('train: expected a mapping (cars, main_pipe)')
-    unknown = sorted(set(train) - {'cars', 'main_pipe'})
-    if unknown:
-        raise ConfigError(f'train.{unknown[0]}: unknown key (cars, main_pipe)')
-    cars = _section(train, 'cars', 'train')
-    if len(cars) > MAX_TRAIN_CARS:
-        raise ConfigError(f'train.cars: {len(cars)} cars, over the {MAX_TRAIN_CARS} a train may '
-                          'have (a long passenger train has some 20)')
-    circuits, files = {}, {}
-    for name, file in cars.items():
-        if not isinstance(file, str):
-            raise ConfigError(f'train.cars.{name}: expected the path of a circuit file')
-        path = (Path(directory) / file).resolve()
-        if path not in files:           # each car file read once, however many cars it makes
-            try:
-                files[path] = read_config(path, expand_train=False)
-            except ConfigError as error:
-                raise ConfigError(f'train.cars.{name}: {error}') from None
-        raw = files[path]
-        if set(raw) != {'circuit'}:
-            raise ConfigError(f'train.cars.{name}: {file} is not a circuit configuration'
-                              + (' (a car cannot be a train)' if 'train' in raw else ''))
-        circuits[name] = raw['circuit']
-    joined = cars_in_one_circuit(circuits)
-    pipe = train.get('main_pipe')
-    if pipe is None:
-        return joined
-    return with_main_pipe(joined, list(circuits), pipe)
-
-
-def with_main_pipe(joined: dict, names: list, pipe) -> dict:
-    """``joined`` (:func:`cars_in_one_circuit` of the cars ``names``, in order) with a
-    ``main_pipe_<a>_<b>`` connector from each car's ``pipe['chamber']`` to the next's."""
-    if not isinstance(pipe, Mapping) or 'chamber' not in pipe:
-        raise ConfigError('train.main_pipe: expected a mapping with chamber (the chamber of '
-                          'each car it joins), kind and the kind\'s keys')
-    for first, second in zip(names, names[1:]):
-        for car in (first, second):
-            if f'{car}.{pipe["chamber"]}' not in joined['chambers']:
-                raise ConfigError(f'train.main_pipe.chamber: {pipe["chamber"]!r} is not a '
-                                  f'chamber of {car}')
-        joined['connectors'][f'main_pipe_{first}_{second}'] = {
-            'kind': pipe.get('kind', 'fanno_differential'), 'weak_coupling': True,
-            **{k: v for k, v in pipe.items() if k not in _MAIN_PIPE_KEYS},
-            'from': f'{first}.{pipe["chamber"]}', 'to': f'{second}.{pipe["chamber"]}'}
-    return joined
 
 
 def damping_path(vehicle: VehicleCircuit, airspring: str):
