@@ -27,7 +27,7 @@ from bench_nodes import bench_timers
 from bench_physics import best_of, machine, write_results
 from pneumatic_suspension.configuration import find_config_file, load_circuit
 from pneumatic_suspension.excitation import Sine
-from pneumatic_suspension.physics.steppers import FixedStepStepper, solve_reference
+from pneumatic_suspension.physics.numerics.steppers import FixedStepStepper, solve_reference
 
 STEP_S, DURATION_S = 1e-3, 5.0
 GAINS, PHASES = (1.0, 0.5, -0.5, 0.8), (0.0, 0.3, 1.0, 2.0)

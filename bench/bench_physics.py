@@ -31,8 +31,8 @@ from scipy.integrate import solve_ivp
 
 from pneumatic_suspension.configuration import MODEL_NAMES, load_model
 from pneumatic_suspension.excitation import Sine
-from pneumatic_suspension.physics.fanno import FannoFlowTable, solve_fanno
-from pneumatic_suspension.physics.steppers import FixedStepStepper, solve_reference
+from pneumatic_suspension.physics.laws.fanno import FannoFlowTable, solve_fanno
+from pneumatic_suspension.physics.numerics.steppers import FixedStepStepper, solve_reference
 
 PRESSURE_TARGET, FLOW_TARGET = 0.005, 0.02
 STEP_LADDER_S = (5e-4, 1e-3, 2e-3, 2.5e-3, 4e-3, 5e-3)

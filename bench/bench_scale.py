@@ -2,7 +2,7 @@
 
 * Batch: ``--instances`` Table 1 airsprings (Fanno differential pipe, pipe
   lengths from 0.5 to 3 m, each its own 10 mm sine from 0.5 to 10 Hz) stepped
-  together by :class:`~pneumatic_suspension.physics.batch.BatchStepper` at
+  together by :class:`~pneumatic_suspension.physics.numerics.batch.BatchStepper` at
   1 ms, the whole motion in one call (``run``: in vector lanes, on every
   thread and on one, and one instance at a time, ``lanes=False``) and a call a step
   (``advance``), beside the same instances each stepped by its own
@@ -40,8 +40,8 @@ from pneumatic_suspension.configuration import (build_circuit, cars_in_one_circu
                                                 find_config_file, load_model, read_config,
                                                 with_main_pipe)
 from pneumatic_suspension.excitation import Sine
-from pneumatic_suspension.physics.batch import BatchStepper
-from pneumatic_suspension.physics.steppers import FixedStepStepper
+from pneumatic_suspension.physics.numerics.batch import BatchStepper
+from pneumatic_suspension.physics.numerics.steppers import FixedStepStepper
 
 STEP_S = 1e-3
 CARS = (1, 2, 4, 8, 16)

@@ -49,7 +49,7 @@ from pneumatic_suspension.configuration import ConfigError, find_config_file, lo
 from pneumatic_suspension.files import save_figure_whole, strict_json, write_text_whole
 from pneumatic_suspension.nodes.pneumatic_model_node import PneumaticModelNode
 from pneumatic_suspension.nodes.ros_common import CONTRACT, qos_of
-from pneumatic_suspension.physics.connectors import DEAD_BAND, LevellingValve
+from pneumatic_suspension.physics.components.connectors import DEAD_BAND, LevellingValve
 from pneumatic_suspension.realtime import interleaved
 from pneumatic_suspension.vehicle.coach import DOF, Coach
 from pneumatic_suspension.vehicle.configuration import load_vehicle

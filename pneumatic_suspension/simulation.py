@@ -14,7 +14,8 @@ import numpy as np
 
 from .monitoring import ThermalRunawayMonitor
 from .physics.model import InputError, Model, StateError
-from .physics.steppers import METHODS as STEPPER_METHODS, FixedStepStepper, solve_reference
+from .physics.numerics.steppers import (METHODS as STEPPER_METHODS, FixedStepStepper,
+                                        solve_reference)
 
 #: Integration choices of :func:`simulate`.
 METHODS = ('auto',) + STEPPER_METHODS + ('reference',)

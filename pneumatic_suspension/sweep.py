@@ -23,7 +23,7 @@ from typing import Callable, Mapping, Optional, Sequence
 import numpy as np
 
 from .configuration import build_model, validate
-from .physics.batch import BatchStepper
+from .physics.numerics.batch import BatchStepper
 from .simulation import first_harmonic_ratio
 
 #: Points of the last cycle at which the outputs are computed (the loop and its harmonic),

@@ -8,8 +8,8 @@ import time
 import pytest
 
 from pneumatic_suspension.configuration import read_config, validate
-from pneumatic_suspension.physics.gas import PerfectGas
-from pneumatic_suspension.physics.pipe import PipeGeometry
+from pneumatic_suspension.physics.laws.gas import PerfectGas
+from pneumatic_suspension.physics.components.pipe import PipeGeometry
 
 TABLE1_LAMBDA = 0.03567
 

@@ -1,6 +1,7 @@
 """The house's shape, as its imports draw it: no circle among the package's modules, and
-no arrow back up (the physics knows nothing of the rest, the recording nothing of the
-nodes or the physics, the configuration nothing of the commands or the nodes)."""
+no arrow back up (the physics knows nothing of the rest, and its rooms, laws, components,
+assembly, numerics, each nothing of those after it; the recording nothing of the nodes
+or the physics; the configuration nothing of the commands or the nodes)."""
 import ast
 from pathlib import Path
 
@@ -59,13 +60,21 @@ def test_no_module_imports_itself_through_others():
 def test_no_arrow_back_up():
     graph = imports()
     # Each room, and the rooms it may import (the package itself: its version, its name).
+    base = ('physics.model', 'physics._jit')
     rules = {'physics': ('physics',), 'recording': ('recording', 'files'),
-             'configuration': ('configuration', 'physics')}
+             'configuration': ('configuration', 'physics'),
+             # physics/ in rooms, each on those before it only.
+             'physics.laws': ('physics.laws', *base),
+             'physics.components': ('physics.components', 'physics.laws', *base),
+             'physics.assembly': ('physics.assembly', 'physics.components', 'physics.laws',
+                                  *base),
+             'physics.model': ('physics._jit',), 'physics._jit': ()}
     for module, targets in graph.items():
         for room, allowed in rules.items():
             if not module.startswith(f'pneumatic_suspension.{room}'):
                 continue
-            wrong = [t for t in targets if t != 'pneumatic_suspension' and not any(
+            wrong = [t for t in targets if t not in ('pneumatic_suspension',
+                                                     'pneumatic_suspension.physics') and not any(
                 t == f'pneumatic_suspension.{a}' or t.startswith(f'pneumatic_suspension.{a}.')
                 for a in allowed)]
             assert not wrong, f'{module} imports {wrong}'

@@ -7,9 +7,9 @@ import pytest
 from pneumatic_suspension.configuration import find_config_file, load_circuit, load_model
 from pneumatic_suspension.excitation import Sine
 from pneumatic_suspension.physics._jit import kernel
-from pneumatic_suspension.physics.batch import BatchStepper
+from pneumatic_suspension.physics.numerics.batch import BatchStepper
 from pneumatic_suspension.physics.model import Model
-from pneumatic_suspension.physics.steppers import FixedStepStepper, StepError
+from pneumatic_suspension.physics.numerics.steppers import FixedStepStepper, StepError
 
 
 def _inputs(signals, t):

@@ -10,11 +10,11 @@ import pytest
 
 from pneumatic_suspension.configuration import MODEL_NAMES, load_model
 from pneumatic_suspension.excitation import Sine
-from pneumatic_suspension.physics.chamber import Bellow, Chamber, WallHeatExchange
-from pneumatic_suspension.physics.circuit import PneumaticCircuit
-from pneumatic_suspension.physics.gas import PerfectGas
-from pneumatic_suspension.physics.pipe_models import PIPE_MODELS
-from pneumatic_suspension.physics.steppers import FixedStepStepper, solve_reference
+from pneumatic_suspension.physics.components.chamber import Bellow, Chamber, WallHeatExchange
+from pneumatic_suspension.physics.assembly.circuit import PneumaticCircuit
+from pneumatic_suspension.physics.laws.gas import PerfectGas
+from pneumatic_suspension.physics.components.pipe_models import PIPE_MODELS
+from pneumatic_suspension.physics.numerics.steppers import FixedStepStepper, solve_reference
 
 ADIABATIC = WallHeatExchange(0.0, 1.0, 293.0)
 
@@ -109,8 +109,8 @@ def test_rest_is_an_equilibrium(name):
 
 
 def test_connector_must_name_existing_chambers():
-    from pneumatic_suspension.physics.pipe import PipeGeometry
-    from pneumatic_suspension.physics.pipe_models import FannoAlgebraicPipe
+    from pneumatic_suspension.physics.components.pipe import PipeGeometry
+    from pneumatic_suspension.physics.components.pipe_models import FannoAlgebraicPipe
     pipe = FannoAlgebraicPipe('pipe', PipeGeometry(1.0, 0.018, 0.03), PerfectGas(), 0, 3)
     with pytest.raises(ValueError, match="connector 'pipe' names chamber 3"):
         PneumaticCircuit([Chamber('tank', 0.01, ADIABATIC)], [pipe], PerfectGas(), 4e5, 293.0)
@@ -155,7 +155,7 @@ def _jacobian_by_differences(model, t, x, inputs):
 
 
 def test_circuit_jacobian_by_blocks_is_the_jacobian_of_the_rhs():
-    from pneumatic_suspension.physics.circuit import circuit_jacobian
+    from pneumatic_suspension.physics.assembly.circuit import circuit_jacobian
     circuit, driver = _car_with_a_burst_in_motion()
     x, inputs = driver.stepper.x, driver.inputs
     expected = _jacobian_by_differences(circuit, driver.t, x, inputs)
@@ -179,7 +179,7 @@ def test_each_pipe_s_exact_partials_make_the_jacobian_of_the_rhs(name, pressure_
     laminar, turbulent and choked branches), a flow on the way: the circuit's Jacobian
     against central differences of its right-hand side."""
     from pneumatic_suspension.configuration import load_model
-    from pneumatic_suspension.physics.circuit import circuit_jacobian
+    from pneumatic_suspension.physics.assembly.circuit import circuit_jacobian
     model = load_model(model=name)
     x = np.array(model.initial_state((0.0, 0.0)))
     x[0] *= 1.0 + pressure_step_Pa / 4e5                # the bellow's pressure moved
@@ -195,7 +195,7 @@ def test_each_pipe_s_exact_partials_make_the_jacobian_of_the_rhs(name, pressure_
 
 
 def test_coloured_differences_give_the_dense_jacobian_steps_bit_for_bit():
-    from pneumatic_suspension.physics.steppers import column_colours
+    from pneumatic_suspension.physics.numerics.steppers import column_colours
     circuit, driver = _car_with_a_burst_in_motion()
     assert column_colours(circuit.jacobian_sparsity).max() + 1 < len(circuit.state_names) / 1.5
     inputs = driver.inputs

@@ -12,16 +12,17 @@ import math
 import numpy as np
 import pytest
 
-from pneumatic_suspension.physics.chamber import (Bellow, BellowTable, Boundary, Chamber,
-                                                  WallHeatExchange)
-from pneumatic_suspension.physics.circuit import PneumaticCircuit
-from pneumatic_suspension.physics.connectors import (CheckValve, DifferentialPressureValve, Leak,
-                                                     LevellingValve, Orifice)
-from pneumatic_suspension.physics.gas import PerfectGas
-from pneumatic_suspension.physics.orifice import (iso6358_flow, iso6358_forward_flow,
+from pneumatic_suspension.physics.components.chamber import (Bellow, BellowTable, Boundary,
+                                                             Chamber, WallHeatExchange)
+from pneumatic_suspension.physics.assembly.circuit import PneumaticCircuit
+from pneumatic_suspension.physics.components.connectors import (CheckValve,
+                                                                DifferentialPressureValve,
+                                                                Leak, LevellingValve, Orifice)
+from pneumatic_suspension.physics.laws.gas import PerfectGas
+from pneumatic_suspension.physics.laws.orifice import (iso6358_flow, iso6358_forward_flow,
                                                   levelling_command,
                                                   sonic_conductance_of_nozzle)
-from pneumatic_suspension.physics.steppers import FixedStepStepper
+from pneumatic_suspension.physics.numerics.steppers import FixedStepStepper
 
 C, B = 2.0e-8, 0.3          # a 4 mm nozzle's conductance [m^3/(s Pa)], a sharp edge's ratio
 ISO = (C, B, 1.185, 293.15, 0.999)
@@ -228,8 +229,8 @@ def test_hysteresis_keeps_an_open_valve_filling_until_well_inside_its_dead_band(
 # -- tabulated bellows ----------------------------------------------------------
 def _bellow_circuit(bellow):
     tank = Chamber('tank', 0.027, ADIABATIC)
-    from pneumatic_suspension.physics.pipe import PipeGeometry
-    from pneumatic_suspension.physics.pipe_models import FannoDifferentialPipe
+    from pneumatic_suspension.physics.components.pipe import PipeGeometry
+    from pneumatic_suspension.physics.components.pipe_models import FannoDifferentialPipe
     pipe = FannoDifferentialPipe('pipe', PipeGeometry(1.0, 0.018, 0.03567), AIR, 1, 0)
     return _circuit([bellow, tank], [pipe])
 
@@ -275,7 +276,7 @@ def test_a_table_interpolates_without_overshoot_and_refuses_what_is_not_a_bellow
     table = BellowTable((0.0, 0.01, 0.02, 0.05), (0.012, 0.0119, 0.0080, 0.0079),
                         (0.13, 0.13, 0.13, 0.13))
     cubics = table.volume_cubics().ravel()
-    from pneumatic_suspension.physics.chamber import table_volume
+    from pneumatic_suspension.physics.components.chamber import table_volume
     samples = [table_volume(cubics, 0, 4, z) for z in np.linspace(0.0, 0.05, 501)]
     volumes = [v for v, _ in samples]
     assert all(b <= a + 1e-15 for a, b in zip(volumes, volumes[1:]))   # falling throughout
@@ -301,9 +302,9 @@ def _central(function, values, k, relative=1e-6):
 @pytest.mark.parametrize('p_b', [1e5, 3.5e5, 4.6e5, 4.999e5, 5.001e5, 6e5])  # choked..reversed
 @pytest.mark.parametrize('kind', ['orifice', 'check', 'differential', 'leak'])
 def test_orifice_law_partials_are_its_derivatives(kind, p_b):
-    from pneumatic_suspension.physics.connectors import (CHECK_VALVE, DIFFERENTIAL_VALVE, LEAK,
+    from pneumatic_suspension.physics.components.connectors import (CHECK_VALVE, DIFFERENTIAL_VALVE, LEAK,
                                                          ORIFICE, orifice_family_gradient)
-    from pneumatic_suspension.physics.connectors import connector_flow
+    from pneumatic_suspension.physics.components.connectors import connector_flow
     code = {'orifice': ORIFICE, 'check': CHECK_VALVE, 'differential': DIFFERENTIAL_VALVE,
             'leak': LEAK}[kind]
     row = np.zeros(12)
@@ -327,7 +328,7 @@ def test_orifice_law_partials_are_its_derivatives(kind, p_b):
 @pytest.mark.parametrize('crushing, opening', [(0.004, 0.02), (0.012, 0.5), (-0.012, -0.5),
                                                (0.001, 0.3)])
 def test_levelling_valve_partials_are_its_derivatives(crushing, opening):
-    from pneumatic_suspension.physics.connectors import levelling_valve_gradient
+    from pneumatic_suspension.physics.components.connectors import levelling_valve_gradient
     valve = LevellingValve('lv', 0, 1, 2, C, B, 0.005, 0.01, 0.5, sensor=0, hysteresis_m=0.003)
     inputs = np.array([crushing, 0.0])
     pressures = (8e5, 300.0, 6e5, 290.0)

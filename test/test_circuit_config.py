@@ -12,8 +12,8 @@ import yaml
 
 from pneumatic_suspension.configuration import (ConfigError, build_circuit, find_config_file,
                                                 load_circuit, load_model, read_config)
-from pneumatic_suspension.physics.connectors import LevellingValve
-from pneumatic_suspension.physics.steppers import FixedStepStepper
+from pneumatic_suspension.physics.components.connectors import LevellingValve
+from pneumatic_suspension.physics.numerics.steppers import FixedStepStepper
 
 CAR = read_config(find_config_file('car.yaml'))['circuit']
 
@@ -242,7 +242,7 @@ def test_the_car_s_energy_changes_by_its_work_and_the_enthalpy_it_exchanges():
     d(sum c_v M T)/dt + sum p dV/dt = the supply's enthalpy in - the vented air's out."""
     import yaml
     from pneumatic_suspension.configuration import find_config_file
-    from pneumatic_suspension.physics.chamber import chamber_volume
+    from pneumatic_suspension.physics.components.chamber import chamber_volume
     from pneumatic_suspension.realtime import RealTimeModel
     raw = yaml.safe_load(find_config_file('car.yaml').read_text())
     for values in raw['circuit']['chambers'].values():
@@ -322,8 +322,8 @@ def test_a_train_s_jacobian_stored_by_blocks_holds_the_blocks_of_the_whole():
     """Each row of the storage by blocks (n x the largest block, not n x n) holds its
     block's columns of the whole Jacobian, and nothing of the weak main pipe is lost
     but its partials between the cars."""
-    from pneumatic_suspension.physics.circuit import circuit_jacobian
-    from pneumatic_suspension.physics.steppers import block_layout
+    from pneumatic_suspension.physics.assembly.circuit import circuit_jacobian
+    from pneumatic_suspension.physics.numerics.steppers import block_layout
     circuit = _two_cars(weak=True)
     x = np.array(circuit.initial_state(np.zeros(circuit.input_size)))
     inputs = np.tile([0.004, 0.03], circuit.input_size // 2)

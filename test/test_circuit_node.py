@@ -15,7 +15,7 @@ from pneumatic_suspension.configuration import find_config_file, load_circuit
 from pneumatic_suspension.excitation import Sine
 from pneumatic_suspension.interfaces import load_contract, stamp_nanoseconds
 from pneumatic_suspension.msg import CircuitState
-from pneumatic_suspension.physics.connectors import LEVELLING_ROW
+from pneumatic_suspension.physics.components.connectors import LEVELLING_ROW
 from pneumatic_suspension.nodes.pneumatic_model_node import PneumaticModelNode
 from pneumatic_suspension.nodes.ros_common import qos_of, seconds_to_stamp, stamp_to_seconds
 from pneumatic_suspension.realtime import RealTimeModel

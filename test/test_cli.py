@@ -10,7 +10,7 @@ from pneumatic_suspension.cli import main
 from pneumatic_suspension.configuration import load_model
 from pneumatic_suspension.excitation import Sine
 from pneumatic_suspension.physics.model import SUSPENSION_OUTPUTS
-from pneumatic_suspension.physics.pipe_models import PIPE_MODELS
+from pneumatic_suspension.physics.components.pipe_models import PIPE_MODELS
 from pneumatic_suspension.simulation import simulate
 
 SUMMARY_KEYS = {'pressure_ratio_min', 'mach_exit_max', 'mass_flow_abs_max_kg_s',

@@ -4,7 +4,7 @@ import yaml
 
 from pneumatic_suspension.configuration import (MODEL_NAMES, SCHEMA, ConfigError, build_model,
                                          load_model, read_config, validate)
-from pneumatic_suspension.physics.circuit import PneumaticCircuit
+from pneumatic_suspension.physics.assembly.circuit import PneumaticCircuit
 
 
 def test_table1_is_read_as_the_paper_gives_it(table1):

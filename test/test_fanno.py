@@ -5,7 +5,7 @@ from hypothesis import given, settings, strategies as st
 import numpy as np
 import pytest
 
-from pneumatic_suspension.physics.fanno import (FannoFlowTable, critical_pressure_ratio,
+from pneumatic_suspension.physics.laws.fanno import (FannoFlowTable, critical_pressure_ratio,
                                                 fanno_parameter, inlet_mach_from_exit,
                                                 normalized_mass_flow, solve_fanno)
 
@@ -124,7 +124,7 @@ def test_a_table_search_from_a_guess_finds_the_interval_of_the_whole_search():
     """table_interval_from: a right guess, a neighbour's, a far one, none (-1) and one past
     the table give the interval table_interval gives, at and between the knots and
     beyond the last."""
-    from pneumatic_suspension.physics.fanno import table_interval, table_interval_from
+    from pneumatic_suspension.physics.laws.fanno import table_interval, table_interval_from
     knots = FannoFlowTable(20.0).knots
     last = len(knots) - 1
     for s in [*knots, *(0.5 * (knots[1:] + knots[:-1])), knots[-1] + 0.3]:

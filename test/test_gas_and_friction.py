@@ -3,9 +3,9 @@ import math
 
 import pytest
 
-from pneumatic_suspension.physics.friction import (colebrook_fully_rough, colebrook_white,
+from pneumatic_suspension.physics.laws.friction import (colebrook_fully_rough, colebrook_white,
                                                    reynolds_number)
-from pneumatic_suspension.physics.gas import PerfectGas, air_viscosity
+from pneumatic_suspension.physics.laws.gas import PerfectGas, air_viscosity
 
 
 def test_eq18_gives_the_papers_lambda_for_table1_roughness():

@@ -6,7 +6,7 @@ from conftest import _domain_id
 from pneumatic_suspension.configuration import load_model
 from pneumatic_suspension.excitation import Sine
 from pneumatic_suspension.graph import run_graph
-from pneumatic_suspension.physics.steppers import interpolate_inputs, solve_reference
+from pneumatic_suspension.physics.numerics.steppers import interpolate_inputs, solve_reference
 from pneumatic_suspension.realtime import RealTimeModel, monotone_rates
 from pneumatic_suspension.replay import replay
 from pneumatic_suspension.recording.reader import read_messages

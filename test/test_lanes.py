@@ -1,11 +1,11 @@
-"""Table 1's airspring in vector lanes (physics/lanes.py): the scalar kernels' and steps'
+"""Table 1's airspring in vector lanes (physics/numerics/lanes.py): the scalar kernels' and steps'
 numbers, many instances at once."""
 import numpy as np
 
 from pneumatic_suspension.configuration import find_config_file, load_circuit, load_model
-from pneumatic_suspension.physics import lanes
-from pneumatic_suspension.physics.batch import BatchStepper, _stacked
-from pneumatic_suspension.physics.steppers import FixedStepStepper, interpolate_inputs
+from pneumatic_suspension.physics.numerics import lanes
+from pneumatic_suspension.physics.numerics.batch import BatchStepper, _stacked
+from pneumatic_suspension.physics.numerics.steppers import FixedStepStepper, interpolate_inputs
 
 LANES = 24
 

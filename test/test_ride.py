@@ -305,7 +305,7 @@ def test_the_levelling_valves_leave_the_curve_s_roll_within_their_dead_band(car)
     """After the ride's curve, on perfect rails: each airspring's height is back within the
     levelling valves' dead band, the left ones above the right ones (the curve's roll
     not wholly undone); a straight track has no such criterion."""
-    from pneumatic_suspension.physics.connectors import DEAD_BAND, LevellingValve
+    from pneumatic_suspension.physics.components.connectors import DEAD_BAND, LevellingValve
     from pneumatic_suspension.vehicle.ride import ride_track
     run = ride(VEHICLE, car, ride_track(None, 3000.0), SPEED)
     heights = {k.rsplit('_', 1)[1]: v for k, v in ride_criteria(run).items()

@@ -8,8 +8,8 @@ from pneumatic_suspension.configuration import MODEL_NAMES, build_model, load_mo
 from pneumatic_suspension.excitation import Sine
 from pneumatic_suspension.physics._jit import kernel
 from pneumatic_suspension.physics.model import Model
-from pneumatic_suspension.physics.pipe_models import PIPE_MODELS
-from pneumatic_suspension.physics.steppers import (FixedStepStepper, StepError, hold,
+from pneumatic_suspension.physics.components.pipe_models import PIPE_MODELS
+from pneumatic_suspension.physics.numerics.steppers import (FixedStepStepper, StepError, hold,
                                                   interpolate_inputs)
 from pneumatic_suspension.simulation import simulate
 
@@ -222,7 +222,7 @@ def test_short_pipes_make_the_differential_models_stiff(name, table1_raw):
 _STEP_IN_A_FRESH_PROCESS = '''
 import json
 from pneumatic_suspension.configuration import load_model
-from pneumatic_suspension.physics.steppers import (FixedStepStepper, compiled_methods,
+from pneumatic_suspension.physics.numerics.steppers import (FixedStepStepper, compiled_methods,
                                                    compiled_w_size, step_layout)
 model = load_model(model='equivalent_mechanical')
 stepper = FixedStepStepper(model)
@@ -279,7 +279,7 @@ def test_a_step_keeps_to_its_work_arrays(case, jacobian, two_car_train):
     stepper's."""
     from pneumatic_suspension.configuration import load_circuit
     from pneumatic_suspension.configuration import find_config_file
-    from pneumatic_suspension.physics.steppers import (compiled_methods, compiled_w_size,
+    from pneumatic_suspension.physics.numerics.steppers import (compiled_methods, compiled_w_size,
                                                        jacobian_pattern, ros2_work_sizes,
                                                        step_layout)
     model = {'table_1': lambda: load_model(model='fanno_differential'),

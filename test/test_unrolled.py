@@ -1,12 +1,14 @@
-"""The circuit kernels written out for a topology (physics/unrolled.py) are the generic ones."""
+"""The circuit kernels written out for a topology (physics/assembly/unrolled.py) are the
+generic ones."""
 import numpy as np
 import pytest
 
 from pneumatic_suspension.configuration import (build_circuit, find_config_file, load_model,
                                                 read_config)
-from pneumatic_suspension.physics.circuit import circuit_jacobian_into, circuit_rhs_into
-from pneumatic_suspension.physics.pipe_models import PIPE_MODELS
-from pneumatic_suspension.physics.unrolled import MAX_UNROLLED_CONNECTORS, unrolled_kernels
+from pneumatic_suspension.physics.assembly.circuit import circuit_jacobian_into, circuit_rhs_into
+from pneumatic_suspension.physics.components.pipe_models import PIPE_MODELS
+from pneumatic_suspension.physics.assembly.unrolled import (MAX_UNROLLED_CONNECTORS,
+                                                            unrolled_kernels)
 
 
 def _a_valve_circuit():

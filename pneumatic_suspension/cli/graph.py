@@ -9,7 +9,7 @@ import yaml
 from ..configuration import MODEL_NAMES, ConfigError, build_model, read_config
 from ..excitation import SIGNAL_KINDS
 from ..files import strict_json, write_text_whole
-from ..physics.pipe_models import PIPE_MODELS
+from ..physics.components.pipe_models import PIPE_MODELS
 from .options import (add_config_options, add_output_options, add_sine_options,
                       add_vehicle_options, bellow_names_of, check_amplitude, checked_png,
                       checked_ride_steps, model_configuration, number_type, path_argument,

@@ -12,7 +12,7 @@ import yaml
 from ..configuration import (MODEL_NAMES, SCHEMA, ConfigError, YamlLoader, build_model,
                      find_config_file, read_config,
                      validate)
-from ..physics.pipe_models import PIPE_MODELS
+from ..physics.components.pipe_models import PIPE_MODELS
 
 
 def parse_assignment(text: str):

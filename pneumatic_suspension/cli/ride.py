@@ -6,7 +6,7 @@ import sys
 
 from ..configuration import ConfigError, read_config
 from ..files import strict_json, write_text_whole, written_whole
-from ..physics.pipe_models import PIPE_MODELS
+from ..physics.components.pipe_models import PIPE_MODELS
 from .options import (add_output_options, add_vehicle_options, checked_ride_steps,
                       make_directory, number_type, path_argument, track_spec_of)
 

@@ -1,18 +1,19 @@
-"""One airspring (the paper's Table 1): its keys, their validation, and the model of any of the six models."""
+"""One airspring (the paper's Table 1): its keys, their validation, and the model of any of the
+six models."""
 from typing import Any, Mapping, Optional
 
 
-from ..physics.chamber import (DEFAULT_BELLOW_HEAT_TRANSFER_COEFFICIENT,
+from ..physics.components.chamber import (DEFAULT_BELLOW_HEAT_TRANSFER_COEFFICIENT,
                               DEFAULT_TANK_HEAT_TRANSFER_COEFFICIENT, Bellow, Chamber,
                               WallHeatExchange, equivalent_wall_area)
-from ..physics.circuit import PneumaticCircuit
-from ..physics.friction import colebrook_fully_rough, colebrook_white
-from ..physics.gas import GAMMA_AIR, P_ATMOSPHERIC, R_AIR, PerfectGas
+from ..physics.assembly.circuit import PneumaticCircuit
+from ..physics.laws.friction import colebrook_fully_rough, colebrook_white
+from ..physics.laws.gas import GAMMA_AIR, P_ATMOSPHERIC, R_AIR, PerfectGas
 from ..physics.model import Model
-from ..physics.monolithic import (AirspringGeometry, BergParameters, EquivalentMechanical,
-                                 OscillatingAirMass)
-from ..physics.pipe import PipeGeometry
-from ..physics.pipe_models import PIPE_MODELS
+from ..physics.components.monolithic import (AirspringGeometry, BergParameters,
+                                             EquivalentMechanical, OscillatingAirMass)
+from ..physics.components.pipe import PipeGeometry
+from ..physics.components.pipe_models import PIPE_MODELS
 from .keys import FRICTION_MODELS, REQUIRED, ConfigError, Key, key_between, positive_key
 
 

@@ -1,4 +1,5 @@
-"""The vocabulary of every configuration: its error, its keys with units and ranges, and the YAML loader that refuses what a key cannot be."""
+"""The vocabulary of every configuration: its error, its keys with units and ranges, and the
+YAML loader that refuses what a key cannot be."""
 from collections.abc import Hashable
 from dataclasses import dataclass
 import math

@@ -91,7 +91,8 @@ class Instance:
         """To the master's logger: errors and warnings always, the rest with loggingOn."""
         if status == OK and not self.logging_on:
             return
-        category = {OK: 'logAll', WARNING: 'logStatusWarning'}.get(status, 'logStatusError')
+        category = {OK: 'logAll', WARNING: 'logStatusWarning',
+                    DISCARD: 'logStatusDiscard'}.get(status, 'logStatusError')
         self._log(self._component, status, category.encode(),
                   message.encode('utf-8', 'replace'))
 
@@ -407,6 +408,11 @@ def _instantiate(name: str, guid: str, location: str, kind: str, component: int,
     except (Refused, ConfigError, OSError, ValueError, KeyError) as error:
         logger(component, FATAL, b'logStatusFatal', str(error).encode('utf-8', 'replace'))
         return 0
+    except BaseException:                                     # noqa: B902 -- never outward
+        logger(component, FATAL, b'logStatusFatal',
+               ('an error of pneumatic_suspension (please report it): '
+                + traceback.format_exc()).encode('utf-8', 'replace'))
+        return 0
     handle = next(_handles)
     _instances[handle] = instance
     return handle
@@ -417,9 +423,9 @@ def dispatch(handle: int, function: str, arguments: tuple) -> int:
     ``arguments`` (three integers, two reals); its fmi2Status. Never raises: a refusal is
     ``fmi2Error`` with its sentence logged, and so is a defect of this package (with its
     traceback)."""
+    if function == 'instantiate':      # a handle, or 0 (never a status: 3 would be a handle)
+        return _instantiate(*arguments)
     try:
-        if function == 'instantiate':
-            return _instantiate(*arguments)
         instance = _instances.get(handle)
         if instance is None:
             return ERROR

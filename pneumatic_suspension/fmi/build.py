@@ -186,6 +186,7 @@ def model_description(fmu: FmuModel, identifier: str, guid: str, description: st
                     if base in BASE_UNITS})
     categories = SubElement(root, 'LogCategories')
     for name, meaning in (('logStatusWarning', 'a warning (a rate derived from the crushings)'),
+                          ('logStatusDiscard', 'a status the FMU cannot give'),
                           ('logStatusError', 'a call refused, with its reason'),
                           ('logStatusFatal', 'an instance that cannot be made, with its reason'),
                           ('logAll', 'the debug messages (loggingOn)')):

@@ -86,7 +86,7 @@ class CircuitStateFiller:
 
     def message_of_arrays(self, arrays):
         """The message of a circuit's
-        :class:`~pneumatic_suspension.physics.circuit.CircuitArrays` (no names looked up)."""
+        :class:`~pneumatic_suspension.physics.assembly.circuit.CircuitArrays` (no names looked up)."""
         flows = arrays.q_ab - arrays.q_bc        # a levelling valve's: fill less vent
         return self._class(
             chamber_names=self.chambers, pressure_pa=arrays.pressures.tolist(),

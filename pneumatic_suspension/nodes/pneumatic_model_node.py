@@ -43,7 +43,7 @@ from ..compilation import announced, exercise
 from ..configuration import ConfigError, find_config_file, read_config
 from ..interfaces import SelectionError, stamp_nanoseconds
 from ..monitoring import ThermalRunawayMonitor
-from ..physics.steppers import FixedStepStepper
+from ..physics.numerics.steppers import FixedStepStepper
 from ..realtime import RealTimeModel
 from .model_bindings import binding_for
 from .ros_common import (CONTRACT, SuiteNode, create_contract_publisher,

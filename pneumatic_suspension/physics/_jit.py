@@ -113,7 +113,7 @@ def cached_module(source: str, identity: Optional[str]):
     older physics do not pile up.
     """
     digest = hashlib.sha256(f'{identity}\n{source}'.encode())
-    for path in sorted(Path(__file__).parent.glob('*.py')):
+    for path in sorted(Path(__file__).parent.rglob('*.py')):     # physics/ and its rooms
         digest.update(path.read_bytes())
     stem = f'compiled_{digest.hexdigest()[:20]}'
     directory = _cache_directory() if identity is not None else None

@@ -9,7 +9,7 @@ A model is a pure ODE ``dx/dt = rhs(t, x, inputs)``, compiled (``kernel``):
   ending with its unit (``bellow_pressure_Pa``, ``bellow_force_N``, ...).
 
 ``stiff`` tells the fixed-step stepper whether an explicit method may be
-unstable at real-time steps (see :mod:`pneumatic_suspension.physics.steppers`).
+unstable at real-time steps (see :mod:`pneumatic_suspension.physics.numerics.steppers`).
 Every model here is, for some valid configurations (short pipes, small
 volumes, laminar equalisation near rest), so it defaults to true.
 

@@ -19,8 +19,8 @@ from typing import Callable, Mapping, Optional
 import numpy as np
 
 from .criteria import continuous_comfort, sperling_wz, weighted_rms, wheel_unloading
-from ..physics.pipe_models import PIPE_MODELS
-from ..physics.steppers import FixedStepStepper
+from ..physics.components.pipe_models import PIPE_MODELS
+from ..physics.numerics.steppers import FixedStepStepper
 from .coach import Coach, rail_inputs
 from .configuration import VehicleConfiguration
 from .track import SPECTRA, Layout, Segment, Track, TrackSpec
@@ -163,7 +163,7 @@ class MonolithicLink:
                  overrides: Optional[Mapping] = None):
         from ..configuration import airspring_configuration, damping_path
         from ..configuration import build_model, validate
-        from ..physics.pipe_models import PipeConnector
+        from ..physics.components.pipe_models import PipeConnector
         self.step_s, self.names = step_s, tuple(names)
         piped = [n for n in names if (path := damping_path(circuit, n)) is not None
                  and isinstance(path[0], PipeConnector)]

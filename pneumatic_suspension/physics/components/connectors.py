@@ -24,9 +24,9 @@ the paper's four pipes     Eqs. 7, 8, 10-16, 17                     :mod:`.pipe_
 """
 import numpy as np
 
-from ._jit import kernel
-from .fanno import DEFAULT_KNOTS
-from .orifice import (DEFAULT_LAMINAR_RATIO, ISO6358_REFERENCE_DENSITY,
+from .._jit import kernel
+from ..laws.fanno import DEFAULT_KNOTS
+from ..laws.orifice import (DEFAULT_LAMINAR_RATIO, ISO6358_REFERENCE_DENSITY,
                       ISO6358_REFERENCE_TEMPERATURE, check_valve_flow, check_valve_gradient,
                       differential_valve_flow, differential_valve_gradient, iso6358_flow,
                       iso6358_forward_gradient, iso6358_gradient, levelling_command,

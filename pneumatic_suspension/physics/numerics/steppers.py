@@ -31,8 +31,8 @@ from typing import Callable, Optional, Sequence
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from ._jit import cached_module, kernel, kernel_identity, kernel_name
-from .model import Model, StateError, is_physical
+from .._jit import cached_module, kernel, kernel_identity, kernel_name
+from ..model import Model, StateError, is_physical
 
 METHODS = ('rk4', 'ros2')
 JACOBIANS = ('model', 'sparse', 'dense')

@@ -44,13 +44,14 @@ import math
 from numba import njit
 import numpy as np
 
-from .chamber import (BOUNDARY_PRESSURE, INPUT_INDEX, TABLE_POINTS, VOLUME, VOLUME_GRADIENT,
-                      WALL_CONDUCTANCE, WALL_TEMPERATURE, chamber_rates)
-from .circuit import chamber_own_partials
-from .connectors import FANNO_DIFFERENTIAL
-from .fanno import table_cubic, table_interval_from
-from .pipe import (fanno_differential_rate, fanno_laminar_flow, fanno_laminar_gradient,
+from ..assembly.circuit import chamber_own_partials
+from ..components.chamber import (BOUNDARY_PRESSURE, INPUT_INDEX, TABLE_POINTS, VOLUME,
+                                  VOLUME_GRADIENT, WALL_CONDUCTANCE, WALL_TEMPERATURE,
+                                  chamber_rates)
+from ..components.connectors import FANNO_DIFFERENTIAL
+from ..components.pipe import (fanno_differential_rate, fanno_laminar_flow, fanno_laminar_gradient,
                    fanno_oriented_gradient, fanno_turbulent_flow, fanno_turbulent_gradient)
+from ..laws.fanno import table_cubic, table_interval_from
 from .steppers import ROS2_GAMMA, hermite_acceleration_at_start
 
 #: The topology the lanes step: a bellow (chamber 0) and a tank (chamber 1), a Fanno

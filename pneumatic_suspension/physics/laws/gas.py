@@ -5,7 +5,7 @@ All quantities are SI: Pa, K, kg, m^3, J/(kg K), Pa s.
 from dataclasses import dataclass
 import math
 
-from ._jit import kernel
+from .._jit import kernel
 
 #: Specific gas constant of dry air [J/(kg K)].
 R_AIR = 287.058

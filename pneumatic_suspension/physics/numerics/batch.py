@@ -24,9 +24,9 @@ from typing import Optional, Sequence
 import numba
 import numpy as np
 
-from ._jit import cached_module, kernel, kernel_identity, kernel_name
+from .._jit import cached_module, kernel, kernel_identity, kernel_name
+from ..model import Model
 from .lanes import fits_lanes, lane_parameters
-from .model import Model
 from .steppers import (FixedStepStepper, compiled_methods, compiled_w_size,
                        default_jacobian, jacobian_pattern, ros2_work_sizes, step_layout)
 
@@ -65,7 +65,7 @@ import numpy as np
 
 from {getattr(step, 'py_func', step).__module__} import step_ros2 as step
 from pneumatic_suspension.physics._jit import store_streaming, streaming_fence
-from pneumatic_suspension.physics.lanes import STATES, WORK_ROWS, step_lanes
+from pneumatic_suspension.physics.numerics.lanes import STATES, WORK_ROWS, step_lanes
 
 
 @njit(cache=True)

@@ -37,9 +37,9 @@ reservoir.
 from dataclasses import dataclass
 import math
 
-from ._jit import kernel
-from .fanno import fanno_flow_table, table_value, table_value_and_slope
-from .gas import PerfectGas, air_viscosity, air_viscosity_slope
+from .._jit import kernel
+from ..laws.fanno import fanno_flow_table, table_value, table_value_and_slope
+from ..laws.gas import PerfectGas, air_viscosity, air_viscosity_slope
 
 
 @dataclass(frozen=True)

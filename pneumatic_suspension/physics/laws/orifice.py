@@ -27,7 +27,7 @@ ramp, so no step in the flow stalls or chatters the implicit stepper):
 """
 import math
 
-from ._jit import kernel
+from .._jit import kernel
 
 #: ISO 6358 reference conditions (ANR): air density [kg/m^3] at the reference temperature [K].
 ISO6358_REFERENCE_DENSITY = 1.185

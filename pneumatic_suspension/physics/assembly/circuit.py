@@ -21,16 +21,17 @@ from typing import Optional, Sequence
 
 import numpy as np
 
-from ._jit import kernel
-from .chamber import (BOUNDARY_PRESSURE, ROW_LENGTH, WALL_CONDUCTANCE, WALL_TEMPERATURE, Bellow,
-                      Chamber, chamber_rates, chamber_volume)
-from .gas import P_ATMOSPHERIC, PerfectGas
-from .model import Model
-from .connectors import (CHECK_VALVE, DIFFERENTIAL_VALVE, LEAK, LEVELLING_VALVE, ORIFICE,
-                         ROW_SIZE, TABLE_KNOTS, Connector, connector_flow,
-                         levelling_valve_gradient, levelling_valve_rates,
-                         orifice_family_gradient, pipe_gradient)
-from .orifice import ramp
+from .._jit import kernel
+from ..components.chamber import (BOUNDARY_PRESSURE, ROW_LENGTH, WALL_CONDUCTANCE,
+                                  WALL_TEMPERATURE, Bellow, Chamber, chamber_rates,
+                                  chamber_volume)
+from ..components.connectors import (CHECK_VALVE, DIFFERENTIAL_VALVE, LEAK, LEVELLING_VALVE,
+                                     ORIFICE, ROW_SIZE, TABLE_KNOTS, Connector, connector_flow,
+                                     levelling_valve_gradient, levelling_valve_rates,
+                                     orifice_family_gradient, pipe_gradient)
+from ..laws.gas import P_ATMOSPHERIC, PerfectGas
+from ..laws.orifice import ramp
+from ..model import Model
 from .unrolled import MAX_UNROLLED_CONNECTORS, Topology, UnrolledKernels, unrolled_kernels
 
 

@@ -8,10 +8,10 @@ import math
 
 import numpy as np
 
-from ._jit import kernel
+from .._jit import kernel
+from ..laws.gas import P_ATMOSPHERIC, PerfectGas, air_viscosity
+from ..model import Model
 from .chamber import Bellow, Chamber
-from .gas import P_ATMOSPHERIC, PerfectGas, air_viscosity
-from .model import Model
 from .pipe import LossLaw, PipeGeometry, loss_pressure_drop
 
 

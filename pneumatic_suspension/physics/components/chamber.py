@@ -19,8 +19,8 @@ from typing import Optional
 import numpy as np
 from scipy.interpolate import PchipInterpolator
 
-from ._jit import kernel
-from .gas import PerfectGas  # noqa: F401 -- the doctests use it
+from .._jit import kernel
+from ..laws.gas import PerfectGas  # noqa: F401 -- the doctests use it
 
 #: Default inner-wall heat transfer coefficients [W/(m^2 K)] of the bellow and of the tank.
 #: The pipe's jet stirs the air: forced convection, not free (about 10 W/(m^2 K),

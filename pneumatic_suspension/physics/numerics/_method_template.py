@@ -22,7 +22,7 @@ from numba import njit
 import numpy as np
 
 from pneumatic_suspension.physics.model import is_physical
-from pneumatic_suspension.physics.steppers import (
+from pneumatic_suspension.physics.numerics.steppers import (
     ROS2_GAMMA, _lu_factor_into, _lu_solve_into, difference_step, interpolate_inputs,
     interpolate_inputs_into)
 

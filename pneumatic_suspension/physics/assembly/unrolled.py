@@ -29,8 +29,8 @@ arrays, so one compiled kernel serves a batch of instances.
 from functools import lru_cache
 from typing import NamedTuple
 
-from ._jit import cached_module
-from .connectors import LEVELLING_VALVE
+from .._jit import cached_module
+from ..components.connectors import LEVELLING_VALVE
 
 #: The largest circuit (in connectors) whose kernels are written out (module docstring).
 MAX_UNROLLED_CONNECTORS = 1
@@ -68,11 +68,14 @@ def _source(topology: Topology) -> str:
 _HEADER = '''# A circuit's kernels written out for its topology: written by physics.unrolled
 from numba import njit
 
-from pneumatic_suspension.physics.chamber import (BOUNDARY_PRESSURE, WALL_CONDUCTANCE,
-                                                  WALL_TEMPERATURE, chamber_volume)
-from pneumatic_suspension.physics.circuit import (chamber_derivative, chamber_own_partials,
-                                                  connector_gradient)
-from pneumatic_suspension.physics.connectors import connector_flow, levelling_valve_rates
+from pneumatic_suspension.physics.assembly.circuit import (chamber_derivative,
+                                                           chamber_own_partials,
+                                                           connector_gradient)
+from pneumatic_suspension.physics.components.chamber import (BOUNDARY_PRESSURE,
+                                                             WALL_CONDUCTANCE,
+                                                             WALL_TEMPERATURE, chamber_volume)
+from pneumatic_suspension.physics.components.connectors import (connector_flow,
+                                                                levelling_valve_rates)
 
 '''
 

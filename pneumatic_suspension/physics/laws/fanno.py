@@ -29,7 +29,7 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 from scipy.optimize import brentq
 
-from ._jit import kernel
+from .._jit import kernel
 
 #: Exit Mach intervals of a :class:`FannoFlowTable` unless told otherwise.
 DEFAULT_KNOTS = 160

@@ -20,9 +20,9 @@ parameters (:data:`.connectors.PIPE_ROW`);
 models, called both by the circuit's compiled right-hand side and by the
 Python methods of the classes here.
 """
+from ..laws.gas import PerfectGas
 from .connectors import (FANNO_ALGEBRAIC, FANNO_DIFFERENTIAL, INCOMPRESSIBLE_ALGEBRAIC,
                          INCOMPRESSIBLE_DIFFERENTIAL, PIPE_ROW, Connector)
-from .gas import PerfectGas
 from .pipe import FannoPipeFlow, LossLaw, PipeGeometry, column_mach, fanno_exit_mach_of_flow
 
 class PipeConnector(Connector):
