@@ -26,7 +26,7 @@ from scipy.integrate import solve_ivp
 from bench_nodes import bench_timers
 from bench_physics import best_of, machine, write_results
 from pneumatic_suspension.configuration import find_config_file, load_circuit
-from pneumatic_suspension.excitation import Sine
+from pneumatic_suspension.realtime.excitation import Sine
 from pneumatic_suspension.physics.numerics.steppers import FixedStepStepper, solve_reference
 
 STEP_S, DURATION_S = 1e-3, 5.0

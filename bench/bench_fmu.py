@@ -28,7 +28,7 @@ from bench_physics import machine, write_results  # noqa: E402
 from pneumatic_suspension.configuration import find_config_file, read_config  # noqa: E402
 from pneumatic_suspension.fmi.build import build_fmu  # noqa: E402
 from pneumatic_suspension.fmi.model import FmuModel  # noqa: E402
-from pneumatic_suspension.realtime import RealTimeModel  # noqa: E402
+from pneumatic_suspension.realtime.model import RealTimeModel  # noqa: E402
 
 STEP_S = 1e-3
 

@@ -30,7 +30,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from pneumatic_suspension.configuration import MODEL_NAMES, load_model
-from pneumatic_suspension.excitation import Sine
+from pneumatic_suspension.realtime.excitation import Sine
 from pneumatic_suspension.physics.laws.fanno import FannoFlowTable, solve_fanno
 from pneumatic_suspension.physics.numerics.steppers import FixedStepStepper, solve_reference
 

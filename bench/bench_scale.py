@@ -39,7 +39,7 @@ from bench_physics import best_of, machine, write_results
 from pneumatic_suspension.configuration import (build_circuit, cars_in_one_circuit,
                                                 find_config_file, load_model, read_config,
                                                 with_main_pipe)
-from pneumatic_suspension.excitation import Sine
+from pneumatic_suspension.realtime.excitation import Sine
 from pneumatic_suspension.physics.numerics.batch import BatchStepper
 from pneumatic_suspension.physics.numerics.steppers import FixedStepStepper
 
@@ -140,7 +140,7 @@ def bench_sweep(points_wanted: int = 200) -> dict:
     are compiled already (by the batch benchmark); a fresh cluster's workers compile their
     own, so the cluster runs the sweep twice: fresh, then warm."""
     from distributed import Client, LocalCluster
-    from pneumatic_suspension.sweep import grid, run_sweep
+    from pneumatic_suspension.studies.sweep import grid, run_sweep
     raw = read_config(find_config_file())
     frequencies = list(np.geomspace(0.3, 30.0, 10))
     points = grid(['fanno_differential'], frequencies, [0.002, 0.005, 0.01, 0.02],

@@ -73,7 +73,7 @@ def two_processes(length_m: float, burner: bool, domain: int) -> dict:
 
 def one_process(length_m: float, domain: int) -> dict:
     """``graph --vehicle``: vehicle, model and recorder in one process and executor."""
-    from pneumatic_suspension.graph import run_vehicle_graph
+    from pneumatic_suspension.nodes.graph import run_vehicle_graph
     with tempfile.TemporaryDirectory() as directory:
         started = time.perf_counter()
         result = run_vehicle_graph(Path(directory) / 'bag',

@@ -50,7 +50,7 @@ from pneumatic_suspension.files import save_figure_whole, strict_json, write_tex
 from pneumatic_suspension.nodes.pneumatic_model_node import PneumaticModelNode
 from pneumatic_suspension.nodes.ros_common import CONTRACT, qos_of
 from pneumatic_suspension.physics.components.connectors import DEAD_BAND, LevellingValve
-from pneumatic_suspension.realtime import interleaved
+from pneumatic_suspension.realtime.model import interleaved
 from pneumatic_suspension.vehicle.coach import DOF, Coach
 from pneumatic_suspension.vehicle.configuration import load_vehicle
 from pneumatic_suspension.vehicle.track import GRAVITY_M_S2
@@ -251,7 +251,7 @@ def plot(results: dict, path: Path) -> Path:
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
-    from pneumatic_suspension.plotting import line_styles
+    from pneumatic_suspension.figures import line_styles
     figure, axes = plt.subplots(3, len(results), figsize=(6 * len(results), 9), sharex='col',
                                 squeeze=False)
     # One style per airspring, chamber and valve in both columns: a colour means one thing.

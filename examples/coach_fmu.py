@@ -100,7 +100,7 @@ def fmu_ride(vehicle, track, args, directory: Path):
 
 def ros_ride(args, directory: Path, names):
     """The same ride through ROS 2: vehicle node and model node in lockstep."""
-    from pneumatic_suspension.graph import run_vehicle_graph
+    from pneumatic_suspension.nodes.graph import run_vehicle_graph
     result = run_vehicle_graph(directory / 'bag', {
         'speed_kmh': args.speed_kmh, 'length_m': args.length_m, 'track': args.track,
         'step_s': args.step_s}, namespace=args.namespace)

@@ -6,8 +6,8 @@ Layout:
   gas, friction, Fanno flow, chambers, pipes, monolithic models, steppers.
 * :mod:`pneumatic_suspension.configuration` -- YAML to a validated model: the one
   factory that the command line, the nodes and the tests all use.
-* :mod:`pneumatic_suspension.excitation` -- imposed bellow crushing signals.
-* :mod:`pneumatic_suspension.simulation` -- offline runs and their summaries.
+* :mod:`pneumatic_suspension.realtime.excitation` -- imposed bellow crushing signals.
+* :mod:`pneumatic_suspension.studies.simulation` -- offline runs and their summaries.
 * :mod:`pneumatic_suspension.cli` -- the ``pneumatic-suspension`` command.
 """
 

@@ -20,7 +20,7 @@ from typing import Callable, Optional
 import numpy as np
 
 from .physics.model import Model
-from .realtime import RealTimeModel
+from .realtime.model import RealTimeModel
 
 #: How long a compilation may take before it is announced [s].
 ANNOUNCE_AFTER_S = 1.0

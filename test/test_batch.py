@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from pneumatic_suspension.configuration import find_config_file, load_circuit, load_model
-from pneumatic_suspension.excitation import Sine
+from pneumatic_suspension.realtime.excitation import Sine
 from pneumatic_suspension.physics._jit import kernel
 from pneumatic_suspension.physics.numerics.batch import BatchStepper
 from pneumatic_suspension.physics.model import Model

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from pneumatic_suspension.configuration import MODEL_NAMES, load_model
-from pneumatic_suspension.excitation import Sine
+from pneumatic_suspension.realtime.excitation import Sine
 from pneumatic_suspension.physics.components.chamber import Bellow, Chamber, WallHeatExchange
 from pneumatic_suspension.physics.assembly.circuit import PneumaticCircuit
 from pneumatic_suspension.physics.laws.gas import PerfectGas
@@ -124,7 +124,7 @@ def _car_with_a_burst_in_motion():
     import yaml
     from pneumatic_suspension.configuration import build_circuit
     from pneumatic_suspension.configuration import find_config_file
-    from pneumatic_suspension.realtime import RealTimeModel
+    from pneumatic_suspension.realtime.model import RealTimeModel
     raw = yaml.safe_load(find_config_file('car.yaml').read_text())
     raw['circuit']['connectors']['burst'] = {'kind': 'leak', 'from': 'bellow_1L',
                                              'to': 'atmosphere', 'diameter_m': 0.01,

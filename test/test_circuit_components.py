@@ -236,8 +236,8 @@ def _bellow_circuit(bellow):
 
 
 def test_the_linear_law_as_a_table_gives_the_same_airspring():
-    from pneumatic_suspension.excitation import Sine
-    from pneumatic_suspension.simulation import simulate
+    from pneumatic_suspension.realtime.excitation import Sine
+    from pneumatic_suspension.studies.simulation import simulate
     linear = Bellow('bellow', 11.6e-3, ADIABATIC)
     z = np.linspace(-0.08, 0.08, 9)
     table = BellowTable(tuple(z), tuple(11.6e-3 - 0.13 * z), (0.13,) * 9)

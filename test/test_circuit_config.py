@@ -243,7 +243,7 @@ def test_the_car_s_energy_changes_by_its_work_and_the_enthalpy_it_exchanges():
     import yaml
     from pneumatic_suspension.configuration import find_config_file
     from pneumatic_suspension.physics.components.chamber import chamber_volume
-    from pneumatic_suspension.realtime import RealTimeModel
+    from pneumatic_suspension.realtime.model import RealTimeModel
     raw = yaml.safe_load(find_config_file('car.yaml').read_text())
     for values in raw['circuit']['chambers'].values():
         if values['kind'] in ('tank', 'bellow'):
@@ -294,7 +294,7 @@ def _two_cars(weak: bool):
 def test_a_train_s_cars_are_factorised_apart_and_keep_every_gram():
     """The main pipe a weak coupling: two blocks of W; the air balance to round-off, and
     the same motion as with the whole W to far below the method's error."""
-    from pneumatic_suspension.realtime import RealTimeModel
+    from pneumatic_suspension.realtime.model import RealTimeModel
     runs = {}
     for weak in (True, False):
         circuit = _two_cars(weak)

@@ -12,13 +12,13 @@ from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 
 from pneumatic_suspension.configuration import find_config_file, load_circuit
-from pneumatic_suspension.excitation import Sine
+from pneumatic_suspension.realtime.excitation import Sine
 from pneumatic_suspension.interfaces import load_contract, stamp_nanoseconds
 from pneumatic_suspension.msg import CircuitState
 from pneumatic_suspension.physics.components.connectors import LEVELLING_ROW
 from pneumatic_suspension.nodes.pneumatic_model_node import PneumaticModelNode
 from pneumatic_suspension.nodes.ros_common import qos_of, seconds_to_stamp, stamp_to_seconds
-from pneumatic_suspension.realtime import RealTimeModel
+from pneumatic_suspension.realtime.model import RealTimeModel
 
 pytestmark = pytest.mark.ros   # real rclpy and DDS; also run on Kilted (make test-kilted)
 
@@ -144,7 +144,7 @@ def test_a_recorded_car_decodes_without_this_package(tmp_path):
     rosbags (an independent rosbag2 implementation) decode it from the bag alone."""
     from rosbags.highlevel import AnyReader
     from conftest import _domain_id
-    from pneumatic_suspension.graph import run_graph
+    from pneumatic_suspension.nodes.graph import run_graph
     from pneumatic_suspension.recording.reader import read_messages
     result = run_graph(tmp_path / 'bag', 0.1, model_parameters={'config_file': str(CAR)},
                        excitation_parameters={'airspring_names': list(AIRSPRINGS),

@@ -8,10 +8,10 @@ import pytest
 
 from pneumatic_suspension.cli import main
 from pneumatic_suspension.configuration import load_model
-from pneumatic_suspension.excitation import Sine
+from pneumatic_suspension.realtime.excitation import Sine
 from pneumatic_suspension.physics.model import SUSPENSION_OUTPUTS
 from pneumatic_suspension.physics.components.pipe_models import PIPE_MODELS
-from pneumatic_suspension.simulation import simulate
+from pneumatic_suspension.studies.simulation import simulate
 
 SUMMARY_KEYS = {'pressure_ratio_min', 'mach_exit_max', 'mass_flow_abs_max_kg_s',
                 'p_bellow_min_Pa', 'p_bellow_max_Pa', 'p_tank_min_Pa', 'p_tank_max_Pa',
@@ -171,7 +171,7 @@ def test_a_node_without_the_ros_extra_is_one_line_naming_it():
 def test_replay_draws_a_hole_in_the_samples_as_a_hole(tmp_path, capsys):
     from rclpy.serialization import serialize_message
     from sensor_msgs.msg import JointState
-    from pneumatic_suspension.plotting import _broken_at_gaps, _gap_indices
+    from pneumatic_suspension.figures import _broken_at_gaps, _gap_indices
     from pneumatic_suspension.recording.writer import BagWriter
     kept = [k for k in range(400) if not 200 <= k < 250]         # 50 samples lost
     with BagWriter(tmp_path / 'bag') as bag:

@@ -164,7 +164,7 @@ def test_reindex_keeps_the_damaged_file_and_refuses_what_is_not_mcap(tmp_path):
 
 def test_replay_never_removes_a_directory_it_did_not_create(tmp_path):
     from pneumatic_suspension.configuration import load_model
-    from pneumatic_suspension.replay import replay
+    from pneumatic_suspension.studies.replay import replay
     from pneumatic_suspension.recording.writer import BagWriter
     from rclpy.serialization import serialize_message
     with BagWriter(tmp_path / 'input') as bag:

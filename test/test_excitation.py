@@ -2,7 +2,8 @@
 import numpy as np
 import pytest
 
-from pneumatic_suspension.excitation import Chirp, MultiSine, Sine, Step, band_limited_random
+from pneumatic_suspension.realtime.excitation import (Chirp, MultiSine, Sine, Step,
+                                                      band_limited_random)
 
 SIGNALS = {
     'sine': Sine(0.02, 10.0, offset_m=0.001, phase_rad=0.3),
@@ -81,7 +82,7 @@ def _sine_bag(directory, signal, duration=0.5, step=1e-3, repeated=()):
 
 
 def test_recorded_signal_replays_the_bag_with_time_scale_and_loop(tmp_path):
-    from pneumatic_suspension.excitation import recorded_signal
+    from pneumatic_suspension.realtime.excitation import recorded_signal
     sine = Sine(0.02, 4.0)
     _sine_bag(tmp_path / 'bag', sine)
     replayed = recorded_signal(tmp_path / 'bag', airspring_name='left')
@@ -101,7 +102,7 @@ def test_recorded_signal_replays_the_bag_with_time_scale_and_loop(tmp_path):
 
 def test_a_sample_recorded_twice_is_replayed_once_its_first(tmp_path):
     """A lockstep's first sample sent again until answered is in the bag twice."""
-    from pneumatic_suspension.excitation import recorded_signal
+    from pneumatic_suspension.realtime.excitation import recorded_signal
     sine = Sine(0.02, 4.0)
     _sine_bag(tmp_path / 'once', sine)
     _sine_bag(tmp_path / 'twice', sine, repeated=(0, 0))
@@ -112,7 +113,7 @@ def test_a_sample_recorded_twice_is_replayed_once_its_first(tmp_path):
 
 
 def test_a_bag_with_two_joint_state_topics_needs_the_topic_named(tmp_path):
-    from pneumatic_suspension.excitation import recorded_signal
+    from pneumatic_suspension.realtime.excitation import recorded_signal
     from pneumatic_suspension.recording import BagError
     from pneumatic_suspension.recording.writer import BagWriter
     with BagWriter(tmp_path / 'bag') as bag:

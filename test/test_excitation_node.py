@@ -3,7 +3,7 @@ import pytest
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 
-from pneumatic_suspension.excitation import Step, band_limited_random
+from pneumatic_suspension.realtime.excitation import Step, band_limited_random
 from pneumatic_suspension.nodes.excitation_node import ExcitationNode
 from pneumatic_suspension.nodes.ros_common import CONTRACT, qos_of
 
@@ -89,7 +89,7 @@ def test_invalid_signal_is_refused(ros):
 
 def test_bag_signal_replays_a_recording_faster(ros, tmp_path):
     from test_excitation import _sine_bag
-    from pneumatic_suspension.excitation import Sine, recorded_signal
+    from pneumatic_suspension.realtime.excitation import Sine, recorded_signal
     _sine_bag(tmp_path / 'bag', Sine(0.02, 4.0), duration=0.4)
     received = []
     _listen(ros, received)
@@ -218,7 +218,7 @@ def test_an_unknown_answer_topic_is_refused(ros):
 def test_a_car_s_recorded_bag_is_replayed_by_airspring_names(ros, tmp_path):
     # A bag of a car's two recorded channels, 'right' and 'left' in opposite phase.
     from test_excitation import _sine_bag
-    from pneumatic_suspension.excitation import Sine
+    from pneumatic_suspension.realtime.excitation import Sine
     sine = Sine(0.02, 4.0)
     _sine_bag(tmp_path / 'bag', sine, duration=0.2)
     received = []

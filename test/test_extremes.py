@@ -4,7 +4,7 @@ import math
 from hypothesis import HealthCheck, given, settings, strategies as st
 
 from pneumatic_suspension.configuration import build_model, read_config, validate
-from pneumatic_suspension.excitation import Sine
+from pneumatic_suspension.realtime.excitation import Sine
 from pneumatic_suspension.physics.components.pipe_models import PIPE_MODELS
 from pneumatic_suspension.physics.numerics.steppers import FixedStepStepper
 

@@ -5,8 +5,8 @@ import yaml
 
 from pneumatic_suspension.cli import main as cli
 from pneumatic_suspension.configuration import find_config_file, load_model, read_config
-from pneumatic_suspension.fit import FITTED, _curves, _residuals, fit_equivalent_mechanical
-from pneumatic_suspension.sweep import CIRCUIT, grid, run_sweep
+from pneumatic_suspension.studies.fit import FITTED, _curves, _residuals, fit_equivalent_mechanical
+from pneumatic_suspension.studies.sweep import CIRCUIT, grid, run_sweep
 
 CAR = str(find_config_file().parent / 'car.yaml')
 

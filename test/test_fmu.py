@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 from pneumatic_suspension.configuration import build_model, find_config_file, read_config, validate
-from pneumatic_suspension.excitation import Sine
-from pneumatic_suspension.simulation import simulate
+from pneumatic_suspension.realtime.excitation import Sine
+from pneumatic_suspension.studies.simulation import simulate
 
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,

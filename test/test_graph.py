@@ -4,11 +4,11 @@ import pytest
 
 from conftest import _domain_id
 from pneumatic_suspension.configuration import load_model
-from pneumatic_suspension.excitation import Sine
-from pneumatic_suspension.graph import run_graph
+from pneumatic_suspension.realtime.excitation import Sine
+from pneumatic_suspension.nodes.graph import run_graph
 from pneumatic_suspension.physics.numerics.steppers import interpolate_inputs, solve_reference
-from pneumatic_suspension.realtime import RealTimeModel, monotone_rates
-from pneumatic_suspension.replay import replay
+from pneumatic_suspension.realtime.model import RealTimeModel, monotone_rates
+from pneumatic_suspension.studies.replay import replay
 from pneumatic_suspension.recording.reader import read_messages
 
 pytestmark = pytest.mark.ros   # real rclpy and DDS; also run on Kilted (make test-kilted)

@@ -16,12 +16,12 @@ from sensor_msgs.msg import JointState
 
 from conftest import node_process, stop
 from pneumatic_suspension.configuration import load_model
-from pneumatic_suspension.excitation import Chirp
+from pneumatic_suspension.realtime.excitation import Chirp
 from pneumatic_suspension.interfaces import stamp_nanoseconds
 from pneumatic_suspension.nodes.excitation_node import ExcitationNode
 from pneumatic_suspension.recording.reader import read_messages
 from pneumatic_suspension.recording.writer import BagWriter
-from pneumatic_suspension.replay import replay
+from pneumatic_suspension.studies.replay import replay
 
 pytestmark = pytest.mark.ros   # real rclpy and DDS; also run on Kilted (make test-kilted)
 

@@ -14,11 +14,11 @@ from rclpy.time import Time
 from sensor_msgs.msg import JointState
 
 from pneumatic_suspension.configuration import find_config_file, load_model, read_config, validate
-from pneumatic_suspension.excitation import Sine
+from pneumatic_suspension.realtime.excitation import Sine
 from pneumatic_suspension.interfaces import load_contract
 from pneumatic_suspension.nodes.pneumatic_model_node import PneumaticModelNode
 from pneumatic_suspension.nodes.ros_common import qos_of, seconds_to_stamp, stamp_to_seconds
-from pneumatic_suspension.simulation import simulate
+from pneumatic_suspension.studies.simulation import simulate
 
 pytestmark = pytest.mark.ros   # real rclpy and DDS; also run on Kilted (make test-kilted)
 

@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 from pneumatic_suspension.configuration import load_model
-from pneumatic_suspension.excitation import Sine
-from pneumatic_suspension.simulation import simulate
+from pneumatic_suspension.realtime.excitation import Sine
+from pneumatic_suspension.studies.simulation import simulate
 
 
 def _force_of(name, signal, cycles=4):

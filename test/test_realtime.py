@@ -5,13 +5,13 @@ import numpy as np
 import pytest
 
 from pneumatic_suspension.configuration import load_model
-from pneumatic_suspension.excitation import Sine
+from pneumatic_suspension.realtime.excitation import Sine
 from pneumatic_suspension.physics.components.chamber import (
                                                              DEFAULT_BELLOW_HEAT_TRANSFER_COEFFICIENT,
                                                              DEFAULT_TANK_HEAT_TRANSFER_COEFFICIENT)
 from pneumatic_suspension.physics.numerics.steppers import StepError
-from pneumatic_suspension.realtime import RealTimeModel
-from pneumatic_suspension.simulation import simulate
+from pneumatic_suspension.realtime.model import RealTimeModel
+from pneumatic_suspension.studies.simulation import simulate
 
 
 def test_late_ticks_lose_no_simulated_time_and_count_as_overruns():

@@ -4,7 +4,7 @@ import pytest
 
 from pneumatic_suspension.configuration import (build_circuit, circuit_section,
                                                 find_config_file, load_circuit, read_config)
-from pneumatic_suspension.realtime import RealTimeModel
+from pneumatic_suspension.realtime.model import RealTimeModel
 from pneumatic_suspension.vehicle.coach import Coach, rail_inputs
 from pneumatic_suspension.vehicle.configuration import load_vehicle
 from pneumatic_suspension.vehicle.ride import (RideError, ride, ride_criteria,

@@ -5,13 +5,13 @@ import numpy as np
 import pytest
 
 from pneumatic_suspension.configuration import MODEL_NAMES, build_model, load_model, validate
-from pneumatic_suspension.excitation import Sine
+from pneumatic_suspension.realtime.excitation import Sine
 from pneumatic_suspension.physics._jit import kernel
 from pneumatic_suspension.physics.model import Model
 from pneumatic_suspension.physics.components.pipe_models import PIPE_MODELS
 from pneumatic_suspension.physics.numerics.steppers import (FixedStepStepper, StepError, hold,
                                                   interpolate_inputs)
-from pneumatic_suspension.simulation import simulate
+from pneumatic_suspension.studies.simulation import simulate
 
 PRESSURES = ('bellow_pressure_Pa', 'tank_pressure_Pa')
 

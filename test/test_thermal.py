@@ -11,11 +11,11 @@ import pytest
 
 from pneumatic_suspension.cli import main
 from pneumatic_suspension.configuration import load_model
-from pneumatic_suspension.excitation import Sine
+from pneumatic_suspension.realtime.excitation import Sine
 from pneumatic_suspension.physics.components.chamber import (
                                                              DEFAULT_BELLOW_HEAT_TRANSFER_COEFFICIENT,
                                                              DEFAULT_TANK_HEAT_TRANSFER_COEFFICIENT)
-from pneumatic_suspension.simulation import simulate
+from pneumatic_suspension.studies.simulation import simulate
 
 
 def _run(h_bellow, h_tank, frequency, duration_s, amplitude=0.02):

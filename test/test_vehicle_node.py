@@ -41,7 +41,7 @@ def test_the_graph_gives_the_offline_ride_and_records_every_step(tmp_path):
     crushings step for step (to the stamps' nanosecond rounding of the model's step), the
     same criteria; every step's four messages in the bag, which rosbags decodes alone."""
     from rosbags.highlevel import AnyReader
-    from pneumatic_suspension.graph import run_vehicle_graph
+    from pneumatic_suspension.nodes.graph import run_vehicle_graph
     result = run_vehicle_graph(tmp_path / 'bag', SHORT, namespace=f'/vehicle_{_domain_id()}',
                                domain_id=_domain_id())
     expected = offline()

@@ -40,8 +40,8 @@ def add_arguments(parser) -> None:
 
 
 def main(args) -> int:
-    from ..fit import fit_equivalent_mechanical
-    from ..sweep import run_sweep
+    from ..studies.fit import fit_equivalent_mechanical
+    from ..studies.sweep import run_sweep
     settling = settling_of(args)
     raw = read_config(args.config)
     points, overrides, _, gains, models = sweep_grid(args, raw)
@@ -83,7 +83,7 @@ def main(args) -> int:
     fit = fit_equivalent_mechanical(fitted_raw, targets, cycles, args.step, fitted_overrides)
     _write_fitted_configuration(args.out, fitted_raw, fitted_overrides, fit, subject, args)
     if args.png:
-        from ..plotting import plot_fit
+        from ..figures import plot_fit
         print(f'wrote {plot_fit(fit.points, args.png, f"Equivalent mechanical fitted to {subject}")}')
     print(f'{"f [Hz]":>8s} {"A [mm]":>7s} {"k target":>10s} {"k fit":>10s} '
           f'{"loss target":>11s} {"loss fit":>9s}   (kN/m, deg)')

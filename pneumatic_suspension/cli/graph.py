@@ -7,9 +7,9 @@ import tempfile
 import yaml
 
 from ..configuration import MODEL_NAMES, ConfigError, build_model, read_config
-from ..excitation import SIGNAL_KINDS
 from ..files import strict_json, write_text_whole
 from ..physics.components.pipe_models import PIPE_MODELS
+from ..realtime.excitation import SIGNAL_KINDS
 from .options import (add_config_options, add_output_options, add_sine_options,
                       add_vehicle_options, bellow_names_of, check_amplitude, checked_png,
                       checked_ride_steps, model_configuration, number_type, path_argument,
@@ -108,7 +108,7 @@ _VEHICLE_OPTIONS = {'speed_kmh': 160.0, 'track': 'erri_low', 'length_m': 3000.0,
 def command_vehicle_graph(args) -> int:
     """``graph --vehicle``: the coach on its track, the model node, the recorder."""
     from ..configuration import build_circuit, circuit_section
-    from ..graph import run_vehicle_graph
+    from ..nodes.graph import run_vehicle_graph
     from ..vehicle.configuration import load_vehicle
     from ..vehicle.ride import with_pipe_model
     refuse_unused(args, _EXCITATION_OPTIONS, 'an excitation\'s option; with --vehicle the '
@@ -154,7 +154,7 @@ def command_vehicle_graph(args) -> int:
         write_text_whole(args.summary_json, strict_json(result.criteria))
         written.append(args.summary_json)
     if not args.no_plots and result.steps:
-        from ..plotting import plot_vehicle_bag
+        from ..figures import plot_vehicle_bag
         written.append(plot_vehicle_bag(args.bag, png, f'Recorded vehicle graph: '
                                         f'{args.speed_kmh:g} km/h, {track.name} track', bellows))
     print(f'{result.steps} of {result.steps_of_the_run} steps; wrote '
@@ -172,7 +172,7 @@ def command_vehicle_graph(args) -> int:
 
 
 def main(args) -> int:
-    from ..graph import run_graph
+    from ..nodes.graph import run_graph
     if args.vehicle is not None:
         return command_vehicle_graph(args)
     refuse_unused(args, _VEHICLE_OPTIONS, 'a vehicle\'s option: give --vehicle')
@@ -207,7 +207,7 @@ def main(args) -> int:
               file=sys.stderr)
     written = [args.bag]
     if not args.no_plots:
-        from ..plotting import plot_bag, plot_circuit_bag
+        from ..figures import plot_bag, plot_circuit_bag
         png = args.png or args.bag.parent / f'{args.bag.name}.png'
         title = f'Recorded graph: {_signal_title(args)}'
         written.append(plot_circuit_bag(args.bag, png, title, bellows) if bellows

@@ -352,7 +352,7 @@ def varied_keys(assignments) -> dict:
 
 def settling_of(args):
     """The sweep's :class:`~.sweep.Settling` of --cycles, --max-cycles and --tolerance."""
-    from ..sweep import Settling
+    from ..studies.sweep import Settling
     if args.max_cycles < args.cycles:
         raise ConfigError(f'--max-cycles {args.max_cycles}: fewer than --cycles {args.cycles}')
     return Settling(args.cycles, args.max_cycles, args.tolerance)
@@ -362,7 +362,7 @@ def sweep_grid(args, raw) -> tuple:
     """``(points, overrides, varied, gains, models)`` of a sweep's or a fit's options: the
     grid, the changes to the configuration, the circuit's gains, and the models it builds
     (every point's configuration and amplitude checked before the first step)."""
-    from ..sweep import grid
+    from ..studies.sweep import grid
     frequencies = number_list(args.frequencies, '--frequencies', 1e-4, 1e3, 'Hz')
     amplitudes = number_list(args.amplitudes, '--amplitudes', 1e-6, 1.0, 'm')
     if 'circuit' in raw:
@@ -390,7 +390,7 @@ def circuit_grid(args, raw, frequencies, amplitudes) -> tuple:
     """:func:`sweep_grid` of a circuit: its airsprings of --airspring (all by default), the
     others held or driven by --gain."""
     from ..configuration import build_circuit, circuit_section
-    from ..sweep import CIRCUIT, grid
+    from ..studies.sweep import CIRCUIT, grid
     refuse_one_airspring_options(args)
     if getattr(args, 'vary', None):
         raise ConfigError('--vary: for a one-airspring configuration; a circuit\'s values are '
@@ -439,7 +439,7 @@ def circuit_grid(args, raw, frequencies, amplitudes) -> tuple:
 
 def check_sweep_size(points, models: int, settling, step_s: float) -> float:
     """The sweep's steps at most (every point to --max-cycles), refused beyond the limits."""
-    from ..sweep import steps_per_period
+    from ..studies.sweep import steps_per_period
     frequencies = {p.frequency_Hz for p in points}
     steps = sum(settling.max_cycles * steps_per_period(f, step_s) for f in frequencies) * models
     if steps > MAX_STEPS:
@@ -455,7 +455,7 @@ def check_sweep_size(points, models: int, settling, step_s: float) -> float:
 
 def warn_unsettled(results, settling, models, where: str = 'sweep.csv says settled False') -> None:
     """One warning for the points whose last two cycles did not agree, and why it may be."""
-    from ..sweep import unsettled
+    from ..studies.sweep import unsettled
     loose = unsettled(results)
     if not loose:
         return

@@ -31,7 +31,7 @@ def add_arguments(parser) -> None:
 
 
 def main(args) -> int:
-    from ..replay import replay
+    from ..studies.replay import replay
     if args.out.exists():
         raise ValueError(f'--out {args.out} exists: give a new directory')
     raw = read_config(args.config) if args.config else {}
@@ -56,7 +56,7 @@ def main(args) -> int:
     print(f'{result.samples} samples, {result.simulated_s:.3f} s simulated in '
           f'{result.wall_s:.3f} s ({result.real_time_factor:.0f} x real time)')
     if args.png:
-        from ..plotting import plot_bag, plot_circuit_bag
+        from ..figures import plot_bag, plot_circuit_bag
         title = f'Replayed: {args.bag.name}, {model.name}'
         written = (plot_circuit_bag(args.out, args.png, title, bellow_names_of(vehicle))
                    if vehicle else plot_bag(args.out, args.png, title))

@@ -91,7 +91,7 @@ def main(args) -> int:
                    for study, row in zip(studies, rows)}}))
     written = [csv_path, json_path]
     if not args.no_plots:
-        from ..plotting import plot_ride
+        from ..figures import plot_ride
         written += plot_ride(studies, track.layout, args.out_dir, differences, reference,
                              run_label=f'{vehicle.circuit_path.name}, {track.name} track, '
                              f'{length:g} m at {args.speed_kmh:g} km/h, {args.seeds} seed(s)')
@@ -120,6 +120,6 @@ def main(args) -> int:
 def _remove_earlier_ride(directory: Path) -> None:
     """The outputs an earlier ride left in ``directory``: gone before this one writes its
     own, so that none of them sits beside this run's as if it were of it."""
-    from ..plotting import RIDE_FIGURES
+    from ..figures import RIDE_FIGURES
     for name in ('ride.csv', 'ride.json', *RIDE_FIGURES):
         (directory / name).unlink(missing_ok=True)

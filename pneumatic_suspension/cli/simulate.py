@@ -5,10 +5,10 @@ from pathlib import Path
 import sys
 
 from ..configuration import MODEL_NAMES, ConfigError, build_model, read_config, validate
-from ..excitation import Sine, per_airspring
 from ..files import strict_json, write_text_whole, written_whole
 from ..physics.model import SUSPENSION_OUTPUTS
-from ..simulation import METHODS, simulate
+from ..realtime.excitation import Sine, per_airspring
+from ..studies.simulation import METHODS, simulate
 from .options import (MAX_STEPS, add_config_options, add_output_options, add_sine_options,
                       check_amplitude, configuration_of, make_directory, model_names_argument,
                       number_type, path_argument, progress_printer,
@@ -102,8 +102,8 @@ def _write_summary(path, summary: dict, written: list) -> None:
 def _simulate_circuit(args, raw) -> int:
     """``simulate`` of a circuit configuration: one sine per airspring, gains and phases."""
     from ..configuration import build_circuit, circuit_section
-    from ..excitation import PerAirspring
-    from ..simulation import circuit_summary
+    from ..realtime.excitation import PerAirspring
+    from ..studies.simulation import circuit_summary
     refuse_one_airspring_options(args)
     vehicle = build_circuit(circuit_section(raw))
     count = len(vehicle.airspring_names)
@@ -124,7 +124,7 @@ def _simulate_circuit(args, raw) -> int:
     _write_circuit_csv(csv_path, result, vehicle.airspring_names)
     written = [csv_path]
     if not args.no_plots:
-        from ..plotting import plot_circuit
+        from ..figures import plot_circuit
         shown = (f'gain {gains[0]:g} for all {len(gains)} airsprings' if len(set(gains)) == 1
                  else f'gains {", ".join(f"{g:g}" for g in gains)}' if len(gains) <= 8 else
                  f'gains from {min(gains):g} to {max(gains):g} over {len(gains)} airsprings')
@@ -188,7 +188,7 @@ def main(args) -> int:
     _write_csv(csv_path, results)
     written = [csv_path]
     if not args.no_plots:
-        from ..plotting import plot_comparison, plot_simulation
+        from ..figures import plot_comparison, plot_simulation
         title = (f'{args.amplitude * 1e3:g} mm at {args.frequency:g} Hz, '
                  f'L_p = {base["pipe.length_m"]:g} m')
         for result in results:

@@ -5,7 +5,7 @@ from pathlib import Path
 
 from ..configuration import build_model, validate
 from ..files import strict_json, write_text_whole
-from ..steady import pressure_ratios, steady_characteristic
+from ..studies.steady import pressure_ratios, steady_characteristic
 from .options import (add_config_options, configuration_of, make_directory, number_type,
                       path_argument)
 
@@ -50,7 +50,7 @@ def main(args) -> int:
         write_text_whole(args.json, strict_json({'pipes': pipes}))
         written.append(args.json)
     if not args.no_plots:
-        from ..plotting import plot_steady
+        from ..figures import plot_steady
         make_directory(args.out_dir, '--out-dir')
         written.append(plot_steady(pipes, args.out_dir / 'steady.png', 'Steady pipe flow from '
                                    f'p0 = {base["initial_pressure_Pa"] / 1e5:g} bar'))

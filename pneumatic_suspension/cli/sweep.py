@@ -77,7 +77,7 @@ def _row_label(row: dict) -> str:
 
 
 def main(args) -> int:
-    from ..sweep import run_sweep
+    from ..studies.sweep import run_sweep
     settling = settling_of(args)
     raw = read_config(args.config)
     points, overrides, varied, gains, models = sweep_grid(args, raw)
@@ -99,7 +99,7 @@ def main(args) -> int:
             writer.writerow({k: ('' if v is None else v) for k, v in result.row.items()})
     written = [csv_path]
     if not args.no_plots:
-        from ..plotting import plot_sweep
+        from ..figures import plot_sweep
         written += plot_sweep(results, list(varied), args.out_dir)
     print(f'{"model":28s} {"f [Hz]":>8s} {"A [mm]":>7s} {"k_dyn [kN/m]":>12s} '
           f'{"loss [deg]":>10s} {"cycles":>6s}')

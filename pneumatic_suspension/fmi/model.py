@@ -40,7 +40,7 @@ import numpy as np
 
 from ..configuration import (CONNECTOR_KEYS, SCHEMA, STRUCTURE_KEYS, build_circuit,
                              build_model, circuit_section, validate)
-from ..realtime import RealTimeModel, interleaved
+from ..realtime.model import RealTimeModel, interleaved
 
 #: The default internal step [s]: the model sub-steps a longer communication interval.
 INTERNAL_STEP_S = 1e-3

@@ -1,4 +1,4 @@
-"""The ROS 2 nodes: thin shells over :mod:`pneumatic_suspension.realtime` and the physics.
+"""The ROS 2 nodes: thin shells over :mod:`pneumatic_suspension.realtime.model` and the physics.
 
 Each node is one class and a ``main`` (the console script ``ros2 run`` finds,
 also ``python -m pneumatic_suspension.nodes.<name>``); endpoints come from the

@@ -7,7 +7,7 @@ Signals (``signal``): sine (the paper's 20 mm at 1 Hz by default), chirp,
 step, multisine, random (seeded, band-limited, track-like), each with its
 exact velocity, and bag: a recorded displacement replayed (``bag_path``,
 ``bag_topic``, ``time_scale``, ``loop``), interpolated between its samples
-with their recorded rates (module :mod:`pneumatic_suspension.excitation`). Finite
+with their recorded rates (module :mod:`pneumatic_suspension.realtime.excitation`). Finite
 signals (a chirp, a step, or any with ``duration_s`` > 0) publish their last
 sample and end: the node stops, and its process exits with status 0.
 
@@ -43,8 +43,8 @@ import time
 
 from rclpy.time import Time
 
-from ..excitation import SIGNAL_KINDS, PerAirspring, make_signal, per_airspring
 from ..interfaces import stamp_nanoseconds
+from ..realtime.excitation import SIGNAL_KINDS, PerAirspring, make_signal, per_airspring
 from .ros_common import (CONTRACT, ResendUntilAnswered, SuiteNode,
                          create_contract_publisher, create_contract_subscription,
                          declare_parameters, publish, spin_node)

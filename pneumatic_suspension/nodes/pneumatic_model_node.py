@@ -42,9 +42,9 @@ from rclpy.time import Time
 from ..compilation import announced, exercise
 from ..configuration import ConfigError, find_config_file, read_config
 from ..interfaces import SelectionError, stamp_nanoseconds
-from ..monitoring import ThermalRunawayMonitor
 from ..physics.numerics.steppers import FixedStepStepper
-from ..realtime import RealTimeModel
+from ..realtime.model import RealTimeModel
+from ..realtime.monitoring import ThermalRunawayMonitor
 from .model_bindings import binding_for
 from .ros_common import (CONTRACT, SuiteNode, create_contract_publisher,
                          create_contract_subscription, declare_parameters, publish,

@@ -16,7 +16,7 @@ parameters)`` (and, for ROS2's step that allocates nothing, the same into arrays
 it is given, ``kernel_into``, with its Jacobian's ``jacobian_into``: module
 :mod:`.model`). The imposed motion inside a step is the cubic Hermite
 interpolant of the position and rate at both ends of the step (the real-time
-driver, :mod:`pneumatic_suspension.realtime`, always gives both ends); when
+driver, :mod:`pneumatic_suspension.realtime.model`, always gives both ends); when
 only the start is given, a first-order hold ``z + z_dot tau``.
 
 References: J. G. Verwer, E. J. Spee, J. G. Blom, W. Hundsdorfer, "A

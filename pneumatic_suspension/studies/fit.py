@@ -20,7 +20,7 @@ from typing import Mapping, Optional, Sequence
 import numpy as np
 from scipy.optimize import least_squares
 
-from .configuration import SCHEMA, validate
+from ..configuration import SCHEMA, validate
 from .sweep import Settling, SweepPoint, run_sweep
 
 #: The fitted keys (the damper's exponent stays the configuration's).
@@ -45,7 +45,7 @@ class FitResult:
 
 def _start(raw: dict, overrides: dict) -> dict:
     """The equivalent mechanical parameters of the configuration (its linearisation)."""
-    from .configuration import build_model
+    from ..configuration import build_model
     model = build_model(validate(raw, {**overrides, 'model': 'equivalent_mechanical'}))
     berg = model.berg
     return dict(zip(FITTED, (berg.parallel_stiffness_N_m, berg.series_stiffness_N_m,

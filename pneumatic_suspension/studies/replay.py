@@ -15,15 +15,15 @@ from typing import Optional
 from rclpy.serialization import serialize_message
 from rclpy.time import Time
 
-from .compilation import announced, exercise
-from .interfaces import SelectionError, stamp_nanoseconds
-from .nodes.messages import AirspringOutputs, CircuitOutputs
-from .nodes.ros_common import CONTRACT
-from .physics.model import Model
-from .realtime import RealTimeModel
-from .recording import BagError
-from .recording.reader import JOINT_STATE, joint_state_topic, read_records
-from .recording.writer import BagWriter
+from ..compilation import announced, exercise
+from ..interfaces import SelectionError, stamp_nanoseconds
+from ..nodes.messages import AirspringOutputs, CircuitOutputs
+from ..nodes.ros_common import CONTRACT
+from ..physics.model import Model
+from ..realtime.model import RealTimeModel
+from ..recording import BagError
+from ..recording.reader import JOINT_STATE, joint_state_topic, read_records
+from ..recording.writer import BagWriter
 
 
 

@@ -52,8 +52,8 @@ from typing import Optional
 
 import numpy as np
 
-from .physics.model import Model
-from .physics.numerics.steppers import FixedStepStepper, interpolate_inputs
+from ..physics.model import Model
+from ..physics.numerics.steppers import FixedStepStepper, interpolate_inputs
 
 #: The fastest crushing a sample may ask for [m/s]. A car's airspring moves well below
 #: 1 m/s in service (the paper's 20 mm at 10 Hz is 1.26 m/s); a rate beyond this is a mistake

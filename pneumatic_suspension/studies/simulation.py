@@ -12,10 +12,10 @@ from typing import Callable, Optional
 
 import numpy as np
 
-from .monitoring import ThermalRunawayMonitor
-from .physics.model import InputError, Model, StateError
-from .physics.numerics.steppers import (METHODS as STEPPER_METHODS, FixedStepStepper,
+from ..physics.model import InputError, Model, StateError
+from ..physics.numerics.steppers import (METHODS as STEPPER_METHODS, FixedStepStepper,
                                         solve_reference)
+from ..realtime.monitoring import ThermalRunawayMonitor
 
 #: Integration choices of :func:`simulate`.
 METHODS = ('auto',) + STEPPER_METHODS + ('reference',)

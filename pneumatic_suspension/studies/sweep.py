@@ -22,8 +22,8 @@ from typing import Callable, Mapping, Optional, Sequence
 
 import numpy as np
 
-from .configuration import build_model, validate
-from .physics.numerics.batch import BatchStepper
+from ..configuration import build_model, validate
+from ..physics.numerics.batch import BatchStepper
 from .simulation import first_harmonic_ratio
 
 #: Points of the last cycle at which the outputs are computed (the loop and its harmonic),
@@ -217,7 +217,7 @@ def _airspring_probe(model) -> Probe:
 
 def _circuit_subjects(raw: dict, points: Sequence[SweepPoint], gains: Mapping[str, float]):
     """One circuit for every point, and each point's probe of its airspring."""
-    from .configuration import build_circuit, circuit_section
+    from ..configuration import build_circuit, circuit_section
     vehicle = build_circuit(circuit_section(raw))
     return [vehicle.circuit] * len(points), [circuit_probe(vehicle, p.airspring, gains)
                                              for p in points]
@@ -228,7 +228,7 @@ def circuit_probe(vehicle, airspring: str, gains: Mapping[str, float]) -> Probe:
     airsprings of ``gains`` by that factor on it, the others held; its bellow's force and
     pressure, and those of its reservoir and damping path if it has one
     (:func:`~pneumatic_suspension.configuration.damping_path`)."""
-    from .configuration import damping_path
+    from ..configuration import damping_path
     factors = [1.0 if name == airspring else float(gains.get(name, 0.0))
                for name in vehicle.airspring_names]
     bellow = vehicle.bellows[airspring]

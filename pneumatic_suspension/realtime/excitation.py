@@ -375,9 +375,9 @@ class RecordedSignal:
 def _recorded_samples(bag, topic: str, names) -> tuple:
     """``(topic, stamps [ns], {name: (positions, velocities)})`` of a bag's JointStates;
     ``names`` None: every entry of the first message."""
-    from .interfaces import SelectionError, joint_state_sample, stamp_nanoseconds
-    from .recording import BagError
-    from .recording.reader import joint_state_topic, read_messages
+    from ..interfaces import SelectionError, joint_state_sample, stamp_nanoseconds
+    from ..recording import BagError
+    from ..recording.reader import joint_state_topic, read_messages
     topic = joint_state_topic(bag, topic)
     times, channels = [], None
     for k, (_, _, message) in enumerate(read_messages(bag, topics=[topic])):
@@ -401,7 +401,7 @@ def _recorded_samples(bag, topic: str, names) -> tuple:
 
 
 def _replayed(bag, topic: str, times, positions, velocities, time_scale, loop):
-    from .recording import BagError
+    from ..recording import BagError
     try:
         return RecordedSignal([(t - times[0]) * 1e-9 for t in times], positions, velocities,
                               time_scale, loop)
@@ -419,8 +419,8 @@ def recorded_airsprings(bag, topic: str = '', airspring_names=('airspring',),
     its one entry for every airspring. A bag that has some of the names but
     not all is refused, naming those missing.
     """
-    from .recording import BagError
-    from .recording.reader import joint_state_topic, read_messages
+    from ..recording import BagError
+    from ..recording.reader import joint_state_topic, read_messages
     topic = joint_state_topic(bag, topic)
     first = next(iter(read_messages(bag, topics=[topic])), None)
     recorded = list(first[2].name) if first is not None else []

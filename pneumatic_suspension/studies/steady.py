@@ -6,9 +6,9 @@ reservoir. Both reservoirs are at the same temperature.
 """
 import numpy as np
 
-from .physics.laws.fanno import critical_pressure_ratio, solve_fanno
-from .physics.laws.gas import PerfectGas
-from .physics.components.pipe import IncompressiblePipeFlow, PipeGeometry
+from ..physics.components.pipe import IncompressiblePipeFlow, PipeGeometry
+from ..physics.laws.fanno import critical_pressure_ratio, solve_fanno
+from ..physics.laws.gas import PerfectGas
 
 
 def pressure_ratios(points: int) -> np.ndarray:

@@ -16,11 +16,11 @@ from typing import Optional
 import rclpy
 from rclpy.parameter import Parameter
 
-from .nodes.excitation_node import ExcitationNode
-from .nodes.pneumatic_model_node import PneumaticModelNode
-from .nodes.recorder_node import RecorderNode
-from .nodes.ros_common import fast_executor
-from .nodes.vehicle_node import VehicleNode
+from .excitation_node import ExcitationNode
+from .pneumatic_model_node import PneumaticModelNode
+from .recorder_node import RecorderNode
+from .ros_common import fast_executor
+from .vehicle_node import VehicleNode
 
 
 @dataclass
@@ -244,7 +244,7 @@ def run_vehicle_graph(bag: Path, vehicle_parameters: Optional[dict] = None,
     ``timeout_s`` bounds each wait of the model's answers as the vehicle's
     ``answer_timeout_s``, and the discovery.
     """
-    from .vehicle.configuration import load_vehicle
+    from ..vehicle.configuration import load_vehicle
     with _graph(domain_id) as (context, executor, nodes):
         common = {'context': context, 'namespace': namespace}
         # The vehicle starts once the model and the recorder listen to it (its first step

@@ -8,8 +8,8 @@ from typing import Optional, Sequence
 
 import numpy as np
 
-from .files import save_figure_whole
-from .simulation import SimulationResult
+from ..files import save_figure_whole
+from ..studies.simulation import SimulationResult
 
 _PANELS = (
     ('pressure', 'pressure [bar]'),
@@ -175,7 +175,7 @@ def plot_steady(pipes: Sequence[dict], path: Path, title: str) -> Path:
 
 def _bag_series(bag: Path) -> tuple:
     """``({topic's last name: [(stamp [s], message)]}, first stamp [s])`` of a bag."""
-    from .recording.reader import read_messages
+    from ..recording.reader import read_messages
     series = {}
     for topic, _, message in read_messages(bag):
         stamp = message.header.stamp.sec + 1e-9 * message.header.stamp.nanosec
@@ -193,7 +193,7 @@ def _broken_at_gaps(times, values) -> tuple:
 
 def _gap_indices(times) -> np.ndarray:
     """Indices ``k`` of the samples after which a gap opens."""
-    from .realtime import GAP_FACTOR
+    from ..realtime.model import GAP_FACTOR
     intervals = np.diff(times)
     if len(intervals) < 3:
         return np.zeros(0, dtype=int)
