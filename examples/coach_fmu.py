@@ -9,7 +9,8 @@ config/vehicle.yaml over the ride's track (``vehicle.ride.CoachOnTrack``).
 At each step it sets the four crushings and rates as the FMU's inputs, calls
 ``doStep`` to the step's end (the inputs are the motion there: the lockstep's
 convention, ``inputs_at_step_end`` true) and takes the four forces back.
-With ``--ros`` it runs the same coach, track and circuit through ROS 2 (the vehicle node and the model node
+With ``--ros`` it runs the same coach, track and circuit through ROS 2 (the
+vehicle node and the model node
 in lockstep, ``graph.run_vehicle_graph``) and compares the forces, step by
 step: the same model stepped the same way, so they agree to round-off.
 

@@ -25,10 +25,11 @@ def open_regular(path, what: str = 'a file'):
     naming ``what`` otherwise, at once (opened without blocking, then checked, so that a
     FIFO with no writer does not hang the open).
 
-    >>> open_regular('/dev/null', 'a bag')
-    Traceback (most recent call last):
-    ...
-    pneumatic_suspension.files.NotARegularFile: /dev/null: not a regular file (a character device); expected a bag
+    >>> try:
+    ...     open_regular('/dev/null', 'a bag')
+    ... except NotARegularFile as error:
+    ...     print(error)
+    /dev/null: not a regular file (a character device); expected a bag
     """
     descriptor = os.open(path, os.O_RDONLY | getattr(os, 'O_NONBLOCK', 0))
     try:

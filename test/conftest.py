@@ -41,7 +41,7 @@ def two_car_train():
     """``train(main_pipe_diameter_m=0.025)``: two cars of config/car.yaml joined by
     config/train.yaml's main pipe (a weak coupling: W in a block a car)."""
     from pneumatic_suspension.configuration import (build_circuit, cars_in_one_circuit,
-                                                     with_main_pipe)
+                                                    with_main_pipe)
     from pneumatic_suspension.configuration import find_config_file
     car = read_config(find_config_file('car.yaml'))['circuit']
 

@@ -20,8 +20,8 @@ from pneumatic_suspension.physics.components.connectors import (CheckValve,
                                                                 Leak, LevellingValve, Orifice)
 from pneumatic_suspension.physics.laws.gas import PerfectGas
 from pneumatic_suspension.physics.laws.orifice import (iso6358_flow, iso6358_forward_flow,
-                                                  levelling_command,
-                                                  sonic_conductance_of_nozzle)
+                                                       levelling_command,
+                                                       sonic_conductance_of_nozzle)
 from pneumatic_suspension.physics.numerics.steppers import FixedStepStepper
 
 C, B = 2.0e-8, 0.3          # a 4 mm nozzle's conductance [m^3/(s Pa)], a sharp edge's ratio
@@ -302,9 +302,10 @@ def _central(function, values, k, relative=1e-6):
 @pytest.mark.parametrize('p_b', [1e5, 3.5e5, 4.6e5, 4.999e5, 5.001e5, 6e5])  # choked..reversed
 @pytest.mark.parametrize('kind', ['orifice', 'check', 'differential', 'leak'])
 def test_orifice_law_partials_are_its_derivatives(kind, p_b):
-    from pneumatic_suspension.physics.components.connectors import (CHECK_VALVE, DIFFERENTIAL_VALVE, LEAK,
-                                                         ORIFICE, orifice_family_gradient)
-    from pneumatic_suspension.physics.components.connectors import connector_flow
+    from pneumatic_suspension.physics.components.connectors import (CHECK_VALVE,
+                                                                    DIFFERENTIAL_VALVE, LEAK,
+                                                                    ORIFICE, connector_flow,
+                                                                    orifice_family_gradient)
     code = {'orifice': ORIFICE, 'check': CHECK_VALVE, 'differential': DIFFERENTIAL_VALVE,
             'leak': LEAK}[kind]
     row = np.zeros(12)

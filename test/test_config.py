@@ -3,7 +3,7 @@ import pytest
 import yaml
 
 from pneumatic_suspension.configuration import (MODEL_NAMES, SCHEMA, ConfigError, build_model,
-                                         load_model, read_config, validate)
+                                                load_model, read_config, validate)
 from pneumatic_suspension.physics.assembly.circuit import PneumaticCircuit
 
 

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from pneumatic_suspension.physics.laws.fanno import (FannoFlowTable, critical_pressure_ratio,
-                                                fanno_parameter, inlet_mach_from_exit,
-                                                normalized_mass_flow, solve_fanno)
+                                                     fanno_parameter, inlet_mach_from_exit,
+                                                     normalized_mass_flow, solve_fanno)
 
 TABLE1_K = 0.03567 * 1.0 / 0.018
 

@@ -4,7 +4,7 @@ import math
 import pytest
 
 from pneumatic_suspension.physics.laws.friction import (colebrook_fully_rough, colebrook_white,
-                                                   reynolds_number)
+                                                        reynolds_number)
 from pneumatic_suspension.physics.laws.gas import PerfectGas, air_viscosity
 
 

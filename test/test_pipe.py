@@ -131,7 +131,8 @@ def test_the_fanno_pipe_s_partials_are_those_of_its_flow(pressure_difference_Pa)
     """Laminar (below about 1 Pa here), turbulent and choked, either way: the exact partials
     of Eq. 16's flow (the stepper's Jacobian) against central differences of the flow."""
     from pneumatic_suspension.configuration import load_model
-    from pneumatic_suspension.physics.components.pipe import fanno_algebraic_flow, fanno_algebraic_gradient
+    from pneumatic_suspension.physics.components.pipe import (fanno_algebraic_flow,
+                                                              fanno_algebraic_gradient)
     _, _, rows, knots, coefficients, _ = load_model(model='fanno_algebraic').parameters
     row = rows[0]
     pipe = (row[0], row[1], row[3], row[4], row[6], knots[0], coefficients[0])

@@ -10,7 +10,7 @@ from pneumatic_suspension.physics._jit import kernel
 from pneumatic_suspension.physics.model import Model
 from pneumatic_suspension.physics.components.pipe_models import PIPE_MODELS
 from pneumatic_suspension.physics.numerics.steppers import (FixedStepStepper, StepError, hold,
-                                                  interpolate_inputs)
+                                                            interpolate_inputs)
 from pneumatic_suspension.studies.simulation import simulate
 
 PRESSURES = ('bellow_pressure_Pa', 'tank_pressure_Pa')
@@ -279,9 +279,10 @@ def test_a_step_keeps_to_its_work_arrays(case, jacobian, two_car_train):
     stepper's."""
     from pneumatic_suspension.configuration import load_circuit
     from pneumatic_suspension.configuration import find_config_file
-    from pneumatic_suspension.physics.numerics.steppers import (compiled_methods, compiled_w_size,
-                                                       jacobian_pattern, ros2_work_sizes,
-                                                       step_layout)
+    from pneumatic_suspension.physics.numerics.steppers import (compiled_methods,
+                                                                compiled_w_size,
+                                                                jacobian_pattern,
+                                                                ros2_work_sizes, step_layout)
     model = {'table_1': lambda: load_model(model='fanno_differential'),
              'car': lambda: load_circuit(find_config_file('car.yaml')).circuit,
              'train': two_car_train,

@@ -7,7 +7,7 @@ import yaml
 from pneumatic_suspension.cli import main as cli
 from pneumatic_suspension.configuration import find_config_file, read_config, validate
 from pneumatic_suspension.studies.sweep import (CIRCUIT, Settling, grid, run_sweep,
-                                        static_stiffness_limits)
+                                                static_stiffness_limits)
 
 CAR = str(find_config_file().parent / 'car.yaml')
 

@@ -247,15 +247,28 @@ def test_the_two_nodes_in_their_own_processes_run_the_track_to_its_end(tmp_path)
     assert f'{steps} of {steps} steps' in stderr and 'the track\'s end after' in stderr
 
 
-def test_three_processes_beside_a_cpu_burner_record_every_step(tmp_path, cpu_burner):
+def test_three_processes_beside_a_cpu_burner_record_every_step(ros, tmp_path, cpu_burner):
     """Model, recorder and vehicle each in its own process, as ros2 run starts them, on a
     loaded machine: with wait_for_recorder the vehicle starts only once the recorder hears
     every topic, so the bag holds every step of each (it lacked the model's first 534
-    outputs when the vehicle counted only its own topic's subscriptions)."""
+    outputs when the vehicle counted only its own topic's subscriptions). The recorder is
+    stopped once its /diagnostics say it has received what was sent (messages still on
+    their way when a process ends are lost to any recorder)."""
+    import re
     import signal
+    from diagnostic_msgs.msg import DiagnosticArray
+    from pneumatic_suspension.nodes.ros_common import RECEIVED_KEY
     from pneumatic_suspension.recording.info import bag_info
     namespace = f'/vehicle_three_{_domain_id()}'
     bag = tmp_path / 'bag'
+    received = {}
+
+    def on_status(report):
+        for status in report.status:
+            received.update({v.key[len(RECEIVED_KEY):].rsplit('/', 1)[-1]: int(v.value)
+                             for v in status.values if v.key.startswith(RECEIVED_KEY + namespace)})
+    ros.probe().create_subscription(DiagnosticArray, '/diagnostics', on_status,
+                                    qos_of(CONTRACT.topics['/diagnostics']))
     recorder = node_process('recorder_node', namespace, '-p', f'bag:={bag}', '-p',
                             'topics:=[bellow_displacement, airspring_forces, circuit_state, '
                             'vehicle_state]')
@@ -268,24 +281,29 @@ def test_three_processes_beside_a_cpu_burner_record_every_step(tmp_path, cpu_bur
                                '-p', 'wait_for_subscribers:=2', '-p', 'wait_for_recorder:=true')
         stderr = stop(vehicle, timeout_s=300.0)
         assert vehicle.returncode == 0, stderr
+        steps = len(offline(track=None).time_s)
+        # Step 0 sent again before its answer, and with its state until the recorder heard
+        # it: each repeat is answered, and recorded, again.
+        resent = sum(int(n) for n in re.findall(r'step 0 sent again (\d+) times', stderr))
+        repeated = sum(int(n) for n in re.findall(r'step 0 and its state sent again (\d+)',
+                                                   stderr))
+        expected = {'bellow_displacement': steps + resent + repeated,
+                    'airspring_forces': steps + resent + repeated,
+                    'circuit_state': steps + resent + repeated,
+                    'vehicle_state': steps + repeated}
+        try:
+            ros.spin_until(lambda: received == expected, f'the recorder to receive {expected}',
+                           timeout_s=120.0)
+        except AssertionError as error:
+            raise AssertionError(f'{error}; it reports {received}') from None
     finally:
         model.terminate()
         stop(model)
         recorder.send_signal(signal.SIGINT)        # Ctrl-C: the bag closed whole
         recorder_log = stop(recorder)
-    import re
-    steps = len(offline(track=None).time_s)
     counts = {topic.rsplit('/', 1)[-1]: n for topic, n in
               ((t, info.count) for t, info in bag_info(bag).topics.items())}
-    # Step 0 sent again before its answer, and with its state until the recorder heard it:
-    # each repeat is answered, and recorded, again.
-    resent = sum(int(n) for n in re.findall(r'step 0 sent again (\d+) times', stderr))
-    repeated = sum(int(n) for n in re.findall(r'step 0 and its state sent again (\d+)',
-                                               stderr))
-    assert counts == {'bellow_displacement': steps + resent + repeated,
-                      'airspring_forces': steps + resent + repeated,
-                      'circuit_state': steps + resent + repeated,
-                      'vehicle_state': steps + repeated}, (stderr[-1500:], recorder_log)
+    assert counts == expected, (stderr[-1500:], recorder_log)
 
 
 @pytest.mark.parametrize('arguments, expected', [

@@ -30,9 +30,10 @@ def add_arguments(parser) -> None:
     add_grid_options(parser, '0.3,1,3,10', cycles=3)
     add_circuit_sweep_options(parser, 'the airspring to fit, one joined to its reservoir by a '
                                     'pipe (the fit starts from its linearisation)')
-    parser.add_argument('--out', type=path_argument, default=Path('out/fit/equivalent_mechanical.yaml'),
-                        metavar='PATH', help='the fitted configuration to write '
-                                             '(default out/fit/equivalent_mechanical.yaml)')
+    parser.add_argument('--out', type=path_argument,
+                        default=Path('out/fit/equivalent_mechanical.yaml'), metavar='PATH',
+                        help='the fitted configuration to write '
+                             '(default out/fit/equivalent_mechanical.yaml)')
     parser.add_argument('--png', type=path_argument, metavar='PATH',
                         help='also a figure of the fit against the sweep (stiffness and loss '
                              'angle over frequency)')
@@ -84,7 +85,8 @@ def main(args) -> int:
     _write_fitted_configuration(args.out, fitted_raw, fitted_overrides, fit, subject, args)
     if args.png:
         from ..figures import plot_fit
-        print(f'wrote {plot_fit(fit.points, args.png, f"Equivalent mechanical fitted to {subject}")}')
+        title = f'Equivalent mechanical fitted to {subject}'
+        print(f'wrote {plot_fit(fit.points, args.png, title)}')
     print(f'{"f [Hz]":>8s} {"A [mm]":>7s} {"k target":>10s} {"k fit":>10s} '
           f'{"loss target":>11s} {"loss fit":>9s}   (kN/m, deg)')
     for f, a, k, fk, loss, fl in fit.points:

@@ -4,14 +4,13 @@ import argparse
 import math
 from pathlib import Path
 import sys
-import tempfile
 import time
 
 import yaml
 
 from ..configuration import (MODEL_NAMES, SCHEMA, ConfigError, YamlLoader, build_model,
-                     find_config_file, read_config,
-                     validate)
+                             find_config_file, read_config, validate)
+from ..files import check_writable
 from ..physics.components.pipe_models import PIPE_MODELS
 
 
@@ -271,14 +270,7 @@ def checked_png(path: Path, option: str = '--png') -> Path:
                           'out/run.png')
     if not path.suffix:
         path = path.with_suffix('.png')
-    make_directory(path.parent, option)
-    try:
-        with tempfile.NamedTemporaryFile(dir=path.parent):
-            pass
-    except OSError as error:
-        raise ConfigError(f'{option} {path}: cannot write in {path.parent} '
-                          f'({error.strerror or error})') from None
-    return path
+    return check_writable(path, option)
 
 
 def refuse_one_airspring_options(args) -> None:

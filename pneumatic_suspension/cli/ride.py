@@ -45,7 +45,7 @@ def main(args) -> int:
     from ..configuration import circuit_section
     from ..vehicle.configuration import load_vehicle
     from ..vehicle.ride import (RIDE_MODELS, SETTLE_S, not_computed, paired_differences,
-                               ride_study)
+                                ride_study)
     vehicle = load_vehicle(args.vehicle)
     raw = circuit_section(read_config(vehicle.circuit_path))
     models = list(RIDE_MODELS) if args.models == 'all' else list(dict.fromkeys(

@@ -77,7 +77,8 @@ def _print_summary_table(summaries: dict) -> None:
               f'{s["p_bellow_min_Pa"] / 1e5:8.4f}..{s["p_bellow_max_Pa"] / 1e5:8.4f} '
               f'{s["p_tank_min_Pa"] / 1e5:8.4f}..{s["p_tank_max_Pa"] / 1e5:8.4f} '
               f'{s["mass_flow_abs_max_kg_s"]:14.5f} {s["mach_exit_max"]:7.4f} '
-              f'{s["force_amplitude_N"] / 1e3:12.3f} {table_cell(s["dynamic_stiffness_N_m"], 1e3, 12, 1)} '
+              f'{s["force_amplitude_N"] / 1e3:12.3f} '
+              f'{table_cell(s["dynamic_stiffness_N_m"], 1e3, 12, 1)} '
               f'{table_cell(s["loss_angle_deg"], 1.0, 10, 2)} {s["real_time_factor"]:11.1f}')
 
 
@@ -140,7 +141,8 @@ def _simulate_circuit(args, raw) -> int:
           f'{"k_dyn [kN/m]":>12s}')
     for name, s in summary['airsprings'].items():
         print(f'{name:10s} {s["p_bellow_min_Pa"] / 1e5:8.4f}..{s["p_bellow_max_Pa"] / 1e5:8.4f} '
-              f'{s["force_amplitude_N"] / 1e3:12.3f} {table_cell(s["dynamic_stiffness_N_m"], 1e3, 12, 1)}')
+              f'{s["force_amplitude_N"] / 1e3:12.3f} '
+              f'{table_cell(s["dynamic_stiffness_N_m"], 1e3, 12, 1)}')
     print(f'air drawn {summary["air_drawn_kg"]:.6g} kg, vented {summary["air_vented_kg"]:.6g} kg, '
           f'mass balance error {summary["mass_balance_error_kg"]:.3g} kg')
     print('wrote ' + ', '.join(map(str, written)))

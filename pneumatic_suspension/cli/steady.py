@@ -22,7 +22,8 @@ def add_arguments(parser) -> None:
     parser.add_argument('--points', type=number_type(2, 100_000, integer=True), default=101,
                         metavar='N',
                         help='number of pressure ratios in (0, 1] (default 101)')
-    parser.add_argument('--json', type=path_argument, metavar='PATH', help='write the curves as JSON')
+    parser.add_argument('--json', type=path_argument, metavar='PATH',
+                        help='write the curves as JSON')
     parser.add_argument('--out-dir', type=path_argument, default=Path('out/steady'), metavar='DIR',
                         help='directory for steady.png (default out/steady)')
     parser.add_argument('--no-plots', action='store_true', help='skip the PNG figure')

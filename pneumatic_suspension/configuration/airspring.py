@@ -4,8 +4,8 @@ from typing import Any, Mapping, Optional
 
 
 from ..physics.components.chamber import (DEFAULT_BELLOW_HEAT_TRANSFER_COEFFICIENT,
-                              DEFAULT_TANK_HEAT_TRANSFER_COEFFICIENT, Bellow, Chamber,
-                              WallHeatExchange, equivalent_wall_area)
+                                          DEFAULT_TANK_HEAT_TRANSFER_COEFFICIENT, Bellow,
+                                          Chamber, WallHeatExchange, equivalent_wall_area)
 from ..physics.assembly.circuit import PneumaticCircuit
 from ..physics.laws.friction import colebrook_fully_rough, colebrook_white
 from ..physics.laws.gas import GAMMA_AIR, P_ATMOSPHERIC, R_AIR, PerfectGas

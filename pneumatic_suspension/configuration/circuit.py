@@ -30,15 +30,16 @@ from typing import Mapping
 import numpy as np
 
 from ..physics.components.chamber import (DEFAULT_BELLOW_HEAT_TRANSFER_COEFFICIENT,
-                              DEFAULT_TANK_HEAT_TRANSFER_COEFFICIENT, Bellow, BellowTable,
-                              Boundary, Chamber, WallHeatExchange, equivalent_wall_area)
+                                          DEFAULT_TANK_HEAT_TRANSFER_COEFFICIENT, Bellow,
+                                          BellowTable, Boundary, Chamber, WallHeatExchange,
+                                          equivalent_wall_area)
 from ..physics.assembly.circuit import PneumaticCircuit
 from ..physics.components.connectors import (CheckValve, DifferentialPressureValve, Leak,
                                              LevellingValve, Orifice)
 from ..physics.laws.friction import colebrook_fully_rough, colebrook_white
 from ..physics.laws.gas import GAMMA_AIR, P_ATMOSPHERIC, R_AIR, PerfectGas
 from ..physics.laws.orifice import (DEFAULT_LAMINAR_RATIO, IDEAL_NOZZLE_CRITICAL_RATIO,
-                              sonic_conductance_of_nozzle)
+                                    sonic_conductance_of_nozzle)
 from ..physics.components.pipe import PipeGeometry
 from ..physics.components.pipe_models import PIPE_MODELS, PipeConnector
 from .keys import (FRICTION_MODELS, ConfigError, Key, key_between, positive_key, excerpt,

@@ -128,7 +128,8 @@ def _bounds(key) -> tuple:
 
 class FmuModel:
     """A configuration (its YAML, ``raw``) as the FMU steps it; ``model``: another model
-    for a one-airspring configuration (one of :data:`~pneumatic_suspension.configuration.MODEL_NAMES`)."""
+    for a one-airspring configuration (one of
+    :data:`~..configuration.MODEL_NAMES`)."""
 
     def __init__(self, raw: dict, model: Optional[str] = None):
         self.raw = raw
@@ -319,7 +320,9 @@ class FmuModel:
         snapshot = realtime.snapshot()
         z, z_dot = self._motion()
         instant = t + h if self.values[INPUTS_AT_STEP_END] else t
-        z_dot = self._with_derived_rates(instant, z, z_dot)
+        # The crushings set at the last steps' instants and this one's, as set (not carried).
+        crushings = [c for c in self._crushings if c[0] < instant][-2:] + [(instant, z)]
+        z_dot = self._with_derived_rates(crushings, z_dot)
         rates = z_dot
         if not self.values[INPUTS_AT_STEP_END]:
             z, z_dot = self._carried(z, z_dot, h)
@@ -333,17 +336,16 @@ class FmuModel:
             realtime.restore(snapshot)
         else:
             self._previous_rates = (t, rates)
-            self._crushings = [c for c in self._crushings if c[0] < instant][-2:] + [
-                (instant, self._motion()[0])]
+            self._crushings = crushings
         return refusal
 
-    def _with_derived_rates(self, instant: float, z, z_dot):
+    def _with_derived_rates(self, points: list, z_dot):
         """``z_dot`` [m/s] with the rates the master never set derived from the crushings
-        (:func:`derived_rate` through the last steps' and this one's, at ``instant``)."""
+        (:func:`derived_rate` through ``points``, the last steps' ``(instant, crushings)``
+        and this one's, at the last)."""
         derived = [self.airspring_names.index(n) for n in self.derived_rates()]
         if not derived:
             return z_dot
-        points = [c for c in self._crushings if c[0] < instant][-2:] + [(instant, z)]
         z_dot = z_dot.copy()
         for k in derived:
             z_dot[k] = derived_rate([p[0] for p in points], [p[1][k] for p in points])
@@ -386,13 +388,6 @@ class FmuModel:
     def force_values(self) -> dict:
         """Each airspring's force [N] at the state's time, by variable name."""
         return dict(self._force_values)
-
-    def force(self, name: str) -> float:
-        """The force [N] of one ``<airspring>.force_N`` at the state's time (before the
-        start, at rest where the inputs put the bellows)."""
-        if self._realtime is None:
-            return self._rest_values()[name]
-        return self._force_values[name]
 
     def _rest_values(self) -> dict:
         """The outputs at rest with the inputs set so far: what a master reads during

@@ -44,7 +44,7 @@ def _range(key):
 
 
 class AirspringBinding:
-    """One airspring of the paper's models, configured by :data:`~pneumatic_suspension.configuration.SCHEMA` keys."""
+    """One airspring of the paper's models, configured by :data:`~..configuration.SCHEMA` keys."""
 
     output_topics = OUTPUT_TOPICS
     #: The topic whose second publisher means two airsprings share a namespace.

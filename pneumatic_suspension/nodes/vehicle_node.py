@@ -54,9 +54,9 @@ from ..vehicle.configuration import load_track, load_vehicle
 from ..vehicle.ride import (FLOOR_POSITIONS, SMOOTH, CoachOnTrack, airspring_strokes,
                             named_track, planned_ride_steps, ride_criteria, stroke_problem)
 from ..vehicle.track import SPECTRA, TrackSpec
-from .ros_common import (CONTRACT, HEARS_KEY, RECEIVED_KEY, ResendUntilAnswered, SuiteNode, create_contract_publisher,
-                         create_contract_subscription, declare_parameters, publish,
-                         spin_node)
+from .ros_common import (CONTRACT, HEARS_KEY, RECEIVED_KEY, ResendUntilAnswered, SuiteNode,
+                         create_contract_publisher, create_contract_subscription,
+                         declare_parameters, publish, spin_node)
 
 #: Parameters: name -> (default, description with unit[, (min, max)]).
 PARAMETERS = {

@@ -14,7 +14,7 @@ import numpy as np
 
 from ..physics.model import InputError, Model, StateError
 from ..physics.numerics.steppers import (METHODS as STEPPER_METHODS, FixedStepStepper,
-                                        solve_reference)
+                                         solve_reference)
 from ..realtime.monitoring import ThermalRunawayMonitor
 
 #: Integration choices of :func:`simulate`.

@@ -224,10 +224,10 @@ def _circuit_subjects(raw: dict, points: Sequence[SweepPoint], gains: Mapping[st
 
 
 def circuit_probe(vehicle, airspring: str, gains: Mapping[str, float]) -> Probe:
-    """``airspring`` of a :class:`~pneumatic_suspension.configuration.VehicleCircuit` driven by the sine, the
+    """``airspring`` of a :class:`~..configuration.VehicleCircuit` driven by the sine, the
     airsprings of ``gains`` by that factor on it, the others held; its bellow's force and
     pressure, and those of its reservoir and damping path if it has one
-    (:func:`~pneumatic_suspension.configuration.damping_path`)."""
+    (:func:`~..configuration.damping_path`)."""
     from ..configuration import damping_path
     factors = [1.0 if name == airspring else float(gains.get(name, 0.0))
                for name in vehicle.airspring_names]

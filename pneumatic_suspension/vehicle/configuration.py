@@ -1,7 +1,7 @@
 """A vehicle configuration (``config/vehicle.yaml``): the coach's values and its circuit;
 and a track file (``config/track_example.yaml``): a layout and its irregularities.
 
-Read as every configuration of the package is (:func:`~pneumatic_suspension.configuration.read_config`:
+Read as every configuration of the package is (:func:`~..configuration.read_config`:
 its size, its YAML, its duplicate keys checked), each key validated with its
 range and unit (:data:`VEHICLE_KEYS`, listed by ``pneumatic-suspension keys``).
 """

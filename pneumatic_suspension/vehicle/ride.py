@@ -79,7 +79,7 @@ class RideError(ArithmeticError):
 
 def airspring_strokes(circuit, names) -> tuple:
     """``(lowest, highest)`` crushing [m] of each of the airsprings ``names`` of ``circuit``
-    (a :class:`~pneumatic_suspension.configuration.VehicleCircuit`): its bellow's stroke, two arrays."""
+    (a :class:`~..configuration.VehicleCircuit`): its bellow's stroke, two arrays."""
     pairs = [circuit.airspring_names.index(n) for n in names]
     ranges = np.array(circuit.circuit.crushing_ranges, dtype=float)[pairs]
     return ranges[:, 0], ranges[:, 1]
@@ -154,7 +154,7 @@ class MonolithicLink:
     """Airsprings modelled each on its own by a monolithic model (the paper's equivalent
     mechanical or oscillating air mass), those the circuit joins to their reservoir by one
     pipe, built on that bellow, reservoir and pipe
-    (:func:`~pneumatic_suspension.configuration.airspring_configuration`); the others keep the circuit
+    (:func:`~..configuration.airspring_configuration`); the others keep the circuit
     (:class:`CircuitLink`, all of it: its valves, its supply). Each is stepped as the
     circuit is, a sample a step. ``overrides``: Table 1 keys for the monolithic models
     (``{'equivalent_mechanical.damping_exponent': 1.0}``: a linear damper)."""
@@ -417,7 +417,7 @@ class CoachOnTrack:
 def ride(vehicle: VehicleConfiguration, circuit, track: Track, speed_m_s: float,
          step_s: float = 1e-3, progress: Optional[Callable[[float], None]] = None) -> RideRun:
     """Run the coach of ``vehicle`` over the whole of ``track`` at ``speed_m_s`` [m/s], its
-    airsprings the circuit ``circuit`` (a :class:`~pneumatic_suspension.configuration.VehicleCircuit`, or what
+    airsprings the circuit ``circuit`` (a :class:`~..configuration.VehicleCircuit`, or what
     :func:`link_of` makes: a :class:`CircuitLink` or :class:`MonolithicLink`), stepped as
     the model node's lockstep steps it (:class:`CoachOnTrack`).
     """
@@ -474,8 +474,10 @@ def not_computed(criteria: dict, scored_s: float, settle_s: float = SETTLE_S) ->
     not a finite number: what the run was too short to score (``scored_s`` [s] after its
     first ``settle_s``).
 
-    >>> not_computed({'cc_z_max_front': float('nan'), 'dq_over_q_max': 0.1}, 3.0)
-    {'cc_z_max_front': "EN 12299's C_Cz is the largest 5 s window: this run scores 3.0 s (after its first 2 s); ride a longer track"}
+    >>> print(not_computed({'cc_z_max_front': float('nan'), 'dq_over_q_max': 0.1}, 3.0)
+    ...       ['cc_z_max_front'])         # doctest: +NORMALIZE_WHITESPACE
+    EN 12299's C_Cz is the largest 5 s window: this run scores 3.0 s (after its first
+    2 s); ride a longer track
     """
     reasons = {}
     for name, value in criteria.items():

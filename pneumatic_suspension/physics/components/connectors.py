@@ -27,10 +27,11 @@ import numpy as np
 from .._jit import kernel
 from ..laws.fanno import DEFAULT_KNOTS
 from ..laws.orifice import (DEFAULT_LAMINAR_RATIO, ISO6358_REFERENCE_DENSITY,
-                      ISO6358_REFERENCE_TEMPERATURE, check_valve_flow, check_valve_gradient,
-                      differential_valve_flow, differential_valve_gradient, iso6358_flow,
-                      iso6358_forward_gradient, iso6358_gradient, levelling_command,
-                      levelling_command_slope, levelling_valve_flows, ramp)
+                            ISO6358_REFERENCE_TEMPERATURE, check_valve_flow,
+                            check_valve_gradient, differential_valve_flow,
+                            differential_valve_gradient, iso6358_flow,
+                            iso6358_forward_gradient, iso6358_gradient, levelling_command,
+                            levelling_command_slope, levelling_valve_flows, ramp)
 from .pipe import (fanno_algebraic_flow, fanno_algebraic_gradient, fanno_differential_rate,
                    incompressible_algebraic_flow, incompressible_algebraic_gradient,
                    incompressible_flow_rate, incompressible_flow_rate_gradient)

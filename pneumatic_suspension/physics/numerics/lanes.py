@@ -49,8 +49,9 @@ from ..components.chamber import (BOUNDARY_PRESSURE, INPUT_INDEX, TABLE_POINTS, 
                                   VOLUME_GRADIENT, WALL_CONDUCTANCE, WALL_TEMPERATURE,
                                   chamber_rates)
 from ..components.connectors import FANNO_DIFFERENTIAL
-from ..components.pipe import (fanno_differential_rate, fanno_laminar_flow, fanno_laminar_gradient,
-                   fanno_oriented_gradient, fanno_turbulent_flow, fanno_turbulent_gradient)
+from ..components.pipe import (fanno_differential_rate, fanno_laminar_flow,
+                               fanno_laminar_gradient, fanno_oriented_gradient,
+                               fanno_turbulent_flow, fanno_turbulent_gradient)
 from ..laws.fanno import table_cubic, table_interval_from
 from .steppers import ROS2_GAMMA, hermite_acceleration_at_start
 
