@@ -389,37 +389,89 @@ def test_the_monolithic_models_ride_in_place_of_the_piped_airsprings(car, model)
     assert all(np.isfinite(v) for k, v in monolithic.items() if k not in unscored)
 
 
-class _FailingStepper:
-    """A stepper that fails at its ``at``-th step, as a model leaving its domain does."""
-
-    def __init__(self, stepper, at: int):
-        self.stepper, self.at, self.steps = stepper, at, 0
-
-    def advance(self, *arguments):
-        self.steps += 1
-        if self.steps >= self.at:
-            raise ArithmeticError('the state left the model\'s domain (NaN)')
-        return self.stepper.advance(*arguments)
-
-    def __getattr__(self, name):
-        return getattr(self.stepper, name)
-
-
-def test_a_model_that_fails_mid_ride_stops_it_in_a_sentence(car):
-    """The circuit's step failing, or a monolithic model's: a RideError naming the time and
-    the model, never a NaN carried on."""
-    from pneumatic_suspension.vehicle.ride import link_of
+def _leaking_link(open_time_s: float, conductance_factor: float):
+    """The car's circuit with a leak from bellow 1L opening at ``open_time_s`` [s], its
+    sonic conductance ``conductance_factor`` times a 30 mm hole's (far beyond any file's:
+    set in the built circuit), and its link."""
+    from pneumatic_suspension.vehicle.ride import CircuitLink
     raw = circuit_section(read_config(VEHICLE.circuit_path))
-    track = _rough(60.0)
-    circuit = link_of('fanno_differential', raw, VEHICLE.airspring_names, 1e-3)
-    circuit.stepper = _FailingStepper(circuit.stepper, 100)
-    with pytest.raises(RideError, match=r'at 0\.100 s the pneumatic model failed: the state'):
-        ride(VEHICLE, circuit, track, SPEED)
+    circuit = build_circuit(dict(raw, connectors={**raw['connectors'], 'burst_1L': {
+        'kind': 'leak', 'from': 'bellow_1L', 'to': 'atmosphere', 'diameter_m': 0.03,
+        'discharge_coefficient': 0.8, 'critical_ratio': 0.3, 'rise_time_s': 0.05,
+        'open_time_s': open_time_s}}))
+    leak = [c.name for c in circuit.circuit.connectors].index('burst_1L')
+    circuit.circuit.parameters[2][leak, 0] *= conductance_factor
+    return CircuitLink(circuit, VEHICLE.airspring_names, 1e-3)
+
+
+@pytest.mark.parametrize('compiled', [True, False])
+def test_a_model_that_fails_mid_ride_stops_it_in_a_sentence(compiled):
+    """A leak opening at 0.1 s that empties the bellow within a step even in substeps (its
+    conductance 1e12 times a 30 mm hole's), or a monolithic model whose step cannot be
+    taken (a column of no mass): a RideError naming the time and the model, never a NaN
+    carried on; the compiled loop hands the step to Python, which says what it always
+    said."""
+    from pneumatic_suspension.vehicle.ride import link_of
+    link = _leaking_link(0.1, 1e12)
+    with pytest.raises(RideError, match=r'at 0\.101 s the pneumatic model failed: circuit: '
+                                        r'.* bellow_1L_mass_kg = .* even in 32 substeps'):
+        ride(VEHICLE, link, _rough(60.0), SPEED, compiled=compiled)
+    assert np.all(np.isfinite(link.stepper.x))             # the last good state
+    raw = circuit_section(read_config(VEHICLE.circuit_path))
     monolithic = link_of('oscillating_air_mass', raw, VEHICLE.airspring_names, 1e-3)
     k, name, model, stepper = monolithic._members[0]
-    monolithic._members[0] = (k, name, model, _FailingStepper(stepper, 50))
-    with pytest.raises(RideError, match=rf'at 0\.050 s the {name} model failed'):
-        ride(VEHICLE, monolithic, track, SPEED)
+    model.parameters[0][6] = 0.0             # m_p / A_p: Eq. 1 divides by it
+    with pytest.raises(RideError, match=rf'at 0\.001 s the {name} model failed'):
+        ride(VEHICLE, monolithic, _rough(60.0), SPEED, compiled=compiled)
+
+
+def test_steps_retried_in_substeps_are_handed_to_python_and_the_loop_goes_on():
+    """A leak a million times a 30 mm hole's: two of its steps are not physical as they
+    stand and are retried in substeps (FixedStepStepper's retry). The compiled loop hands
+    each to Python and goes on after it: the same run as Python's, step for step."""
+    compiled = _leaking_link(0.1, 1e6)
+    fused = ride(VEHICLE, compiled, _rough(60.0), SPEED)
+    python = _leaking_link(0.1, 1e6)
+    reference = ride(VEHICLE, python, _rough(60.0), SPEED, compiled=False)
+    assert compiled.stepper.substepped == python.stepper.substepped == 2
+    assert compiled.stepper.steps == python.stepper.steps == len(reference.time_s) - 1
+    assert compiled.stepper.t == pytest.approx(python.stepper.t, rel=1e-15)
+    # The same to round-off, which this stiff a leak amplifies (to 3e-7 of the largest
+    # force, measured; 1e-10 without it): a step taken twice or at another time would
+    # move them by per cent.
+    scale = np.abs(reference.airspring_force_N).max()
+    assert np.abs(fused.airspring_force_N - reference.airspring_force_N).max() < 1e-5 * scale
+    assert compiled.stepper.x == pytest.approx(python.stepper.x, rel=1e-4)
+
+
+def test_every_step_the_loop_hands_back_is_taken_by_python_as_the_node_takes_it(
+        car, monkeypatch):
+    """The compiled loop told that the bellows' stroke ends at 0.2 mm (Python's own check
+    keeps the true stroke): every step beyond it is handed back, taken in Python, and the
+    loop goes on after it. The run is the Python loop's to round-off, every step."""
+    from pneumatic_suspension.vehicle import fused, ride as ride_module
+    handed = []
+
+    def narrowed(link):
+        loop = fused.fused_loop(link)
+        loop._stroke = np.array([-2e-4, 2e-4])
+        advance = loop.advance
+
+        def counted(run):
+            stopped = advance(run)
+            handed.append(stopped)
+            return stopped
+        loop.advance = counted
+        return loop
+    monkeypatch.setattr(ride_module, 'fused_loop', narrowed)
+    track = _rough(120.0)
+    handing = ride(VEHICLE, car, track, SPEED)
+    reference = ride(VEHICLE, car, track, SPEED, compiled=False)
+    outside = np.abs(reference.crushing_m).max(axis=1) > 2e-4
+    assert sum(handed) == outside.sum() > 100 and not outside.all()
+    assert handing.airspring_force_N == pytest.approx(reference.airspring_force_N, rel=1e-9)
+    assert handing.floor_acceleration_m_s2 == pytest.approx(
+        reference.floor_acceleration_m_s2, rel=1e-6, abs=1e-7)
 
 
 def test_the_wheel_unloading_is_scored_per_section_and_the_curve_s_is_its_overturning(car):
@@ -496,3 +548,31 @@ def test_after_a_tight_curve_the_levelling_valves_bring_each_airspring_back_in_s
         assert abs(c[f'height_after_curve_max_m_{name}']) > 0.005, name
         assert 0.5 < c[f'levelling_time_s_{name}'] < 10.0, name
         assert abs(c[f'height_after_curve_m_{name}']) < band, name
+
+
+def test_the_compiled_loop_scores_every_model_as_the_python_loop():
+    """The ride's layout (its curve, transitions, twist) on ERRI low, every model of
+    RIDE_MODELS, and a burst on the Fanno differential pipes: the compiled loop's
+    criteria are the Python loop's to round-off (1e-7 of each; measured, 5e-9 at most),
+    its air drawn, and its forces step for step (to 1e-6 of the largest: the circuit's
+    step amplifies the coach's round-off, 1e-20 m of crushing, to 1e-7 of a force)."""
+    from pneumatic_suspension.vehicle.events import parse_event, with_burst
+    from pneumatic_suspension.vehicle.ride import (RIDE_MODELS, coach_reach, link_of,
+                                                   ride_track)
+    from pneumatic_suspension.vehicle.track import SPECTRA
+    raw = circuit_section(read_config(VEHICLE.circuit_path))
+    track = ride_track(SPECTRA['erri_low'], 1000.0, seed=2)
+    burst = parse_event('burst:1L@500')
+    burst_raw = with_burst(raw, burst, (burst.distance_m - coach_reach(VEHICLE)) / SPEED)
+    cases = [(model, raw) for model in RIDE_MODELS] + [('fanno_differential', burst_raw)]
+    for model, circuit in cases:
+        runs = [ride(VEHICLE, link_of(model, circuit, VEHICLE.airspring_names, 1e-3), track,
+                     SPEED, compiled=compiled) for compiled in (True, False)]
+        fused, python = (ride_criteria(run) for run in runs)
+        for name, value in python.items():
+            if name in ('step_cost_us', 'real_time_factor') or not np.isfinite(value):
+                continue
+            assert fused[name] == pytest.approx(value, rel=1e-7, abs=1e-12), (model, name)
+        assert runs[0].air_drawn_kg == pytest.approx(runs[1].air_drawn_kg, rel=1e-6, abs=1e-12)
+        scale = np.abs(runs[1].airspring_force_N).max()
+        assert np.abs(runs[0].airspring_force_N - runs[1].airspring_force_N).max() < 1e-6 * scale

@@ -23,6 +23,7 @@ from ..physics.components.pipe_models import PIPE_MODELS
 from ..physics.numerics.steppers import FixedStepStepper
 from .coach import DOF, Coach, rail_inputs
 from .configuration import VehicleConfiguration
+from .fused import fused_loop
 from .track import GRAVITY_M_S2, RAIL_SPACING_M, SPECTRA, Layout, Segment, Track, TrackSpec
 
 #: The longest run, in steps (1000 s at 1 ms): its records, states and inputs of every
@@ -378,13 +379,31 @@ class CoachOnTrack:
             total = total + self._stop(crushing)
         self.states[k], self.forces[k], self.pneumatic[k] = self.state, total, airspring_N
         if k + 1 < len(self.times):
-            first, last = self._chunk
-            if not first <= k < last:
-                self._drive_from(k)
-            self.state = self.coach.fast_step(self.state, self._drive[k - self._chunk[0]],
-                                              total)
+            first, drive = self.drive_rows(k)
+            self.state = self.coach.fast_step(self.state, drive[k - first], total)
         self.k = k + 1
         return total
+
+    def drive_rows(self, k: int) -> tuple:
+        """``(first, rows)``: the track's drive (:meth:`.coach.Coach.track_drive`) of the
+        chunk of steps that holds step ``k``, its rows from step ``first``, computed if
+        need be (:data:`CHUNK_STEPS` at a time)."""
+        first, last = self._chunk
+        if not first <= k < last:
+            self._drive_from(k)
+        return self._chunk[0], self._drive
+
+    @property
+    def chunk_end(self) -> int:
+        """The step after the last of the chunk whose drive is computed."""
+        return self._chunk[1]
+
+    @property
+    def stop_constants(self) -> np.ndarray:
+        """``[emergency clearance, extension clearance, stiffness]`` [m, m, N/m] of the
+        stops (:meth:`.coach.Coach.stop_forces`)."""
+        return np.array([self._touch, -self._stretch,
+                         self.coach.parameters.stop_stiffness_N_m])
 
     def _drive_from(self, first: int) -> None:
         """The track's inputs of :data:`CHUNK_STEPS` steps from ``first`` (and the end of
@@ -442,11 +461,15 @@ class CoachOnTrack:
 
 
 def ride(vehicle: VehicleConfiguration, circuit, track: Track, speed_m_s: float,
-         step_s: float = 1e-3, progress: Optional[Callable[[float], None]] = None) -> RideRun:
+         step_s: float = 1e-3, progress: Optional[Callable[[float], None]] = None,
+         compiled: bool = True) -> RideRun:
     """Run the coach of ``vehicle`` over the whole of ``track`` at ``speed_m_s`` [m/s], its
     airsprings the circuit ``circuit`` (a :class:`~..configuration.VehicleCircuit`, or what
     :func:`link_of` makes: a :class:`CircuitLink` or :class:`MonolithicLink`), stepped as
-    the model node's lockstep steps it (:class:`CoachOnTrack`).
+    the model node's lockstep steps it (:class:`CoachOnTrack`): a chunk of steps at a time
+    in one compiled call (:mod:`.fused`), or, with ``compiled=False`` (and where the loop
+    cannot stand in: :func:`.fused.fused_loop`), a step at a time in Python, the same
+    numbers to round-off.
     """
     if isinstance(circuit, (CircuitLink, MonolithicLink)):
         link, names = circuit, circuit.names
@@ -455,11 +478,15 @@ def ride(vehicle: VehicleConfiguration, circuit, track: Track, speed_m_s: float,
         link = CircuitLink(circuit, names, step_s)
     run = CoachOnTrack(vehicle, track, speed_m_s, step_s, link.stroke)
     times, n = run.times, run.steps
+    loop = fused_loop(link) if compiled else None
     started = time.perf_counter()
     reported = 0
     while run.k < n:
-        k = run.k
-        run.take(link.answer(times[k], *run.motion(), k == 0))
+        # A chunk in one compiled call, up to a step it cannot take; that step (or every
+        # step, without the loop) as the model node's lockstep takes it.
+        if loop is None or loop.advance(run):
+            k = run.k
+            run.take(link.answer(times[k], *run.motion(), k == 0))
         if progress and (run.k - reported >= CHUNK_STEPS or run.k == n):
             reported = run.k
             progress(run.k / n)

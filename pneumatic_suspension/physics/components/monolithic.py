@@ -4,6 +4,7 @@ Both describe the whole airspring with one mechanical degree of freedom and
 serve as the fast, classical baselines the component models are compared with.
 """
 from dataclasses import dataclass
+from functools import cached_property
 import math
 
 import numpy as np
@@ -83,6 +84,15 @@ def oscillating_air_mass_rhs_into(t, x, inputs, parameters, scratch, derivative)
     derivative[1] = ((p_tank - p_bellow) - loss) / row[6]
 
 
+@kernel(inline=True)
+def oscillating_air_mass_force(row, force_row, x, crushing):
+    """Eq. 3's force [N] at the column's state ``x`` and the bellow's ``crushing`` [m]:
+    ``A_e (p_b - p_a)``, ``p_b`` of Eq. 2 (:func:`oscillating_air_mass_pressures` of
+    ``row``); ``force_row``: ``[A_e, p_a]`` (:attr:`OscillatingAirMass.force_row`)."""
+    p_bellow = oscillating_air_mass_pressures(row, x[0], crushing)[0]
+    return force_row[0] * (p_bellow - force_row[1])
+
+
 class OscillatingAirMass(Model):
     r"""Eqs. 1-3: the air column of the pipe as a rigid mass between two isentropic chambers.
 
@@ -124,11 +134,22 @@ class OscillatingAirMass(Model):
     def initial_state(self, inputs=(0.0, 0.0)):
         return [0.0, 0.0]
 
+    #: The force's kernel, ``force(parameters[0], force_row, x, crushing)`` [N].
+    force_kernel = staticmethod(oscillating_air_mass_force)
+
+    @cached_property
+    def force_row(self) -> np.ndarray:
+        """``[A_e, p_a]`` of :func:`oscillating_air_mass_force` (a tabulated bellow's area at
+        rest, as :meth:`outputs` has it)."""
+        g = self.geometry
+        table = g.bellow.table
+        area = g.bellow.effective_area_m2 if table is None else table.effective_area(0.0)
+        return np.array([area, g.atmospheric_pressure_Pa])
+
     def bellow_force(self, x, inputs) -> float:
         """Eq. 3's force [N] alone, as :meth:`outputs` has it (a co-simulation's next step)."""
-        p_bellow = oscillating_air_mass_pressures(self.parameters[0], float(x[0]),
-                                                  float(inputs[0]))[0]
-        return self.geometry.bellow.force(p_bellow, self.geometry.atmospheric_pressure_Pa)
+        return float(oscillating_air_mass_force(self.parameters[0], self.force_row,
+                                                np.asarray(x, dtype=float), float(inputs[0])))
 
     def outputs(self, t, x, inputs):
         g = self.geometry
@@ -232,6 +253,15 @@ def equivalent_mechanical_rhs_into(t, x, inputs, parameters, scratch, derivative
     derivative[1] = (k2 * (inputs[0] - w) - math.copysign(damper, w_dot)) * inverse_mass
 
 
+@kernel(inline=True)
+def equivalent_mechanical_force(row, force_row, x, crushing):
+    """The carbody force [N] at the mass's state ``x`` and the bellow's ``crushing`` [m]:
+    ``F0 + (A_e / S) (k1 z + k2 (z - w))``; ``force_row``: ``[F0, A_e / S, k1, k2]``
+    (:attr:`EquivalentMechanical.force_row`; ``row``, the right-hand side's, unused)."""
+    return force_row[0] + force_row[1] * (force_row[2] * crushing
+                                          + force_row[3] * (crushing - x[0]))
+
+
 class EquivalentMechanical(Model):
     r"""Berg-type equivalent mechanical model (the paper's Ref. 3).
 
@@ -293,11 +323,19 @@ class EquivalentMechanical(Model):
         ratio = max(pressure, 0.0) / g.initial_pressure_Pa
         return g.initial_temperature_K * ratio ** ((g.gas.gamma - 1.0) / g.gas.gamma)
 
+    #: The force's kernel, ``force(parameters[0], force_row, x, crushing)`` [N].
+    force_kernel = staticmethod(equivalent_mechanical_force)
+
+    @cached_property
+    def force_row(self) -> np.ndarray:
+        """``[F0, A_e / S, k1, k2]`` of :func:`equivalent_mechanical_force`."""
+        return np.array([self._static_force, self._force_scale,
+                         self.berg.parallel_stiffness_N_m, self.berg.series_stiffness_N_m])
+
     def bellow_force(self, x, inputs) -> float:
         """The carbody force [N] alone, as :meth:`outputs` has it."""
-        p, z = self.berg, float(inputs[0])
-        return self._static_force + self._force_scale * (
-            p.parallel_stiffness_N_m * z + p.series_stiffness_N_m * (z - float(x[0])))
+        return float(equivalent_mechanical_force(self.parameters[0], self.force_row,
+                                                 np.asarray(x, dtype=float), float(inputs[0])))
 
     def outputs(self, t, x, inputs):
         g, p = self.geometry, self.berg

@@ -398,6 +398,7 @@ class FixedStepStepper:
         positive = model.positive_states
         #: Diagonal blocks of W factorised apart (model.jacobian_blocks), or 1.
         self.blocks = 1
+        self.compiled_step, self.step_arguments = None, ()      # ROS2's only, below
         if method == 'rk4':
             rk4 = methods['rk4']
 
@@ -409,6 +410,12 @@ class FixedStepStepper:
             self.blocks = starts.shape[0] - 1
             floats, integers = ros2_work_sizes(model, jacobian, starts)
             floats, integers = np.empty(floats), np.empty(integers, dtype=np.int64)
+            #: ROS2's compiled step and what it takes after ``(t, x, inputs, inputs_next,
+            #: h)`` and before ``out``: for a compiled loop that steps this model itself
+            #: (:mod:`~pneumatic_suspension.vehicle.fused`).
+            self.compiled_step = ros2
+            self.step_arguments = (model.parameters, positive, colours, pattern, order,
+                                   starts, columns, floats, integers)
 
             def advance(t, x, inputs, inputs_next, h):
                 out = np.empty_like(x)
