@@ -1,4 +1,4 @@
-"""Benchmark of the coach on its track (issue 17), each number beside its baseline in the same run.
+"""Benchmark of the coach on its track (issues 17 and 26), each number beside its baseline in the same run.
 
 * The coach alone, linear airsprings (430 kN/m), 600 m of ERRI low at 160 km/h:
   its exact step (the matrix exponential, ``Coach.fast_step``) at 1 ms, beside
@@ -6,12 +6,25 @@
   same rail inputs (linear between the 1 ms samples); the largest difference of
   their body bounce.
 * The coupled ride (``vehicle.ride.ride``): the coach and config/car.yaml's circuit
-  at 1 ms, per airspring model: microseconds a step and the real-time factor.
+  at 1 ms over ``ride``'s own 3 km track at 160 km/h (ERRI low, seed 0), per
+  airspring model: microseconds a step of the compiled loop (``vehicle.fused``,
+  best of ``--repeats``), beside the sum of its parts measured alone in the same
+  run, each in a compiled loop of its own over the same ride's records (the
+  models' compiled steps at the ride's crushings and rates; the coach's compiled
+  step with its forces), and beside the Python loop it replaced (``compiled=False``,
+  one run).
+* ``ride --models all`` on those 3 km, one seed, no figures: the command's wall time,
+  its process's start included, as a user waits for it.
 
     python bench/bench_ride.py [--repeats 3] [--json out/bench_ride.json]
+
+``--json`` has ``{"ride": {MODEL: {"step_us", "parts_us", ...}}}``.
 """
 import argparse
 from pathlib import Path
+import subprocess
+import sys
+import tempfile
 import time
 
 import numpy as np
@@ -21,11 +34,14 @@ from bench_physics import machine, write_results
 from pneumatic_suspension.configuration import circuit_section, find_config_file, read_config
 from pneumatic_suspension.vehicle.coach import Coach, rail_inputs
 from pneumatic_suspension.vehicle.configuration import load_vehicle
-from pneumatic_suspension.vehicle.ride import RIDE_MODELS, link_of, ride
+from pneumatic_suspension.vehicle.fused import fused_loop
+from pneumatic_suspension.vehicle.ride import (RIDE_MODELS, CoachOnTrack, link_of, ride,
+                                               ride_track)
 from pneumatic_suspension.vehicle.track import (ERRI_LOW, Layout, Segment, Track,
                                                 generate_irregularities)
 
 SPEED_M_S, STEP_S, K2 = 160 / 3.6, 1e-3, 4.3e5
+RIDE_LENGTH_M = 3000.0
 VEHICLE = load_vehicle(find_config_file().parent / 'vehicle.yaml')
 
 
@@ -77,18 +93,65 @@ def coach_alone(repeats: int) -> dict:
 
 
 def coupled(repeats: int) -> dict:
-    """The ride per airspring model, 600 m (13.5 s of track)."""
+    """Per airspring model, the ride's step beside its parts and the Python loop's."""
     raw = circuit_section(read_config(VEHICLE.circuit_path))
-    rough = track(600.0)
+    track = ride_track(ERRI_LOW, RIDE_LENGTH_M, seed=0)
     results = {}
     for model in RIDE_MODELS:
-        link_of(model, raw, VEHICLE.airspring_names, STEP_S)       # compiled already
-        best = min((ride(VEHICLE, link_of(model, raw, VEHICLE.airspring_names, STEP_S),
-                         rough, SPEED_M_S, STEP_S) for _ in range(repeats)),
+        def link():
+            return link_of(model, raw, VEHICLE.airspring_names, STEP_S)
+        best = min((ride(VEHICLE, link(), track, SPEED_M_S, STEP_S) for _ in range(repeats)),
                    key=lambda run: run.wall_s)
-        results[model] = {'us_per_step': best.step_cost_us,
-                          'real_time_factor': best.time_s[-1] / best.wall_s}
+        circuit_us, coach_us = parts(link(), track, best, repeats)
+        python = ride(VEHICLE, link(), track, SPEED_M_S, STEP_S, compiled=False)
+        step_us = best.step_cost_us
+        results[model] = {'step_us': step_us, 'parts_us': circuit_us + coach_us,
+                          'models_us': circuit_us, 'coach_us': coach_us,
+                          'ratio_to_parts': step_us / (circuit_us + coach_us),
+                          'python_loop_us': python.step_cost_us,
+                          'real_time_factor': best.time_s[-1] / best.wall_s,
+                          'steps': len(best.time_s)}
     return results
+
+
+def parts(link, track, run, repeats: int) -> tuple:
+    """``(models, coach)`` [us a step]: the link's models' compiled steps alone at ``run``'s
+    crushings and rates, and the coach's compiled step alone with its forces, each best of
+    ``repeats``."""
+    loop = fused_loop(link)
+    steps = len(run.time_s) - 1
+
+    def models():
+        started = time.perf_counter()
+        taken = loop.replay_models(run.crushing_m, run.crushing_rate_m_s)
+        assert taken == steps, f'{taken} of {steps} steps replayed'
+        return time.perf_counter() - started
+
+    def coach():
+        on_track = CoachOnTrack(VEHICLE, track, SPEED_M_S, STEP_S, link.stroke)
+        on_track.drive_rows(0)            # the track's inputs: not the step's cost
+        started = time.perf_counter()
+        loop.replay_coach(on_track, run.airspring_force_N)
+        return time.perf_counter() - started
+
+    models(), coach()                     # loaded (and compiled) before they are timed
+    return (1e6 * min(models() for _ in range(repeats)) / steps,
+            1e6 * min(coach() for _ in range(repeats)) / steps)
+
+
+def ride_command_s() -> float:
+    """``ride --models all`` on RIDE_LENGTH_M at 160 km/h, one seed, no figures: its wall
+    time [s] as a new process."""
+    with tempfile.TemporaryDirectory() as out:
+        started = time.perf_counter()
+        done = subprocess.run([sys.executable, '-m', 'pneumatic_suspension.cli', 'ride',
+                               '--models', 'all', '--length-m', str(RIDE_LENGTH_M),
+                               '--speed-kmh', '160', '--no-plots', '--quiet', '--out-dir',
+                               out], capture_output=True, text=True)
+        wall = time.perf_counter() - started
+        if done.returncode:
+            raise SystemExit(f'ride --models all failed:\n{done.stderr}')
+        return wall
 
 
 def main() -> int:
@@ -106,9 +169,15 @@ def main() -> int:
           f"(its rms {alone['bounce_rms_m']:.2e} m)")
     rides = coupled(args.repeats)
     for model, r in rides.items():
-        print(f"ride, {model:28s} {r['us_per_step']:6.1f} us/step, "
-              f"{r['real_time_factor']:5.1f}x real time")
-    write_results(args.json, {'machine': info, 'coach_alone': alone, 'ride': rides})
+        print(f"ride, {model:28s} {r['step_us']:5.1f} us/step ({r['real_time_factor']:4.0f}x "
+              f"real time) = {r['ratio_to_parts']:.2f} x its parts {r['parts_us']:5.1f} "
+              f"(models {r['models_us']:5.1f}, coach {r['coach_us']:4.2f}); the Python loop "
+              f"{r['python_loop_us']:5.1f}")
+    command = ride_command_s()
+    print(f'ride --models all, {RIDE_LENGTH_M:g} m at 160 km/h, one seed, no figures: '
+          f'{command:.1f} s (a new process)')
+    write_results(args.json, {'machine': info, 'coach_alone': alone, 'ride': rides,
+                              'ride_command_s': command})
     return 0
 
 

@@ -108,3 +108,26 @@ def compile_models(models, step_s: float = 1e-3, say: Callable[[str], None] = pr
         exercise(model, step_s, _every_output)
         say(f'  {label}: {time.monotonic() - began:.1f} s')
     return time.monotonic() - start
+
+
+def compile_rides(step_s: float = 1e-3, say: Callable[[str], None] = print) -> float:
+    """Compile the ride's loop (:mod:`.vehicle.fused`) of the shipped vehicle with each
+    model ``ride`` runs into numba's cache: a ride of some fifty steps each (one loop
+    for the circuit's pipe models of each state size, one per monolithic model); returns
+    the seconds taken. Says each model and its time."""
+    from .configuration import circuit_section, find_config_file, read_config
+    from .vehicle.configuration import load_vehicle
+    from .vehicle.ride import RIDE_MODELS, coach_reach, link_of, ride
+    from .vehicle.track import Layout, Segment, Track
+    vehicle = load_vehicle(find_config_file('vehicle.yaml'))
+    raw = circuit_section(read_config(vehicle.circuit_path))
+    speed_m_s = 20.0
+    track = Track(Layout([Segment('straight', 2 * coach_reach(vehicle) + 50 * step_s
+                                  * speed_m_s)]))
+    start = time.monotonic()
+    for model in RIDE_MODELS:
+        began = time.monotonic()
+        ride(vehicle, link_of(model, raw, vehicle.airspring_names, step_s), track, speed_m_s,
+             step_s)
+        say(f'  vehicle.yaml ride, {model}: {time.monotonic() - began:.1f} s')
+    return time.monotonic() - start

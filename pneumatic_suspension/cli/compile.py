@@ -8,9 +8,10 @@ from .options import path_argument
 
 HELP = ("compile the models' kernels into numba's cache (make does)")
 DESCRIPTION = ('Compile every kernel a node or command steps for these configurations '
-               '(default: the shipped ones: Table 1 with each model, the car, the train) into'
-               " numba's on-disk cache, so that their first run starts at once. A cold cache "
-               'takes some 20 s a model; nodes and commands compile what they need '
+               '(default: the shipped ones: Table 1 with each model, the car, the train, and '
+               "the ride's compiled loop of the shipped vehicle with each model ride runs) "
+               "into numba's on-disk cache, so that their first run starts at once. A cold "
+               'cache takes some 20 s a model; nodes and commands compile what they need '
                'themselves, before their first sample, and say so.')
 
 
@@ -22,12 +23,17 @@ def add_arguments(parser) -> None:
 
 
 def main(args) -> int:
-    from ..compilation import compile_models, shipped_models
+    from ..compilation import compile_models, compile_rides, shipped_models
     models = [(str(path), _model_of_file(path)) for path in args.config] if args.config \
         else shipped_models()
     print('compiling into numba\'s cache (seconds each; a warm cache takes a fraction of one):',
           file=sys.stderr)
-    seconds = compile_models(models, say=lambda line: print(line, file=sys.stderr))
+
+    def say(line):
+        print(line, file=sys.stderr)
+    seconds = compile_models(models, say=say)
+    if not args.config:
+        seconds += compile_rides(say=say)
     print(f'compiled in {seconds:.1f} s')
     return 0
 

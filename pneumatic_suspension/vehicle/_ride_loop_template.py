@@ -133,16 +133,22 @@ def coach_take(k, steps, first_drive, coach, drive, crushing, pneumatic, records
         states[k, j] = state[j]
     for i in range(total.shape[0]):
         forces[k, i], pneumatic_forces[k, i] = total[i], pneumatic[i]
-    if k + 1 >= steps:
-        return
-    row = k - first_drive
+    if k + 1 < steps:
+        coach_step(state, phi, airspring_drive, drive[k - first_drive], total, scratch)
+
+
+@njit(cache=True, _nrt=False, inline='always')
+def coach_step(state, phi, airspring_drive, drive, total, scratch):
+    """The coach's exact step in place, its track's ``drive`` (a row of
+    :meth:`.coach.Coach.track_drive`) and the airsprings' forces ``total`` [N] held:
+    :meth:`.coach.Coach.fast_step`."""
     for i in range(state.shape[0]):
         free, held = 0.0, 0.0
         for j in range(state.shape[0]):
             free += phi[i, j] * state[j]
         for j in range(total.shape[0]):
             held += airspring_drive[i, j] * total[j]
-        scratch[i] = free + drive[row, i] + held
+        scratch[i] = free + drive[i] + held
     for i in range(state.shape[0]):
         state[i] = scratch[i]
 
@@ -194,3 +200,48 @@ def ride_members(first_step, last_step, steps, first_drive, clock, position, str
         coach_take(k, steps, first_drive, coach, drive, crushing, pneumatic, records, total,
                    scratch)
     return last_step, DONE
+
+
+# -- the parts alone, for the benchmark ---------------------------------------------------
+
+@njit(cache=True, _nrt=False)
+def replay_coach(first_step, last_step, first_drive, coach, drive, forces, scratch):
+    """The coach's exact step alone over steps ``first_step`` to ``last_step - 1``, the
+    airsprings' forces those a ride recorded (``forces``, steps x 4 [N])."""
+    state, phi, airspring_drive = coach[0], coach[1], coach[2]
+    for k in range(first_step, last_step):
+        coach_step(state, phi, airspring_drive, drive[k - first_drive], forces[k], scratch)
+
+
+@njit(cache=True, _nrt=False)
+def replay_circuit(motions, clock, circuit):
+    """The circuit's ROS2 step alone from each motion (steps x inputs) to the next; returns
+    the steps taken (fewer: one was not physical)."""
+    (x, x_new, _, _, _, _, _, _, parameters, positive, colours, pattern, order, starts,
+     columns, floats, integers) = circuit
+    for k in range(1, motions.shape[0]):
+        if not circuit_step(clock[0], x, motions[k - 1], motions[k], clock[1], parameters,
+                            positive, colours, pattern, order, starts, columns, floats,
+                            integers, x_new):
+            return k - 1
+        for i in range(x.shape[0]):
+            x[i] = x_new[i]
+        clock[0] += clock[1]
+    return motions.shape[0] - 1
+
+
+@njit(cache=True, _nrt=False)
+def replay_members(motions, clock, members):
+    """Each monolithic model's ROS2 step alone over its airspring's motions (steps x
+    members x 2); returns the steps taken."""
+    (_, x, x_new, _, _, parameters, _, positive, colours, pattern, order, starts, columns,
+     floats, integers) = members
+    for k in range(1, motions.shape[0]):
+        for m in range(x.shape[0]):
+            if not member_step(clock[0], x[m], motions[k - 1, m], motions[k, m], clock[1],
+                               (parameters[m],), positive, colours, pattern, order, starts,
+                               columns, floats, integers, x_new[m]):
+                return k - 1
+            x[m, 0], x[m, 1] = x_new[m, 0], x_new[m, 1]
+        clock[0] += clock[1]
+    return motions.shape[0] - 1

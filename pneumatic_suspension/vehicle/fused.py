@@ -128,6 +128,40 @@ class FusedLoop:
             self.link._motion[name] = previous[m].copy()
 
 
+    # -- the parts alone, for the benchmark (bench/bench_ride.py) --------------------------
+    def replay_models(self, crushing, rate) -> int:
+        """The link's models' compiled steps alone (no coach, no forces), from copies of
+        their states, over a ride's airspring crushings and rates (steps x airsprings,
+        [m], [m/s]); returns the steps taken."""
+        link, stepper = self.circuit_link, self.circuit_link.stepper
+        motions = np.zeros((len(crushing), link.circuit.input_size))
+        motions[:, 2 * link.pairs], motions[:, 2 * link.pairs + 1] = crushing, rate
+        circuit = (stepper.x.copy(), self._x_new, None, None, *self._circuit_fixed)
+        steps = self._module.replay_circuit(motions, np.array([0.0, link.step_s]), circuit)
+        if self._members:
+            members, _ = self._member_state()
+            ends = np.stack([crushing[:, self._places], rate[:, self._places]], axis=-1)
+            steps = min(steps, self._module.replay_members(
+                np.ascontiguousarray(ends), np.array([0.0, link.step_s]), members))
+        return int(steps)
+
+    def replay_coach(self, run, forces) -> None:
+        """The coach's compiled exact step alone over ``run`` (a fresh
+        :class:`.ride.CoachOnTrack`), the airsprings' forces ``forces`` (steps x
+        airsprings [N], a ride's record) held over each step."""
+        coach = run.coach
+        state = np.array(run.state)
+        arrays = (state, coach._phi, coach._airspring_drive)
+        forces = np.ascontiguousarray(forces, dtype=float)
+        scratch = np.empty_like(state)
+        k = 0
+        while k < run.steps - 1:
+            first, drive = run.drive_rows(k)
+            last = min(run.chunk_end, run.steps - 1)
+            self._module.replay_coach(k, last, first, arrays, drive, forces, scratch)
+            k = last
+
+
 def fused_loop(link) -> Optional[FusedLoop]:
     """The compiled loop for ``link`` (a :class:`.ride.CircuitLink` or
     :class:`.ride.MonolithicLink`), or None where it cannot stand in for the Python loop:

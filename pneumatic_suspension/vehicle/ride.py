@@ -29,7 +29,7 @@ from .track import GRAVITY_M_S2, RAIL_SPACING_M, SPECTRA, Layout, Segment, Track
 #: The longest run, in steps (1000 s at 1 ms): its records, states and inputs of every
 #: step, take RECORDED_BYTES_PER_STEP each.
 MAX_RIDE_STEPS = 1_000_000
-RECORDED_BYTES_PER_STEP = 8 * (20 + 4 + 16 + 8 + 3 + 3 + 8 + 4 + 4 + 4 + 20 + 1 + 1 + 4 + 4)
+RECORDED_BYTES_PER_STEP = 8 * (20 + 4 + 16 + 8 + 3 + 3 + 8 + 4 + 4 + 4 + 20 + 1 + 1 + 4 + 4 + 4)
 #: The body floor's places, in the order of :meth:`.coach.Coach.floor_rows`.
 FLOOR_POSITIONS = ('front', 'centre', 'rear')
 #: Steps of inputs computed at once (24 numbers each).
@@ -62,6 +62,7 @@ class RideRun:
     pneumatic_force_N: Optional[np.ndarray] = None
     #: Per airspring, the dead band [m] of the levelling valve that senses it (None: none).
     dead_bands_m: Optional[tuple] = None
+    crushing_rate_m_s: Optional[np.ndarray] = None      # steps x 4 airsprings
 
     @property
     def step_cost_us(self) -> float:
@@ -448,7 +449,8 @@ class CoachOnTrack:
                        coach.static_wheel_forces_N, tuple(names), air_drawn_kg, wall_s,
                        self._after_curve(), self.track.layout.kind_index(
                            self.distance[:n, None] + coach.wheel_offsets_m[None, :]),
-                       states[:, DOF['body_roll_rad']], self.pneumatic[:n].copy(), dead_bands_m)
+                       states[:, DOF['body_roll_rad']], self.pneumatic[:n].copy(), dead_bands_m,
+                       states[:, self._dofs:] @ self._rows.T)
 
     def _after_curve(self) -> Optional[tuple]:
         """The body centre's distances [m] where every wheel is on the straight after the
