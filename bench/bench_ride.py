@@ -1,4 +1,4 @@
-"""Benchmark of the coach on its track (issues 17 and 26), each number beside its baseline in the same run.
+"""Benchmark of the coach on its track (issues 17 and 26), each beside its baseline in one run.
 
 * The coach alone, linear airsprings (430 kN/m), 600 m of ERRI low at 160 km/h:
   its exact step (the matrix exponential, ``Coach.fast_step``) at 1 ms, beside
@@ -34,7 +34,7 @@ from bench_physics import machine, write_results
 from pneumatic_suspension.configuration import circuit_section, find_config_file, read_config
 from pneumatic_suspension.vehicle.coach import Coach, rail_inputs
 from pneumatic_suspension.vehicle.configuration import load_vehicle
-from pneumatic_suspension.vehicle.fused import fused_loop
+from pneumatic_suspension.vehicle.fused import fused_loop, track_drives
 from pneumatic_suspension.vehicle.ride import (RIDE_MODELS, CoachOnTrack, link_of, ride,
                                                ride_track)
 from pneumatic_suspension.vehicle.track import (ERRI_LOW, Layout, Segment, Track,
@@ -129,9 +129,9 @@ def parts(link, track, run, repeats: int) -> tuple:
 
     def coach():
         on_track = CoachOnTrack(VEHICLE, track, SPEED_M_S, STEP_S, link.stroke)
-        on_track.drive_rows(0)            # the track's inputs: not the step's cost
+        drives = track_drives(on_track)   # the track's inputs, numpy's: not the step's
         started = time.perf_counter()
-        loop.replay_coach(on_track, run.airspring_force_N)
+        loop.replay_coach(on_track, run.airspring_force_N, drives)
         return time.perf_counter() - started
 
     models(), coach()                     # loaded (and compiled) before they are timed

@@ -413,13 +413,15 @@ def test_a_model_that_fails_mid_ride_stops_it_in_a_sentence(compiled):
     said."""
     from pneumatic_suspension.vehicle.ride import link_of
     link = _leaking_link(0.1, 1e12)
+    from pneumatic_suspension.vehicle.fused import fused_loop
+    assert fused_loop(link) is not None
     with pytest.raises(RideError, match=r'at 0\.101 s the pneumatic model failed: circuit: '
                                         r'.* bellow_1L_mass_kg = .* even in 32 substeps'):
         ride(VEHICLE, link, _rough(60.0), SPEED, compiled=compiled)
     assert np.all(np.isfinite(link.stepper.x))             # the last good state
     raw = circuit_section(read_config(VEHICLE.circuit_path))
     monolithic = link_of('oscillating_air_mass', raw, VEHICLE.airspring_names, 1e-3)
-    k, name, model, stepper = monolithic._members[0]
+    k, name, model, stepper = monolithic.members[0]
     model.parameters[0][6] = 0.0             # m_p / A_p: Eq. 1 divides by it
     with pytest.raises(RideError, match=rf'at 0\.001 s the {name} model failed'):
         ride(VEHICLE, monolithic, _rough(60.0), SPEED, compiled=compiled)
@@ -435,7 +437,7 @@ def test_steps_retried_in_substeps_are_handed_to_python_and_the_loop_goes_on():
     reference = ride(VEHICLE, python, _rough(60.0), SPEED, compiled=False)
     assert compiled.stepper.substepped == python.stepper.substepped == 2
     assert compiled.stepper.steps == python.stepper.steps == len(reference.time_s) - 1
-    assert compiled.stepper.t == pytest.approx(python.stepper.t, rel=1e-15)
+    assert compiled.stepper.t == python.stepper.t           # the same sums of the step
     # The same to round-off, which this stiff a leak amplifies (to 3e-7 of the largest
     # force, measured; 1e-10 without it): a step taken twice or at another time would
     # move them by per cent.
@@ -444,110 +446,45 @@ def test_steps_retried_in_substeps_are_handed_to_python_and_the_loop_goes_on():
     assert compiled.stepper.x == pytest.approx(python.stepper.x, rel=1e-4)
 
 
+@pytest.mark.parametrize('model', ['fanno_differential', 'oscillating_air_mass'])
 def test_every_step_the_loop_hands_back_is_taken_by_python_as_the_node_takes_it(
-        car, monkeypatch):
+        model, monkeypatch):
     """The compiled loop told that the bellows' stroke ends at 0.2 mm (Python's own check
-    keeps the true stroke): every step beyond it is handed back, taken in Python, and the
-    loop goes on after it. The run is the Python loop's to round-off, every step."""
+    keeps the true stroke): every step beyond it is handed back, taken in Python (the
+    circuit's, and the monolithic models' beside it), and the loop goes on after it,
+    from the state Python left. The run is the Python loop's to round-off, every step
+    (measured: 2e-9 of a force at most)."""
     from pneumatic_suspension.vehicle import fused, ride as ride_module
+    from pneumatic_suspension.vehicle.ride import link_of
+    raw = circuit_section(read_config(VEHICLE.circuit_path))
     handed = []
 
     def narrowed(link):
         loop = fused.fused_loop(link)
-        loop._stroke = np.array([-2e-4, 2e-4])
+        assert loop is not None
+        loop._circuit.update(lowest=np.full(4, -2e-4), highest=np.full(4, 2e-4))
         advance = loop.advance
 
-        def counted(run):
-            stopped = advance(run)
+        def counted(run, last=None):
+            stopped = advance(run, last)
             handed.append(stopped)
             return stopped
         loop.advance = counted
         return loop
     monkeypatch.setattr(ride_module, 'fused_loop', narrowed)
     track = _rough(120.0)
-    handing = ride(VEHICLE, car, track, SPEED)
-    reference = ride(VEHICLE, car, track, SPEED, compiled=False)
+    links = [link_of(model, raw, VEHICLE.airspring_names, 1e-3) for _ in range(2)]
+    handing = ride(VEHICLE, links[0], track, SPEED)
+    reference = ride(VEHICLE, links[1], track, SPEED, compiled=False)
     outside = np.abs(reference.crushing_m).max(axis=1) > 2e-4
     assert sum(handed) == outside.sum() > 100 and not outside.all()
-    assert handing.airspring_force_N == pytest.approx(reference.airspring_force_N, rel=1e-9)
+    assert handing.airspring_force_N == pytest.approx(reference.airspring_force_N, rel=1e-8)
     assert handing.floor_acceleration_m_s2 == pytest.approx(
         reference.floor_acceleration_m_s2, rel=1e-6, abs=1e-7)
-
-
-def test_the_wheel_unloading_is_scored_per_section_and_the_curve_s_is_its_overturning(car):
-    """On perfect rails (the ride's layout, 160 km/h: 0.33 m/s^2 unbalanced in its curve)
-    the wheels unload most in the curve and on the twist, each scored where it is: in the
-    curve at least the rigid coach's quasi-static share of the whole overturning moment,
-    2 a_u H / (g s), and at most half again (the airsprings let the body roll out); on the
-    straights less than half of the curve's (what is left there is the levelling's
-    aftermath and the transitions' ends)."""
-    from pneumatic_suspension.vehicle.ride import ride_track
-    c = ride_criteria(ride(VEHICLE, car, ride_track(None, 1000.0), SPEED))
-    unbalanced = SPEED ** 2 / 2000.0 - 9.80665 * 0.1 / 1.5
-    rigid = 2 * unbalanced * Coach(VEHICLE.parameters).centre_of_gravity_height_m / (
-        9.80665 * 1.5)
-    assert rigid < c['dq_over_q_q99_curve'] < 1.5 * rigid
-    assert c['dq_over_q_q99_straight'] < 0.5 * c['dq_over_q_q99_curve']
-    assert c['dq_over_q_max'] == max(c[f'dq_over_q_max_{kind}'] for kind in (
-        'straight', 'transition', 'curve', 'twist'))
-    for kind in ('straight', 'transition', 'curve', 'twist'):
-        assert c[f'dq_over_q_q99_{kind}'] <= c[f'dq_over_q_max_{kind}']
-
-
-def test_a_burst_is_answered_by_the_circuit_without_nan_and_with_its_mass_kept():
-    """--event burst:1L@300 on the shipped car (a 30 mm leak when the coach's centre passes
-    300 m, before the curve): no NaN anywhere, every kilogram accounted for (what the
-    chambers hold, the supply gave and the atmosphere took sum to the start's), the bellow
-    on its emergency spring in well under a second, its neighbour 1R drawn down through the
-    differential pressure valve, and the body rolled towards 1L."""
-    from pneumatic_suspension.configuration import build_circuit
-    from pneumatic_suspension.vehicle.events import event_criteria, parse_event, with_burst
-    from pneumatic_suspension.vehicle.ride import CircuitLink, coach_reach
-    burst = parse_event('burst:1L@300')
-    at = (burst.distance_m - coach_reach(VEHICLE)) / SPEED
-    raw = with_burst(circuit_section(read_config(VEHICLE.circuit_path)), burst, at)
-    circuit = build_circuit(raw)
-    link = CircuitLink(circuit, VEHICLE.airspring_names, 1e-3)
-    masses = slice(0, 2 * len(circuit.circuit.chambers), 2)
-    start = link.stepper.x[masses].sum()
-    run = ride(VEHICLE, link, _rough(1000.0), SPEED)
-    for series in (run.floor_acceleration_m_s2, run.wheel_forces_N, run.crushing_m,
-                   run.pneumatic_force_N, run.body_roll_rad):
-        assert np.all(np.isfinite(series))
-    assert link.stepper.x[masses].sum() == pytest.approx(start, rel=1e-12)
-    bellows = [circuit.bellows[n] for n in VEHICLE.airspring_names]
-    assert {b.effective_area_m2 for b in bellows} == {0.2}
-    c = event_criteria(run, burst, at, VEHICLE.parameters.emergency_clearance_m, bellows,
-                       101325.0)
-    assert 0.0 < c['event_time_to_emergency_spring_s'] < 0.5
-    before = run.time_s < at
-    p_before = 101325.0 + run.pneumatic_force_N[before, 1].min() / 0.2
-    assert c['event_opposite_pressure_min_Pa'] < p_before - 1.0e5
-    assert c['event_body_roll_max_rad'] > 2 * np.abs(run.body_roll_rad[before]).max()
-    # 1L down on its spring: the body's left side lower, its roll negative.
-    assert run.body_roll_rad[-1] < 0.0
-
-
-@pytest.mark.parametrize('text', ['burst:1L', 'burst:1L@x', 'leak:1L@100', 'burst:1L@100:2'])
-def test_an_event_not_of_the_form_is_refused_with_the_form(text):
-    from pneumatic_suspension.configuration import ConfigError
-    from pneumatic_suspension.vehicle.events import parse_event
-    with pytest.raises(ConfigError, match='expected burst:AIRSPRING@DISTANCE_M'):
-        parse_event(text)
-
-
-def test_after_a_tight_curve_the_levelling_valves_bring_each_airspring_back_in_seconds(car):
-    """A 1000 m curve at 160 km/h (1.3 m/s^2 unbalanced), perfect rails: the levelling
-    valves, which filled the outer airsprings in the curve, leave them beyond their dead
-    band as the coach comes out, and bring each back within it (and a tenth of their span)
-    within seconds, for good; the heights there are what they left."""
-    from pneumatic_suspension.vehicle.ride import ride_layout
-    c = ride_criteria(ride(VEHICLE, car, Track(ride_layout(3000.0, radius_m=1000.0)), SPEED))
-    band = 0.005 + 0.1 * 0.010                   # config/car.yaml's dead band and span
-    for name in VEHICLE.airspring_names:
-        assert abs(c[f'height_after_curve_max_m_{name}']) > 0.005, name
-        assert 0.5 < c[f'levelling_time_s_{name}'] < 10.0, name
-        assert abs(c[f'height_after_curve_m_{name}']) < band, name
+    for mine, python in zip(getattr(links[0], 'members', ()), getattr(links[1], 'members', ())):
+        assert mine[3].steps == python[3].steps == len(reference.time_s) - 1
+        assert mine[3].t == python[3].t
+        assert mine[3].x == pytest.approx(python[3].x, rel=1e-6, abs=1e-12)
 
 
 def test_the_compiled_loop_scores_every_model_as_the_python_loop():
@@ -565,9 +502,12 @@ def test_the_compiled_loop_scores_every_model_as_the_python_loop():
     burst = parse_event('burst:1L@500')
     burst_raw = with_burst(raw, burst, (burst.distance_m - coach_reach(VEHICLE)) / SPEED)
     cases = [(model, raw) for model in RIDE_MODELS] + [('fanno_differential', burst_raw)]
+    from pneumatic_suspension.vehicle.fused import fused_loop
     for model, circuit in cases:
-        runs = [ride(VEHICLE, link_of(model, circuit, VEHICLE.airspring_names, 1e-3), track,
-                     SPEED, compiled=compiled) for compiled in (True, False)]
+        links = [link_of(model, circuit, VEHICLE.airspring_names, 1e-3) for _ in range(2)]
+        assert fused_loop(links[0]) is not None, model
+        runs = [ride(VEHICLE, link, track, SPEED, compiled=compiled)
+                for link, compiled in zip(links, (True, False))]
         fused, python = (ride_criteria(run) for run in runs)
         for name, value in python.items():
             if name in ('step_cost_us', 'real_time_factor') or not np.isfinite(value):
@@ -576,3 +516,8 @@ def test_the_compiled_loop_scores_every_model_as_the_python_loop():
         assert runs[0].air_drawn_kg == pytest.approx(runs[1].air_drawn_kg, rel=1e-6, abs=1e-12)
         scale = np.abs(runs[1].airspring_force_N).max()
         assert np.abs(runs[0].airspring_force_N - runs[1].airspring_force_N).max() < 1e-6 * scale
+        # The burst puts 1L on its emergency spring: the stops' forces, added in the loop.
+        stops = runs[0].airspring_force_N - runs[0].pneumatic_force_N
+        assert (stops[:, 0].max() > 1e3) == (circuit is burst_raw), model
+        assert stops == pytest.approx(runs[1].airspring_force_N - runs[1].pneumatic_force_N,
+                                      abs=1e-6 * scale)

@@ -16,11 +16,14 @@ the bellows' forces (Eq. 3), the stops' forces beside them, the record of step `
 the coach's exact step to ``k + 1`` with those forces held (:meth:`.coach.Coach.fast_step`).
 The same arithmetic, in loops instead of numpy's products: the same numbers to round-off.
 
-A step it cannot take as it stands (a crushing outside the stroke, a model's step that
-is not physical, or that raises: numba's division by zero) it does not take: it returns
-that step's index with nothing of it applied (or leaves it in ``position`` as it
-raises), and Python takes that one step as before (its retry in substeps, or its
-sentence), so that a refusal says what it always said.
+A step it cannot take as it stands (a crushing outside its bellow's stroke, a model's
+step that is not physical, or that raises: numba's division by zero) it does not take:
+nothing of step ``k`` is applied before its end, so it returns that step's index (or
+leaves it in ``position`` as it raises), and Python takes that one step as before (its
+retry in substeps, or its sentence), so that a refusal says what it always said.
+
+The arguments are the named tuples of :mod:`.fused` (``LoopCoach``, ``LoopCircuit``,
+``LoopMembers``, ``LoopRecords``, ``LoopWork``).
 """
 from numba import njit
 
@@ -30,8 +33,8 @@ from pneumatic_suspension.physics.components.chamber import chamber_volume
 #: bound by fused_loop.
 circuit_step = None
 #: The monolithic model's ROS2 step and its force kernel
-#: (``force(parameters_row, force_row, x, crushing)``): bound by fused_loop for the models
-#: that have members.
+#: (``force(parameters_row, force_row, x, crushing)``): bound by fused_loop for the links
+#: that have monolithic members.
 member_step = None
 member_force = None
 
@@ -53,34 +56,43 @@ def airspring_motion(rows, state, crushing, rate):
 
 
 @njit(cache=True, _nrt=False, inline='always')
-def within_stroke(crushing, stroke):
-    """Whether every crushing is inside ``stroke`` ``[lowest, highest]`` [m] (False for NaN)."""
+def within_strokes(crushing, lowest, highest):
+    """Whether each crushing is inside its bellow's stroke [m] (False for NaN)."""
     for i in range(crushing.shape[0]):
-        if not (stroke[0] <= crushing[i] <= stroke[1]):
+        if not (lowest[i] <= crushing[i] <= highest[i]):
             return False
     return True
+
+
+@njit(cache=True, _nrt=False, inline='always')
+def ros2_step(step, t, x, inputs, inputs_next, h, parameters, arguments, out):
+    """``step``, a model's compiled ROS2 step, with its :class:`~..physics.numerics.steppers.StepArguments`
+    (``parameters`` apart: a monolithic member's own); whether ``out`` is physical."""
+    a = arguments
+    return step(t, x, inputs, inputs_next, h, parameters, a.positive, a.colours, a.pattern,
+                a.order, a.starts, a.columns, a.floats, a.integers, out)
 
 
 @njit(cache=True, _nrt=False, inline='always')
 def circuit_answer(first, t, h, crushing, rate, circuit, forces):
     """The circuit stepped to this motion into its next state (not yet its state) and the
     airsprings' forces [N] there; False if its step is not physical."""
-    (x, x_new, previous, motion, pairs, force_chambers, areas, atmospheric, parameters,
-     positive, colours, pattern, order, starts, columns, floats, integers) = circuit
-    for i in range(pairs.shape[0]):
-        motion[2 * pairs[i]], motion[2 * pairs[i] + 1] = crushing[i], rate[i]
+    c = circuit
+    for i in range(c.motion.shape[0]):        # the bellows the coach does not move: held
+        c.motion[i] = c.previous[i]
+    for i in range(c.pairs.shape[0]):
+        c.motion[2 * c.pairs[i]], c.motion[2 * c.pairs[i] + 1] = crushing[i], rate[i]
     if first:
-        for i in range(x.shape[0]):
-            x_new[i] = x[i]
-    elif not circuit_step(t, x, previous, motion, h, parameters, positive, colours, pattern,
-                          order, starts, columns, floats, integers, x_new):
+        for i in range(c.x.shape[0]):
+            c.x_new[i] = c.x[i]
+    elif not ros2_step(circuit_step, t, c.x, c.previous, c.motion, h, c.step.parameters,
+                       c.step, c.x_new):
         return False
-    chambers, R = parameters[0], parameters[5][0]
-    for i in range(force_chambers.shape[0]):
-        c = force_chambers[i]
-        volume, _ = chamber_volume(chambers[c], motion)
-        pressure = x_new[2 * c] * R * x_new[2 * c + 1] / volume          # Eq. 6
-        forces[i] = areas[i] * (pressure - atmospheric)                  # Eq. 3
+    for i in range(c.force_chambers.shape[0]):
+        chamber = c.force_chambers[i]
+        volume, _ = chamber_volume(c.chambers[chamber], c.motion)
+        pressure = c.x_new[2 * chamber] * c.gas_constant * c.x_new[2 * chamber + 1] / volume
+        forces[i] = c.areas[i] * (pressure - c.atmospheric_Pa)                 # Eqs. 6, 3
     return True
 
 
@@ -88,19 +100,18 @@ def circuit_answer(first, t, h, crushing, rate, circuit, forces):
 def members_answer(first, t, h, crushing, rate, members, forces):
     """Each monolithic model stepped to its airspring's motion into its next state, its force
     [N] in place of the circuit's; False if a step is not physical."""
-    (places, x, x_new, previous, motion, parameters, force_rows, positive, colours, pattern,
-     order, starts, columns, floats, integers) = members
+    g = members
     # One set of work arrays for all: a step's are scratch, nothing in them outlives it.
-    for m in range(places.shape[0]):
-        i = places[m]
-        motion[m, 0], motion[m, 1] = crushing[i], rate[i]
+    for m in range(g.places.shape[0]):
+        i = g.places[m]
+        g.motion[m, 0], g.motion[m, 1] = crushing[i], rate[i]
         if first:
-            x_new[m, 0], x_new[m, 1] = x[m, 0], x[m, 1]
-        elif not member_step(t, x[m], previous[m], motion[m], h, (parameters[m],), positive,
-                             colours, pattern, order, starts, columns, floats, integers,
-                             x_new[m]):
+            for j in range(g.x.shape[1]):
+                g.x_new[m, j] = g.x[m, j]
+        elif not ros2_step(member_step, t, g.x[m], g.previous[m], g.motion[m], h,
+                           (g.parameters[m],), g.step, g.x_new[m]):
             return False
-        forces[i] = member_force(parameters[m], force_rows[m], x_new[m], crushing[i])
+        forces[i] = member_force(g.parameters[m], g.force_rows[m], g.x_new[m], crushing[i])
     return True
 
 
@@ -114,13 +125,11 @@ def commit(x, x_new, previous, motion):
 
 
 @njit(cache=True, _nrt=False, inline='always')
-def coach_take(k, steps, first_drive, coach, drive, crushing, pneumatic, records, total,
-               scratch):
-    """Step ``k`` recorded (the stops' forces added to the pneumatic ones), and the coach
-    stepped on to ``k + 1`` with them held: :meth:`.coach.Coach.fast_step`."""
-    state, phi, airspring_drive, _, stops = coach
-    states, forces, pneumatic_forces = records
-    touch, extension, stiffness = stops[0], stops[1], stops[2]
+def coach_take(k, steps, first_drive, coach, drive, crushing, records, work):
+    """Step ``k`` recorded (the stops' forces added to the pneumatic ones,
+    ``work.pneumatic``), and the coach stepped on to ``k + 1`` with them held."""
+    touch, extension, stiffness = coach.stops[0], coach.stops[1], coach.stops[2]
+    total, pneumatic = work.total, work.pneumatic
     beyond = False
     for i in range(crushing.shape[0]):
         total[i] = pneumatic[i]
@@ -129,19 +138,20 @@ def coach_take(k, steps, first_drive, coach, drive, crushing, pneumatic, records
         for i in range(crushing.shape[0]):
             z = crushing[i]
             total[i] += stiffness * (max(z - touch, 0.0) + min(z + extension, 0.0))
-    for j in range(state.shape[0]):
-        states[k, j] = state[j]
+    for j in range(coach.state.shape[0]):
+        records.states[k, j] = coach.state[j]
     for i in range(total.shape[0]):
-        forces[k, i], pneumatic_forces[k, i] = total[i], pneumatic[i]
+        records.forces[k, i], records.pneumatic[k, i] = total[i], pneumatic[i]
     if k + 1 < steps:
-        coach_step(state, phi, airspring_drive, drive[k - first_drive], total, scratch)
+        coach_step(coach, drive[k - first_drive], total, work.scratch)
 
 
 @njit(cache=True, _nrt=False, inline='always')
-def coach_step(state, phi, airspring_drive, drive, total, scratch):
+def coach_step(coach, drive, total, scratch):
     """The coach's exact step in place, its track's ``drive`` (a row of
     :meth:`.coach.Coach.track_drive`) and the airsprings' forces ``total`` [N] held:
     :meth:`.coach.Coach.fast_step`."""
+    state, phi, airspring_drive = coach.state, coach.transition, coach.airspring_drive
     for i in range(state.shape[0]):
         free, held = 0.0, 0.0
         for j in range(state.shape[0]):
@@ -154,51 +164,48 @@ def coach_step(state, phi, airspring_drive, drive, total, scratch):
 
 
 @njit(cache=True, _nrt=False)
-def ride_circuit(first_step, last_step, steps, first_drive, clock, position, stroke, coach,
-                 drive, circuit, records, work):
+def ride_circuit(first_step, last_step, steps, first_drive, clock, position, coach, drive,
+                 circuit, records, work):
     """Steps ``first_step`` to ``last_step - 1`` of a ride of ``steps``, the airsprings
     answered by the circuit; ``clock``: ``[t, h]`` of its stepper [s], ``t`` advanced with
-    each step; ``position[0]``: the step under way (where an exception leaves it: a model's
-    kernel dividing by zero); ``stroke``: ``[lowest, highest]`` crushing [m] every bellow
-    takes. Returns ``(the step it stopped at, DONE or NOT_TAKEN)``."""
-    crushing, rate, pneumatic, total, scratch = work
+    each step; ``position[0]``: the step under way (where an exception leaves it).
+    Returns ``(the step it stopped at, DONE or NOT_TAKEN)``."""
+    crushing, rate, c = work.crushing, work.rate, circuit
     for k in range(first_step, last_step):
-        position[0] = k                    # nothing of step k is applied before the end
-        airspring_motion(coach[3], coach[0], crushing, rate)
-        if not (within_stroke(crushing, stroke)
-                and circuit_answer(k == 0, clock[0], clock[1], crushing, rate, circuit,
-                                   pneumatic)):
+        position[0] = k
+        airspring_motion(coach.airspring_rows, coach.state, crushing, rate)
+        if not (within_strokes(crushing, c.lowest, c.highest)
+                and circuit_answer(k == 0, clock[0], clock[1], crushing, rate, c,
+                                   work.pneumatic)):
             return k, NOT_TAKEN
-        commit(circuit[0], circuit[1], circuit[2], circuit[3])
+        commit(c.x, c.x_new, c.previous, c.motion)
         if k > 0:
             clock[0] += clock[1]
-        coach_take(k, steps, first_drive, coach, drive, crushing, pneumatic, records, total,
-                   scratch)
+        coach_take(k, steps, first_drive, coach, drive, crushing, records, work)
     return last_step, DONE
 
 
 @njit(cache=True, _nrt=False)
-def ride_members(first_step, last_step, steps, first_drive, clock, position, stroke, coach,
-                 drive, circuit, members, records, work):
+def ride_members(first_step, last_step, steps, first_drive, clock, position, coach, drive,
+                 circuit, members, records, work):
     """:func:`ride_circuit` with monolithic models (``members``) in place of some of the
     circuit's airsprings, stepped beside it (the circuit's forces for the others)."""
-    crushing, rate, pneumatic, total, scratch = work
+    crushing, rate, c, g = work.crushing, work.rate, circuit, members
     for k in range(first_step, last_step):
         position[0] = k
-        airspring_motion(coach[3], coach[0], crushing, rate)
-        if not (within_stroke(crushing, stroke)
-                and circuit_answer(k == 0, clock[0], clock[1], crushing, rate, circuit,
-                                   pneumatic)
-                and members_answer(k == 0, clock[0], clock[1], crushing, rate, members,
-                                   pneumatic)):
+        airspring_motion(coach.airspring_rows, coach.state, crushing, rate)
+        if not (within_strokes(crushing, c.lowest, c.highest)
+                and circuit_answer(k == 0, clock[0], clock[1], crushing, rate, c,
+                                   work.pneumatic)
+                and members_answer(k == 0, clock[0], clock[1], crushing, rate, g,
+                                   work.pneumatic)):
             return k, NOT_TAKEN
-        commit(circuit[0], circuit[1], circuit[2], circuit[3])
-        for m in range(members[0].shape[0]):
-            commit(members[1][m], members[2][m], members[3][m], members[4][m])
+        commit(c.x, c.x_new, c.previous, c.motion)
+        for m in range(g.places.shape[0]):
+            commit(g.x[m], g.x_new[m], g.previous[m], g.motion[m])
         if k > 0:
             clock[0] += clock[1]
-        coach_take(k, steps, first_drive, coach, drive, crushing, pneumatic, records, total,
-                   scratch)
+        coach_take(k, steps, first_drive, coach, drive, crushing, records, work)
     return last_step, DONE
 
 
@@ -208,24 +215,21 @@ def ride_members(first_step, last_step, steps, first_drive, clock, position, str
 def replay_coach(first_step, last_step, first_drive, coach, drive, forces, scratch):
     """The coach's exact step alone over steps ``first_step`` to ``last_step - 1``, the
     airsprings' forces those a ride recorded (``forces``, steps x 4 [N])."""
-    state, phi, airspring_drive = coach[0], coach[1], coach[2]
     for k in range(first_step, last_step):
-        coach_step(state, phi, airspring_drive, drive[k - first_drive], forces[k], scratch)
+        coach_step(coach, drive[k - first_drive], forces[k], scratch)
 
 
 @njit(cache=True, _nrt=False)
 def replay_circuit(motions, clock, circuit):
     """The circuit's ROS2 step alone from each motion (steps x inputs) to the next; returns
     the steps taken (fewer: one was not physical)."""
-    (x, x_new, _, _, _, _, _, _, parameters, positive, colours, pattern, order, starts,
-     columns, floats, integers) = circuit
+    c = circuit
     for k in range(1, motions.shape[0]):
-        if not circuit_step(clock[0], x, motions[k - 1], motions[k], clock[1], parameters,
-                            positive, colours, pattern, order, starts, columns, floats,
-                            integers, x_new):
+        if not ros2_step(circuit_step, clock[0], c.x, motions[k - 1], motions[k], clock[1],
+                         c.step.parameters, c.step, c.x_new):
             return k - 1
-        for i in range(x.shape[0]):
-            x[i] = x_new[i]
+        for i in range(c.x.shape[0]):
+            c.x[i] = c.x_new[i]
         clock[0] += clock[1]
     return motions.shape[0] - 1
 
@@ -234,14 +238,13 @@ def replay_circuit(motions, clock, circuit):
 def replay_members(motions, clock, members):
     """Each monolithic model's ROS2 step alone over its airspring's motions (steps x
     members x 2); returns the steps taken."""
-    (_, x, x_new, _, _, parameters, _, positive, colours, pattern, order, starts, columns,
-     floats, integers) = members
+    g = members
     for k in range(1, motions.shape[0]):
-        for m in range(x.shape[0]):
-            if not member_step(clock[0], x[m], motions[k - 1, m], motions[k, m], clock[1],
-                               (parameters[m],), positive, colours, pattern, order, starts,
-                               columns, floats, integers, x_new[m]):
+        for m in range(g.x.shape[0]):
+            if not ros2_step(member_step, clock[0], g.x[m], motions[k - 1, m], motions[k, m],
+                             clock[1], (g.parameters[m],), g.step, g.x_new[m]):
                 return k - 1
-            x[m, 0], x[m, 1] = x_new[m, 0], x_new[m, 1]
+            for j in range(g.x.shape[1]):
+                g.x[m, j] = g.x_new[m, j]
         clock[0] += clock[1]
     return motions.shape[0] - 1

@@ -357,6 +357,11 @@ class Coach:
         return np.broadcast_to(values[:, None] if values.ndim == 1 else values, (steps, 3))
 
     @property
+    def transition_matrix(self) -> np.ndarray:
+        """``Phi = e^(A h)``: what the state alone becomes over a step (:meth:`fast_step`)."""
+        return self._phi
+
+    @property
     def airspring_drive(self) -> np.ndarray:
         """``(states x 4)``: what each airspring's force above its design share adds to a
         step (the forces held over it)."""

@@ -112,7 +112,8 @@ class CircuitLink:
         # Checked at every step against the narrowest stroke: two reductions, not four
         # comparisons (the airspring at fault is found only when one is).
         self._lowest, self._highest = float(self._low.max()), float(self._high.min())
-        self._motion = np.zeros(self.circuit.input_size)
+        #: The motion of the last sample answered: where the next step starts.
+        self.previous_motion = np.zeros(self.circuit.input_size)
         self._z_index, self._rate_index = 2 * self.pairs, 2 * self.pairs + 1
         self._supplies = [i for i, c in enumerate(self.circuit.chambers)
                           if c.name in circuit.supplies]
@@ -121,6 +122,11 @@ class CircuitLink:
     def stroke(self) -> tuple:
         """``(lowest, highest)`` crushing [m] every bellow takes."""
         return self._lowest, self._highest
+
+    @property
+    def strokes(self) -> tuple:
+        """``(lowest, highest)``: per airspring, its bellow's stroke [m] (two arrays)."""
+        return self._low, self._high
 
     @property
     def dead_bands_m(self) -> tuple:
@@ -146,14 +152,14 @@ class CircuitLink:
             problem = stroke_problem(t, crushing, self.names, self._low, self._high)
             if problem is not None:
                 raise RideError(problem)
-        motion = self._motion.copy()
+        motion = self.previous_motion.copy()
         motion[self._z_index], motion[self._rate_index] = crushing, rate
         if not first:
             try:
-                self.stepper.advance(self.step_s, self._motion, motion)
+                self.stepper.advance(self.step_s, self.previous_motion, motion)
             except ArithmeticError as error:
                 raise RideError(f'at {t:.3f} s the pneumatic model failed: {error}') from None
-        self._motion = motion
+        self.previous_motion = motion
         return self.circuit.bellow_forces(self.stepper.x, motion)[self.force_index]
 
     @property
@@ -191,22 +197,23 @@ class MonolithicLink:
                        for n in piped}
         self.steppers = {n: FixedStepStepper(m, m.initial_state((0.0, 0.0)))
                          for n, m in self.models.items()}
-        self._motion = {n: np.zeros(2) for n in piped}
-        # Per monolithic airsprings: its place in the coach's order, name, model, stepper.
-        self._members = [(names.index(n), n, self.models[n], self.steppers[n]) for n in piped]
+        #: Per monolithic airspring, the motion of the last sample it answered.
+        self.previous_motions = {n: np.zeros(2) for n in piped}
+        #: Per monolithic airspring: its place in the coach's order, name, model, stepper.
+        self.members = [(names.index(n), n, self.models[n], self.steppers[n]) for n in piped]
         self.circuit_link = CircuitLink(circuit, names, step_s)
 
     def answer(self, t: float, crushing, rate, first: bool) -> np.ndarray:
         forces = self.circuit_link.answer(t, crushing, rate, first)
         crushings, rates = crushing.tolist(), rate.tolist()
-        for k, name, model, stepper in self._members:
+        for k, name, model, stepper in self.members:
             motion = np.array((crushings[k], rates[k]))
             if not first:
                 try:
-                    stepper.advance(self.step_s, self._motion[name], motion)
+                    stepper.advance(self.step_s, self.previous_motions[name], motion)
                 except ArithmeticError as error:
                     raise RideError(f'at {t:.3f} s the {name} model failed: {error}') from None
-            self._motion[name] = motion
+            self.previous_motions[name] = motion
             forces[k] = model.bellow_force(stepper.x, motion)
         return forces
 
@@ -481,6 +488,8 @@ def ride(vehicle: VehicleConfiguration, circuit, track: Track, speed_m_s: float,
     run = CoachOnTrack(vehicle, track, speed_m_s, step_s, link.stroke)
     times, n = run.times, run.steps
     loop = fused_loop(link) if compiled else None
+    if loop is not None:
+        loop.prepare(run)                  # loaded from numba's cache before it is timed
     started = time.perf_counter()
     reported = 0
     while run.k < n:

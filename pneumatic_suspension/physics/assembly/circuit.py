@@ -546,7 +546,7 @@ class PneumaticCircuit(Model):
                      for i, c in enumerate(self.chambers) if isinstance(c, Bellow))
 
     @cached_property
-    def _constant_areas(self) -> Optional[tuple]:
+    def constant_areas(self) -> Optional[tuple]:
         """``(chamber indices, areas [m^2])`` if every bellow's effective area is constant
         (no table), else None."""
         if any(area == 0.0 for _, _, area, _ in self._bellows):
@@ -556,7 +556,7 @@ class PneumaticCircuit(Model):
 
     def _forces_of(self, pressures, inputs) -> np.ndarray:
         """Each bellow's force [N] (Eq. 3) at its chamber's pressure."""
-        constant = self._constant_areas
+        constant = self.constant_areas
         if constant is not None:         # one product, not a loop (a co-simulation's step)
             chambers, areas = constant
             return areas * (pressures[chambers] - self.atmospheric_pressure_Pa)

@@ -88,7 +88,16 @@ def oscillating_air_mass_rhs_into(t, x, inputs, parameters, scratch, derivative)
 def oscillating_air_mass_force(row, force_row, x, crushing):
     """Eq. 3's force [N] at the column's state ``x`` and the bellow's ``crushing`` [m]:
     ``A_e (p_b - p_a)``, ``p_b`` of Eq. 2 (:func:`oscillating_air_mass_pressures` of
-    ``row``); ``force_row``: ``[A_e, p_a]`` (:attr:`OscillatingAirMass.force_row`)."""
+    ``row``); ``force_row``: ``[A_e, p_a]`` (:attr:`OscillatingAirMass.force_row`).
+
+    The column 1 mm into the bellow (``A_p`` 1e-3 m^2: 1e-6 m^3 of its 0.01 m^3), a
+    compression of 1e-4, gamma 1.4: ``p_b = p0 (1 - 1e-4)^-1.4``, 14 Pa above 1 bar.
+
+    >>> row = np.array([1e5, 1.4, 0.01, 0.1, 0.02, 1e-3])
+    >>> round(oscillating_air_mass_force(row, np.array([0.1, 1e5]), np.array([1e-3, 0.0]),
+    ...                                  0.0), 3)   # 0.1 m^2 x 14.0 Pa
+    1.4
+    """
     p_bellow = oscillating_air_mass_pressures(row, x[0], crushing)[0]
     return force_row[0] * (p_bellow - force_row[1])
 
@@ -257,7 +266,13 @@ def equivalent_mechanical_rhs_into(t, x, inputs, parameters, scratch, derivative
 def equivalent_mechanical_force(row, force_row, x, crushing):
     """The carbody force [N] at the mass's state ``x`` and the bellow's ``crushing`` [m]:
     ``F0 + (A_e / S) (k1 z + k2 (z - w))``; ``force_row``: ``[F0, A_e / S, k1, k2]``
-    (:attr:`EquivalentMechanical.force_row`; ``row``, the right-hand side's, unused)."""
+    (:attr:`EquivalentMechanical.force_row`; ``row``, the right-hand side's, unused).
+
+    >>> z, w = 0.01, 0.004          # 1000 N + 1 x (100 N/m x 0.01 m + 50 N/m x 0.006 m)
+    >>> round(equivalent_mechanical_force(None, np.array([1000.0, 1.0, 100.0, 50.0]),
+    ...                                   np.array([w, 0.0]), z), 9)
+    1001.3
+    """
     return force_row[0] + force_row[1] * (force_row[2] * crushing
                                           + force_row[3] * (crushing - x[0]))
 

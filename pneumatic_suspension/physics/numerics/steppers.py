@@ -26,7 +26,7 @@ problems", SIAM J. Sci. Comput. 20(4), 1999.
 from functools import lru_cache
 import math
 from pathlib import Path
-from typing import Callable, Optional, Sequence
+from typing import Callable, NamedTuple, Optional, Sequence
 
 import numpy as np
 from scipy.integrate import solve_ivp
@@ -319,6 +319,22 @@ def jacobian_pattern(model: Model, jacobian: str) -> tuple:
     return np.ones((n, n), dtype=np.bool_), np.arange(n, dtype=np.int64)
 
 
+class StepArguments(NamedTuple):
+    """What ROS2's compiled step (:func:`compiled_methods`' ``'ros2'``) takes between ``h``
+    and ``out``: the model's parameters, its positive states, its Jacobian's colours and
+    pattern (:func:`jacobian_pattern`), W's blocks (:func:`step_layout`) and the work
+    arrays (:func:`ros2_work_sizes`)."""
+    parameters: tuple
+    positive: np.ndarray
+    colours: np.ndarray
+    pattern: np.ndarray
+    order: np.ndarray
+    starts: np.ndarray
+    columns: np.ndarray
+    floats: np.ndarray
+    integers: np.ndarray
+
+
 #: Substeps a failed step is retried with, in turn, before it is given up.
 RETRY_SUBSTEPS = (4, 32)
 
@@ -414,8 +430,8 @@ class FixedStepStepper:
             #: h)`` and before ``out``: for a compiled loop that steps this model itself
             #: (:mod:`~pneumatic_suspension.vehicle.fused`).
             self.compiled_step = ros2
-            self.step_arguments = (model.parameters, positive, colours, pattern, order,
-                                   starts, columns, floats, integers)
+            self.step_arguments = StepArguments(model.parameters, positive, colours, pattern,
+                                                order, starts, columns, floats, integers)
 
             def advance(t, x, inputs, inputs_next, h):
                 out = np.empty_like(x)
