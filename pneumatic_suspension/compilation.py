@@ -118,12 +118,13 @@ def compile_rides(step_s: float = 1e-3, say: Callable[[str], None] = print) -> f
     from .configuration import circuit_section, find_config_file, read_config
     from .vehicle.configuration import load_vehicle
     from .vehicle.ride import RIDE_MODELS, coach_reach, link_of, ride
-    from .vehicle.track import Layout, Segment, Track
+    from .vehicle.track import ERRI_LOW, Layout, Segment, Track, generate_irregularities
     vehicle = load_vehicle(find_config_file('vehicle.yaml'))
     raw = circuit_section(read_config(vehicle.circuit_path))
     speed_m_s = 20.0
-    track = Track(Layout([Segment('straight', 2 * coach_reach(vehicle) + 50 * step_s
-                                  * speed_m_s)]))
+    length_m = 2 * coach_reach(vehicle) + 50 * step_s * speed_m_s
+    track = Track(Layout([Segment('straight', length_m)]),          # the rails' kernel too
+                  generate_irregularities(ERRI_LOW, length_m, seed=0))
     start = time.monotonic()
     for model in RIDE_MODELS:
         began = time.monotonic()

@@ -191,3 +191,19 @@ def test_a_drawn_track_too_long_is_refused_before_its_arrays_are_made():
     from pneumatic_suspension.vehicle.track import SPECTRA
     with pytest.raises(ValueError, match='a track of 1e\\+09 m'):
         generate_irregularities(SPECTRA['erri_low'], 1e9)
+
+
+def test_the_rails_are_scipy_s_splines_to_the_last_bit():
+    """The rails' heights, slopes and curvatures by the grid's own evaluation
+    (track.cubic_on_grid): scipy's CubicHermiteSpline at the same points, bit for bit, at
+    random places, on every grid point (where the curvature jumps) and beyond the ends."""
+    from pneumatic_suspension.vehicle.track import ERRI_HIGH
+    irregularities = generate_irregularities(ERRI_HIGH, 500.0, seed=4)
+    grid = np.arange(len(irregularities.profile_m)) * irregularities.spacing_m
+    x = np.concatenate([np.random.default_rng(0).uniform(-3.0, 505.0, 20000), grid,
+                        np.nextafter(grid, -np.inf), [irregularities.length_m]])
+    clipped = np.clip(x, 0.0, irregularities.length_m)
+    for spline in (irregularities._profile, irregularities._cross_level):
+        for derivative in (0, 1, 2):
+            assert np.array_equal(irregularities._spline(spline, clipped, derivative),
+                                  spline(clipped, derivative))

@@ -29,6 +29,7 @@ import numpy as np
 from scipy.interpolate import CubicHermiteSpline
 
 from ..files import NotARegularFile, open_regular
+from ..physics._jit import kernel
 
 #: Standard gravity [m/s^2].
 GRAVITY_M_S2 = 9.80665
@@ -152,17 +153,72 @@ class RailIrregularities:
     def rails(self, x) -> tuple:
         """``(left, right, left slope, right slope)`` [m, m/m] of the rails at ``x`` [m]."""
         x = np.clip(x, 0.0, self.length_m)
-        z, dz = self._profile(x), self._profile(x, 1)
-        lift, dlift = (self.half_spacing_m * self._cross_level(x),
-                       self.half_spacing_m * self._cross_level(x, 1))
+        z, dz = self._spline(self._profile, x, 0), self._spline(self._profile, x, 1)
+        lift, dlift = (self.half_spacing_m * self._spline(self._cross_level, x, 0),
+                       self.half_spacing_m * self._spline(self._cross_level, x, 1))
         return z + lift, z - lift, dz + dlift, dz - dlift
 
     def curvatures(self, x) -> tuple:
         """``(left, right)`` second derivatives [1/m] of the rails' heights along the track at
         ``x`` [m] (the cubic's: piecewise linear between the grid points)."""
         x = np.clip(x, 0.0, self.length_m)
-        z, lift = self._profile(x, 2), self.half_spacing_m * self._cross_level(x, 2)
+        z = self._spline(self._profile, x, 2)
+        lift = self.half_spacing_m * self._spline(self._cross_level, x, 2)
         return z + lift, z - lift
+
+    @staticmethod
+    def _spline(spline: CubicHermiteSpline, x, derivative: int) -> np.ndarray:
+        """``spline(x, derivative)``, by :func:`cubic_on_grid` (scipy's own arithmetic, so
+        its very numbers, a ride's chunk in a tenth of the time)."""
+        x = np.asarray(x, dtype=float)
+        out = np.empty(x.size)
+        cubic_on_grid(spline.x, spline.c, np.ascontiguousarray(x).ravel(), derivative, out)
+        return out.reshape(x.shape)
+
+
+@kernel
+def cubic_on_grid(breaks, coefficients, x, derivative, out):
+    """A cubic spline's ``derivative`` (0, 1 or 2) at each ``x`` into ``out``, its
+    ``breaks`` on a uniform grid and its ``coefficients`` scipy's (``PPoly.c``, 4 x
+    intervals): the arithmetic of scipy's ``PPoly`` evaluation (``find_interval``, then
+    ``evaluate_poly1``'s sum of powers), so the same numbers, with the interval found
+    from the grid's spacing instead of a binary search (scipy's evaluation took half of a
+    ride's track inputs: 48 ns a point, where this takes a few).
+
+    >>> from scipy.interpolate import CubicHermiteSpline
+    >>> spline = CubicHermiteSpline(np.arange(5) * 0.25, [0, 1, 0, 2, 1], [1, 0, -1, 0, 2])
+    >>> x = np.array([0.0, 0.1, 0.25, 0.6, 1.0])
+    >>> out = np.empty(5)
+    >>> all(bool(np.all(cubic_on_grid(spline.x, spline.c, x, d, out) == spline(x, d)))
+    ...     for d in (0, 1, 2))
+    True
+    """
+    last = breaks.shape[0] - 2
+    spacing = breaks[1] - breaks[0]
+    order = coefficients.shape[0]
+    for p in range(x.shape[0]):
+        value = x[p]
+        if value >= breaks[last + 1]:               # the last point closes the last interval
+            interval = last
+        else:
+            interval = min(max(int((value - breaks[0]) / spacing), 0), last)
+            while interval > 0 and breaks[interval] > value:
+                interval -= 1
+            while interval < last and breaks[interval + 1] <= value:
+                interval += 1
+        s = value - breaks[interval]
+        result, power = 0.0, 1.0
+        for k in range(order):
+            if k < derivative:
+                continue
+            factor = 1.0
+            for j in range(k, k - derivative, -1):
+                factor *= j
+            result = result + coefficients[order - k - 1, interval] * power * factor
+            if k < order - 1:
+                power *= s
+        out[p] = result
+    return out
 
 
 #: The most points a track's irregularities may have on their grid (210 km at 25 mm): the
