@@ -15,7 +15,7 @@ Then it says, per criterion, in how many points each model's paired difference f
 the Fanno differential pipe is beyond both its 95 % interval and a ride test's
 resolution, and how the pipe's geometry moves the criteria beside the model.
 
-    python examples/design_study.py                       # 11 min on two workers here
+    python examples/design_study.py                       # 3.5 min on two workers here
     python examples/design_study.py --seeds 2 --length-m 1000 --out-dir out/quick_study
 
 Each study resumes where it stopped (its runs.jsonl): run it again after an
