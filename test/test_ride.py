@@ -521,3 +521,36 @@ def test_the_compiled_loop_scores_every_model_as_the_python_loop():
         assert (stops[:, 0].max() > 1e3) == (circuit is burst_raw), model
         assert stops == pytest.approx(runs[1].airspring_force_N - runs[1].pneumatic_force_N,
                                       abs=1e-6 * scale)
+
+
+def test_a_tabulated_bellow_rides_in_the_compiled_loop_as_in_python():
+    """Bellow 1L a measured table (its area 0.215 to 0.185 m^2 over its stroke, PCHIP):
+    the compiled loop evaluates the area's curve as scipy does, so that the run is the
+    Python loop's to round-off, and the table's area, not a constant, is what it used."""
+    from pneumatic_suspension.vehicle.fused import fused_loop
+    from pneumatic_suspension.vehicle.ride import link_of
+    raw = circuit_section(read_config(VEHICLE.circuit_path))
+    bellow = dict(raw['chambers']['bellow_1L'])
+    for key in ('volume_m3', 'volume_gradient_m2', 'effective_area_m2'):
+        bellow.pop(key)
+    bellow['table'] = {'crushing_m': [-0.06, -0.02, 0.0, 0.02, 0.06],
+                       'volume_m3': [0.052, 0.044, 0.040, 0.036, 0.028],
+                       'effective_area_m2': [0.215, 0.205, 0.2, 0.196, 0.185]}
+    tabulated = dict(raw, chambers={**raw['chambers'], 'bellow_1L': bellow})
+    links = [link_of('fanno_differential', tabulated, VEHICLE.airspring_names, 1e-3)
+             for _ in range(2)]
+    assert fused_loop(links[0]) is not None
+    track = _rough(400.0)
+    fused, python = (ride(VEHICLE, link, track, SPEED, compiled=compiled)
+                     for link, compiled in zip(links, (True, False)))
+    scale = np.abs(python.airspring_force_N).max()
+    assert np.abs(fused.pneumatic_force_N - python.pneumatic_force_N).max() < 1e-8 * scale
+    a, b = ride_criteria(fused), ride_criteria(python)
+    for name, value in b.items():
+        if name not in ('step_cost_us', 'real_time_factor') and np.isfinite(value):
+            assert a[name] == pytest.approx(value, rel=1e-7, abs=1e-12), name
+    # The table's area moved over the ride (the crushings it took span its curve).
+    table = next(c for c in links[0].circuit.chambers if c.name == 'bellow_1L').table
+    z = fused.crushing_m[:, 0]
+    areas = np.array([table.effective_area(v) for v in z])
+    assert np.ptp(areas) > 1e-4

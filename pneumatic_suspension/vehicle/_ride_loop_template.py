@@ -28,6 +28,7 @@ The arguments are the named tuples of :mod:`.fused` (``LoopCoach``, ``LoopCircui
 from numba import njit
 
 from pneumatic_suspension.physics.components.chamber import chamber_volume
+from pneumatic_suspension.physics.numerics.splines import ppoly_value
 
 #: The circuit's ROS2 step (:attr:`~..physics.numerics.steppers.FixedStepStepper.compiled_step`):
 #: bound by fused_loop.
@@ -92,8 +93,20 @@ def circuit_answer(first, t, h, crushing, rate, circuit, forces):
         chamber = c.force_chambers[i]
         volume, _ = chamber_volume(c.chambers[chamber], c.motion)
         pressure = c.x_new[2 * chamber] * c.gas_constant * c.x_new[2 * chamber + 1] / volume
-        forces[i] = c.areas[i] * (pressure - c.atmospheric_Pa)                 # Eqs. 6, 3
+        forces[i] = bellow_area(c, i) * (pressure - c.atmospheric_Pa)          # Eqs. 6, 3
     return True
+
+
+@njit(cache=True, _nrt=False, inline='always')
+def bellow_area(circuit, i):
+    """Airspring ``i``'s effective area [m^2]: its constant, or its table's curve at its
+    crushing, clamped to the table (:meth:`~..physics.components.chamber.BellowTable.effective_area`)."""
+    c, points = circuit, circuit.area_points[i]
+    if points == 0:
+        return c.areas[i]
+    breaks = c.area_breaks[i]
+    z = min(max(c.motion[2 * c.area_pairs[i]], breaks[0]), breaks[points - 1])
+    return ppoly_value(breaks, c.area_coefficients[i], points, z, 0)
 
 
 @njit(cache=True, _nrt=False, inline='always')

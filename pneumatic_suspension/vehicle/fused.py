@@ -17,8 +17,8 @@ a step it cannot take (a crushing outside the stroke, a step that is not physica
 handed back to Python whole: :func:`.ride.ride` takes that one step as before (a retry
 in substeps, or the sentence that stops the run) and the loop goes on after it.
 
-A circuit whose bellows' areas are tabulated keeps the Python loop (:func:`fused_loop`
-returns None): its area's PCHIP is scipy's, not a kernel.
+A tabulated bellow's area is its table's PCHIP evaluated in the loop as scipy evaluates
+it (:func:`~..physics.numerics.splines.ppoly_value`): the same numbers.
 """
 from functools import lru_cache
 from pathlib import Path
@@ -54,7 +54,11 @@ class LoopCircuit(NamedTuple):
     lowest: np.ndarray             # per airspring, its bellow's stroke [m]
     highest: np.ndarray
     force_chambers: np.ndarray     # per airspring, its bellow's chamber
-    areas: np.ndarray              # per airspring, its bellow's effective area [m^2]
+    areas: np.ndarray              # per airspring, its bellow's effective area [m^2] (or 0:)
+    area_points: np.ndarray        # its table's points (0: the constant area)
+    area_pairs: np.ndarray         # the input pair whose crushing the table reads
+    area_breaks: np.ndarray        # the table's curve (BellowTable.area_spline)
+    area_coefficients: np.ndarray
     chambers: np.ndarray           # the circuit's chamber rows (parameters[0])
     gas_constant: float            # R [J/(kg K)]
     atmospheric_Pa: float
@@ -111,15 +115,16 @@ class FusedLoop:
     def __init__(self, link, circuit_link, members):
         self.link, self.circuit_link, self.members = link, circuit_link, members
         stepper, circuit = circuit_link.stepper, circuit_link.circuit
-        chambers, areas = circuit.constant_areas
-        index = circuit_link.force_index
+        bellows, index = circuit.bellow_areas, circuit_link.force_index
         low, high = circuit_link.strokes
         # What the circuit's side holds from one call to the next (its state and motion are
         # the link's, read anew each call: Python may have stepped them).
         self._circuit = dict(
             x_new=np.empty_like(stepper.x), motion=np.empty(circuit.input_size),
             pairs=circuit_link.pairs.astype(np.int64), lowest=low, highest=high,
-            force_chambers=chambers[index], areas=areas[index],
+            force_chambers=bellows.chambers[index], areas=bellows.areas[index],
+            area_points=bellows.points[index], area_pairs=bellows.pairs[index],
+            area_breaks=bellows.breaks[index], area_coefficients=bellows.coefficients[index],
             chambers=circuit.parameters[0], gas_constant=float(circuit.parameters[5][0]),
             atmospheric_Pa=float(circuit.atmospheric_pressure_Pa))
         self._work = LoopWork(*(np.zeros(len(circuit_link.names)) for _ in range(4)),
@@ -236,12 +241,11 @@ def track_drives(run) -> list:
 def fused_loop(link) -> Optional[FusedLoop]:
     """The compiled loop for ``link`` (a :class:`.ride.CircuitLink` or
     :class:`.ride.MonolithicLink`), or None where it cannot stand in for the Python loop:
-    a tabulated bellow's area, a model not stepped by ROS2."""
+    a model not stepped by ROS2."""
     circuit_link = getattr(link, 'circuit_link', link)
     members = list(getattr(link, 'members', ()))
     steppers = [circuit_link.stepper] + [s for _, _, _, s in members]
-    if circuit_link.circuit.constant_areas is None or any(
-            s.compiled_step is None for s in steppers):
+    if any(s.compiled_step is None for s in steppers):
         return None
     if members and len({(type(m), s.compiled_step) for _, _, m, s in members}) > 1:
         return None                        # one kind of model beside the circuit

@@ -476,8 +476,8 @@ def ride(vehicle: VehicleConfiguration, circuit, track: Track, speed_m_s: float,
     airsprings the circuit ``circuit`` (a :class:`~..configuration.VehicleCircuit`, or what
     :func:`link_of` makes: a :class:`CircuitLink` or :class:`MonolithicLink`), stepped as
     the model node's lockstep steps it (:class:`CoachOnTrack`): a chunk of steps at a time
-    in one compiled call (:mod:`.fused`), or, with ``compiled=False`` (and where the loop
-    cannot stand in: :func:`.fused.fused_loop`), a step at a time in Python, the same
+    in one compiled call (:mod:`.fused`), or, with ``compiled=False`` (and for a model the
+    loop cannot step: :func:`.fused.fused_loop`), a step at a time in Python, the same
     numbers to round-off.
     """
     if isinstance(circuit, (CircuitLink, MonolithicLink)):

@@ -30,6 +30,7 @@ from scipy.interpolate import CubicHermiteSpline
 
 from ..files import NotARegularFile, open_regular
 from ..physics._jit import kernel
+from ..physics.numerics.splines import ppoly_value
 
 #: Standard gravity [m/s^2].
 GRAVITY_M_S2 = 9.80665
@@ -180,10 +181,9 @@ class RailIrregularities:
 def cubic_on_grid(breaks, coefficients, x, derivative, out):
     """A cubic spline's ``derivative`` (0, 1 or 2) at each ``x`` into ``out``, its
     ``breaks`` on a uniform grid and its ``coefficients`` scipy's (``PPoly.c``, 4 x
-    intervals): the arithmetic of scipy's ``PPoly`` evaluation (``find_interval``, then
-    ``evaluate_poly1``'s sum of powers), so the same numbers, with the interval found
-    from the grid's spacing instead of a binary search (scipy's evaluation took half of a
-    ride's track inputs: 48 ns a point, where this takes a few).
+    intervals): scipy's own arithmetic (:func:`~..physics.numerics.splines.ppoly_value`),
+    so the same numbers, the interval found from the grid's spacing instead of by a
+    binary search (scipy's evaluation took half of a ride's track inputs: 48 ns a point).
 
     >>> from scipy.interpolate import CubicHermiteSpline
     >>> spline = CubicHermiteSpline(np.arange(5) * 0.25, [0, 1, 0, 2, 1], [1, 0, -1, 0, 2])
@@ -193,31 +193,9 @@ def cubic_on_grid(breaks, coefficients, x, derivative, out):
     ...     for d in (0, 1, 2))
     True
     """
-    last = breaks.shape[0] - 2
-    spacing = breaks[1] - breaks[0]
-    order = coefficients.shape[0]
+    points = breaks.shape[0]
     for p in range(x.shape[0]):
-        value = x[p]
-        if value >= breaks[last + 1]:               # the last point closes the last interval
-            interval = last
-        else:
-            interval = min(max(int((value - breaks[0]) / spacing), 0), last)
-            while interval > 0 and breaks[interval] > value:
-                interval -= 1
-            while interval < last and breaks[interval + 1] <= value:
-                interval += 1
-        s = value - breaks[interval]
-        result, power = 0.0, 1.0
-        for k in range(order):
-            if k < derivative:
-                continue
-            factor = 1.0
-            for j in range(k, k - derivative, -1):
-                factor *= j
-            result = result + coefficients[order - k - 1, interval] * power * factor
-            if k < order - 1:
-                power *= s
-        out[p] = result
+        out[p] = ppoly_value(breaks, coefficients, points, x[p], derivative)
     return out
 
 

@@ -17,14 +17,14 @@ The components are described by the Python classes of :mod:`.chamber` and
 from dataclasses import dataclass
 from functools import cached_property
 import math
-from typing import Optional, Sequence
+from typing import NamedTuple, Optional, Sequence
 
 import numpy as np
 
 from .._jit import kernel
-from ..components.chamber import (BOUNDARY_PRESSURE, ROW_LENGTH, WALL_CONDUCTANCE,
-                                  WALL_TEMPERATURE, Bellow, Chamber, chamber_rates,
-                                  chamber_volume)
+from ..components.chamber import (BOUNDARY_PRESSURE, MAX_TABLE_POINTS, ROW_LENGTH,
+                                  WALL_CONDUCTANCE, WALL_TEMPERATURE, Bellow, Chamber,
+                                  chamber_rates, chamber_volume)
 from ..components.connectors import (CHECK_VALVE, DIFFERENTIAL_VALVE, LEAK, LEVELLING_VALVE,
                                      ORIFICE, ROW_SIZE, TABLE_KNOTS, Connector, connector_flow,
                                      levelling_valve_gradient, levelling_valve_rates,
@@ -403,6 +403,16 @@ def arrays_physical(pressures, temperatures, masses, q_ab, q_bc, forces, boundar
     return True
 
 
+class BellowAreas(NamedTuple):
+    """Per bellow, its effective area (Eq. 3): a constant, or its table's curve."""
+    chambers: np.ndarray         # its chamber
+    pairs: np.ndarray            # the input pair that moves it
+    areas: np.ndarray            # [m^2], 0 if tabulated
+    points: np.ndarray           # its table's points, 0 if constant
+    breaks: np.ndarray           # its table's curve (BellowTable.area_spline), bellows x ...
+    coefficients: np.ndarray
+
+
 @dataclass
 class CircuitArrays:
     """A circuit's outputs at one time, as arrays in the order of its chambers, its
@@ -546,7 +556,7 @@ class PneumaticCircuit(Model):
                      for i, c in enumerate(self.chambers) if isinstance(c, Bellow))
 
     @cached_property
-    def constant_areas(self) -> Optional[tuple]:
+    def _constant_areas(self) -> Optional[tuple]:
         """``(chamber indices, areas [m^2])`` if every bellow's effective area is constant
         (no table), else None."""
         if any(area == 0.0 for _, _, area, _ in self._bellows):
@@ -554,9 +564,25 @@ class PneumaticCircuit(Model):
         return (np.array([i for i, _, _, _ in self._bellows], dtype=np.int64),
                 np.array([area for _, _, area, _ in self._bellows]))
 
+    @cached_property
+    def bellow_areas(self) -> 'BellowAreas':
+        """Per bellow (:attr:`_bellows`' order), what Eq. 3's area is: for a compiled loop
+        that computes the bellows' forces itself (the ride's)."""
+        tabulated = [b.table for _, _, area, b in self._bellows]
+        splines = [t.area_spline() if t is not None else (
+            np.zeros(MAX_TABLE_POINTS), np.zeros((4, MAX_TABLE_POINTS - 1))) for t in tabulated]
+        return BellowAreas(
+            np.array([i for i, _, _, _ in self._bellows], dtype=np.int64),
+            np.array([pair for _, pair, _, _ in self._bellows], dtype=np.int64),
+            np.array([area for _, _, area, _ in self._bellows], dtype=float),
+            np.array([0 if t is None else len(t.crushing_m) for t in tabulated],
+                     dtype=np.int64),
+            np.array([b for b, _ in splines]).reshape(-1, MAX_TABLE_POINTS),
+            np.array([c for _, c in splines]).reshape(-1, 4, MAX_TABLE_POINTS - 1))
+
     def _forces_of(self, pressures, inputs) -> np.ndarray:
         """Each bellow's force [N] (Eq. 3) at its chamber's pressure."""
-        constant = self.constant_areas
+        constant = self._constant_areas
         if constant is not None:         # one product, not a loop (a co-simulation's step)
             chambers, areas = constant
             return areas * (pressures[chambers] - self.atmospheric_pressure_Pa)

@@ -245,6 +245,16 @@ class BellowTable:
         """``A_e(z)`` [m^2], monotone between the points, the end values beyond."""
         return float(self._area_curve(min(max(z, self.crushing_m[0]), self.crushing_m[-1])))
 
+    def area_spline(self) -> tuple:
+        """``(breaks, coefficients)`` of :meth:`effective_area`'s curve (scipy's ``PPoly``
+        ``x`` and ``c``) padded to :data:`MAX_TABLE_POINTS`: for a compiled loop that
+        evaluates it as scipy does (:func:`~..numerics.splines.ppoly_value`, its first
+        ``len(crushing_m)`` breaks, ``z`` clamped to them)."""
+        curve, n = self._area_curve, len(self.crushing_m)
+        breaks, coefficients = np.zeros(MAX_TABLE_POINTS), np.zeros((4, MAX_TABLE_POINTS - 1))
+        breaks[:n], coefficients[:, :n - 1] = curve.x, curve.c
+        return breaks, coefficients
+
 
 @dataclass(frozen=True)
 class Chamber:
