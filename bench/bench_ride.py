@@ -156,9 +156,12 @@ def ride_command_s() -> float:
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
-    parser.add_argument('--repeats', type=int, default=3)
+    parser.add_argument('--repeats', type=int, default=3,
+                        help='runs per timing, the best kept (default 3)')
     parser.add_argument('--json', type=Path, default=Path('out/bench_ride.json'))
     args = parser.parse_args()
+    if args.repeats < 1:
+        parser.error(f'--repeats {args.repeats}: expected 1 or more')
     info = machine()
     print(f"machine: {info['cpu']}, {info['cores']} cores, Python {info['python']}")
     alone = coach_alone(args.repeats)
