@@ -8,7 +8,7 @@
 * The coupled ride (``vehicle.ride.ride``): the coach and config/car.yaml's circuit
   at 1 ms over ``ride``'s own 3 km track at 160 km/h (ERRI low, seed 0), per
   airspring model: microseconds a step of the compiled loop (``vehicle.fused``,
-  best of ``--repeats``), beside the sum of its parts measured alone in the same
+  best of ``--repeats``, after a ride not timed), beside the sum of its parts measured alone in the same
   run, each in a compiled loop of its own over the same ride's records (the
   models' compiled steps at the ride's crushings and rates; the coach's compiled
   step with its forces), and beside the Python loop it replaced (``compiled=False``,
@@ -96,6 +96,11 @@ def coupled(repeats: int) -> dict:
     """Per airspring model, the ride's step beside its parts and the Python loop's."""
     raw = circuit_section(read_config(VEHICLE.circuit_path))
     track = ride_track(ERRI_LOW, RIDE_LENGTH_M, seed=0)
+    # A process's first ride loads the rails' kernel and grows its heap (measured: 11 us a
+    # step, then 6.5-7.6): not timed, as the parts are timed warm. What a user waits for,
+    # the first ride of a process included, is ride_command_s.
+    ride(VEHICLE, link_of(RIDE_MODELS[0], raw, VEHICLE.airspring_names, STEP_S), track,
+         SPEED_M_S, STEP_S)
     results = {}
     for model in RIDE_MODELS:
         def link():
