@@ -559,16 +559,14 @@ class PneumaticCircuit(Model):
     def _constant_areas(self) -> Optional[tuple]:
         """``(chamber indices, areas [m^2])`` if every bellow's effective area is constant
         (no table), else None."""
-        if any(area == 0.0 for _, _, area, _ in self._bellows):
-            return None
-        return (np.array([i for i, _, _, _ in self._bellows], dtype=np.int64),
-                np.array([area for _, _, area, _ in self._bellows]))
+        areas = self.bellow_areas
+        return None if areas.points.any() else (areas.chambers, areas.areas)
 
     @cached_property
     def bellow_areas(self) -> 'BellowAreas':
         """Per bellow (:attr:`_bellows`' order), what Eq. 3's area is: for a compiled loop
         that computes the bellows' forces itself (the ride's)."""
-        tabulated = [b.table for _, _, area, b in self._bellows]
+        tabulated = [b.table for _, _, _, b in self._bellows]
         splines = [t.area_spline() if t is not None else (
             np.zeros(MAX_TABLE_POINTS), np.zeros((4, MAX_TABLE_POINTS - 1))) for t in tabulated]
         return BellowAreas(
