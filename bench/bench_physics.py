@@ -30,6 +30,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from pneumatic_suspension.configuration import MODEL_NAMES, load_model
+from pneumatic_suspension.files import write_text_whole
 from pneumatic_suspension.realtime.excitation import Sine
 from pneumatic_suspension.physics.laws.fanno import FannoFlowTable, solve_fanno
 from pneumatic_suspension.physics.numerics.steppers import FixedStepStepper, solve_reference
@@ -41,9 +42,10 @@ TIMED_STEPS = 5000
 
 
 def write_results(path: Path, results: dict) -> None:
-    """A benchmark's results as JSON at ``path`` (its directory made), and a line saying so."""
+    """A benchmark's results as JSON at ``path`` (its directory made, the file written whole
+    or not at all), and a line saying so."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(results, indent=2) + '\n')
+    write_text_whole(path, json.dumps(results, indent=2) + '\n')   # whole or not at all
     print(f'wrote {path}')
 
 
